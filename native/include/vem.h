@@ -1,0 +1,81 @@
+/*
+ * vem.h — public C interface of the vem-lights native core.
+ *
+ * Turns one environment-map frame (float32 linear RGB) into directional lights.
+ * Conventions (see DESIGN.md):
+ *   - Maps are row-major, C-contiguous, 3 floats per pixel, width W columns × height H rows.
+ *   - Rows are rings of polar angle θ measured from the zenith (+Z), uniformly spaced:
+ *     VEM_MAP_LATLONG spans θ ∈ [0, π] (row 0 = zenith, the top row of a Blender
+ *     equirectangular image); VEM_MAP_POLAR_HEMI spans θ ∈ [0, π/2] (row H−1 touches the
+ *     horizon). Columns follow Blender's equirectangular u: column i covers
+ *     u ∈ [i/W, (i+1)/W) and u = 0.5 − atan2(y, x) / 2π.
+ *   - Radiance is in W/(m²·sr); luminance uses Rec.709 weights (0.2126, 0.7152, 0.0722).
+ *
+ * Memory: every output buffer is owned by the caller. Opaque handles come in
+ * alloc/free pairs; freeing NULL is a no-op. The library has no global state.
+ * Thread safety: functions without a handle are reentrant; a handle may be used by
+ * one thread at a time, distinct handles concurrently.
+ */
+#ifndef VEM_H
+#define VEM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define VEM_VERSION_STRING "0.1.0"
+
+/* Result codes. Zero is success; every other value names one kind of failure. */
+typedef enum vem_result {
+    VEM_OK = 0,
+    VEM_ERR_ARGUMENT = 1,   /* NULL pointer or a value out of its documented range */
+    VEM_ERR_SHAPE = 2,      /* map dimensions unusable (zero, too large, wrong layout) */
+    VEM_ERR_NONFINITE = 3,  /* a pixel holds NaN or ±Inf (and sanitizing was not asked for) */
+    VEM_ERR_NEGATIVE = 4,   /* a pixel holds a negative value (and sanitizing was not asked for) */
+    VEM_ERR_NOMEM = 5       /* an allocation failed */
+} vem_result;
+
+typedef enum vem_map_layout {
+    VEM_MAP_LATLONG = 0,     /* full sphere, θ ∈ [0, π] */
+    VEM_MAP_POLAR_HEMI = 1   /* upper hemisphere, θ ∈ [0, π/2] */
+} vem_map_layout;
+
+typedef enum vem_sanitize {
+    VEM_SANITIZE_NONE = 0,   /* bad pixels are an error */
+    VEM_SANITIZE_ZERO = 1    /* NaN, ±Inf and negative channels are set to 0 and counted */
+} vem_sanitize;
+
+/* Largest accepted map side, so that W·H·3 never overflows and CDFs stay exact. */
+#define VEM_MAX_MAP_SIDE 65536u
+
+/* Human-readable text for a result code (static storage, never NULL). */
+const char *vem_result_string(vem_result r);
+
+/* Library version, VEM_VERSION_STRING. */
+const char *vem_version(void);
+
+/* Exact solid angle (sr) of one pixel of row `row` in a map of `height` rows, `width` columns. */
+double vem_pixel_solid_angle(vem_map_layout layout, uint32_t width, uint32_t height, uint32_t row);
+
+/*
+ * Per-pixel sampling weight: luminance (W/(m²·sr)) × exact pixel solid angle (sr), i.e. the
+ * luminous irradiance contribution of each pixel in W/m² (Rec.709 luminance weights).
+ *   rgb      W·H·3 floats (read-only unless mode == VEM_SANITIZE_ZERO, then bad channels are
+ *            written as 0 in place — pass a copy to keep the original).
+ *   pdf_out  W·H doubles (caller-owned), unnormalised.
+ *   total    out: sum of pdf_out (W/m²), may be NULL.
+ *   changed  out: number of channels changed by sanitizing (0 otherwise), may be NULL.
+ *   bad_index out: on VEM_ERR_NONFINITE / VEM_ERR_NEGATIVE, the first bad pixel's index
+ *            (row·W + column), may be NULL.
+ */
+vem_result vem_pixel_pdf(float *rgb, uint32_t width, uint32_t height, vem_map_layout layout,
+                         vem_sanitize mode, double *pdf_out, double *total,
+                         uint64_t *changed, uint64_t *bad_index);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* VEM_H */

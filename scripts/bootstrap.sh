@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Idempotent set-up for a fresh machine: a local virtual environment from the one pinned
+# constraints file, then the native module built and installed into it.
+# Nothing is reinstalled when constraints.txt and native/ are unchanged (stamp files hold
+# their hashes). Sourced by scripts/main.sh and scripts/test.sh; prints only when it acts.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="$ROOT/.venv"
+PY_BOOT="${PYTHON:-python3.11}"
+command -v "$PY_BOOT" >/dev/null 2>&1 || PY_BOOT=python3
+
+hash_of() { (cd "$ROOT" && find "$@" -type f ! -name '*.pyc' ! -path '*/build/*' ! -path '*/__pycache__/*' -print0 \
+             | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1); }
+
+if [ ! -x "$VENV/bin/python" ]; then
+  echo "[bootstrap] creating $VENV with $("$PY_BOOT" --version)" >&2
+  "$PY_BOOT" -m venv "$VENV"
+fi
+PY="$VENV/bin/python"
+"$PY" -c 'import sys; assert sys.version_info[:2] == (3, 11), "vem-lights needs Python 3.11 (bpy 5.0.1), got %s" % sys.version' 
+
+DEPS_HASH="$(sha256sum "$ROOT/constraints.txt" | cut -d' ' -f1)"
+if [ "$(cat "$VENV/.deps-stamp" 2>/dev/null)" != "$DEPS_HASH" ]; then
+  echo "[bootstrap] installing pinned dependencies (constraints.txt)" >&2
+  "$PY" -m pip install --disable-pip-version-check -q -r "$ROOT/constraints.txt"
+  echo "$DEPS_HASH" > "$VENV/.deps-stamp"
+  rm -f "$VENV/.native-stamp"
+fi
+
+NATIVE_HASH="$(hash_of native/include native/src native/python native/setup.py native/pyproject.toml)"
+if [ "$(cat "$VENV/.native-stamp" 2>/dev/null)" != "$NATIVE_HASH" ]; then
+  echo "[bootstrap] building the native module (native/)" >&2
+  rm -rf "$ROOT/native/build" "$ROOT/native/"*.egg-info
+  "$PY" -m pip install --disable-pip-version-check -q --no-deps --no-build-isolation "$ROOT/native"
+  rm -rf "$ROOT/native/build" "$ROOT/native/"*.egg-info
+  echo "$NATIVE_HASH" > "$VENV/.native-stamp"
+fi
+export VEM_PY="$PY"

@@ -1,0 +1,39 @@
+"""Shared fixtures: paths, the bundled HDRIs (from the bpy wheel), a runner for subprocesses."""
+import os
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+
+@pytest.fixture(scope="session")
+def root():
+    return ROOT
+
+
+@pytest.fixture(scope="session")
+def bundled_maps():
+    """name -> (H, W, 3) float32 map of every bundled HDRI, bad channels zeroed."""
+    import numpy as np
+
+    from vem_lights.core import image_io, paths
+
+    out = {}
+    for name in paths.BUNDLED_HDRI_NAMES:
+        a = image_io.read_rgb(paths.bundled_hdri(name))
+        a[~np.isfinite(a) | (a < 0)] = 0.0
+        out[name] = a
+    return out
+
+
+def run_py(args, env=None, timeout=600, cwd=ROOT):
+    """Run the venv's python with args; returns CompletedProcess (text)."""
+    e = dict(os.environ)
+    e["PYTHONPATH"] = ROOT + os.pathsep + e.get("PYTHONPATH", "")
+    if env:
+        e.update(env)
+    return subprocess.run([sys.executable] + list(args), capture_output=True, text=True,
+                          env=e, timeout=timeout, cwd=cwd)

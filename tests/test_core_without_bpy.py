@@ -1,0 +1,23 @@
+"""DESIGN.md: ``vem_lights.core`` never imports bpy (checked in a clean interpreter)."""
+import json
+import pkgutil
+
+import vem_lights.core
+from conftest import run_py
+
+
+def test_importing_core_does_not_import_bpy():
+    mods = ["vem_lights.core." + m.name for m in pkgutil.walk_packages(vem_lights.core.__path__)]
+    assert len(mods) >= 8
+    code = ("import importlib, json, sys\n"
+            f"for m in {mods!r}: importlib.import_module(m)\n"
+            "print(json.dumps(sorted(k for k in sys.modules if k == 'bpy' or k.startswith(('bpy.', 'gpu', 'mathutils')))))")
+    r = run_py(["-c", code])
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == []
+
+
+def test_package_import_does_not_import_bpy():
+    r = run_py(["-c", "import sys, vem_lights, vem_lights.cli; print('bpy' in sys.modules)"])
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "False"

@@ -1,0 +1,45 @@
+"""Builds the extension zip with Blender's tool, installs it with Blender's installer into a
+fresh user extension repository, uses it, then disables and removes it: nothing may be left."""
+import json
+import os
+import subprocess
+import tempfile
+
+import pytest
+
+from conftest import ROOT, run_py
+
+
+@pytest.fixture(scope="module")
+def extension_zip(tmp_path_factory):
+    dist = tmp_path_factory.mktemp("dist")
+    r = subprocess.run(["bash", os.path.join(ROOT, "scripts", "build_extension.sh"), str(dist)],
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "Success" in r.stderr or "complete" in r.stderr
+    path = r.stdout.strip().splitlines()[-1]
+    assert os.path.isfile(path) and path.endswith(".zip")
+    return path
+
+
+def test_install_enable_disable_remove(extension_zip):
+    with tempfile.TemporaryDirectory() as user:
+        r = run_py([os.path.join(ROOT, "tests", "blender_install_check.py"), extension_zip],
+                   env={"BLENDER_USER_RESOURCES": user}, timeout=600)
+        line = [l for l in r.stdout.splitlines() if l.startswith("RESULT ")]
+        assert line, r.stdout[-3000:] + r.stderr[-3000:]
+        res = json.loads(line[0][7:])
+    assert res["user_resources"] == user
+    assert res["install"] == ["FINISHED"] and res["enabled"]
+    assert all(res["classes_registered"].values()), res["classes_registered"]
+    assert res["scene_property"] and res["scene_defaults"] == {"light_count": 64}
+    # The wheels the manifest names were installed, and the native one is the one that loads.
+    for name in ("vem_native.abi3.so", "cv2", "OpenEXR.cpython-311-x86_64-linux-gnu.so"):
+        assert name in res["wheels_installed"], res["wheels_installed"]
+    assert res["native_from_wheel"] == "0.1.0"
+    assert res["sample_op"] == ["FINISHED"] and res["lamps"] == 16 and res["lamps_after_shrink"] == 8
+    assert res["orphan_lights"] == 0
+    assert res["disabled"] and res["classes_left"] == [] and not res["scene_property_left"]
+    assert res["handlers_left"] == {}
+    assert res["uninstall"] == ["FINISHED"] and not res["package_dir_left"]
+    assert res["wheels_left"] == [] and res["modules_left"] == []

@@ -1,0 +1,24 @@
+"""The standalone C tests, plain and under ASan + UBSan, and a bounded fuzz run (native/Makefile)."""
+import os
+import shutil
+import subprocess
+
+import pytest
+
+from conftest import ROOT
+
+NATIVE = os.path.join(ROOT, "native")
+
+
+@pytest.mark.parametrize("target", ["test", "sanitize", "fuzz"])
+def test_c_suite(target):
+    if shutil.which("make") is None or shutil.which("cc") is None:
+        pytest.fail("make and a C compiler are required for the native tests")
+    r = subprocess.run(["make", "-s", "-C", NATIVE, target, "FUZZ_RUNS=20000"],
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "runtime error" not in r.stderr and "AddressSanitizer" not in r.stderr
+    if target == "fuzz":
+        assert "no crash" in r.stdout or "Done" in r.stderr
+    else:
+        assert " 0 failed" in r.stdout

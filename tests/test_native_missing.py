@@ -1,0 +1,40 @@
+"""Without the native module: a clear ImportError naming the fix, and the add-on still registers."""
+import json
+
+from conftest import run_py
+
+BLOCK = "import sys; sys.modules['vem_native'] = None\n"  # makes `import vem_native` fail
+
+
+def test_core_raises_clear_import_error():
+    code = BLOCK + (
+        "import numpy as np\n"
+        "from vem_lights.core.pixel_pdf import pixel_pdf\n"
+        "from vem_lights.core import native\n"
+        "print(native.available())\n"
+        "try:\n    pixel_pdf(np.ones((4, 8, 3), np.float32))\n"
+        "except ImportError as e:\n    print('IMPORTERROR', e)\n")
+    r = run_py(["-c", code])
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[0] == "False"
+    assert "IMPORTERROR" in r.stdout and "scripts/bootstrap.sh" in r.stdout and "vem_native" in r.stdout
+
+
+def test_addon_registers_and_reports_without_native():
+    code = BLOCK + (
+        "import json, bpy, vem_lights\n"
+        "vem_lights.register()\n"
+        "from vem_lights.core import native\n"
+        "ok, text = native.status()\n"
+        "s = bpy.context.scene.vem_lights; count = s.light_count\n"
+        "res = None\n"
+        "try:\n    bpy.ops.vem.sample_image()\nexcept RuntimeError as e:\n    res = str(e)\n"
+        "vem_lights.unregister()\n"
+        "print('RESULT ' + json.dumps({'ok': ok, 'text': text, 'op': res, 'count': count}))\n")
+    r = run_py(["-c", code], timeout=300)
+    line = [l for l in r.stdout.splitlines() if l.startswith("RESULT ")]
+    assert line, r.stdout + r.stderr
+    res = json.loads(line[0][7:])
+    assert res["ok"] is False and "vem_native" in res["text"]
+    # The operator refuses with the same clear message instead of crashing.
+    assert res["op"] and "vem_native" in res["op"]

@@ -1,0 +1,1 @@
+"""Everything of vem-lights that touches Blender (bpy, gpu). Registered by registration.py."""

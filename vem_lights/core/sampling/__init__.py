@@ -1,0 +1,1 @@
+"""Turning one environment-map frame into directional lights (paper, Section 3)."""
