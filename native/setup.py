@@ -5,7 +5,7 @@ import os
 from setuptools import Extension, setup
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-SOURCES = sorted(glob.glob(os.path.join("src", "*.c"))) + [os.path.join("python", "vem_native_module.c")]
+SOURCES = sorted(glob.glob(os.path.join("src", "*.c"))) + sorted(glob.glob(os.path.join("python", "*.c")))
 
 setup(
     name="vem_native",
@@ -15,7 +15,7 @@ setup(
         Extension(
             "vem_native",
             sources=SOURCES,
-            include_dirs=["include"],
+            include_dirs=["include", "python"],
             define_macros=[("Py_LIMITED_API", "0x030B0000")],
             py_limited_api=True,
             extra_compile_args=["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror",

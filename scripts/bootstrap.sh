@@ -12,6 +12,11 @@ command -v "$PY_BOOT" >/dev/null 2>&1 || PY_BOOT=python3
 hash_of() { (cd "$ROOT" && find "$@" -type f ! -name '*.pyc' ! -path '*/build/*' ! -path '*/__pycache__/*' -print0 \
              | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1); }
 
+# One set-up at a time (parallel test runs share .venv and native/build).
+mkdir -p "$VENV"
+exec 9>"$VENV/.bootstrap.lock"
+flock 9
+
 if [ ! -x "$VENV/bin/python" ]; then
   echo "[bootstrap] creating $VENV with $("$PY_BOOT" --version)" >&2
   "$PY_BOOT" -m venv "$VENV"
@@ -35,4 +40,5 @@ if [ "$(cat "$VENV/.native-stamp" 2>/dev/null)" != "$NATIVE_HASH" ]; then
   rm -rf "$ROOT/native/build" "$ROOT/native/"*.egg-info
   echo "$NATIVE_HASH" > "$VENV/.native-stamp"
 fi
+flock -u 9
 export VEM_PY="$PY"

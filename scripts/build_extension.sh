@@ -7,19 +7,21 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$ROOT/scripts/bootstrap.sh"
-STAGE="$ROOT/build/extension"
+STAGE="$(mktemp -d)/vem_lights"  # private, so parallel builds do not collide
+trap 'rm -rf "$(dirname "$STAGE")"' EXIT
 DIST="${1:-$ROOT/dist}"
 BLENDER_EXT="$("$VEM_PY" -c 'import importlib.util,os; s=importlib.util.find_spec("bpy"); print(os.path.join(list(s.submodule_search_locations)[0],"5.0","scripts","addons_core","bl_pkg","cli","blender_ext.py"))')"
 WHEEL_CACHE="$ROOT/build/wheel-cache"
 
-rm -rf "$STAGE"
 mkdir -p "$STAGE/wheels" "$DIST" "$WHEEL_CACHE"
 cp -r "$ROOT/vem_lights/." "$STAGE/"
 cp -r "$ROOT/presets" "$STAGE/presets"
 cp "$ROOT/blender_manifest.toml" "$STAGE/"
 find "$STAGE" -name __pycache__ -prune -exec rm -rf {} +
 
-# The native wheel, built from the current sources.
+# The native wheel, built from the current sources (under the set-up lock: it builds in native/).
+exec 9>"$ROOT/.venv/.bootstrap.lock"
+flock 9
 "$VEM_PY" -m pip wheel -q --disable-pip-version-check --no-deps --no-build-isolation "$ROOT/native" -w "$STAGE/wheels"
 rm -rf "$ROOT/native/build" "$ROOT/native/"*.egg-info
 
@@ -30,6 +32,7 @@ for req in "$(pin OpenEXR)" "$(pin opencv-contrib-python-headless)"; do
     --python-version 3.11 --platform manylinux_2_28_x86_64 --platform manylinux_2_17_x86_64 \
     --platform manylinux2014_x86_64 "$req" -d "$WHEEL_CACHE"
 done
+flock -u 9
 "$VEM_PY" - "$ROOT/blender_manifest.toml" "$WHEEL_CACHE" "$STAGE/wheels" <<'PY'
 import os, shutil, sys, tomllib
 manifest, cache, dest = sys.argv[1:]
