@@ -1,43 +1,52 @@
-# C tests of the native core: `make test` (plain), `make sanitize` (ASan + UBSan),
-# `make fuzz` (bounded fuzz run under the sanitizers; libFuzzer when clang is present).
+# C tests of the native core. Every tests/test_*.c is one standalone program; every
+# fuzz/fuzz_*.c is one fuzz target (LLVMFuzzerTestOneInput).
+#   make test       plain -O2 build of each test program, all run
+#   make sanitize   the same under ASan + UBSan
+#   make fuzz       bounded fuzz run of each target under ASan + UBSan (libFuzzer when clang
+#                   is present, else fuzz/driver.c, a deterministic random driver, with gcc)
 CC ?= cc
 CFLAGS_COMMON = -std=c99 -Wall -Wextra -Werror -Iinclude -g
 SRC = $(wildcard src/*.c)
+HDR = $(wildcard include/*.h src/*.h)
 SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 BUILD = build-c
 FUZZ_RUNS ?= 20000
+TESTS = $(patsubst tests/%.c,%,$(wildcard tests/test_*.c))
+FUZZERS = $(patsubst fuzz/%.c,%,$(wildcard fuzz/fuzz_*.c))
+HAVE_CLANG := $(shell command -v clang >/dev/null 2>&1 && echo 1)
 
 .PHONY: test sanitize fuzz all clean
 all: test sanitize fuzz
 
-$(BUILD):
-	mkdir -p $(BUILD)
+$(BUILD)/%.plain: tests/%.c $(SRC) $(HDR)
+	@mkdir -p $(BUILD)
+	$(CC) $(CFLAGS_COMMON) -O2 -o $@ $< $(SRC) -lm
 
-$(BUILD)/test_vem: tests/test_vem.c $(SRC) include/vem.h | $(BUILD)
-	$(CC) $(CFLAGS_COMMON) -O2 -o $@ tests/test_vem.c $(SRC) -lm
+$(BUILD)/%.san: tests/%.c $(SRC) $(HDR)
+	@mkdir -p $(BUILD)
+	$(CC) $(CFLAGS_COMMON) -O1 $(SAN) -o $@ $< $(SRC) -lm
 
-$(BUILD)/test_vem_san: tests/test_vem.c $(SRC) include/vem.h | $(BUILD)
-	$(CC) $(CFLAGS_COMMON) -O1 $(SAN) -o $@ tests/test_vem.c $(SRC) -lm
+ifeq ($(HAVE_CLANG),1)
+$(BUILD)/%.fuzz: fuzz/%.c $(SRC) $(HDR)
+	@mkdir -p $(BUILD)
+	clang $(CFLAGS_COMMON) -O1 -fsanitize=fuzzer,address,undefined -o $@ $< $(SRC) -lm
+FUZZ_ARGS = -runs=$(FUZZ_RUNS) -max_len=16384 -seed=1
+else
+$(BUILD)/%.fuzz: fuzz/%.c fuzz/driver.c $(SRC) $(HDR)
+	@mkdir -p $(BUILD)
+	$(CC) $(CFLAGS_COMMON) -O1 $(SAN) -o $@ $< fuzz/driver.c $(SRC) -lm
+FUZZ_ARGS = $(FUZZ_RUNS)
+endif
 
-$(BUILD)/fuzz_vem: fuzz/fuzz_vem.c fuzz/fuzz_driver.c $(SRC) include/vem.h | $(BUILD)
-	if command -v clang >/dev/null 2>&1; then \
-	  clang $(CFLAGS_COMMON) -O1 -fsanitize=fuzzer,address,undefined -o $@ fuzz/fuzz_vem.c $(SRC) -lm; \
-	else \
-	  $(CC) $(CFLAGS_COMMON) -O1 $(SAN) -o $@ fuzz/fuzz_vem.c fuzz/fuzz_driver.c $(SRC) -lm; \
-	fi
+test: $(addprefix $(BUILD)/,$(addsuffix .plain,$(TESTS)))
+	@set -e; for t in $^; do echo "== $$t"; ./$$t; done
 
-test: $(BUILD)/test_vem
-	./$(BUILD)/test_vem
+sanitize: $(addprefix $(BUILD)/,$(addsuffix .san,$(TESTS)))
+	@set -e; for t in $^; do echo "== $$t"; \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 ./$$t; done
 
-sanitize: $(BUILD)/test_vem_san
-	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 ./$(BUILD)/test_vem_san
-
-fuzz: $(BUILD)/fuzz_vem
-	if command -v clang >/dev/null 2>&1; then \
-	  ./$(BUILD)/fuzz_vem -runs=$(FUZZ_RUNS) -max_len=16384 -seed=1; \
-	else \
-	  ./$(BUILD)/fuzz_vem $(FUZZ_RUNS); \
-	fi
+fuzz: $(addprefix $(BUILD)/,$(addsuffix .fuzz,$(FUZZERS)))
+	@set -e; for t in $^; do echo "== $$t"; ./$$t $(FUZZ_ARGS); done
 
 clean:
 	rm -rf $(BUILD)

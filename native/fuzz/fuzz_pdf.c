@@ -1,7 +1,7 @@
 /*
- * Fuzz target over frame shapes and pixel values for every native entry point.
+ * Fuzz target of the pixel-weight routines over frame shapes and pixel values.
  * Built with libFuzzer when clang is available (-fsanitize=fuzzer), otherwise linked with
- * fuzz_driver.c, a bounded deterministic random driver, under ASan + UBSan with gcc.
+ * driver.c, a bounded deterministic random driver, under ASan + UBSan with gcc.
  */
 #include "vem.h"
 

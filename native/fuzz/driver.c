@@ -1,4 +1,4 @@
-/* Bounded deterministic driver for fuzz_vem.c when libFuzzer is not available (gcc builds). */
+/* Bounded deterministic driver for the fuzz targets when libFuzzer is not available (gcc builds). */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
