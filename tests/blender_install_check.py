@@ -66,11 +66,17 @@ bpy.ops.vem.sample_image()
 out["lamps_after_shrink"] = len(coll.objects) if coll else 0
 out["orphan_lights"] = sum(1 for l in bpy.data.lights if l.users == 0)
 
+# Timers the add-on may hold (live mode, playback): after disabling none may stay registered.
+reg = sys.modules[MOD + ".blender.registration"]
+timer_fns = list(reg.timers)
+out["timer_count_declared"] = len(timer_fns)
+
 # Disable, then uninstall.
 bpy.ops.preferences.addon_disable(module=MOD)
 out["disabled"] = MOD not in bpy.context.preferences.addons.keys()
 out["classes_left"] = [c for c in CLASSES if registered(c)]
 out["scene_property_left"] = hasattr(bpy.types.Scene, "vem_lights")
+out["timers_left"] = sum(1 for fn in timer_fns if bpy.app.timers.is_registered(fn))
 after = handler_snapshot()
 out["handlers_left"] = {k: v for k, v in after.items()
                         if [m for m in v if "vem_lights" in m] or len(v) != len(before_handlers.get(k, []))}

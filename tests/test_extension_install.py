@@ -40,6 +40,6 @@ def test_install_enable_disable_remove(extension_zip):
     assert res["sample_op"] == ["FINISHED"] and res["lamps"] == 16 and res["lamps_after_shrink"] == 8
     assert res["orphan_lights"] == 0
     assert res["disabled"] and res["classes_left"] == [] and not res["scene_property_left"]
-    assert res["handlers_left"] == {}
+    assert res["handlers_left"] == {} and res["timers_left"] == 0
     assert res["uninstall"] == ["FINISHED"] and not res["package_dir_left"]
     assert res["wheels_left"] == [] and res["modules_left"] == []

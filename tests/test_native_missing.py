@@ -29,8 +29,19 @@ def test_addon_registers_and_reports_without_native():
         "s = bpy.context.scene.vem_lights; count = s.light_count\n"
         "res = None\n"
         "try:\n    bpy.ops.vem.sample_image()\nexcept RuntimeError as e:\n    res = str(e)\n"
+        "class Rec:\n"
+        "    def __init__(self): self.labels = []; self.alert = False; self.enabled = True\n"
+        "    def box(self): return self\n"
+        "    def row(self): return self\n"
+        "    def label(self, text='', icon='NONE'): self.labels.append(text)\n"
+        "    def prop(self, *a, **k): pass\n"
+        "    def operator(self, *a, **k): pass\n"
+        "class FakePanel: pass\n"
+        "fp = FakePanel(); fp.layout = Rec()\n"
+        "bpy.types.VEM_PT_main.draw(fp, bpy.context)\n"
+        "panel = {'labels': fp.layout.labels, 'alert': fp.layout.alert, 'enabled': fp.layout.enabled}\n"
         "vem_lights.unregister()\n"
-        "print('RESULT ' + json.dumps({'ok': ok, 'text': text, 'op': res, 'count': count}))\n")
+        "print('RESULT ' + json.dumps({'ok': ok, 'text': text, 'op': res, 'count': count, 'panel': panel}))\n")
     r = run_py(["-c", code], timeout=300)
     line = [l for l in r.stdout.splitlines() if l.startswith("RESULT ")]
     assert line, r.stdout + r.stderr
@@ -38,3 +49,6 @@ def test_addon_registers_and_reports_without_native():
     assert res["ok"] is False and "vem_native" in res["text"]
     # The operator refuses with the same clear message instead of crashing.
     assert res["op"] and "vem_native" in res["op"]
+    # The panel draws an alert with the message and disables the sampling button.
+    assert res["panel"]["alert"] and "Native core missing" in res["panel"]["labels"]
+    assert "vem_native" in " ".join(res["panel"]["labels"]) and res["panel"]["enabled"] is False
