@@ -75,6 +75,46 @@ vem_result vem_pixel_pdf(float *rgb, uint32_t width, uint32_t height, vem_map_la
                          vem_sanitize mode, double *pdf_out, double *total,
                          uint64_t *changed, uint64_t *bad_index);
 
+/* ==== temporal ==== */
+/*
+ * Filter bank: the same causal filter H(z) = Σ b_k z^-k / Σ a_k z^-k (FIR when na == 1),
+ * run independently on `channels` doubles for each light id in [0, capacity) — id is the
+ * light's index in the progressive point sequence. Direct form I, per id a ring of the last
+ * max(nb, na) inputs and outputs; the state lives in the handle, a step allocates nothing.
+ * An id not filtered in the previous step (new, back after an absence, after reset, or with
+ * restart[j] != 0) is primed: its whole history is set to its current input, so with a
+ * unit-DC-gain filter it outputs its input until that changes (no dimmed or swinging start).
+ * The caller normalises the coefficients to unit DC gain and accounts for the delay.
+ * Thread safety: one thread at a time per handle.
+ */
+#define VEM_FILTER_MAX_COEFFS 64
+#define VEM_FILTER_MAX_CHANNELS 16
+#define VEM_FILTER_MAX_CAPACITY (1u << 20)
+
+typedef struct vem_filter_bank vem_filter_bank;
+
+/* b: nb coefficients, a: na (a[0] != 0, all divided by a[0]); 1 ≤ nb, na ≤ VEM_FILTER_MAX_COEFFS;
+ * 1 ≤ capacity ≤ VEM_FILTER_MAX_CAPACITY ids; 1 ≤ channels ≤ VEM_FILTER_MAX_CHANNELS. */
+vem_result vem_filter_bank_alloc(const double *b, uint32_t nb, const double *a, uint32_t na,
+                                 uint32_t capacity, uint32_t channels, vem_filter_bank **out);
+void vem_filter_bank_free(vem_filter_bank *bank);
+/* Forget every id: the next step primes all of them. */
+void vem_filter_bank_reset(vem_filter_bank *bank);
+/* Ring length max(nb, na) (0 for NULL). */
+uint32_t vem_filter_bank_length(const vem_filter_bank *bank);
+/* Channels per id given at alloc (0 for NULL). */
+uint32_t vem_filter_bank_channels(const vem_filter_bank *bank);
+/*
+ * One frame: n distinct ids, in (n × channels, row-major), restart (n, may be NULL; nonzero
+ * primes that id afresh) → out (n × channels, caller-owned, may not alias in).
+ * VEM_ERR_ARGUMENT for an id out of range or repeated, VEM_ERR_NONFINITE for a NaN/Inf input;
+ * then *bad_index (may be NULL) is the offending j and the bank's state is unchanged.
+ */
+vem_result vem_filter_bank_step(vem_filter_bank *bank, uint32_t n, const int64_t *ids,
+                                const double *in, const int32_t *restart, double *out,
+                                uint32_t *bad_index);
+/* ==== end temporal ==== */
+
 #ifdef __cplusplus
 }
 #endif

@@ -22,6 +22,7 @@ static PyMethodDef module_methods[] = {
 /* The method tables of the binding files. Add a new bind_*.c table here. */
 static PyMethodDef *const method_tables[] = {
     vem_bind_pdf_methods,
+    vem_bind_temporal_methods,
 };
 
 static int module_exec(PyObject *module)

@@ -1,0 +1,122 @@
+/* Binding of the temporal filter bank (vem_filter_bank_*): the handle is a PyCapsule. */
+#include "bind_common.h"
+
+static const char BANK_CAPSULE[] = "vem_native.filter_bank";
+
+static void bank_destructor(PyObject *capsule)
+{
+    vem_filter_bank_free((vem_filter_bank *)PyCapsule_GetPointer(capsule, BANK_CAPSULE));
+}
+
+static vem_filter_bank *get_bank(PyObject *module, PyObject *obj)
+{
+    if (!PyCapsule_IsValid(obj, BANK_CAPSULE)) {
+        vem_bind_error(module, "bank must be a handle from filter_bank_alloc");
+        return NULL;
+    }
+    return (vem_filter_bank *)PyCapsule_GetPointer(obj, BANK_CAPSULE);
+}
+
+/* filter_bank_alloc(b, a, capacity, channels) -> handle */
+static PyObject *py_filter_bank_alloc(PyObject *module, PyObject *args)
+{
+    PyObject *b_obj, *a_obj;
+    unsigned long capacity, channels;
+    if (!PyArg_ParseTuple(args, "OOkk", &b_obj, &a_obj, &capacity, &channels)) return NULL;
+    Py_buffer b, a;
+    if (vem_bind_get_array(module, b_obj, &b, "b", 'd', 1, 0, 0) != 0) return NULL;
+    if (vem_bind_get_array(module, a_obj, &a, "a", 'd', 1, 0, 0) != 0) { PyBuffer_Release(&b); return NULL; }
+    PyObject *result = NULL;
+    if (b.shape[0] < 1 || b.shape[0] > VEM_FILTER_MAX_COEFFS || a.shape[0] < 1 ||
+        a.shape[0] > VEM_FILTER_MAX_COEFFS || capacity < 1 || capacity > VEM_FILTER_MAX_CAPACITY ||
+        channels < 1 || channels > VEM_FILTER_MAX_CHANNELS) {
+        vem_bind_error(module, "filter bank needs 1..%d coefficients in b and a, capacity 1..%u, "
+                       "channels 1..%d", VEM_FILTER_MAX_COEFFS, VEM_FILTER_MAX_CAPACITY,
+                       VEM_FILTER_MAX_CHANNELS);
+        goto done;
+    }
+    vem_filter_bank *bank = NULL;
+    vem_result r = vem_filter_bank_alloc((const double *)b.buf, (uint32_t)b.shape[0],
+                                         (const double *)a.buf, (uint32_t)a.shape[0],
+                                         (uint32_t)capacity, (uint32_t)channels, &bank);
+    if (r != VEM_OK) {
+        vem_bind_raise(module, r, r == VEM_ERR_ARGUMENT ? "filter coefficients must be finite with a[0] != 0" : NULL);
+        goto done;
+    }
+    result = PyCapsule_New(bank, BANK_CAPSULE, bank_destructor);
+    if (!result) vem_filter_bank_free(bank);
+done:
+    PyBuffer_Release(&a);
+    PyBuffer_Release(&b);
+    return result;
+}
+
+/* filter_bank_step(bank, ids, values, restart_or_None, out) -> None */
+static PyObject *py_filter_bank_step(PyObject *module, PyObject *args)
+{
+    PyObject *bank_obj, *ids_obj, *in_obj, *restart_obj, *out_obj;
+    if (!PyArg_ParseTuple(args, "OOOOO", &bank_obj, &ids_obj, &in_obj, &restart_obj, &out_obj))
+        return NULL;
+    vem_filter_bank *bank = get_bank(module, bank_obj);
+    if (!bank) return NULL;
+    Py_buffer ids, in, out, rs;
+    int have_rs = restart_obj != Py_None;
+    if (vem_bind_get_array(module, ids_obj, &ids, "ids", 'q', 1, 0, 0) != 0) return NULL;
+    if (vem_bind_get_array(module, in_obj, &in, "values", 'd', 2, 0, 0) != 0) {
+        PyBuffer_Release(&ids); return NULL;
+    }
+    if (vem_bind_get_array(module, out_obj, &out, "out", 'd', 2, 0, 1) != 0) {
+        PyBuffer_Release(&in); PyBuffer_Release(&ids); return NULL;
+    }
+    if (have_rs && vem_bind_get_array(module, restart_obj, &rs, "restart", 'i', 1, 0, 0) != 0) {
+        PyBuffer_Release(&out); PyBuffer_Release(&in); PyBuffer_Release(&ids); return NULL;
+    }
+    PyObject *result = NULL;
+    Py_ssize_t n = ids.shape[0];
+    if (in.shape[0] != n || out.shape[0] != n || in.shape[1] != out.shape[1] ||
+        (have_rs && rs.shape[0] != n) || n > (Py_ssize_t)VEM_FILTER_MAX_CAPACITY ||
+        in.shape[1] != (Py_ssize_t)vem_filter_bank_channels(bank)) {
+        vem_bind_error(module, "ids (n,), values (n, %u), out (n, %u) and restart (n,) must agree",
+                       vem_filter_bank_channels(bank), vem_filter_bank_channels(bank));
+        goto done;
+    }
+    if (in.buf == out.buf && n > 0) { vem_bind_error(module, "out must not alias values"); goto done; }
+    uint32_t bad = 0;
+    vem_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = vem_filter_bank_step(bank, (uint32_t)n, (const int64_t *)ids.buf, (const double *)in.buf,
+                             have_rs ? (const int32_t *)rs.buf : NULL, (double *)out.buf, &bad);
+    Py_END_ALLOW_THREADS
+    if (r == VEM_ERR_ARGUMENT) {
+        vem_bind_error(module, "light id at index %u is out of range or repeated in this frame", bad);
+        goto done;
+    }
+    if (r == VEM_ERR_NONFINITE) { vem_bind_error(module, "non-finite value for the light at index %u", bad); goto done; }
+    if (r != VEM_OK) { vem_bind_raise(module, r, NULL); goto done; }
+    result = Py_NewRef(Py_None);
+done:
+    if (have_rs) PyBuffer_Release(&rs);
+    PyBuffer_Release(&out);
+    PyBuffer_Release(&in);
+    PyBuffer_Release(&ids);
+    return result;
+}
+
+/* filter_bank_reset(bank) -> None */
+static PyObject *py_filter_bank_reset(PyObject *module, PyObject *bank_obj)
+{
+    vem_filter_bank *bank = get_bank(module, bank_obj);
+    if (!bank) return NULL;
+    vem_filter_bank_reset(bank);
+    return Py_NewRef(Py_None);
+}
+
+PyMethodDef vem_bind_temporal_methods[] = {
+    {"filter_bank_alloc", py_filter_bank_alloc, METH_VARARGS,
+     "filter_bank_alloc(b, a, capacity, channels) -> handle of a per-id IIR/FIR filter bank."},
+    {"filter_bank_step", py_filter_bank_step, METH_VARARGS,
+     "filter_bank_step(bank, ids, values, restart, out): filter one frame (restart may be None)."},
+    {"filter_bank_reset", py_filter_bank_reset, METH_O,
+     "filter_bank_reset(bank): forget every id."},
+    {NULL, NULL, 0, NULL},
+};
