@@ -115,6 +115,115 @@ vem_result vem_filter_bank_step(vem_filter_bank *bank, uint32_t n, const int64_t
                                 uint32_t *bad_index);
 /* ==== end temporal ==== */
 
+/* ==== clustering ==== */
+/*
+ * Greedy light clustering in sequence order (Havran et al., Section 4.3). Lights come in
+ * sequence order (ascending id). A light not yet in a cluster opens one while fewer than
+ * max_clusters exist and takes every unassigned light j with d_i · d_j ≥ cos ε; after that,
+ * each remaining light joins the cluster whose opening light is nearest. Cluster direction:
+ * the luminance-weighted mean of its members' directions, normalised (falling back to the
+ * plain mean, then to the opening light, when a sum has no length); rgb and solid angle:
+ * sums. Neighbours are found through a spherical grid (bands uniform in z × azimuth sectors,
+ * about ε wide) with conservative cap bounds, so the result equals the brute-force search.
+ * Thread safety: one thread at a time per handle.
+ */
+#define VEM_CLUSTER_MAX_LIGHTS (1u << 24)
+
+typedef struct vem_clusterer vem_clusterer;
+
+/* Workspace for up to `capacity` lights per call (1 ≤ capacity ≤ VEM_CLUSTER_MAX_LIGHTS). */
+vem_result vem_clusterer_alloc(uint32_t capacity, vem_clusterer **out);
+void vem_clusterer_free(vem_clusterer *clusterer);
+/*
+ * dirs (n × 3 unit vectors), rgb (n × 3, W/m²), solid (n, sr; may be NULL: sums are 0),
+ * ε in [0, π] radians, max_clusters ≥ 1. Outputs, caller-owned: labels (n: cluster of each
+ * light), and per cluster, room for min(n, max_clusters): first (index of the opening light),
+ * dir_out (× 3), rgb_out (× 3), solid_out; *n_clusters = the count. VEM_ERR_NONFINITE for a
+ * NaN/Inf input, VEM_ERR_ARGUMENT for NULLs, n > capacity or ε out of range.
+ */
+vem_result vem_cluster_lights(vem_clusterer *clusterer, uint32_t n, const double *dirs,
+                              const double *rgb, const double *solid, double eps,
+                              uint32_t max_clusters, uint32_t *labels, uint32_t *first,
+                              double *dir_out, double *rgb_out, double *solid_out,
+                              uint32_t *n_clusters);
+/* ==== end clustering ==== */
+
+/* ==== sampler ==== */
+/*
+ * Sampler context (Havran et al., Section 3): per frame it builds the CDF tables of a map on
+ * its own grid, warps points of [0, 1)² (the fixed progressive point set) to directions,
+ * inverts directions back to points, and turns points into lights. Two warps:
+ *   VEM_WARP_HDS       concentric square → disk, CDFs over disk rings (rows) and angle bins
+ *                      (columns) with the luminance linearly interpolated between ring centres
+ *                      (continuous, bijective where the density is positive), equal-area disk
+ *                      → sphere: a = (1 − cos θ)/2 (lat-long) or 1 − cos θ (polar hemisphere).
+ *   VEM_WARP_STANDARD  marginal over rows, conditional per row (PBRT/Cycles), the baseline.
+ * An all-black map warps uniformly in solid angle. docs/sampling.md holds the formulas; the
+ * numpy reference in vem_lights/core/sampling is the oracle of every routine here.
+ * Directions: unit vectors towards the light, Blender world frame (Z up).
+ * Memory: everything is allocated by vem_sampler_alloc for the largest map and light count;
+ * build/warp/invert/lights allocate nothing. Thread safety: one thread at a time per context
+ * (vem_sampler_warp and vem_sampler_invert only read it and may run concurrently with each
+ * other); distinct contexts concurrently.
+ */
+typedef enum vem_warp {
+    VEM_WARP_HDS = 0,
+    VEM_WARP_STANDARD = 1
+} vem_warp;
+
+typedef enum vem_estimator {
+    VEM_ESTIMATOR_PAPER = 0,   /* equal luminous power total/N, coloured by the pixel it lands in */
+    VEM_ESTIMATOR_CELL = 1     /* exact RGB power and energy centroid of the light's cell */
+} vem_estimator;
+
+#define VEM_SAMPLER_MAX_LIGHTS (1u << 20)
+#define VEM_SAMPLER_MAX_ITERATIONS 64u
+
+typedef struct vem_sampler vem_sampler;
+
+/* Context for maps up to max_width × max_height (≤ VEM_MAX_MAP_SIDE) and up to max_lights
+ * (≤ VEM_SAMPLER_MAX_LIGHTS) lights. *out = NULL on failure. */
+vem_result vem_sampler_alloc(uint32_t max_width, uint32_t max_height, uint32_t max_lights,
+                             vem_sampler **out);
+void vem_sampler_free(vem_sampler *sampler);
+
+/*
+ * CDF tables of one frame. rgb (W·H·3 float32 radiance, W/(m²·sr)) is validated and weighed
+ * like vem_pixel_pdf (same sanitize semantics: in place; same bad_index). total: the map's
+ * luminous irradiance Σ luminance × pixel solid angle (W/m²), may be NULL; changed, bad_index
+ * may be NULL. VEM_ERR_SHAPE when W or H exceeds the context's maximum (or is 0).
+ * A failed build leaves the context without a frame (warp/invert then give VEM_ERR_ARGUMENT).
+ */
+vem_result vem_sampler_build(vem_sampler *sampler, float *rgb, uint32_t width, uint32_t height,
+                             vem_map_layout layout, vem_warp warp, vem_sanitize mode,
+                             double *total, uint64_t *changed, uint64_t *bad_index);
+
+/* points (n × 2, in [0, 1]; clamped) → dirs (n × 3); pixel (n, row·W + column of the pixel
+ * each lands in; may be NULL). VEM_ERR_NONFINITE for a NaN point. */
+vem_result vem_sampler_warp(const vem_sampler *sampler, const double *points, size_t n,
+                            double *dirs, uint32_t *pixel);
+
+/* dirs (n × 3, any non-zero length) → points (n × 2) that vem_sampler_warp maps onto them.
+ * VEM_ERR_ARGUMENT for a zero-length direction, VEM_ERR_NONFINITE for NaN/Inf. */
+vem_result vem_sampler_invert(const vem_sampler *sampler, const double *dirs, size_t n,
+                              double *points);
+
+/*
+ * Lights for the first n ≤ max_lights points of the sequence, from the frame last built (rgb
+ * must be the same array, unchanged). Outputs, caller-owned: dirs (n × 3), rgb_out (n × 3,
+ * irradiance at normal incidence W/m²), solid (n, sr), *black = 1 for an all-black frame
+ * (then every rgb_out is 0). iterations: for VEM_ESTIMATOR_CELL, the number of power-weighted
+ * Lloyd steps on the sphere after the first assignment (0 … VEM_SAMPLER_MAX_ITERATIONS);
+ * ignored by VEM_ESTIMATOR_PAPER. Cells: each pixel belongs to the light whose direction is
+ * nearest (largest dot product, lowest index on ties); a light then moves to its cell's
+ * luminous energy centroid (unchanged when the cell has no light) and carries its exact RGB
+ * power Σ rgb·Ω and solid angle Σ Ω.
+ */
+vem_result vem_sampler_lights(vem_sampler *sampler, const float *rgb, vem_estimator estimator,
+                              const double *points, size_t n, uint32_t iterations,
+                              double *dirs, double *rgb_out, double *solid, int *black);
+/* ==== end sampler ==== */
+
 #ifdef __cplusplus
 }
 #endif

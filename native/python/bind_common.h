@@ -28,5 +28,6 @@ int vem_bind_layout(PyObject *module, long v, vem_map_layout *out);
 /* Method tables of the binding files, added to the module at import. */
 extern PyMethodDef vem_bind_pdf_methods[];
 extern PyMethodDef vem_bind_temporal_methods[];
+extern PyMethodDef vem_bind_cluster_methods[];
 
 #endif

@@ -23,6 +23,7 @@ static PyMethodDef module_methods[] = {
 static PyMethodDef *const method_tables[] = {
     vem_bind_pdf_methods,
     vem_bind_temporal_methods,
+    vem_bind_cluster_methods,
 };
 
 static int module_exec(PyObject *module)

@@ -1,0 +1,180 @@
+/* Greedy light clustering in sequence order (paper 4.3) over a spherical grid of our own. */
+#include "vem.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define VEM_PI 3.14159265358979323846
+#define GRID_ROWS_MAX 64     /* bands uniform in z (equal area) */
+#define GRID_COLS_MAX 128    /* sectors uniform in azimuth */
+#define MARGIN 1e-9          /* widens cap bounds past rounding of acos/atan2 */
+
+struct vem_clusterer {
+    uint32_t capacity;
+    uint32_t *cell_of;       /* capacity: grid cell of each light */
+    uint32_t *items;         /* capacity: light indices sorted by cell, ascending in each */
+    uint32_t *start;         /* GRID_ROWS_MAX·GRID_COLS_MAX + 1: first item of each cell */
+    double *phi;             /* capacity: azimuth in [−π, π] */
+    double *acc;             /* capacity × 7: weighted sum xyz, plain sum xyz, weight */
+};
+
+vem_result vem_clusterer_alloc(uint32_t capacity, vem_clusterer **out)
+{
+    if (!out) return VEM_ERR_ARGUMENT;
+    *out = NULL;
+    if (capacity < 1 || capacity > VEM_CLUSTER_MAX_LIGHTS) return VEM_ERR_ARGUMENT;
+    vem_clusterer *c = calloc(1, sizeof *c);
+    if (!c) return VEM_ERR_NOMEM;
+    c->capacity = capacity;
+    c->cell_of = malloc(sizeof(uint32_t) * capacity);
+    c->items = malloc(sizeof(uint32_t) * capacity);
+    c->start = malloc(sizeof(uint32_t) * (GRID_ROWS_MAX * GRID_COLS_MAX + 1));
+    c->phi = malloc(sizeof(double) * capacity);
+    c->acc = malloc(sizeof(double) * 7 * capacity);
+    if (!c->cell_of || !c->items || !c->start || !c->phi || !c->acc) {
+        vem_clusterer_free(c);
+        return VEM_ERR_NOMEM;
+    }
+    *out = c;
+    return VEM_OK;
+}
+
+void vem_clusterer_free(vem_clusterer *c)
+{
+    if (!c) return;
+    free(c->cell_of); free(c->items); free(c->start); free(c->phi); free(c->acc);
+    free(c);
+}
+
+static uint32_t clamp_index(double v, uint32_t n)
+{
+    if (!(v > 0.0)) return 0;
+    if (v >= (double)n) return n - 1;
+    return (uint32_t)v;
+}
+
+static uint32_t row_of(double z, uint32_t rows) { return clamp_index((1.0 - z) * 0.5 * rows, rows); }
+
+static uint32_t col_of(double phi, uint32_t cols) { return clamp_index((phi + VEM_PI) / (2.0 * VEM_PI) * cols, cols); }
+
+static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+vem_result vem_cluster_lights(vem_clusterer *cl, uint32_t n, const double *dirs, const double *rgb,
+                              const double *solid, double eps, uint32_t max_clusters,
+                              uint32_t *labels, uint32_t *first, double *dir_out, double *rgb_out,
+                              double *solid_out, uint32_t *n_clusters)
+{
+    if (n_clusters) *n_clusters = 0;
+    if (!cl || !n_clusters || max_clusters < 1 || !(eps >= 0.0 && eps <= VEM_PI)) return VEM_ERR_ARGUMENT;
+    if (n > cl->capacity) return VEM_ERR_ARGUMENT;
+    if (n == 0) return VEM_OK;
+    if (!dirs || !rgb || !labels || !first || !dir_out || !rgb_out || !solid_out) return VEM_ERR_ARGUMENT;
+    for (size_t i = 0; i < (size_t)n * 3; ++i)
+        if (!isfinite(dirs[i]) || !isfinite(rgb[i])) return VEM_ERR_NONFINITE;
+    if (solid)
+        for (uint32_t i = 0; i < n; ++i) if (!isfinite(solid[i])) return VEM_ERR_NONFINITE;
+
+    /* Grid with cells about ε wide: bands uniform in z, sectors uniform in azimuth. */
+    const double eps_g = eps > 1e-3 ? eps : 1e-3;
+    uint32_t rows = (uint32_t)ceil(2.0 / eps_g), cols = (uint32_t)ceil(2.0 * VEM_PI / eps_g);
+    if (rows > GRID_ROWS_MAX) rows = GRID_ROWS_MAX;
+    if (cols > GRID_COLS_MAX) cols = GRID_COLS_MAX;
+    if (rows < 1) rows = 1;
+    if (cols < 1) cols = 1;
+    const uint32_t cells = rows * cols;
+    memset(cl->start, 0, sizeof(uint32_t) * (cells + 1));
+    for (uint32_t i = 0; i < n; ++i) {
+        const double *d = dirs + 3 * (size_t)i;
+        cl->phi[i] = atan2(d[1], d[0]);
+        cl->cell_of[i] = row_of(d[2], rows) * cols + col_of(cl->phi[i], cols);
+        ++cl->start[cl->cell_of[i] + 1];
+        labels[i] = UINT32_MAX;
+    }
+    for (uint32_t k = 0; k < cells; ++k) cl->start[k + 1] += cl->start[k];
+    /* Counting sort, stable (ascending light order inside a cell); start[] is the cursor,
+     * then shifted back to cell starts. */
+    for (uint32_t i = 0; i < n; ++i) cl->items[cl->start[cl->cell_of[i]]++] = i;
+    for (uint32_t k = cells; k > 0; --k) cl->start[k] = cl->start[k - 1];
+    cl->start[0] = 0;
+
+    const double cos_eps = cos(eps);
+    uint32_t k = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        if (labels[i] != UINT32_MAX) continue;
+        const double *d = dirs + 3 * (size_t)i;
+        if (k == max_clusters) {
+            /* No cluster left to open: join the one whose opening light is nearest. */
+            uint32_t best = 0;
+            double bd = -INFINITY;
+            for (uint32_t c = 0; c < k; ++c) {
+                const double v = dot3(dirs + 3 * (size_t)first[c], d);
+                if (v > bd) { bd = v; best = c; }
+            }
+            labels[i] = best;
+            continue;
+        }
+        first[k] = i;
+        labels[i] = k;
+        /* Cells that can hold a direction within ε: a z range, and an azimuth range unless
+         * the cap reaches a pole. */
+        const double zc = d[2] > 1.0 ? 1.0 : (d[2] < -1.0 ? -1.0 : d[2]);
+        const double th = acos(zc);
+        const double t0 = th - eps - MARGIN, t1 = th + eps + MARGIN;
+        const uint32_t r0 = row_of(t0 <= 0.0 ? 1.0 : cos(t0), rows);
+        const uint32_t r1 = row_of(t1 >= VEM_PI ? -1.0 : cos(t1), rows);
+        uint32_t c0 = 0, span = cols;
+        if (t0 > 0.0 && t1 < VEM_PI) {
+            const double s = sin(eps) / sin(th);
+            if (s < 1.0 && eps < 0.5 * VEM_PI) {
+                const double dphi = asin(s) + MARGIN;
+                const double a0 = (cl->phi[i] - dphi + VEM_PI) / (2.0 * VEM_PI) * cols;
+                const double a1 = (cl->phi[i] + dphi + VEM_PI) / (2.0 * VEM_PI) * cols;
+                const double f0 = floor(a0), f1 = floor(a1);
+                if (f1 - f0 + 1.0 < (double)cols) {
+                    span = (uint32_t)(f1 - f0) + 1;
+                    const double m = fmod(f0, (double)cols);
+                    c0 = (uint32_t)(m < 0 ? m + cols : m);
+                }
+            }
+        }
+        for (uint32_t r = r0; r <= r1; ++r)
+            for (uint32_t s = 0; s < span; ++s) {
+                const uint32_t cell = r * cols + (c0 + s) % cols;
+                for (uint32_t q = cl->start[cell]; q < cl->start[cell + 1]; ++q) {
+                    const uint32_t j = cl->items[q];
+                    if (j > i && labels[j] == UINT32_MAX && dot3(dirs + 3 * (size_t)j, d) >= cos_eps)
+                        labels[j] = k;
+                }
+            }
+        ++k;
+    }
+
+    /* Sums over members in light order: weighted and plain direction, rgb, solid angle. */
+    memset(cl->acc, 0, sizeof(double) * 7 * k);
+    memset(rgb_out, 0, sizeof(double) * 3 * k);
+    memset(solid_out, 0, sizeof(double) * k);
+    for (uint32_t j = 0; j < n; ++j) {
+        const uint32_t c = labels[j];
+        const double *d = dirs + 3 * (size_t)j, *p = rgb + 3 * (size_t)j;
+        const double w = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        double *a = cl->acc + 7 * (size_t)c;
+        for (int e = 0; e < 3; ++e) { a[e] += w * d[e]; a[3 + e] += d[e]; rgb_out[3 * c + e] += p[e]; }
+        if (solid) solid_out[c] += solid[j];
+    }
+    for (uint32_t c = 0; c < k; ++c) {
+        const double *a = cl->acc + 7 * (size_t)c;
+        const double *cand[3] = {a, a + 3, dirs + 3 * (size_t)first[c]};
+        double *o = dir_out + 3 * (size_t)c;
+        o[0] = cand[2][0]; o[1] = cand[2][1]; o[2] = cand[2][2];
+        for (int v = 0; v < 3; ++v) {
+            const double nrm = sqrt(dot3(cand[v], cand[v]));
+            if (nrm > 1e-12) {
+                for (int e = 0; e < 3; ++e) o[e] = cand[v][e] / nrm;
+                break;
+            }
+        }
+    }
+    *n_clusters = k;
+    return VEM_OK;
+}
