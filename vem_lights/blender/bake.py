@@ -1,0 +1,68 @@
+"""Baking a recording into the lamp pool: collect (core.bake_job) → keyframe (keyframes.py) →
+save (atomic .blend). The same function serves the modal operator (operators_bake.py) and the
+command line (cli.py); neither reads bpy properties below this line.
+"""
+import os
+import tempfile
+
+import bpy
+
+from ..core.bake_job import BakeJob
+from . import keyframes
+from .settings import scene_fps
+
+
+def checkpoint_path(s, blend_path=None):
+    """Where a bake keeps its checkpoint: next to the output .blend, else next to the source."""
+    base = blend_path or s.bake_blend_path or s.source_path
+    folder = os.path.dirname(os.path.abspath(base)) if base else tempfile.gettempdir()
+    stem = os.path.splitext(os.path.basename(base or "vem"))[0]
+    return os.path.join(folder, f".{stem}.vem-bake.npz")
+
+
+def make_job(pipeline, s, checkpoint=None, start=0, count=None):
+    job = BakeJob(pipeline, checkpoint=checkpoint, start=start, count=count)
+    if s.bake_resume and checkpoint:
+        job.resume()
+    elif checkpoint:
+        job.discard_checkpoint()
+    return job
+
+
+def finish(scene, job, s, frame_start=None, progress=None):
+    """Write the keyframes of a completed job and save the .blend if asked; returns a report dict."""
+    arr = job.result()
+    fs = scene.frame_start if frame_start is None else frame_start
+    act = keyframes.bake_arrays(scene, arr, frame_start=fs, time_offset=s.time_offset,
+                                compensate_delay=s.compensate_delay, intensity_scale=s.intensity_scale,
+                                rotation_offset=s.rotation_offset, shadow_count=s.shadow_count,
+                                interpolation=s.interpolation, progress=progress)
+    rep = {"frames": len(arr), "lights": int(len(arr.ids)), "bad_frames": sorted(arr.errors),
+           "errors": arr.errors, "action": act.name, "scene_fps": scene_fps(scene),
+           "vem_fps": arr.fps, "delay_frames": arr.delay_frames,
+           "frame_range": (scene.frame_start, scene.frame_end), "resumed_from": job.resumed_from}
+    if s.bake_blend_path:
+        save_blend_atomic(s.bake_blend_path)
+        rep["blend"] = s.bake_blend_path
+    job.discard_checkpoint()
+    return rep
+
+
+def save_blend_atomic(path):
+    """Save a copy of the open file to ``path`` atomically: write a temporary .blend in the same
+    folder, then rename over the target (an interrupted save leaves the old file intact)."""
+    path = os.path.abspath(path)
+    folder = os.path.dirname(path)
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + os.path.basename(path) + ".", suffix=".blend")
+    os.close(fd)
+    try:
+        res = bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False, compress=False)
+        if "FINISHED" not in res or not os.path.getsize(tmp):
+            raise OSError(f"{path}: Blender could not save the file")
+        os.replace(tmp, path)
+    finally:
+        for p in (tmp, tmp + "1"):   # Blender keeps a .blend1 backup of an existing target
+            if os.path.exists(p):
+                os.unlink(p)
+    return path

@@ -1,0 +1,68 @@
+"""A plain copy of the Scene's VEM Lights settings (glTF-IO style): operators, handlers and the
+command line build one and pass it to functions that never read bpy properties themselves."""
+from dataclasses import dataclass
+
+
+@dataclass
+class Settings:
+    source_kind: str = "IMAGE"
+    source_path: str = ""
+    source_fps: float = 25.0
+    projection: str = "latlong"
+    light_count: int = 64
+    warp: str = "standard"
+    fir_preset: str = "NONE"
+    intensity_scale: float = 1.0
+    rotation_offset: float = 0.0
+    shadow_count: int = -1
+    frame_mapping: str = "nearest"
+    time_offset: float = 0.0
+    compensate_delay: bool = True
+    bake_blend_path: str = ""
+    bake_resume: bool = True
+    interpolation: str = "LINEAR"
+
+
+def from_scene(scene):
+    import bpy
+
+    p = scene.vem_lights
+    s = Settings()
+    for name in Settings.__dataclass_fields__:
+        if hasattr(p, name):
+            setattr(s, name, getattr(p, name))
+    s.source_path = bpy.path.abspath(s.source_path) if s.source_path else ""
+    s.bake_blend_path = bpy.path.abspath(s.bake_blend_path) if s.bake_blend_path else ""
+    return s
+
+
+def scene_fps(scene):
+    r = scene.render
+    return r.fps / (r.fps_base or 1.0)
+
+
+def make_pipeline(s):
+    """The light pipeline for a recording/rig source (core/pipeline.py), from Settings."""
+    from ..core import pipeline
+
+    if s.source_kind == "RIG" or s.source_path.lower().endswith(".json"):
+        return pipeline.RigPipeline(s.source_path)
+    temporal = make_temporal(s)
+    if s.source_kind == "IMAGE":
+        src = pipeline.ImageSequenceSource([s.source_path], s.source_fps, s.projection)
+    else:
+        src = pipeline.ImageSequenceSource(pipeline.expand_sequence(s.source_path), s.source_fps, s.projection)
+    return pipeline.SampledPipeline(src, s.light_count, layout=s.projection, warp=s.warp,
+                                    sanitize=True, temporal=temporal)
+
+
+def make_temporal(s):
+    """The temporal filter for the FIR preset, when core/temporal provides a per-frame object."""
+    if s.fir_preset in ("", "NONE"):
+        return None
+    try:
+        from ..core.temporal import pipeline as tp   # lands with the temporal pipeline
+    except ImportError:
+        raise ValueError(f"temporal filter {s.fir_preset!r} needs core/temporal's pipeline, "
+                         f"which this build does not have; choose 'None'") from None
+    return tp.from_preset(s.fir_preset, capacity=max(4096, s.light_count))

@@ -1,0 +1,179 @@
+"""The seam between frame sources, the temporal pipeline and the sinks (lamp pool, bake, export).
+
+A *light pipeline* is anything with
+
+    fps            frames per second of its output (float)
+    delay_frames   latency of its temporal filter in frames (float, 0 when unfiltered): output
+                   step k holds the lights of capture step k − delay_frames
+    __len__()      number of frames (recordings; live pipelines have none)
+    signature()    a JSON-able dict that identifies the result (used to resume a bake)
+    frames(start)  iterator of (index, time_s, Lights) from output step ``start`` on
+
+A *sequence source* (recordings) has ``fps``, ``__len__``, ``read(i)`` → (H, W, 3) float32
+radiance (raising errors.SourceError naming the frame on a bad frame) and ``describe()``.
+core/acquisition's sources plug in through that interface; core/temporal's filter through
+``SampledPipeline(temporal=…)``: an object with ``delay_frames`` and ``step(Lights) → Lights``
+(and ``reset()``), called once per frame in order.
+
+A bad frame never stops a pipeline: it yields the previous good lights again (black before
+the first good frame) with ``meta['error']`` holding the message.
+"""
+import os
+
+import numpy as np
+
+from .errors import SourceError
+from .lights import Lights
+
+
+class ImageSequenceSource:
+    """A recording as a list of HDR image files (EXR/HDR/TIFF), one per frame, at ``fps``."""
+
+    def __init__(self, paths, fps=25.0, layout="latlong"):
+        self.paths = [os.path.abspath(p) for p in paths]
+        if not self.paths:
+            raise SourceError("the image sequence is empty")
+        self.fps = float(fps)
+        self.layout = layout
+
+    def __len__(self):
+        return len(self.paths)
+
+    def read(self, i):
+        from . import image_io
+
+        try:
+            return image_io.read_rgb(self.paths[i])
+        except SourceError as exc:
+            raise SourceError(f"frame {i}: {exc}") from exc
+
+    def describe(self):
+        return {"kind": "images", "first": self.paths[0], "count": len(self.paths), "fps": self.fps}
+
+
+def expand_sequence(spec):
+    """File list for an input spec: a folder (its EXR/HDR files, sorted), a glob pattern, a
+    printf pattern with '#' runs (frame.####.exr) or a single file."""
+    import glob
+    import re
+
+    if os.path.isdir(spec):
+        files = sorted(os.path.join(spec, f) for f in os.listdir(spec)
+                       if f.lower().endswith((".exr", ".hdr", ".tif", ".tiff")))
+    elif "#" in spec:
+        files = sorted(glob.glob(re.sub(r"#+", lambda m: "[0-9]" * len(m.group(0)), spec)))
+    elif any(c in spec for c in "*?["):
+        files = sorted(glob.glob(spec))
+    else:
+        files = [spec] if os.path.exists(spec) else []
+    if not files:
+        raise SourceError(f"{spec}: no frames found")
+    return files
+
+
+class SampledPipeline:
+    """source frames → sample_lights (→ optional temporal filter) → (index, time, Lights)."""
+
+    def __init__(self, source, n, layout="latlong", warp="standard", estimator="paper",
+                 sanitize=True, temporal=None):
+        self.source = source
+        self.n = int(n)
+        self.layout, self.warp, self.estimator, self.sanitize = layout, warp, estimator, sanitize
+        self.temporal = temporal
+        self.fps = float(source.fps)
+        self.delay_frames = float(getattr(temporal, "delay_frames", 0.0) or 0.0)
+
+    def __len__(self):
+        return len(self.source)
+
+    def signature(self):
+        return {"source": self.source.describe(), "lights": self.n, "layout": self.layout,
+                "warp": self.warp, "estimator": self.estimator,
+                "temporal": getattr(self.temporal, "name", None) if self.temporal else None}
+
+    def sample(self, rgb):
+        from .sampling.sampler import sample_lights
+
+        return sample_lights(rgb, self.n, layout=self.layout, warp=self.warp,
+                             estimator=self.estimator, sanitize=self.sanitize)
+
+    def frames(self, start=0):
+        # A temporal filter needs its history: restart it far enough back and drop the warm-up.
+        warm = 0
+        if self.temporal is not None:
+            if hasattr(self.temporal, "reset"):
+                self.temporal.reset()
+            warm = min(start, int(np.ceil(getattr(self.temporal, "history_frames", 4 * self.delay_frames + 1))))
+        last = None
+        for i in range(start - warm, len(self.source)):
+            err = None
+            try:
+                lights = self.sample(self.source.read(i))
+            except (ValueError, OSError) as exc:   # SourceError/MapError/native errors are ValueErrors
+                err = str(exc) if str(exc).startswith("frame") else f"frame {i}: {exc}"
+                lights = _hold(last, self.n)
+            if self.temporal is not None:
+                lights = self.temporal.step(lights)
+            if err is None:
+                last = lights
+            if i < start:
+                continue
+            if err is not None:
+                lights.meta["error"] = err
+            yield i, i / self.fps, lights
+
+
+def _hold(last, n):
+    """The lights to show for a bad frame: the previous good ones, else black."""
+    if last is not None:
+        return Lights(last.ids.copy(), last.directions.copy(), last.rgb.copy(), last.solid_angle.copy(),
+                      last.black, {})
+    d = np.zeros((n, 3))
+    d[:, 2] = 1.0
+    return Lights(np.arange(n, dtype=np.int64), d, np.zeros((n, 3)), np.full(n, 4 * np.pi / n), True, {})
+
+
+class RigPipeline:
+    """A rig file (docs/rig-format.md) replayed as a pipeline; its delay_frames is the file's."""
+
+    def __init__(self, path):
+        from . import rig_format
+
+        self.path = os.path.abspath(path)
+        doc, self._frames = rig_format.read_rig(self.path)
+        self.fps = float(doc.get("fps", 25.0))
+        self.delay_frames = float(doc.get("delay_frames", 0) or 0)
+        self.source = doc.get("source") or {}
+
+    def __len__(self):
+        return len(self._frames)
+
+    def signature(self):
+        st = os.stat(self.path)
+        return {"rig": self.path, "size": st.st_size, "mtime": st.st_mtime}
+
+    def frames(self, start=0):
+        yield from self._frames[start:]
+
+
+class MapListPipeline(SampledPipeline):
+    """In-memory maps (a list of (H, W, 3) arrays) — tests, synthetic sequences."""
+
+    def __init__(self, maps, n, fps=25.0, name="maps", **kw):
+        class _Src:
+            def __init__(s):
+                s.fps = float(fps)
+
+            def __len__(s):
+                return len(maps)
+
+            def read(s, i):
+                m = maps[i]
+                if isinstance(m, Exception):
+                    raise m
+                return m
+
+            def describe(s):
+                return {"kind": name, "count": len(maps), "fps": float(fps)}
+
+        super().__init__(_Src(), n, **kw)

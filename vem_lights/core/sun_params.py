@@ -1,0 +1,79 @@
+"""Lights → the per-lamp values a Blender Sun takes, as flat arrays (no bpy).
+
+Per light k (units as Blender means them):
+  euler   (N, 3) XYZ Euler radians (0, θ, φ): rotates the lamp's local +Z onto the direction
+          towards the light, so the Sun shines along −Z, towards the scene. θ is the polar angle
+          from +Z, φ the azimuth atan2(y, x) plus the rotation offset about world Z.
+  energy  (N,) W/m², the Sun's Strength: the largest channel of rgb × intensity scale, so that
+  color   (N, 3) stays in [0, 1] with energy × color = rgb × scale (docs/rig-format.md).
+  angle   (N,) Sun angular diameter in radians, from the light's solid angle, ≤ π.
+  shadow  (N,) bool: cast shadows (all, or only the K strongest by luminous strength).
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+MAX_SUN_ANGLE = np.pi
+
+
+@dataclass
+class SunParams:
+    ids: np.ndarray
+    euler: np.ndarray
+    energy: np.ndarray
+    color: np.ndarray
+    angle: np.ndarray
+    shadow: np.ndarray
+
+    def __len__(self):
+        return int(self.ids.shape[0])
+
+
+def direction_to_euler(directions, rotation_offset=0.0):
+    """(N, 3) unit directions towards the lights → (N, 3) XYZ Euler (0, θ, φ + offset), radians."""
+    d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+    theta = np.arccos(np.clip(d[:, 2], -1.0, 1.0))
+    phi = np.arctan2(d[:, 1], d[:, 0]) + float(rotation_offset)
+    return np.stack([np.zeros_like(theta), theta, phi], axis=1)
+
+
+def euler_to_direction(euler):
+    """Inverse of direction_to_euler for (…, 3) Eulers of the form (x, θ, φ): R·(0, 0, 1) for
+    R = Rz(φ)·Ry(θ)·Rx(x), i.e. the world direction of the lamp's local +Z."""
+    e = np.asarray(euler, dtype=np.float64)
+    x, t, p = e[..., 0], e[..., 1], e[..., 2]
+    # Rx(x)·ẑ = (0, −sin x, cos x); then Ry(θ), then Rz(φ).
+    v0, v1, v2 = np.zeros_like(x), -np.sin(x), np.cos(x)
+    a0 = np.cos(t) * v0 + np.sin(t) * v2
+    a2 = -np.sin(t) * v0 + np.cos(t) * v2
+    return np.stack([np.cos(p) * a0 - np.sin(p) * v1, np.sin(p) * a0 + np.cos(p) * v1, a2], axis=-1)
+
+
+def split_rgb(rgb, intensity_scale=1.0):
+    """(N, 3) irradiance W/m² → (energy (N,), color (N, 3) in [0, 1]); zero lights are white, 0 W/m²."""
+    rgb = np.clip(np.nan_to_num(np.asarray(rgb, dtype=np.float64).reshape(-1, 3)), 0.0, None)
+    peak = rgb.max(axis=1)
+    color = np.ones_like(rgb)
+    nz = peak > 0
+    color[nz] = rgb[nz] / peak[nz, None]
+    return peak * float(intensity_scale), color
+
+
+def shadow_mask(strength, shadow_count=-1):
+    """Which lamps cast shadows: all when shadow_count < 0, else the shadow_count strongest."""
+    s = np.asarray(strength, dtype=np.float64)
+    if shadow_count < 0 or shadow_count >= len(s):
+        return np.ones(len(s), dtype=bool)
+    mask = np.zeros(len(s), dtype=bool)
+    if shadow_count > 0:
+        mask[np.argsort(-s, kind="stable")[:shadow_count]] = True
+    return mask
+
+
+def sun_params(lights, intensity_scale=1.0, rotation_offset=0.0, shadow_count=-1):
+    """SunParams for one frame of core.lights.Lights."""
+    energy, color = split_rgb(lights.rgb, intensity_scale)
+    angle = np.minimum(np.nan_to_num(lights.angle), MAX_SUN_ANGLE)
+    return SunParams(np.asarray(lights.ids, dtype=np.int64),
+                     direction_to_euler(lights.directions, rotation_offset),
+                     energy, color, angle, shadow_mask(lights.strength, shadow_count))
