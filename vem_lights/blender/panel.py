@@ -1,15 +1,18 @@
-"""The "VEM Lights" panel in the 3D View sidebar."""
+"""The "VEM Lights" panel in the 3D View sidebar (and its sub-panels)."""
 import bpy
 
 from ..core import native
 
 
-class VEM_PT_main(bpy.types.Panel):
-    bl_label = "VEM Lights"
-    bl_idname = "VEM_PT_main"
+class _Base:
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "VEM Lights"
+
+
+class VEM_PT_main(_Base, bpy.types.Panel):
+    bl_label = "VEM Lights"
+    bl_idname = "VEM_PT_main"
 
     def draw(self, context):
         layout = self.layout
@@ -21,15 +24,83 @@ class VEM_PT_main(bpy.types.Panel):
             box.label(text="Native core missing", icon="ERROR")
             for line in _wrap(text, 40):
                 box.label(text=line)
-        settings = context.scene.vem_lights
-        layout.prop(settings, "source_path")
-        layout.prop(settings, "light_count")
-        layout.prop(settings, "warp")
-        layout.prop(settings, "intensity_scale")
-        layout.prop(settings, "rotation_offset")
+        s = context.scene.vem_lights
+        col = layout.column()
+        col.prop(s, "source_kind")
+        col.prop(s, "source_path")
+        if s.source_kind in ("SEQUENCE", "LIVE"):
+            col.prop(s, "source_fps")
+        if s.source_kind != "RIG":
+            col.prop(s, "projection")
+            col.prop(s, "calibration")
         row = layout.row()
         row.enabled = ok
         row.operator("vem.sample_image", icon="LIGHT_SUN")
+        layout.operator("vem.clear_pool", icon="TRASH")
+        if s.last_report:
+            layout.label(text=s.last_report, icon="INFO")
+
+
+class VEM_PT_lights(_Base, bpy.types.Panel):
+    bl_label = "Lights"
+    bl_parent_id = "VEM_PT_main"
+
+    def draw(self, context):
+        s = context.scene.vem_lights
+        col = self.layout.column()
+        col.prop(s, "light_count_mode")
+        col.prop(s, "light_count")
+        if s.light_count_mode == "BUDGET":
+            col.prop(s, "fps_budget")
+        col.prop(s, "warp")
+        col.prop(s, "fir_preset")
+        col.prop(s, "cluster_budget")
+        col.prop(s, "sun_extraction")
+        col.prop(s, "intensity_scale")
+        col.prop(s, "rotation_offset")
+        col.prop(s, "shadow_count")
+
+
+class VEM_PT_bake(_Base, bpy.types.Panel):
+    bl_label = "Bake & Playback"
+    bl_parent_id = "VEM_PT_main"
+
+    def draw(self, context):
+        s = context.scene.vem_lights
+        col = self.layout.column()
+        col.prop(s, "frame_mapping")
+        col.prop(s, "time_offset")
+        col.prop(s, "compensate_delay")
+        col.prop(s, "bake_blend_path")
+        col.prop(s, "bake_resume")
+        col.operator("vem.bake", icon="REC")
+        row = col.row(align=True)
+        row.operator("vem.import_rig", icon="IMPORT")
+        row.operator("vem.export_rig", icon="EXPORT")
+        if s.playback_linked:
+            col.operator("vem.link_playback", text="Unlink Playback", icon="UNLINKED").enable = False
+        else:
+            col.operator("vem.link_playback", icon="LINKED").enable = True
+
+
+class VEM_PT_live(_Base, bpy.types.Panel):
+    bl_label = "Live"
+    bl_parent_id = "VEM_PT_main"
+
+    def draw(self, context):
+        s = context.scene.vem_lights
+        col = self.layout.column()
+        if s.live_running:
+            col.operator("vem.live_stop", icon="PAUSE")
+            col.label(text=f"{s.live_fps:.1f} fps   latency {s.live_latency_ms:.0f} ms")
+            box = col.box()
+            box.alert = s.live_status.startswith("lost")
+            for line in _wrap(s.live_status or "starting", 40):
+                box.label(text=line)
+        else:
+            col.operator("vem.live_start", icon="PLAY")
+            if s.live_status:
+                col.label(text=s.live_status)
 
 
 def _wrap(text, width):
@@ -43,3 +114,6 @@ def _wrap(text, width):
     if cur:
         lines.append(cur)
     return lines
+
+
+CLASSES = (VEM_PT_main, VEM_PT_lights, VEM_PT_bake, VEM_PT_live)

@@ -1,22 +1,108 @@
-"""The add-on's settings: one PropertyGroup on the Scene (``scene.vem_lights``)."""
+"""The add-on's settings: one PropertyGroup on the Scene (``scene.vem_lights``).
+
+Operators copy these into a plain settings object (settings.py) and call pure functions.
+"""
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
+
+
+def _fir_items(self, context):
+    items = [("NONE", "None", "No temporal filter (lights follow every frame)")]
+    try:
+        from ..core.temporal.filter_design import preset_names
+
+        items += [(n, n, f"Temporal filter preset presets/fir/{n}.json") for n in preset_names()]
+    except (ImportError, OSError):
+        pass
+    _fir_items.cache = items   # Blender needs the strings kept alive
+    return items
+
+
+def _calibration_items(self, context):
+    import os
+
+    items = [("NONE", "None", "Map is already calibrated (linear radiance, W/(m²·sr))")]
+    try:
+        from ..core.paths import presets_dir
+
+        d = os.path.join(presets_dir(), "calibration")
+        if os.path.isdir(d):
+            items += [(f[:-5], f[:-5], f"presets/calibration/{f}") for f in sorted(os.listdir(d)) if f.endswith(".json")]
+    except OSError:
+        pass
+    _calibration_items.cache = items
+    return items
 
 
 class VEM_PG_settings(bpy.types.PropertyGroup):
+    # --- source -------------------------------------------------------------------------
+    source_kind: EnumProperty(
+        name="Source", default="IMAGE",
+        items=[("IMAGE", "Image", "One HDR environment image"),
+               ("SEQUENCE", "Sequence", "A recorded HDR sequence: a folder, glob or frame.####.exr pattern"),
+               ("RIG", "Rig File", "A rig written earlier (vem-lights-rig JSON)"),
+               ("LIVE", "Live Probe", "A live HDR light probe (or a recording replayed as one)")])
     source_path: StringProperty(
-        name="Source", subtype="FILE_PATH",
-        description="HDR environment image (lat-long EXR/HDR) the lights are sampled from")
+        name="Path", subtype="FILE_PATH",
+        description="HDR image, sequence (folder, glob or frame.####.exr) or rig file")
+    source_fps: FloatProperty(name="Source FPS", default=25.0, min=0.1, max=1000.0,
+                              description="Frame rate of the recording / probe")
+    projection: EnumProperty(
+        name="Projection", default="latlong",
+        items=[("latlong", "Lat-long", "Equirectangular, Blender's Environment Texture mapping"),
+               ("polar_hemi", "Polar hemisphere", "The paper's hemisphere map (rows uniform in θ)")])
+    calibration: EnumProperty(name="Calibration", items=_calibration_items,
+                              description="Camera calibration preset (presets/calibration)")
+    # --- lights -------------------------------------------------------------------------
+    light_count_mode: EnumProperty(
+        name="Count", default="FIXED",
+        items=[("FIXED", "Fixed", "Always N lights"),
+               ("AUTO", "Auto", "As many as the map needs, up to N (adaptive N)"),
+               ("BUDGET", "FPS Budget", "As many as keep the frame rate, up to N")])
     light_count: IntProperty(
         name="Lights", default=64, min=1, max=4096, soft_max=1024,
         description="Number of sun lamps (N); lamp i is the same light for every N")
+    fps_budget: FloatProperty(name="Target FPS", default=25.0, min=1.0, max=240.0)
     warp: EnumProperty(
         name="Warp", default="standard",
         items=[("standard", "Standard inversion", "Marginal over rows, conditional per row")],
         description="How points of the fixed sequence are mapped onto the map")
+    fir_preset: EnumProperty(name="Temporal Filter", items=_fir_items,
+                             description="Filter on light power, direction and colour over time")
+    cluster_budget: IntProperty(name="Cluster Budget Q", default=0, min=0, max=4096,
+                                description="Merge lights into at most Q clusters (0: off)")
+    sun_extraction: BoolProperty(name="Extract Sun", default=False,
+                                 description="Give a small bright sun its own lamp with a sharp angle")
     intensity_scale: FloatProperty(
         name="Intensity", default=1.0, min=0.0, soft_max=10.0,
         description="Multiplier on every lamp's strength (W/m²)")
     rotation_offset: FloatProperty(
         name="Rotation", default=0.0, subtype="ANGLE",
         description="Azimuth offset that lines the probe up with the set (about world Z)")
+    shadow_count: IntProperty(
+        name="Shadow Lamps", default=-1, min=-1, max=4096,
+        description="Only the K strongest lamps cast shadows (EEVEE's budget); −1: all")
+    # --- playback / bake ----------------------------------------------------------------
+    playback_linked: BoolProperty(
+        name="Drive Lamps on Frame Change", default=False,
+        description="A frame-change handler sets the lamps from the rig file (no keyframes)")
+    frame_mapping: EnumProperty(
+        name="Mapping", default="nearest",
+        items=[("nearest", "Nearest", "The VEM frame nearest in time"),
+               ("hold", "Hold", "The last VEM frame at or before the time"),
+               ("linear", "Linear", "Blend the two neighbouring VEM frames")])
+    time_offset: FloatProperty(name="Time Offset", default=0.0, unit="TIME_ABSOLUTE",
+                               description="Recording time (s) shown at the scene's start frame")
+    compensate_delay: BoolProperty(name="Compensate Filter Delay", default=True,
+                                   description="Shift the lights back by the temporal filter's delay so they line up with the plate")
+    bake_blend_path: StringProperty(name="Save .blend", subtype="FILE_PATH",
+                                    description="Save the baked scene here (atomically) when the bake ends; empty: do not save")
+    bake_resume: BoolProperty(name="Resume", default=True,
+                              description="Continue a stopped bake from its checkpoint")
+    # --- live status (written by the live timer, shown in the panel) ---------------------
+    live_running: BoolProperty(name="Live", default=False, options={"SKIP_SAVE"})
+    live_status: StringProperty(name="Status", default="", options={"SKIP_SAVE"})
+    live_fps: FloatProperty(name="FPS", default=0.0, options={"SKIP_SAVE"})
+    live_latency_ms: FloatProperty(name="Latency (ms)", default=0.0, options={"SKIP_SAVE"})
+    # --- last result ---------------------------------------------------------------------
+    last_report: StringProperty(name="Last", default="", options={"SKIP_SAVE"})

@@ -1,19 +1,22 @@
 """Registers the add-on's classes in one loop and removes them in reverse, with the Scene
-property, handlers and timers, so that disabling leaves nothing behind."""
+property, handlers, timers and menu entries, so that disabling leaves nothing behind."""
 import bpy
 
-from . import operators, panel, properties
+from . import live, operators, operators_bake, operators_rig, panel, playback, properties
 
 classes = (
     properties.VEM_PG_settings,
-    operators.VEM_OT_sample_image,
-    panel.VEM_PT_main,
+    *operators.CLASSES,
+    *operators_bake.CLASSES,
+    *operators_rig.CLASSES,
+    *panel.CLASSES,
 )
 
 # Handlers and timers this add-on installs: (list in bpy.app.handlers, function). Filled by
 # the parts that need them; unregister() removes every one of them.
-handlers = []
-timers = []
+handlers = [*playback.HANDLERS, *live.HANDLERS]
+timers = [*live.TIMERS]
+menus = [*operators_rig.MENUS]
 
 
 def register():
@@ -23,15 +26,20 @@ def register():
     for handler_list, fn in handlers:
         if fn not in handler_list:
             handler_list.append(fn)
+    for menu, fn in menus:
+        menu.append(fn)
 
 
 def unregister():
+    live.stop()   # joins the worker thread and closes the device
     for fn in list(timers):
         if bpy.app.timers.is_registered(fn):
             bpy.app.timers.unregister(fn)
     for handler_list, fn in handlers:
         while fn in handler_list:
             handler_list.remove(fn)
+    for menu, fn in menus:
+        menu.remove(fn)
     if hasattr(bpy.types.Scene, "vem_lights"):
         del bpy.types.Scene.vem_lights
     for cls in reversed(classes):

@@ -21,6 +21,7 @@ class Settings:
     bake_blend_path: str = ""
     bake_resume: bool = True
     interpolation: str = "LINEAR"
+    frame_start: int = 1
 
 
 def from_scene(scene):
