@@ -3,6 +3,7 @@ property, handlers, timers and menu entries, so that disabling leaves nothing be
 import bpy
 
 from . import live, operators, operators_bake, operators_rig, panel, playback, properties
+from . import preview
 
 classes = (
     properties.VEM_PG_settings,
@@ -10,6 +11,7 @@ classes = (
     *operators_bake.CLASSES,
     *operators_rig.CLASSES,
     *panel.CLASSES,
+    *preview.classes,
 )
 
 # Handlers and timers this add-on installs: (list in bpy.app.handlers, function). Filled by

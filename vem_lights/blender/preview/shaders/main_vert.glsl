@@ -1,0 +1,9 @@
+void main()
+{
+  v_pos = pos;
+  v_nrm = nrm;
+  v_kd = kd;
+  v_ks = ks;
+  v_shin = shin;
+  gl_Position = vem.view_proj * vec4(pos, 1.0);
+}
