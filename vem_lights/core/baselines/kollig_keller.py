@@ -4,8 +4,8 @@ a Lloyd relaxation of sample directions with the map's energy as density.
 Start: N directions importance-sampled from the pixel PDF through the first N Halton points
 (standard inversion), so the start is deterministic and progressive. Each iteration assigns every
 pixel to its nearest light (largest dot product) and moves the light to its cell's energy
-centroid; empty cells are re-seeded in the cell with the largest energy-weighted spread (KK03
-insert new samples where the region carries most intensity). Finally each light carries its
+centroid; an empty light is re-seeded at the farthest pixel of one of the cells with most energy
+(KK03 insert new samples where a region carries most intensity). Finally each light carries its
 cell's exact RGB power. Unlike the paper's method, relaxation moves every light when the map
 changes (KK03's limitation noted by Havran et al., Section 2).
 """
