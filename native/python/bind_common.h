@@ -29,5 +29,6 @@ int vem_bind_layout(PyObject *module, long v, vem_map_layout *out);
 extern PyMethodDef vem_bind_pdf_methods[];
 extern PyMethodDef vem_bind_temporal_methods[];
 extern PyMethodDef vem_bind_cluster_methods[];
+extern PyMethodDef vem_bind_sampler_methods[];
 
 #endif

@@ -1,0 +1,182 @@
+/* Sampler context: allocation and the per-frame CDF tables of both warps. */
+#include "vem_sampler_internal.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+
+vem_result vem_sampler_alloc(uint32_t max_width, uint32_t max_height, uint32_t max_lights,
+                             vem_sampler **out)
+{
+    if (!out) return VEM_ERR_ARGUMENT;
+    *out = NULL;
+    if (max_width == 0 || max_height == 0 || max_width > VEM_MAX_MAP_SIDE || max_height > VEM_MAX_MAP_SIDE)
+        return VEM_ERR_SHAPE;
+    if (max_lights == 0 || max_lights > VEM_SAMPLER_MAX_LIGHTS) return VEM_ERR_ARGUMENT;
+    vem_sampler *s = calloc(1, sizeof *s);
+    if (!s) return VEM_ERR_NOMEM;
+    const size_t w = max_width, h = max_height, n = max_lights;
+    s->max_w = max_width; s->max_h = max_height; s->max_n = max_lights;
+    s->cum = malloc(sizeof(double) * h * (w + 1));
+    s->marg = malloc(sizeof(double) * (h + 1));
+    s->ring_edges = malloc(sizeof(double) * (h + 1));
+    s->knots = malloc(sizeof(double) * (2 * h + 1));
+    s->knot_a = malloc(sizeof(double) * (2 * h + 1));
+    s->knot_z = malloc(sizeof(double) * (2 * h + 1));
+    s->row_cos = malloc(sizeof(double) * h);
+    s->row_sin = malloc(sizeof(double) * h);
+    s->row_omega = malloc(sizeof(double) * h);
+    s->col_cos = malloc(sizeof(double) * w);
+    s->col_sin = malloc(sizeof(double) * w);
+    s->labels = malloc(sizeof(uint32_t) * w * h);
+    s->acc = malloc(sizeof(double) * 8 * n);
+    s->cand = malloc(sizeof(uint32_t) * n);
+    s->lpix = malloc(sizeof(uint32_t) * n);
+    s->lpdf = malloc(sizeof(double) * n);
+    if (!s->cum || !s->marg || !s->ring_edges || !s->knots || !s->knot_a || !s->knot_z ||
+        !s->row_cos || !s->row_sin || !s->row_omega || !s->col_cos || !s->col_sin ||
+        !s->labels || !s->acc || !s->cand || !s->lpix || !s->lpdf) {
+        vem_sampler_free(s);
+        return VEM_ERR_NOMEM;
+    }
+    *out = s;
+    return VEM_OK;
+}
+
+void vem_sampler_free(vem_sampler *s)
+{
+    if (!s) return;
+    free(s->cum); free(s->marg); free(s->ring_edges); free(s->knots); free(s->knot_a);
+    free(s->knot_z); free(s->row_cos); free(s->row_sin); free(s->row_omega); free(s->col_cos);
+    free(s->col_sin); free(s->labels); free(s->acc); free(s->cand); free(s->lpix); free(s->lpdf);
+    free(s);
+}
+
+/* Geometry of the grid: ring edges in disk area, pixel-centre trig, pixel solid angles. */
+static void build_geometry(vem_sampler *s)
+{
+    const uint32_t w = s->w, h = s->h;
+    const double span = s->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_SPI : VEM_SPI;
+    for (uint32_t j = 0; j <= h; ++j) {
+        const double sh = sin(0.5 * span * (double)j / (double)h);
+        s->ring_edges[j] = s->area_scale * 2.0 * sh * sh;   /* 1 − cos θ = 2 sin²(θ/2) */
+    }
+    for (uint32_t j = 0; j < h; ++j) {
+        const double t = ((double)j + 0.5) / (double)h * span;
+        s->row_cos[j] = cos(t);
+        s->row_sin[j] = sin(t);
+        s->row_omega[j] = vem_pixel_solid_angle(s->layout, w, h, j);
+    }
+    for (uint32_t i = 0; i < w; ++i) {
+        const double phi = 2.0 * VEM_SPI * (0.5 - ((double)i + 0.5) / (double)w);
+        s->col_cos[i] = cos(phi);
+        s->col_sin[i] = sin(phi);
+    }
+}
+
+/* Validate pixels and fill each row's cumulative sum of luminance × scale[j]; returns the map's
+ * luminous irradiance through *lum_total. */
+static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const int hds,
+                            uint64_t *changed, uint64_t *bad_index, double *lum_total)
+{
+    const uint32_t w = s->w, h = s->h;
+    uint64_t n_changed = 0;
+    double total = 0.0;
+    for (uint32_t j = 0; j < h; ++j) {
+        const double omega = s->row_omega[j];
+        /* HDS: density per unit disk area (weight / Δa); standard: the weight itself. */
+        const double k = hds ? omega / (s->ring_edges[j + 1] - s->ring_edges[j]) : omega;
+        float *row = rgb + (size_t)j * w * 3;
+        double *c = s->cum + (size_t)j * (w + 1);
+        double acc = 0.0, lum_row = 0.0;
+        c[0] = 0.0;
+        for (uint32_t i = 0; i < w; ++i) {
+            float *p = row + 3 * (size_t)i;
+            /* One test catches NaN, negatives and +Inf. */
+            if (!(p[0] >= 0.0f && p[0] <= FLT_MAX) || !(p[1] >= 0.0f && p[1] <= FLT_MAX) ||
+                !(p[2] >= 0.0f && p[2] <= FLT_MAX)) {
+                for (int ch = 0; ch < 3; ++ch) {
+                    const float v = p[ch];
+                    if (isfinite(v) && v >= 0.0f) continue;
+                    if (mode == VEM_SANITIZE_NONE) {
+                        if (bad_index) *bad_index = (uint64_t)j * w + i;
+                        return isfinite(v) ? VEM_ERR_NEGATIVE : VEM_ERR_NONFINITE;
+                    }
+                    p[ch] = 0.0f;
+                    ++n_changed;
+                }
+            }
+            const double lum = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+            lum_row += lum;
+            acc += lum * k;
+            c[i + 1] = acc;
+        }
+        total += lum_row * omega;
+    }
+    if (changed) *changed = n_changed;
+    *lum_total = total;
+    return VEM_OK;
+}
+
+/* HDS marginal: knots at ring edges and centres, the density linear in between. */
+static void build_hds_marginal(vem_sampler *s)
+{
+    const uint32_t w = s->w, h = s->h;
+    for (uint32_t j = 0; j < h; ++j) {
+        s->knot_a[2 * j] = s->ring_edges[j];
+        s->knot_a[2 * j + 1] = 0.5 * (s->ring_edges[j] + s->ring_edges[j + 1]);
+        s->knot_z[2 * j + 1] = s->cum[(size_t)j * (w + 1) + w];
+    }
+    s->knot_a[2 * h] = s->ring_edges[h];
+    for (uint32_t j = 1; j < h; ++j)
+        s->knot_z[2 * j] = 0.5 * (s->knot_z[2 * j - 1] + s->knot_z[2 * j + 1]);
+    s->knot_z[0] = s->knot_z[1];
+    s->knot_z[2 * h] = s->knot_z[2 * h - 1];
+    s->knots[0] = 0.0;
+    for (uint32_t k = 0; k < 2 * h; ++k)
+        s->knots[k + 1] = s->knots[k] + 0.5 * (s->knot_z[k] + s->knot_z[k + 1]) * (s->knot_a[k + 1] - s->knot_a[k]);
+    s->table_total = s->knots[2 * h];
+}
+
+/* Standard marginal over rows; a black map falls back to rows weighted by solid angle. */
+static void build_standard_marginal(vem_sampler *s)
+{
+    const uint32_t w = s->w, h = s->h;
+    s->marg[0] = 0.0;
+    for (uint32_t j = 0; j < h; ++j) {
+        const double row = s->uniform ? s->row_omega[j] * w : s->cum[(size_t)j * (w + 1) + w];
+        s->marg[j + 1] = s->marg[j] + row;
+    }
+    s->table_total = s->marg[h];
+}
+
+vem_result vem_sampler_build(vem_sampler *s, float *rgb, uint32_t width, uint32_t height,
+                             vem_map_layout layout, vem_warp warp, vem_sanitize mode,
+                             double *total, uint64_t *changed, uint64_t *bad_index)
+{
+    if (total) *total = 0.0;
+    if (changed) *changed = 0;
+    if (!s) return VEM_ERR_ARGUMENT;
+    s->built = 0;
+    if (!rgb) return VEM_ERR_ARGUMENT;
+    if (layout != VEM_MAP_LATLONG && layout != VEM_MAP_POLAR_HEMI) return VEM_ERR_ARGUMENT;
+    if (warp != VEM_WARP_HDS && warp != VEM_WARP_STANDARD) return VEM_ERR_ARGUMENT;
+    if (mode != VEM_SANITIZE_NONE && mode != VEM_SANITIZE_ZERO) return VEM_ERR_ARGUMENT;
+    if (width == 0 || height == 0 || width > s->max_w || height > s->max_h) return VEM_ERR_SHAPE;
+    s->w = width; s->h = height; s->layout = layout; s->warp = warp;
+    s->area_scale = layout == VEM_MAP_POLAR_HEMI ? 1.0 : 0.5;
+    s->full = layout == VEM_MAP_POLAR_HEMI ? 2.0 * VEM_SPI : 4.0 * VEM_SPI;
+    build_geometry(s);
+    double lum_total = 0.0;
+    vem_result r = fill_rows(s, rgb, mode, warp == VEM_WARP_HDS, changed, bad_index, &lum_total);
+    if (r != VEM_OK) return r;
+    s->lum_total = lum_total;
+    s->uniform = !(lum_total > 0.0);
+    if (warp == VEM_WARP_HDS) build_hds_marginal(s);
+    else build_standard_marginal(s);
+    if (!(s->table_total > 0.0) || !isfinite(s->table_total)) s->uniform = 1;
+    if (!isfinite(lum_total)) return VEM_ERR_NONFINITE;   /* float sums overflowed */
+    if (total) *total = lum_total;
+    s->built = 1;
+    return VEM_OK;
+}

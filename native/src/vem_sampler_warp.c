@@ -1,0 +1,305 @@
+/* Warping points to directions and back: HDS03 (concentric disk, interpolated CDFs) and the
+ * standard inversion. Mirrors vem_lights/core/sampling/{concentric,hds_warp,standard_inversion}.py. */
+#include "vem_sampler_internal.h"
+
+#include <math.h>
+
+#define QUARTER (0.25 * VEM_SPI)
+#define ONE_MINUS_EPS (1.0 - 1e-12)
+
+static double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v); }
+
+/* Largest k in [0, n − 2] with a[k] <= v (a non-decreasing, length n ≥ 2). */
+static uint32_t bisect(const double *a, uint32_t n, double v)
+{
+    uint32_t lo = 0, hi = n - 1;
+    while (hi - lo > 1) {
+        const uint32_t mid = lo + (hi - lo) / 2;
+        if (a[mid] <= v) lo = mid; else hi = mid;
+    }
+    return lo;
+}
+
+/* Shirley–Chiu: square point → disk area coordinate r² and angle fraction φ_d / 2π. */
+static void square_to_disk(double px, double py, double *area, double *angle)
+{
+    const double a = 2.0 * px - 1.0, b = 2.0 * py - 1.0;
+    double r, phi;
+    if (fabs(a) > fabs(b)) { r = a; phi = QUARTER * (b / a); }
+    else if (b != 0.0) { r = b; phi = 2.0 * QUARTER - QUARTER * (a / b); }
+    else { r = 0.0; phi = 0.0; }
+    if (r < 0.0) phi += VEM_SPI;
+    double f = phi / (2.0 * VEM_SPI);
+    f -= floor(f);
+    if (f >= 1.0) f = 0.0;
+    *area = r * r;
+    *angle = f;
+}
+
+/* Inverse of square_to_disk. */
+static void disk_to_square(double area, double angle, double *px, double *py)
+{
+    const double r = sqrt(clamp01(area));
+    double phi = 2.0 * VEM_SPI * (angle - floor(angle));
+    if (phi >= 7.0 * QUARTER) phi -= 2.0 * VEM_SPI;
+    double sec = floor((phi + QUARTER) / (2.0 * QUARTER));
+    if (sec < 0.0) sec = 0.0;
+    if (sec > 3.0) sec = 3.0;
+    const int sector = (int)sec;
+    const double lin = r * (phi - sec * 2.0 * QUARTER) / QUARTER;
+    double a, b;
+    switch (sector) {
+    case 0: a = r; b = lin; break;
+    case 1: a = -lin; b = r; break;
+    case 2: a = -r; b = -lin; break;
+    default: a = lin; b = -r; break;
+    }
+    *px = 0.5 * (a + 1.0);
+    *py = 0.5 * (b + 1.0);
+}
+
+/* Direction for disk area coordinate a and map u = x. */
+static void area_to_direction(const vem_sampler *s, double a, double x, double *d)
+{
+    const double om = a / s->area_scale;             /* 1 − cos θ */
+    const double st2 = om * (2.0 - om);
+    const double st = st2 > 0.0 ? sqrt(st2) : 0.0;
+    const double phi = 2.0 * VEM_SPI * (0.5 - x);
+    d[0] = st * cos(phi);
+    d[1] = st * sin(phi);
+    d[2] = 1.0 - om;
+}
+
+/* Ring j holding area a and the continuous ring coordinate y ∈ [j, j + 1]. */
+static uint32_t ring_of(const vem_sampler *s, double a, double *y)
+{
+    const uint32_t j = bisect(s->ring_edges, s->h + 1, a);
+    const double lo = s->ring_edges[j], hi = s->ring_edges[j + 1];
+    *y = (double)j + clamp01((a - lo) / (hi - lo));
+    return j;
+}
+
+/* The two rings blended at ring coordinate y and the weight t of the second. */
+static void blend_of(const vem_sampler *s, double y, uint32_t *j0, uint32_t *j1, double *t)
+{
+    const uint32_t h = s->h;
+    double sy = y - 0.5;
+    if (sy < 0.0) sy = 0.0;
+    if (sy > (double)h - 1.0) sy = (double)h - 1.0;
+    uint32_t k = (uint32_t)floor(sy);
+    const uint32_t kmax = h >= 2 ? h - 2 : 0;
+    if (k > kmax) k = kmax;
+    *j0 = k;
+    *j1 = k + 1 < h ? k + 1 : h - 1;
+    *t = sy - (double)k;
+}
+
+/* Uniform disk (area, angle) → (a, x) following the interpolated density. Returns t and rows. */
+static void hds_forward(const vem_sampler *s, double area, double angle, double *a_out,
+                        double *x_out, uint32_t *row, uint32_t *col, double *pdf)
+{
+    const uint32_t w = s->w, h = s->h;
+    double a = area, x = angle;
+    if (!s->uniform) {
+        const double target = area * s->table_total;
+        const uint32_t k = bisect(s->knots, 2 * h + 1, target);
+        const double wa = s->knot_a[k + 1] - s->knot_a[k];
+        const double z0 = s->knot_z[k], z1 = s->knot_z[k + 1];
+        double delta = target - s->knots[k];
+        if (delta < 0.0) delta = 0.0;
+        /* wa · (z0 τ + (z1 − z0) τ² / 2) = delta, solved stably as z1 → z0. */
+        const double q = wa > 0.0 ? delta / wa : delta;
+        double disc = z0 * z0 + 2.0 * (z1 - z0) * q;
+        disc = disc > 0.0 ? sqrt(disc) : 0.0;
+        const double den = z0 + disc;
+        const double tau = den > 0.0 ? 2.0 * q / den : 0.0;
+        a = s->knot_a[k] + wa * clamp01(tau);
+    }
+    double y;
+    const uint32_t j = ring_of(s, a, &y);
+    uint32_t j0, j1;
+    double t;
+    blend_of(s, y, &j0, &j1, &t);
+    const double *c0 = s->cum + (size_t)j0 * (w + 1), *c1 = s->cum + (size_t)j1 * (w + 1);
+    if (!s->uniform) {
+        const double tot = (1.0 - t) * c0[w] + t * c1[w];
+        if (tot > 0.0) {
+            const double target = angle * tot;
+            uint32_t lo = 0, hi = w;
+            while (hi - lo > 1) {
+                const uint32_t mid = lo + (hi - lo) / 2;
+                if ((1.0 - t) * c0[mid] + t * c1[mid] <= target) lo = mid; else hi = mid;
+            }
+            const double vlo = (1.0 - t) * c0[lo] + t * c1[lo];
+            const double vhi = (1.0 - t) * c0[lo + 1] + t * c1[lo + 1];
+            const double frac = vhi > vlo ? (target - vlo) / (vhi - vlo) : 0.5;
+            x = ((double)lo + clamp01(frac)) / (double)w;
+        }
+    }
+    if (x >= 1.0) x = nextafter(1.0, 0.0);
+    if (x < 0.0) x = 0.0;
+    uint32_t i = (uint32_t)(x * (double)w);
+    if (i > w - 1) i = w - 1;
+    *a_out = a; *x_out = x; *row = j; *col = i;
+    if (pdf) {
+        if (s->uniform) *pdf = 1.0 / s->full;
+        else {
+            const double f = ((1.0 - t) * (c0[i + 1] - c0[i]) + t * (c1[i + 1] - c1[i])) * (double)w;
+            *pdf = f / (s->table_total * s->full);
+        }
+    }
+}
+
+/* Standard inversion of one point: row from py, column from px, uniform in Ω in the pixel. */
+static void standard_forward(const vem_sampler *s, double px, double py, double *d,
+                             uint32_t *row, uint32_t *col, double *pdf)
+{
+    const uint32_t w = s->w, h = s->h;
+    if (px > ONE_MINUS_EPS) px = ONE_MINUS_EPS;
+    if (py > ONE_MINUS_EPS) py = ONE_MINUS_EPS;
+    const double ty = py * s->table_total;
+    const uint32_t j = bisect(s->marg, h + 1, ty);
+    const double mspan = s->marg[j + 1] - s->marg[j];
+    double fy = mspan > 0.0 ? (ty - s->marg[j]) / mspan : 0.5;
+    fy = fy < 0.0 ? 0.0 : (fy > ONE_MINUS_EPS ? ONE_MINUS_EPS : fy);
+    const double *c = s->cum + (size_t)j * (w + 1);
+    uint32_t i;
+    double fx;
+    if (c[w] > 0.0) {
+        const double tx = px * c[w];
+        i = bisect(c, w + 1, tx);
+        const double cs = c[i + 1] - c[i];
+        fx = cs > 0.0 ? (tx - c[i]) / cs : 0.5;
+    } else {   /* a weightless row (or map): uniform over its columns */
+        const double ux = px * (double)w;
+        i = (uint32_t)ux;
+        if (i > w - 1) i = w - 1;
+        fx = ux - (double)i;
+    }
+    fx = fx < 0.0 ? 0.0 : (fx > ONE_MINUS_EPS ? ONE_MINUS_EPS : fx);
+    const double span = s->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_SPI : VEM_SPI;
+    const double z0 = cos(span * (double)j / (double)h);
+    const double z1 = cos(span * (double)(j + 1) / (double)h);
+    const double z = z0 + (z1 - z0) * fy;
+    const double u = ((double)i + fx) / (double)w;
+    const double phi = 2.0 * VEM_SPI * (0.5 - u);
+    const double s2 = 1.0 - z * z;
+    const double st = s2 > 0.0 ? sqrt(s2) : 0.0;
+    d[0] = st * cos(phi);
+    d[1] = st * sin(phi);
+    d[2] = z;
+    *row = j; *col = i;
+    if (pdf) {
+        /* Pixel probability / pixel solid angle. */
+        const double pp = (mspan / s->table_total) * (c[w] > 0.0 ? (c[i + 1] - c[i]) / c[w] : 1.0 / w);
+        *pdf = pp / s->row_omega[j];
+    }
+}
+
+void vem_sampler_warp_one(const vem_sampler *s, double px, double py, double *dir,
+                          uint32_t *pixel, double *pdf)
+{
+    px = clamp01(px);
+    py = clamp01(py);
+    uint32_t row, col;
+    if (s->warp == VEM_WARP_HDS) {
+        double area, angle, a, x;
+        square_to_disk(px, py, &area, &angle);
+        hds_forward(s, area, angle, &a, &x, &row, &col, pdf);
+        area_to_direction(s, a, x, dir);
+    } else {
+        standard_forward(s, px, py, dir, &row, &col, pdf);
+    }
+    if (pixel) *pixel = row * s->w + col;
+}
+
+vem_result vem_sampler_warp(const vem_sampler *s, const double *points, size_t n, double *dirs,
+                            uint32_t *pixel)
+{
+    if (!s || !s->built || (n && (!points || !dirs))) return VEM_ERR_ARGUMENT;
+    for (size_t k = 0; k < n; ++k)
+        if (isnan(points[2 * k]) || isnan(points[2 * k + 1])) return VEM_ERR_NONFINITE;
+    for (size_t k = 0; k < n; ++k)
+        vem_sampler_warp_one(s, points[2 * k], points[2 * k + 1], dirs + 3 * k,
+                             pixel ? pixel + k : NULL, NULL);
+    return VEM_OK;
+}
+
+/* Map u of a unit direction, in [0, 1). */
+static double direction_u(const double *d)
+{
+    double u = 0.5 - atan2(d[1], d[0]) / (2.0 * VEM_SPI);
+    u -= floor(u);
+    return u >= 1.0 ? 0.0 : u;
+}
+
+static void hds_inverse(const vem_sampler *s, const double *d, double *pt)
+{
+    const uint32_t w = s->w, h = s->h;
+    /* 1 − cos θ as |d − zenith|² / 2, exact near the zenith. */
+    double a = s->area_scale * 0.5 * (d[0] * d[0] + d[1] * d[1] + (1.0 - d[2]) * (1.0 - d[2]));
+    if (s->layout == VEM_MAP_POLAR_HEMI && a > 1.0) a = 1.0;
+    const double x = direction_u(d);
+    double area = a, angle = x;
+    if (!s->uniform) {
+        const uint32_t k = bisect(s->knot_a, 2 * h + 1, a);
+        const double wa = s->knot_a[k + 1] - s->knot_a[k];
+        const double z0 = s->knot_z[k], z1 = s->knot_z[k + 1];
+        const double tau = clamp01(wa > 0.0 ? (a - s->knot_a[k]) / wa : 0.0);
+        area = (s->knots[k] + wa * (z0 * tau + 0.5 * (z1 - z0) * tau * tau)) / s->table_total;
+        double y;
+        (void)ring_of(s, a, &y);
+        uint32_t j0, j1;
+        double t;
+        blend_of(s, y, &j0, &j1, &t);
+        const double *c0 = s->cum + (size_t)j0 * (w + 1), *c1 = s->cum + (size_t)j1 * (w + 1);
+        const double tot = (1.0 - t) * c0[w] + t * c1[w];
+        uint32_t i = (uint32_t)(x * (double)w);
+        if (i > w - 1) i = w - 1;
+        const double f = x * (double)w - (double)i;
+        const double v0 = (1.0 - t) * c0[i] + t * c1[i];
+        const double v1 = (1.0 - t) * c0[i + 1] + t * c1[i + 1];
+        if (tot > 0.0) angle = (v0 + f * (v1 - v0)) / tot;
+    }
+    disk_to_square(area, angle, pt, pt + 1);
+}
+
+static void standard_inverse(const vem_sampler *s, const double *d, double *pt)
+{
+    const uint32_t w = s->w, h = s->h;
+    const double span = s->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_SPI : VEM_SPI;
+    const double cz = d[2] < -1.0 ? -1.0 : (d[2] > 1.0 ? 1.0 : d[2]);
+    const double theta = acos(cz);
+    uint32_t j = (uint32_t)(theta / span * (double)h);
+    if (j > h - 1) j = h - 1;
+    const double z0 = cos(span * (double)j / (double)h);
+    const double z1 = cos(span * (double)(j + 1) / (double)h);
+    const double fy = clamp01((d[2] - z0) / (z1 - z0));
+    const double u = direction_u(d);
+    uint32_t i = (uint32_t)(u * (double)w);
+    if (i > w - 1) i = w - 1;
+    const double fx = u * (double)w - (double)i;
+    const double *c = s->cum + (size_t)j * (w + 1);
+    const double tot = s->table_total;
+    pt[1] = (s->marg[j] + fy * (s->marg[j + 1] - s->marg[j])) / tot;
+    if (c[w] > 0.0) pt[0] = (c[i] + fx * (c[i + 1] - c[i])) / c[w];
+    else pt[0] = ((double)i + fx) / (double)w;
+}
+
+vem_result vem_sampler_invert(const vem_sampler *s, const double *dirs, size_t n, double *points)
+{
+    if (!s || !s->built || (n && (!dirs || !points))) return VEM_ERR_ARGUMENT;
+    for (size_t k = 0; k < n; ++k) {
+        const double *d = dirs + 3 * k;
+        if (!isfinite(d[0]) || !isfinite(d[1]) || !isfinite(d[2])) return VEM_ERR_NONFINITE;
+        if (d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0) return VEM_ERR_ARGUMENT;
+    }
+    for (size_t k = 0; k < n; ++k) {
+        const double *d = dirs + 3 * k;
+        const double len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        const double u[3] = {d[0] / len, d[1] / len, d[2] / len};
+        if (s->warp == VEM_WARP_HDS) hds_inverse(s, u, points + 2 * k);
+        else standard_inverse(s, u, points + 2 * k);
+    }
+    return VEM_OK;
+}
