@@ -15,7 +15,7 @@ struct vem_clusterer {
     uint32_t *cell_of;       /* capacity: grid cell of each light */
     uint32_t *items;         /* capacity: light indices sorted by cell, ascending in each */
     uint32_t *start;         /* GRID_ROWS_MAX·GRID_COLS_MAX + 1: first item of each cell */
-    double *phi;             /* capacity: azimuth in [−π, π] */
+    double *phi;             /* capacity: pseudo-azimuth in [0, 4) */
     double *acc;             /* capacity × 7: weighted sum xyz, plain sum xyz, weight */
 };
 
@@ -56,7 +56,17 @@ static uint32_t clamp_index(double v, uint32_t n)
 
 static uint32_t row_of(double z, uint32_t rows) { return clamp_index((1.0 - z) * 0.5 * rows, rows); }
 
-static uint32_t col_of(double phi, uint32_t cols) { return clamp_index((phi + VEM_PI) / (2.0 * VEM_PI) * cols, cols); }
+/* Pseudo-azimuth in [0, 4): strictly increasing with atan2(y, x) over [0, 2π), no trig.
+ * Sectors are uniform in it (so up to √2 uneven in angle), and cap bounds are mapped
+ * through the same function, which keeps the search conservative. */
+static double pseudo_azimuth(double x, double y)
+{
+    const double s = fabs(x) + fabs(y);
+    if (!(s > 0.0)) return 0.0;
+    return y >= 0.0 ? 1.0 - x / s : 3.0 + x / s;
+}
+
+static uint32_t col_of(double p, uint32_t cols) { return clamp_index(p * 0.25 * cols, cols); }
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -86,7 +96,7 @@ vem_result vem_cluster_lights(vem_clusterer *cl, uint32_t n, const double *dirs,
     memset(cl->start, 0, sizeof(uint32_t) * (cells + 1));
     for (uint32_t i = 0; i < n; ++i) {
         const double *d = dirs + 3 * (size_t)i;
-        cl->phi[i] = atan2(d[1], d[0]);
+        cl->phi[i] = pseudo_azimuth(d[0], d[1]);
         cl->cell_of[i] = row_of(d[2], rows) * cols + col_of(cl->phi[i], cols);
         ++cl->start[cl->cell_of[i] + 1];
         labels[i] = UINT32_MAX;
@@ -98,7 +108,7 @@ vem_result vem_cluster_lights(vem_clusterer *cl, uint32_t n, const double *dirs,
     for (uint32_t k = cells; k > 0; --k) cl->start[k] = cl->start[k - 1];
     cl->start[0] = 0;
 
-    const double cos_eps = cos(eps);
+    const double cos_eps = cos(eps), sin_eps = sin(eps);
     uint32_t k = 0;
     for (uint32_t i = 0; i < n; ++i) {
         if (labels[i] != UINT32_MAX) continue;
@@ -116,27 +126,26 @@ vem_result vem_cluster_lights(vem_clusterer *cl, uint32_t n, const double *dirs,
         }
         first[k] = i;
         labels[i] = k;
-        /* Cells that can hold a direction within ε: a z range, and an azimuth range unless
-         * the cap reaches a pole. */
+        /* Cells that can hold a direction within ε, without trig: the z range of the cap is
+         * cos(θ ± ε) = z cos ε ∓ sin θ sin ε; its azimuth range is ±Δφ with sin Δφ = sin ε / sin θ
+         * unless the cap reaches a pole (θ ≤ ε or θ ≥ π − ε). Both widened by MARGIN. */
         const double zc = d[2] > 1.0 ? 1.0 : (d[2] < -1.0 ? -1.0 : d[2]);
-        const double th = acos(zc);
-        const double t0 = th - eps - MARGIN, t1 = th + eps + MARGIN;
-        const uint32_t r0 = row_of(t0 <= 0.0 ? 1.0 : cos(t0), rows);
-        const uint32_t r1 = row_of(t1 >= VEM_PI ? -1.0 : cos(t1), rows);
+        const double st = sqrt(1.0 - zc * zc);
+        const int pole = zc >= cos_eps - MARGIN || zc <= -cos_eps + MARGIN;
+        const double z_hi = pole && zc > 0 ? 1.0 : zc * cos_eps + st * sin_eps + MARGIN;
+        const double z_lo = pole && zc < 0 ? -1.0 : zc * cos_eps - st * sin_eps - MARGIN;
+        const uint32_t r0 = row_of(z_hi, rows), r1 = row_of(z_lo, rows);
         uint32_t c0 = 0, span = cols;
-        if (t0 > 0.0 && t1 < VEM_PI) {
-            const double s = sin(eps) / sin(th);
-            if (s < 1.0 && eps < 0.5 * VEM_PI) {
-                const double dphi = asin(s) + MARGIN;
-                const double a0 = (cl->phi[i] - dphi + VEM_PI) / (2.0 * VEM_PI) * cols;
-                const double a1 = (cl->phi[i] + dphi + VEM_PI) / (2.0 * VEM_PI) * cols;
-                const double f0 = floor(a0), f1 = floor(a1);
-                if (f1 - f0 + 1.0 < (double)cols) {
-                    span = (uint32_t)(f1 - f0) + 1;
-                    const double m = fmod(f0, (double)cols);
-                    c0 = (uint32_t)(m < 0 ? m + cols : m);
-                }
-            }
+        const double rho = sqrt(d[0] * d[0] + d[1] * d[1]);
+        const double sd = pole || !(rho > 0.0) ? 2.0 : sin_eps / st * (1.0 + MARGIN) + MARGIN;
+        if (sd < 0.7 && cos_eps > 0.0) {   /* Δφ below ~44°: worth narrowing */
+            const double cd = sqrt(1.0 - sd * sd), cx = d[0] / rho, cy = d[1] / rho;
+            const double p_lo = pseudo_azimuth(cx * cd + cy * sd, cy * cd - cx * sd);
+            const double p_hi = pseudo_azimuth(cx * cd - cy * sd, cy * cd + cx * sd);
+            const uint32_t k0 = col_of(p_lo, cols), k1 = col_of(p_hi, cols);
+            span = (p_hi >= p_lo ? k1 - k0 : k1 + cols - k0) + 1;
+            c0 = k0;
+            if (span >= cols) { span = cols; c0 = 0; }
         }
         for (uint32_t r = r0; r <= r1; ++r)
             for (uint32_t s = 0; s < span; ++s) {

@@ -5,6 +5,17 @@
 #include <stdlib.h>
 #include <string.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+/* The C = 8 specialisation only pays if the compiler really inlines it. */
+#if defined(__GNUC__) || defined(__clang__)
+#define VEM_INLINE static inline __attribute__((always_inline))
+#else
+#define VEM_INLINE static inline
+#endif
+
 struct vem_filter_bank {
     double b[VEM_FILTER_MAX_COEFFS];
     double a[VEM_FILTER_MAX_COEFFS];
@@ -12,7 +23,8 @@ struct vem_filter_bank {
     uint32_t capacity, channels;
     uint64_t t;                  /* steps taken since alloc/reset */
     uint64_t epoch;              /* one per call, for duplicate-id checks */
-    double *x, *y;               /* capacity × L × channels rings of inputs and outputs */
+    double *x, *y;               /* L × capacity × channels rings of inputs and outputs
+                                    (y only for an IIR) */
     uint64_t *last;              /* 1 + the step an id was last filtered at (0 = never) */
     uint64_t *seen;              /* epoch in which an id was last named by a call */
 };
@@ -39,10 +51,10 @@ vem_result vem_filter_bank_alloc(const double *b, uint32_t nb, const double *a, 
     for (uint32_t k = 0; k < na; ++k) f->a[k] = a[k] / a[0];
     const size_t ring = (size_t)capacity * f->L * channels;   /* ≤ 2^20·64·16, no overflow */
     f->x = malloc(sizeof(double) * ring);
-    f->y = malloc(sizeof(double) * ring);
+    f->y = na > 1 ? malloc(sizeof(double) * ring) : NULL;
     f->last = calloc(capacity, sizeof(uint64_t));
     f->seen = calloc(capacity, sizeof(uint64_t));
-    if (!f->x || !f->y || !f->last || !f->seen) { vem_filter_bank_free(f); return VEM_ERR_NOMEM; }
+    if (!f->x || (na > 1 && !f->y) || !f->last || !f->seen) { vem_filter_bank_free(f); return VEM_ERR_NOMEM; }
     *out = f;
     return VEM_OK;
 }
@@ -65,6 +77,71 @@ uint32_t vem_filter_bank_length(const vem_filter_bank *bank) { return bank ? ban
 
 uint32_t vem_filter_bank_channels(const vem_filter_bank *bank) { return bank ? bank->channels : 0; }
 
+/* Filter one validated frame. Inlined twice: once with C = 8 as a constant, so that the
+ * accumulators live in registers. Rings are slot-major (slot, id, channel). The restrict
+ * qualifiers promise what the public contract states: out does not alias in or the state. */
+VEM_INLINE void filter_frame(const vem_filter_bank *bank, double *restrict xs,
+                                double *restrict ys, uint64_t *restrict last, uint32_t n,
+                                const int64_t *restrict ids, const double *restrict in,
+                                const int32_t *restrict restart, double *restrict out,
+                                const uint32_t *restrict slot, const uint32_t C)
+{
+    const uint32_t L = bank->L, nb = bank->nb, na = bank->na;
+    const uint64_t t = bank->t;
+    const size_t stride = (size_t)bank->capacity * C;   /* one slot's block */
+    double b[VEM_FILTER_MAX_COEFFS], a[VEM_FILTER_MAX_COEFFS];
+    size_t off[VEM_FILTER_MAX_COEFFS];
+    for (uint32_t k = 0; k < L; ++k) {
+        b[k] = k < nb ? bank->b[k] : 0.0;
+        a[k] = k < na ? bank->a[k] : 0.0;
+        off[k] = slot[k] * stride;
+    }
+    for (uint32_t j = 0; j < n; ++j) {
+        const size_t id = (size_t)ids[j];
+        const double *xin = in + (size_t)j * C;
+        double *xr = xs + id * C, *yr = ys ? ys + id * C : NULL;
+        /* Prime a new, returning or restarted id with its current value (steady state). */
+        if (t == 0 || last[id] != t || (restart && restart[j])) {
+            for (uint32_t k = 0; k < L; ++k)
+                for (uint32_t c = 0; c < C; ++c) {
+                    xr[k * stride + c] = xin[c];
+                    if (yr) yr[k * stride + c] = xin[c];
+                }
+        }
+        for (uint32_t c = 0; c < C; ++c) xr[off[0] + c] = xin[c];
+        double acc[VEM_FILTER_MAX_CHANNELS];
+        /* Terms in k order per channel, as the numpy reference sums them (SSE2 lanes round
+         * exactly like scalar code: no FMA, so results stay bit-identical). */
+#if defined(__SSE2__)
+        if (C == 8) {
+            __m128d a0 = _mm_setzero_pd(), a1 = a0, a2 = a0, a3 = a0;
+            for (uint32_t k = 0; k < nb; ++k) {
+                const __m128d bk = _mm_set1_pd(b[k]);
+                const double *xk = xr + off[k];
+                a0 = _mm_add_pd(a0, _mm_mul_pd(bk, _mm_loadu_pd(xk)));
+                a1 = _mm_add_pd(a1, _mm_mul_pd(bk, _mm_loadu_pd(xk + 2)));
+                a2 = _mm_add_pd(a2, _mm_mul_pd(bk, _mm_loadu_pd(xk + 4)));
+                a3 = _mm_add_pd(a3, _mm_mul_pd(bk, _mm_loadu_pd(xk + 6)));
+            }
+            _mm_storeu_pd(acc, a0); _mm_storeu_pd(acc + 2, a1);
+            _mm_storeu_pd(acc + 4, a2); _mm_storeu_pd(acc + 6, a3);
+        } else
+#endif
+        {
+            for (uint32_t c = 0; c < C; ++c) acc[c] = 0.0;
+            for (uint32_t k = 0; k < nb; ++k)
+                for (uint32_t c = 0; c < C; ++c) acc[c] += b[k] * xr[off[k] + c];
+        }
+        if (yr) {
+            for (uint32_t k = 1; k < na; ++k)
+                for (uint32_t c = 0; c < C; ++c) acc[c] -= a[k] * yr[off[k] + c];
+            for (uint32_t c = 0; c < C; ++c) yr[off[0] + c] = acc[c];
+        }
+        for (uint32_t c = 0; c < C; ++c) out[(size_t)j * C + c] = acc[c];
+        last[id] = t + 1;
+    }
+}
+
 vem_result vem_filter_bank_step(vem_filter_bank *bank, uint32_t n, const int64_t *ids,
                                 const double *in, const int32_t *restart, double *out,
                                 uint32_t *bad_index)
@@ -80,42 +157,28 @@ vem_result vem_filter_bank_step(vem_filter_bank *bank, uint32_t n, const int64_t
             return VEM_ERR_ARGUMENT;
         }
         bank->seen[id] = epoch;
-        for (uint32_t c = 0; c < C; ++c)
-            if (!isfinite(in[(size_t)j * C + c])) {
-                if (bad_index) *bad_index = j;
-                return VEM_ERR_NONFINITE;
-            }
     }
+    /* NaN and ±Inf have an all-ones exponent: one cheap integer pass, then find the culprit. */
+    uint64_t special = 0;
+    for (size_t i = 0; i < (size_t)n * C; ++i) {
+        uint64_t bits;
+        memcpy(&bits, in + i, sizeof bits);
+        special |= (~bits & 0x7ff0000000000000ull) == 0;
+    }
+    if (special)
+        for (uint32_t j = 0; j < n; ++j)
+            for (uint32_t c = 0; c < C; ++c)
+                if (!isfinite(in[(size_t)j * C + c])) {
+                    if (bad_index) *bad_index = j;
+                    return VEM_ERR_NONFINITE;
+                }
     /* Ring slot of step t − k, for every k. */
     uint32_t slot[VEM_FILTER_MAX_COEFFS];
     const uint32_t pos = (uint32_t)(bank->t % L);
     for (uint32_t k = 0; k < L; ++k) slot[k] = (pos + L - k) % L;
-
-    for (uint32_t j = 0; j < n; ++j) {
-        const size_t id = (size_t)ids[j];
-        const double *xin = in + (size_t)j * C;
-        double *xr = bank->x + id * L * C, *yr = bank->y + id * L * C;
-        /* Prime a new, returning or restarted id with its current value (steady state). */
-        if (bank->t == 0 || bank->last[id] != bank->t || (restart && restart[j])) {
-            for (uint32_t k = 0; k < L; ++k) {
-                memcpy(xr + (size_t)k * C, xin, sizeof(double) * C);
-                memcpy(yr + (size_t)k * C, xin, sizeof(double) * C);
-            }
-        }
-        memcpy(xr + (size_t)pos * C, xin, sizeof(double) * C);
-        double acc[VEM_FILTER_MAX_CHANNELS] = {0};
-        for (uint32_t k = 0; k < bank->nb; ++k) {
-            const double bk = bank->b[k], *xk = xr + (size_t)slot[k] * C;
-            for (uint32_t c = 0; c < C; ++c) acc[c] += bk * xk[c];
-        }
-        for (uint32_t k = 1; k < bank->na; ++k) {
-            const double ak = bank->a[k], *yk = yr + (size_t)slot[k] * C;
-            for (uint32_t c = 0; c < C; ++c) acc[c] -= ak * yk[c];
-        }
-        memcpy(yr + (size_t)pos * C, acc, sizeof(double) * C);
-        memcpy(out + (size_t)j * C, acc, sizeof(double) * C);
-        bank->last[id] = bank->t + 1;
-    }
+    /* The light filter's 8 channels get a copy with C known at compile time (registers). */
+    if (C == 8) filter_frame(bank, bank->x, bank->y, bank->last, n, ids, in, restart, out, slot, 8);
+    else filter_frame(bank, bank->x, bank->y, bank->last, n, ids, in, restart, out, slot, C);
     ++bank->t;
     return VEM_OK;
 }
