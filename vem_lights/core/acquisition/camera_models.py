@@ -230,7 +230,8 @@ class OmnidirModel(CameraModel):
         return x, y, ok & _inside(x, y, self.width, self.height)
 
     def pixel_angle_rad(self):
-        return 1.0 / ((1.0 + self.xi) * max(self.K[0, 0], self.K[1, 1]))
+        # On the axis dr/dθ = f/(1 + ξ): one pixel spans (1 + ξ)/f radians.
+        return (1.0 + self.xi) / max(self.K[0, 0], self.K[1, 1])
 
     def to_dict(self):
         return dict(super().to_dict(), K=self.K.tolist(), xi=self.xi, D=self.D.tolist(), fov_deg=self.fov_deg)
@@ -305,6 +306,9 @@ def model_from_dict(spec):
     kind = spec.pop("model", None)
     if kind not in MODELS:
         raise MapError(f"unknown camera model {kind!r}; expected one of {sorted(MODELS)}")
+    import inspect
+
     w, h = spec.pop("image_size")
-    spec.pop("rms_px", None), spec.pop("views", None)
-    return MODELS[kind](w, h, **spec)
+    # Presets also carry fit statistics (rms_px, views…); only constructor arguments are used.
+    params = inspect.signature(MODELS[kind].__init__).parameters
+    return MODELS[kind](w, h, **{k: v for k, v in spec.items() if k in params})

@@ -99,14 +99,12 @@ class RemapTable:
             self._crop = self._crop_box(p)
             x0, y0 = self._crop[0], self._crop[1]
             px, py = (px - x0 + 0.5) / p - 0.5, (py - y0 + 0.5) / p - 0.5
-        if model.wrap_x:
-            self._border = cv2.BORDER_WRAP
-            px = np.where(self.valid, px, 0.0).astype(np.float32)
-            py = np.where(self.valid, py, 0.0).astype(np.float32)
-        else:
-            self._border = cv2.BORDER_CONSTANT
-            px = np.where(self.valid, px, -4.0).astype(np.float32)
-            py = np.where(self.valid, py, -4.0).astype(np.float32)
+        # Invalid samples have weight 0, so where they read does not matter.  Valid ones at
+        # the image's edge read replicated edge pixels (never black from outside the image);
+        # a lat-long source wraps across its left/right seam.
+        self._border = cv2.BORDER_WRAP if model.wrap_x else cv2.BORDER_REPLICATE
+        px = np.where(self.valid, px, 0.0).astype(np.float32)
+        py = np.where(self.valid, py, 0.0).astype(np.float32)
         if fixed_point:
             # 1/32-pixel fixed point: about twice as fast, at most 1/64 px off.
             self._m1, self._m2 = cv2.convertMaps(px, py, cv2.CV_16SC2)

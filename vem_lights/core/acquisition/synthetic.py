@@ -83,9 +83,12 @@ def rays_omnidir(K, xi, D, width, height, ss=1, fov_deg=200.0):
 
     X, Y = _pixel_grid(width, height, ss)
     pts = np.stack([X, Y], axis=-1).reshape(-1, 1, 2).astype(np.float64)
-    crit = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 50, 1e-12)
-    m = cv2.undistortPointsIter(pts, np.asarray(K, float), np.asarray(D, float), None, None, crit)
-    m = m.reshape(X.shape + (2,))
+    K, D = np.asarray(K, float), np.asarray(D, float)
+    if np.any(D):
+        crit = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 50, 1e-12)
+        m = cv2.undistortPointsIter(pts, K, D, None, None, crit).reshape(X.shape + (2,))
+    else:
+        m = np.stack([(X - K[0, 2]) / K[0, 0], (Y - K[1, 2]) / K[1, 1]], axis=-1)
     r2 = (m ** 2).sum(-1)
     disc = 1.0 + (1.0 - xi * xi) * r2
     ok = disc >= 0.0
