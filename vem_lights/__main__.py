@@ -1,6 +1,13 @@
-"""``python -m vem_lights …`` — the command-line entry (see ``vem_lights/cli.py``)."""
+"""``python -m vem_lights …`` — the command-line entry (see ``vem_lights/cli.py``).
+Also runs as ``blender -b -P vem_lights/__main__.py -- bake …`` (no package context there)."""
 import sys
 
-from .cli import main
+if __package__:
+    from .cli import main
+else:
+    import os
+
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    from vem_lights.cli import main
 
 sys.exit(main())

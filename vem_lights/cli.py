@@ -1,4 +1,8 @@
-"""Command line: ``python -m vem_lights sample|demo …``. Exit codes: 0 ok, 2 usage, 1 error."""
+"""Command line: ``python -m vem_lights sample|demo|bake|render …``.
+
+Exit codes: 0 ok, 1 error, 2 usage, 3 bake done with bad frames (--strict), 130 interrupted.
+Under ``blender -b -P vem_lights/__main__.py -- bake …`` the arguments after ``--`` are used.
+"""
 import argparse
 import os
 import sys
@@ -11,12 +15,14 @@ def _cmd_sample(args):
 
     rgb = image_io.read_rgb(args.input)
     lights = sample_lights(rgb, args.lights, layout=args.layout, warp=args.warp,
-                           estimator=args.estimator, sanitize=args.sanitize)
+                           estimator=args.estimator, sanitize=args.sanitize, iterations=args.iterations)
     if lights.meta.get("sanitized"):
         print(f"{args.input}: sanitized {lights.meta['sanitized']} bad channels", file=sys.stderr)
     rig_format.write_rig(args.json, [(0, 0.0, lights)],
                          source={"input": os.path.abspath(args.input), "layout": args.layout,
-                                 "warp": args.warp, "estimator": args.estimator, "lights": args.lights})
+                                 "warp": args.warp, "estimator": args.estimator,
+                                 "iterations": args.iterations, "lights": args.lights,
+                                 "total_luminous_irradiance": lights.meta["total_luminous_irradiance"]})
     print(args.json)
     return 0
 
@@ -59,8 +65,12 @@ def build_parser():
     s.add_argument("input", help="HDR image (EXR, HDR, float TIFF)")
     s.add_argument("--lights", type=int, default=64, help="number of lights N (default 64)")
     s.add_argument("--layout", choices=("latlong", "polar_hemi"), default="latlong")
-    s.add_argument("--warp", default="standard", help="point warp (default: standard)")
-    s.add_argument("--estimator", default="paper", help="power estimator (default: paper)")
+    s.add_argument("--warp", choices=("hds", "standard"), default="hds",
+                   help="point warp: hds (Havran et al., continuous; default) or standard (marginal/conditional)")
+    s.add_argument("--estimator", choices=("cell", "paper"), default="cell",
+                   help="power estimator: cell (exact power of compact cells; default) or paper (equal power)")
+    s.add_argument("--iterations", type=int, default=4,
+                   help="Lloyd steps of the cell estimator (0-64, default 4)")
     s.add_argument("--sanitize", action="store_true", help="zero NaN/Inf/negative pixels instead of failing")
     s.add_argument("--json", required=True, help="output rig file")
     s.set_defaults(func=_cmd_sample)
@@ -70,11 +80,22 @@ def build_parser():
     d.add_argument("--lights", type=int, default=64)
     d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     d.set_defaults(func=_cmd_demo)
+
+    from . import cli_blender   # bake, render (they import bpy when run, not when parsed)
+
+    cli_blender.add_parsers(sub)
     return p
 
 
+def _argv():
+    """sys.argv[1:], or what follows ``--`` when Blender itself runs us (blender -b -P …)."""
+    if "--" in sys.argv and os.path.basename(sys.argv[0]).lower().startswith("blender"):
+        return sys.argv[sys.argv.index("--") + 1:]
+    return sys.argv[1:]
+
+
 def main(argv=None):
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(_argv() if argv is None else argv)
     try:
         return args.func(args)
     except (ValueError, OSError, ImportError) as exc:
