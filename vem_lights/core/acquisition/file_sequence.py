@@ -1,0 +1,165 @@
+"""Numbered image sequences as a frame source: EXR through OpenEXR, other HDR images
+(.hdr, float TIFF, …) through OpenImageIO.
+
+A bad file never stops the sequence: it is skipped, counted in ``skips`` with a message
+naming the file and the cause, and the next frame follows.  Causes: unreadable, truncated or
+corrupt data, wrong channels, a size different from the sequence's, too many NaN/Inf/negative
+pixels.  Missing numbers are counted as gaps; timestamps follow the frame numbers, so the
+timing stays right across a gap.  Decoding runs ``prefetch`` frames ahead in worker threads
+(the decoders release the GIL), which is where a 2-core machine gets its second core's work.
+"""
+import os
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
+
+from ..errors import SourceError
+from . import numbering
+from .exr_reader import header_fps, read_exr
+from .frame import Frame, SkipLog
+from .oiio_reader import read_oiio
+from .pixel_check import check_pixels
+
+DEFAULT_FPS = 24.0   # Blender's default scene rate, when neither caller nor file says
+
+
+class FileSequence:
+    """Frames of a numbered file sequence.
+
+    Parameters
+    ----------
+    spec : str
+        'shot.####.exr', 'shot.%04d.exr', a folder, or one numbered file.
+    fps : float, optional
+        Frame rate for timestamps (s = (number − first)/fps); default the EXR header's
+        framesPerSecond, else 24.
+    part, layer : EXR part (index or name) and layer prefix; see exr_reader.read_exr.
+    size : (width, height), optional
+        Expected frame size (a remap table's); default the first good frame's.
+    pixel_policy, max_bad_fraction : see pixel_check.check_pixels.
+    prefetch : int
+        Frames decoded ahead in threads (0: decode in the caller's thread).
+    """
+
+    def __init__(self, spec, fps=None, part=None, layer=None, size=None, pixel_policy="repair",
+                 max_bad_fraction=0.01, prefetch=2, units="source linear"):
+        self.spec = os.fspath(spec)
+        ext = os.path.splitext(self.spec)[1].lower()
+        self.kind = "exr" if ext == ".exr" or (os.path.isdir(self.spec) and self._folder_has_exr()) else "oiio"
+        exts = (".exr",) if self.kind == "exr" else (".hdr", ".tif", ".tiff", ".pfm", ".png", ".jpg", ".jpeg")
+        self.files = numbering.find_sequence(self.spec, exts)
+        self.numbers = [n for n, _ in self.files]
+        self.first = self.numbers[0]
+        self.gaps = numbering.gaps(self.numbers)
+        self.part, self.layer, self.size = part, layer, tuple(size) if size else None
+        self.pixel_policy, self.max_bad_fraction = pixel_policy, max_bad_fraction
+        self.prefetch, self.units = int(prefetch), units
+        self.skips = SkipLog()
+        for a, b in self.gaps:
+            self.skips.add("gap", f"{self.spec}: frames {a}–{b} missing" if b > a
+                           else f"{self.spec}: frame {a} missing", n=b - a + 1)
+        self.fps, self.fps_source = self._frame_rate(fps)
+        self.delivered = 0
+
+    def _folder_has_exr(self):
+        return any(n.lower().endswith(".exr") for n in os.listdir(self.spec))
+
+    def _frame_rate(self, fps):
+        if fps:
+            if not fps > 0:
+                raise SourceError(f"{self.spec}: frame rate must be positive, got {fps}")
+            return float(fps), "caller"
+        if self.kind == "exr":
+            import OpenEXR
+
+            for _, path in self.files[:3]:
+                try:
+                    h = OpenEXR.File(path, header_only=True).parts[0].header
+                except Exception:
+                    continue
+                v = header_fps(h)
+                if v:
+                    return v, "exr header"
+        return DEFAULT_FPS, "default"
+
+    def __len__(self):
+        return len(self.files)
+
+    @property
+    def frame_count(self):
+        """Files present (missing numbers excluded)."""
+        return len(self.files)
+
+    def timestamp(self, number):
+        return (number - self.first) / self.fps
+
+    def _decode(self, number, path):
+        """Worker: decode + check one file.  Returns (Frame, None) or (None, (reason, message))."""
+        try:
+            if self.kind == "exr":
+                rgb, info = read_exr(path, self.part, self.layer)
+                meta = {"path": path, "part": info["part"], "channels": info["channels"],
+                        "pixel_type": info["pixel_type"]}
+            else:
+                rgb, meta = read_oiio(path)
+                meta["path"] = path
+        except SourceError as e:
+            msg = str(e)
+            reason = "channels" if "channel" in msg or "layer" in msg or "part" in msg else "unreadable"
+            return None, (reason, f"frame {number}: {msg}")
+        except Exception as e:  # a decoder failing in a way it does not document
+            return None, ("unreadable", f"frame {number}: {path}: {type(e).__name__}: {e}")
+        try:
+            rgb, counts = check_pixels(rgb, f"frame {number} ({path})", self.pixel_policy,
+                                       self.max_bad_fraction)
+        except SourceError as e:
+            return None, ("bad_pixels", str(e))
+        if counts:
+            meta["repaired_pixels"] = counts
+        meta["units"] = self.units
+        return Frame(number, self.timestamp(number), rgb, meta), None
+
+    def _results(self):
+        if self.prefetch <= 0:
+            for number, path in self.files:
+                yield self._decode(number, path)
+            return
+        with ThreadPoolExecutor(max_workers=self.prefetch, thread_name_prefix="vem-seq") as pool:
+            pending = deque()
+            it = iter(self.files)
+            for number, path in it:
+                pending.append(pool.submit(self._decode, number, path))
+                if len(pending) > self.prefetch:
+                    yield pending.popleft().result()
+            while pending:
+                yield pending.popleft().result()
+
+    def __iter__(self):
+        for frame, problem in self._results():
+            if problem is not None:
+                self.skips.add(*problem)
+                continue
+            h, w = frame.rgb.shape[:2]
+            if self.size is None:
+                self.size = (w, h)
+            elif (w, h) != self.size:
+                self.skips.add("size_change", f"frame {frame.index} ({frame.meta['path']}): "
+                               f"{w}×{h}, but the sequence is {self.size[0]}×{self.size[1]}; skipped")
+                continue
+            if "repaired_pixels" in frame.meta:
+                self.skips.add("repaired_pixels", f"frame {frame.index}: repaired "
+                               f"{frame.meta['repaired_pixels']}")
+            self.delivered += 1
+            yield frame
+
+    def close(self):
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def describe(self):
+        return (f"{self.kind} sequence {self.spec}: {len(self.files)} files, frames "
+                f"{self.first}–{self.numbers[-1]}, {self.fps:g} fps ({self.fps_source})")

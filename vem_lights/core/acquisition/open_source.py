@@ -1,0 +1,65 @@
+"""One entry point from a user's string to a frame source.
+
+  'shot.####.exr', 'shot.%04d.exr', a folder, a numbered file → FileSequence (EXR or OIIO)
+  'probe.hdr', 'probe.exr' (no number)                        → StillImage (one frame)
+  0, '0', '/dev/video0', 'rtsp://…', 'take.mp4'               → VideoSource (cv2.VideoCapture)
+"""
+import os
+import re
+
+from ..errors import SourceError
+from .exr_reader import read_exr
+from .file_sequence import FileSequence
+from .frame import Frame, SkipLog
+from .oiio_reader import read_oiio
+from .pixel_check import check_pixels
+from .video_source import VideoSource
+
+IMAGE_EXTS = (".exr", ".hdr", ".tif", ".tiff", ".pfm")
+VIDEO_EXTS = (".mp4", ".mov", ".avi", ".mkv", ".webm", ".m4v", ".mxf", ".mpg", ".mpeg")
+
+
+class StillImage:
+    """A single HDR image as a one-frame source (timestamp 0)."""
+
+    def __init__(self, path, part=None, layer=None, pixel_policy="repair", max_bad_fraction=0.01):
+        self.path, self.part, self.layer = os.fspath(path), part, layer
+        self.pixel_policy, self.max_bad_fraction = pixel_policy, max_bad_fraction
+        self.skips = SkipLog()
+        self.frame_count = 1
+
+    def __iter__(self):
+        if self.path.lower().endswith(".exr"):
+            rgb, info = read_exr(self.path, self.part, self.layer)
+            meta = {"path": self.path, "channels": info["channels"], "pixel_type": info["pixel_type"]}
+        else:
+            rgb, meta = read_oiio(self.path)
+            meta["path"] = self.path
+        rgb, counts = check_pixels(rgb, self.path, self.pixel_policy, self.max_bad_fraction)
+        if counts:
+            meta["repaired_pixels"] = counts
+            self.skips.add("repaired_pixels", f"{self.path}: repaired {counts}")
+        yield Frame(0, 0.0, rgb, meta)
+
+    def close(self):
+        pass
+
+
+def open_source(spec, **kw):
+    """A frame source for ``spec`` (see module doc); keyword arguments go to its class."""
+    if isinstance(spec, int):
+        return VideoSource(spec, **kw)
+    s = os.fspath(spec)
+    ext = os.path.splitext(s)[1].lower()
+    if s.isdigit() or s.startswith("/dev/") or "://" in s or ext in VIDEO_EXTS:
+        return VideoSource(s, **kw)
+    if os.path.isdir(s) or "#" in s or re.search(r"%0?\d*d", s):
+        return FileSequence(s, **kw)
+    if ext in IMAGE_EXTS or ext in (".png", ".jpg", ".jpeg"):
+        if not os.path.isfile(s):
+            raise SourceError(f"{s}: no such file")
+        if re.search(r"\d+$", os.path.splitext(os.path.basename(s))[0]):
+            return FileSequence(s, **kw)
+        kw.pop("fps", None), kw.pop("prefetch", None), kw.pop("size", None)
+        return StillImage(s, **kw)
+    raise SourceError(f"{s}: not a known image, sequence or video (extension {ext or 'none'})")

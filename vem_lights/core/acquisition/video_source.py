@@ -1,0 +1,136 @@
+"""Video files, streams and capture devices through cv2.VideoCapture, as a frame source.
+
+``spec``: a device index (0, '0') or device path ('/dev/video0'), a URL ('rtsp://…'), or a
+video file.  Frames are 8-bit BGR from OpenCV; they are linearised per code value through a
+photometric response (calibration.response: the paper's log fit or a Debevec/Robertson curve,
+giving W/(m²·sr)); by default the sRGB transfer function (relative units).
+
+Timestamps: files and streams use the container's presentation time (CAP_PROP_POS_MSEC of
+the frame just read); devices use the host's monotonic clock at grab, relative to the
+first frame.  A device or stream that stops delivering raises SourceError ('device lost');
+a file that ends early (fewer frames than its header says) is counted as 'truncated'.
+"""
+import os
+import time
+
+import numpy as np
+
+from ..errors import SourceError
+from .frame import Frame, SkipLog
+from .oiio_reader import srgb_to_linear
+
+
+class SrgbResponse:
+    """Default response: 8-bit display-encoded video decoded with the sRGB EOTF (relative units)."""
+
+    units = "relative (sRGB decoded)"
+
+    def lut(self, levels=256):
+        v = srgb_to_linear(np.arange(levels, dtype=np.float32) / (levels - 1))
+        return np.repeat(v[:, None], 3, axis=1)
+
+
+def _classify(spec):
+    if isinstance(spec, int) or (isinstance(spec, str) and spec.isdigit()):
+        return "device", int(spec)
+    spec = os.fspath(spec)
+    if spec.startswith("/dev/"):
+        return "device", spec
+    if "://" in spec:
+        return "stream", spec
+    return "file", spec
+
+
+class VideoSource:
+    """Frames from cv2.VideoCapture.  ``response`` linearises codes (default SrgbResponse);
+    ``api`` picks an OpenCV backend (cv2.CAP_FFMPEG, cv2.CAP_V4L2…); ``props`` are
+    {cv2.CAP_PROP_…: value} set after opening (resolution, fps, exposure of a device)."""
+
+    def __init__(self, spec, response=None, api=None, props=None, clock=time.monotonic):
+        import cv2
+
+        self.kind, self.target = _classify(spec)
+        self.name = f"camera {self.target}" if self.kind == "device" else str(self.target)
+        if self.kind == "file" and not os.path.isfile(self.target):
+            raise SourceError(f"{self.target}: no such video file")
+        self.cap = cv2.VideoCapture(self.target, api) if api is not None else cv2.VideoCapture(self.target)
+        if not self.cap.isOpened():
+            why = {"device": "no such device, unplugged or busy",
+                   "stream": "unreachable or unsupported stream",
+                   "file": "not a video OpenCV can decode"}[self.kind]
+            raise SourceError(f"{self.name}: could not be opened ({why})")
+        for k, v in (props or {}).items():
+            self.cap.set(k, v)
+        self.response = response or SrgbResponse()
+        lut = np.asarray(self.response.lut(256), np.float32).reshape(256, 3)
+        self._lut = np.ascontiguousarray(lut[None, :, :])               # (1, 256, 3) for cv2.LUT
+        self.units = getattr(self.response, "units", "W/(m²·sr)")
+        self.fps = float(self.cap.get(cv2.CAP_PROP_FPS) or 0.0) or None
+        n = int(self.cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+        self.frame_count = n if (self.kind == "file" and n > 0) else None
+        self.size = (int(self.cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(self.cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+        self.skips = SkipLog()
+        self.clock = clock
+        self.delivered = 0
+
+    def linearise(self, bgr8):
+        """8-bit BGR (H, W, 3) → float32 linear RGB through the response LUT."""
+        import cv2
+
+        if bgr8.dtype != np.uint8:
+            raise SourceError(f"{self.name}: frames are {bgr8.dtype}; only 8-bit video is linearised")
+        if bgr8.ndim == 2:
+            bgr8 = cv2.cvtColor(bgr8, cv2.COLOR_GRAY2BGR)
+        rgb8 = cv2.cvtColor(bgr8, cv2.COLOR_BGR2RGB)
+        return cv2.LUT(rgb8, self._lut)
+
+    def __iter__(self):
+        import cv2
+
+        t0 = None
+        index = 0
+        while True:
+            ok = self.cap.grab()
+            t_host = self.clock()
+            if not ok:
+                break
+            ok, img = self.cap.retrieve()
+            if not ok or img is None:
+                self.skips.add("unreadable", f"{self.name}: frame {index} could not be decoded")
+                index += 1
+                continue
+            if self.kind == "device":
+                t0 = t_host if t0 is None else t0
+                ts = t_host - t0
+            else:
+                ts = self.cap.get(cv2.CAP_PROP_POS_MSEC) / 1000.0
+            h, w = img.shape[:2]
+            if (w, h) != self.size and self.delivered:
+                self.skips.add("size_change", f"{self.name}: frame {index} is {w}×{h}, "
+                               f"the stream is {self.size[0]}×{self.size[1]}; skipped")
+                index += 1
+                continue
+            self.size = (w, h)
+            self.delivered += 1
+            yield Frame(index, ts, self.linearise(img), {"source": self.name, "units": self.units})
+            index += 1
+        if self.kind == "file":
+            if self.frame_count and index < self.frame_count:
+                self.skips.add("truncated", f"{self.name}: ended after {index} of {self.frame_count} frames",
+                               n=self.frame_count - index)
+            return
+        raise SourceError(f"{self.name}: device lost (stopped delivering frames after {index})")
+
+    def close(self):
+        self.cap.release()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def describe(self):
+        fps = f"{self.fps:g} fps" if self.fps else "fps unknown"
+        n = f"{self.frame_count} frames" if self.frame_count else "live"
+        return f"{self.kind} {self.name}: {self.size[0]}×{self.size[1]}, {fps}, {n}"
