@@ -114,8 +114,8 @@ def bake_arrays(scene, arr, frame_start=1, time_offset=0.0, compensate_delay=Tru
     act["vem_frames"] = F
     act["vem_fps"] = arr.fps
     act["vem_delay_frames"] = arr.delay_frames
-    if set_frame_range:
-        scene.frame_start = int(np.floor(x[0]))
+    if set_frame_range:   # the plate starts at frame_start; keys before it are filter warm-up
+        scene.frame_start = max(0, int(np.floor(frame_start)))
         scene.frame_end = max(scene.frame_start, int(np.ceil(x[-1])))
     return act
 

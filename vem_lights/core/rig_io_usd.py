@@ -6,10 +6,15 @@ Layout written (Z up, metres):
       /VEMLights/VEM_Sun_0007       DistantLight; custom int ``vem:lightId`` = 7
          xformOp:rotateXYZ          (0, θ, φ) degrees, time-sampled — the light's local −Z
                                     shines towards the scene, as a Blender Sun's does
-         inputs:intensity           W/m² (Blender Sun Strength: Blender's USD I/O maps Sun
-                                    strength ↔ DistantLight intensity one to one)
-         inputs:color               [0, 1], intensity × color = rgb
-         inputs:angle               angular diameter, degrees (Blender Sun angle)
+         inputs:intensity           from the Sun Strength (W/m²), see conventions
+         inputs:color               [0, 1], Strength × color = rgb
+         inputs:angle               from the Sun angle (angular diameter), degrees
+Conventions (``convention=``, recorded in the root's customData ``vem:convention``):
+  ``blender`` (default) what Blender 5.0's own USD importer and exporter do, measured both
+             ways in tests/test_rig_usd.py: Sun Strength = 4 × intensity, Sun angle (diameter)
+             = 2 × inputs:angle. Files open in Blender as baked; Blender's exports read right.
+  ``usdlux`` intensity = Strength (W/m²) and inputs:angle = the angular diameter, as the UsdLux
+             schema's example reads (the Sun ≈ 0.53°).
 Time codes are scene frames (timeCodesPerSecond = the scene's fps); a light absent from a
 frame has intensity 0 there. ``read_usd`` also reads DistantLights written by other tools
 (Blender's own exporter): direction from the evaluated local-to-world transform.
@@ -45,16 +50,24 @@ def _pxr():
     raise ImportError("USD export needs Pixar's pxr module (bundled with Blender); it was not found")
 
 
+# (Sun Strength per unit intensity, Sun angle per unit inputs:angle)
+CONVENTIONS = {"blender": (4.0, 2.0), "usdlux": (1.0, 1.0)}
+
+
 def prim_name(light_id):
     return f"VEM_Sun_{int(light_id):04d}"
 
 
-def write_usd(path, arr, time_codes, time_codes_per_second, intensity_scale=1.0, rotation_offset=0.0):
+def write_usd(path, arr, time_codes, time_codes_per_second, intensity_scale=1.0, rotation_offset=0.0,
+              convention="blender"):
     """Write RigArrays ``arr`` to a .usd/.usda/.usdc file atomically; ``time_codes`` (F,) are the
     scene frames of its frames, at ``time_codes_per_second``."""
-    pxr = _pxr()
-    from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, Vt  # noqa: F401
+    _pxr()
+    from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux
 
+    if convention not in CONVENTIONS:
+        raise ValueError(f"unknown USD light convention {convention!r}; expected one of {sorted(CONVENTIONS)}")
+    k_int, k_ang = CONVENTIONS[convention]
     F, L = arr.rgb.shape[:2]
     tc = np.asarray(time_codes, dtype=np.float64)
     if len(tc) != F:
@@ -65,7 +78,7 @@ def write_usd(path, arr, time_codes, time_codes_per_second, intensity_scale=1.0,
     energy, color = sp.split_rgb(arr.rgb.reshape(-1, 3), intensity_scale)
     energy, color = energy.reshape(F, L), color.reshape(F, L, 3)
     angle = np.degrees(np.minimum(2.0 * np.arccos(np.clip(1.0 - arr.solid_angle / (2 * np.pi), -1, 1)),
-                                  sp.MAX_SUN_ANGLE))
+                                  sp.MAX_SUN_ANGLE)) / k_ang
 
     path = os.path.abspath(path)
     folder = os.path.dirname(path)
@@ -86,6 +99,7 @@ def write_usd(path, arr, time_codes, time_codes_per_second, intensity_scale=1.0,
         stage.SetDefaultPrim(root.GetPrim())
         root.GetPrim().SetCustomDataByKey("vem:fps", float(arr.fps))
         root.GetPrim().SetCustomDataByKey("vem:delayFrames", float(arr.delay_frames))
+        root.GetPrim().SetCustomDataByKey("vem:convention", convention)
         for j, lid in enumerate(arr.ids):
             light = UsdLux.DistantLight.Define(stage, f"/VEMLights/{prim_name(lid)}")
             prim = light.GetPrim()
@@ -97,7 +111,7 @@ def write_usd(path, arr, time_codes, time_codes_per_second, intensity_scale=1.0,
             for f in range(F):
                 t = Usd.TimeCode(float(tc[f]))
                 rot.Set(Gf.Vec3f(0.0, float(theta[f, j]), float(phi[f, j])), t)
-                inten.Set(float(energy[f, j]), t)
+                inten.Set(float(energy[f, j] / k_int), t)
                 col.Set(Gf.Vec3f(*(float(c) for c in color[f, j])), t)
                 ang.Set(float(angle[f, j]), t)
         stage.GetRootLayer().Save()
@@ -109,10 +123,11 @@ def write_usd(path, arr, time_codes, time_codes_per_second, intensity_scale=1.0,
     return path
 
 
-def read_usd(path):
+def read_usd(path, convention=None):
     """(RigArrays, time_codes (F,), time_codes_per_second) of every DistantLight in a USD file.
     Frames are the union of the lights' time samples (one static frame if none is animated);
-    solid angle from the angle: Ω = 2π(1 − cos(angle/2))."""
+    solid angle from the Sun angle (diameter α): Ω = 2π(1 − cos(α/2)). The convention is the
+    file's ``vem:convention`` if it has one, else ``convention`` (default ``blender``)."""
     _pxr()
     from pxr import Gf, Usd, UsdGeom, UsdLux
 
@@ -125,6 +140,11 @@ def read_usd(path):
     if not lights:
         raise ValueError(f"{path}: holds no UsdLux DistantLight")
     tcps = stage.GetTimeCodesPerSecond()
+    root = stage.GetDefaultPrim()
+    conv = (root.GetCustomDataByKey("vem:convention") if root else None) or convention or "blender"
+    if conv not in CONVENTIONS:
+        raise ValueError(f"{path}: unknown USD light convention {conv!r}")
+    k_int, k_ang = CONVENTIONS[conv]
     times = set()
     for p in lights:
         l = UsdLux.DistantLight(p)
@@ -160,11 +180,10 @@ def read_usd(path):
             expo = l.GetExposureAttr().Get(code) or 0.0
             c = l.GetColorAttr().Get(code)
             c = np.array(c if c is not None else (1.0, 1.0, 1.0))
-            rgb[f, col] = (1.0 if inten is None else inten) * 2.0 ** expo * c
+            rgb[f, col] = (1.0 if inten is None else inten) * k_int * 2.0 ** expo * c
             ang = l.GetAngleAttr().Get(code)
-            half = np.radians(0.53 if ang is None else ang) / 2.0
+            half = np.radians(0.53 / k_ang if ang is None else ang) * k_ang / 2.0
             solid[f, col] = 2 * np.pi * (1 - np.cos(half))
-    root = stage.GetDefaultPrim()
     fps = tcps
     delay = 0.0
     if root:
