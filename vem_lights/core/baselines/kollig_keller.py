@@ -11,8 +11,7 @@ changes (KK03's limitation noted by Havran et al., Section 2).
 """
 import numpy as np
 
-from ..pixel_pdf import pixel_pdf_reference
-from ..sampling import halton, standard_inversion
+from ..sampling import halton, sampler
 from ._map import PixelField, check_count, lights_from_sums
 
 
@@ -27,8 +26,8 @@ def kollig_keller(rgb, n, layout="latlong", sanitize=False, iterations=16):
     """N lights (core.lights.Lights) after ``iterations`` Lloyd steps on the sphere."""
     n = check_count(n)
     f = PixelField(rgb, layout, sanitize)
-    pdf = pixel_pdf_reference(rgb, layout, sanitize)
-    d0, _, _ = standard_inversion.sample(pdf.weights, halton.halton_2d(n), layout)
+    d0 = sampler.sample_lights(rgb, n, layout, warp="standard", estimator="paper", sanitize=sanitize,
+                               points=halton.halton_2d(n)).directions
     px = f.dirs.reshape(-1, 3)
     e = f.energy.ravel()
     keep = e > 0
