@@ -30,16 +30,20 @@ def test_addon_registers_and_reports_without_native():
         "res = None\n"
         "try:\n    bpy.ops.vem.sample_image()\nexcept RuntimeError as e:\n    res = str(e)\n"
         "class Rec:\n"
-        "    def __init__(self): self.labels = []; self.alert = False; self.enabled = True\n"
-        "    def box(self): return self\n"
-        "    def row(self): return self\n"
-        "    def label(self, text='', icon='NONE'): self.labels.append(text)\n"
-        "    def prop(self, *a, **k): pass\n"
-        "    def operator(self, *a, **k): pass\n"
+        "    # Records what a panel draws; any other layout call returns a sub-layout.\n"
+        "    def __init__(self, root=None): self.root = root or self; self.labels = []; self.alert = False; self.enabled = True; self.kids = []\n"
+        "    def label(self, text='', icon='NONE', **k): self.root.labels.append(text)\n"
+        "    def __getattr__(self, name):\n"
+        "        def sub(*a, **k):\n"
+        "            r = Rec(self.root); self.kids.append(r); return r\n"
+        "        return sub\n"
+        "    def walk(self):\n"
+        "        yield self\n"
+        "        for k in self.kids: yield from k.walk()\n"
         "class FakePanel: pass\n"
         "fp = FakePanel(); fp.layout = Rec()\n"
         "bpy.types.VEM_PT_main.draw(fp, bpy.context)\n"
-        "panel = {'labels': fp.layout.labels, 'alert': fp.layout.alert, 'enabled': fp.layout.enabled}\n"
+        "panel = {'labels': fp.layout.labels, 'alert': any(r.alert for r in fp.layout.walk()), 'disabled': any(r.enabled is False for r in fp.layout.walk())}\n"
         "vem_lights.unregister()\n"
         "print('RESULT ' + json.dumps({'ok': ok, 'text': text, 'op': res, 'count': count, 'panel': panel}))\n")
     r = run_py(["-c", code], timeout=300)
@@ -51,4 +55,4 @@ def test_addon_registers_and_reports_without_native():
     assert res["op"] and "vem_native" in res["op"]
     # The panel draws an alert with the message and disables the sampling button.
     assert res["panel"]["alert"] and "Native core missing" in res["panel"]["labels"]
-    assert "vem_native" in " ".join(res["panel"]["labels"]) and res["panel"]["enabled"] is False
+    assert "vem_native" in " ".join(res["panel"]["labels"]) and res["panel"]["disabled"]
