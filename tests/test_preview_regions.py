@@ -1,0 +1,106 @@
+"""Angular regions, cube-map LUT, TexL packing and light sets (paper 4.1, 4.2): pure numpy."""
+import numpy as np
+import pytest
+
+from vem_lights.core.preview_reference import regions as rg
+from vem_lights.core.preview_reference.light_sets import build_light_sets, build_tables
+from vem_lights.core.preview_reference.settings import PreviewSettings
+
+
+def _dirs(n, seed):
+    d = np.random.default_rng(seed).normal(size=(n, 3))
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("n,res", [(50, 16), (200, 32), (256, 32)])
+def test_lut_covering_radius_holds_for_every_direction(n, res):
+    t = rg.RegionTable(n, res)
+    d = _dirs(200_000, 1)
+    cos = (d * t.centres[t.lookup(d)]).sum(1)
+    assert np.arccos(np.clip(cos.min(), -1, 1)) <= t.radius + 1e-9
+    # The radius is tight: some direction comes within 10 % of it.
+    assert np.arccos(np.clip(cos.min(), -1, 1)) > 0.9 * t.radius
+    # And the LUT is close to the exact nearest centre: radius under 1.5× the Voronoi one.
+    exact = np.max(np.arccos(np.clip((d @ t.centres.T).max(1), -1, 1)))
+    assert t.radius < 1.5 * exact
+
+
+def test_cube_texel_faces_and_edges():
+    f, i, j = rg.cube_texel(np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1.]]), 8)
+    assert list(f) == [0, 1, 2, 3, 4, 5]
+    assert list(i) == [4] * 6 and list(j) == [4] * 6
+    f, i, j = rg.cube_texel(np.array([[1, -1, -1.0], [1, 1, 1.0]]), 8)   # corners clamp inside
+    assert list(i) == [0, 7] and list(j) == [0, 7]
+
+
+def test_diffuse_rows_hold_every_light_above_the_horizon():
+    """β = α/2 + π/2 makes the culling exact: any light with N·l > 0 is in N's row."""
+    t = rg.RegionTable(200, 32)
+    lights = _dirs(500, 2)
+    member = rg.assign(t.centres, lights, rg.diffuse_half_angle(t))
+    normals = _dirs(20_000, 3)
+    rows = member[t.lookup(normals)]
+    above = normals @ lights.T > 0
+    assert not np.any(above & ~rows)
+    # And it culls: on average a row holds well under all lights (paper: speedup ≤ 2).
+    assert member.sum(1).mean() < 0.75 * len(lights)
+
+
+def test_glossy_rows_hold_the_whole_cone():
+    t = rg.RegionTable(256, 32)
+    lights = _dirs(3000, 4)
+    ha = np.radians(15)
+    member = rg.assign(t.centres, lights, rg.glossy_half_angle(t, ha))
+    r = _dirs(20_000, 5)
+    in_cone = r @ lights.T >= np.cos(ha)
+    assert in_cone.sum() > 1000
+    assert not np.any(in_cone & ~member[t.lookup(r)])
+
+
+def test_pack_rows_budget_keeps_first_k_and_rescales_power():
+    member = np.array([[True] * 10, [False, True] * 5])
+    d = _dirs(10, 6)
+    rgb = np.linspace(1, 2, 10)[:, None] * np.array([1.0, 0.5, 0.25])
+    tex, counts, scale = rg.pack_rows(member, d, rgb, np.arange(10) - 5, budget=4)
+    assert list(counts) == [4, 4]
+    for r in range(2):
+        dd, sid, c, idx = rg.unpack_row(tex, r)
+        want = np.flatnonzero(member[r])[:4]
+        assert list(idx) == list(want)
+        np.testing.assert_allclose(dd, d[want], atol=1e-6)
+        assert list(sid) == list(want - 5)
+        lum = np.array([0.2126, 0.7152, 0.0722])
+        np.testing.assert_allclose(c @ lum, (rgb[want] @ lum) * scale[r], rtol=1e-6)
+        # Observation 1: the kept prefix carries the row's whole power.
+        np.testing.assert_allclose((c @ lum).sum(), (rgb[member[r]] @ lum).sum(), rtol=1e-5)
+    tex, counts, scale = rg.pack_rows(member, d, rgb, np.zeros(10), budget=50)
+    assert list(counts) == [10, 5] and np.all(scale == 1)
+
+
+def test_light_sets_h_is_rescaled_prefix_in_id_order():
+    ids = np.array([5, 0, 3, 1, 2, 4])
+    d = _dirs(6, 7)
+    rgb = np.ones((6, 3))
+    s = build_light_sets(ids, d, rgb, high_count=3, shadow_count=2)
+    order = np.argsort(ids)
+    np.testing.assert_allclose(s.l_dirs, d[order])
+    np.testing.assert_allclose(s.h_dirs, d[order][:3])
+    assert s.h_scale == pytest.approx(2.0)
+    np.testing.assert_allclose(s.h_rgb.sum(0), s.l_rgb.sum(0))
+    assert list(s.h_shadow) == [0, 1, -1]
+    # Each L light uses the shadow map of the nearest shadowed H light.
+    want = np.argmax(s.l_dirs @ s.h_dirs[:2].T, axis=1)
+    assert list(s.l_shadow) == list(want)
+
+
+def test_tables_without_culling_are_one_row_of_everything():
+    s = build_light_sets(np.arange(40), _dirs(40, 8), np.ones((40, 3)), 10, 4)
+    tb = build_tables(s, PreviewSettings(use_culling=False))
+    assert tb.tex_h.shape[0] == 1 and int(tb.tex_h[0, 0, 0]) == 10
+    assert tb.tex_l.shape[0] == 1 and int(tb.tex_l[0, 0, 0]) == 40
+
+
+def test_empty_light_set_gives_empty_rows():
+    s = build_light_sets(np.zeros(0, int), np.zeros((0, 3)), np.zeros((0, 3)), 72, 72)
+    tb = build_tables(s, PreviewSettings())
+    assert tb.tex_h[:, 0, 0].max() == 0 and len(s.shadow_dirs) == 0
