@@ -15,10 +15,14 @@ from .glossy import glossy_error, glossy_exact, glossy_lights
 from .irradiance import irradiance_error, irradiance_exact, irradiance_lights
 from .normals import fibonacci_sphere
 from .shadow import ShadowScene, shadow_error, shadow_exact, shadow_lights
+from .temporal import (emd_sphere, irradiance_flicker, largest_tracked_step, light_set_motion,
+                       power_flicker_spectrum)
 
 __all__ = [
     "relative_rms", "fibonacci_sphere",
     "irradiance_exact", "irradiance_lights", "irradiance_error",
     "ShadowScene", "shadow_exact", "shadow_lights", "shadow_error",
     "glossy_exact", "glossy_lights", "glossy_error",
+    "irradiance_flicker", "emd_sphere", "light_set_motion", "largest_tracked_step",
+    "power_flicker_spectrum",
 ]
