@@ -7,8 +7,9 @@ lamps get that frame, or a blend of its neighbours (Mapping: nearest/hold/linear
 Safe during renders: turning the link on sets Render ▸ Lock Interface, so while Blender
 renders an animation and calls the handler the UI cannot edit the data being written. The
 handler runs on ``frame_change_pre`` — before the depsgraph evaluates the new frame — so what
-it writes is what the frame renders with (written on ``frame_change_post`` it would only show
-up on the next evaluation; tests/test_blender_playback.py renders both ways).
+it writes is what the frame renders with (Blender's documentation: data changed in
+frame_change_post is not guaranteed to be evaluated for that frame);
+tests/test_blender_playback.py renders an animation and checks each frame's brightness.
 A baked rig needs none of this: its keyframes already carry the mapping (keyframes.py).
 """
 import os

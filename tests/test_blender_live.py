@@ -1,0 +1,98 @@
+"""Live mode with a fake, queue-fed capture: frames reach the lamps through the timer on the
+main thread, fps/latency/status are shown, the device going away and coming back is
+survived, and stop (and unregister) leave no thread, timer or open device behind."""
+from blender_helpers import run_blender
+
+
+def test_live_mode_with_fake_queue_device():
+    res = run_blender("""
+    import queue, threading, time
+    from vem_lights.blender import live, lamp_pool, settings
+    from vem_lights.core import live as core_live
+    from vem_lights.core.errors import SourceError
+    from vem_lights.core.lights import Lights
+    sc = bpy.context.scene
+    q = queue.Queue()
+    opened, closed = [], []
+    fail_open = {"n": 0}
+    class FakeDevice(core_live.QueueCapture):
+        def close(self):
+            closed.append(threading.current_thread().name)
+    def open_capture():
+        if fail_open["n"] > 0:
+            fail_open["n"] -= 1
+            raise SourceError("probe unplugged")
+        opened.append(1)
+        return FakeDevice(q)
+    # The "map" is a scalar; the pipeline step turns it into one light of that power.
+    def step(rgb):
+        if rgb < 0:
+            raise ValueError("corrupt frame")
+        return Lights(np.array([0, 1]), np.array([[0, 0, 1.0], [1.0, 0, 0]]), np.full((2, 3), float(rgb)),
+                      np.array([0.01, 0.01]))
+    main = threading.current_thread()
+    touched = []
+    orig = lamp_pool.apply_lights
+    def spy(*a, **k):
+        touched.append(threading.current_thread() is main)
+        return orig(*a, **k)
+    lamp_pool.apply_lights = spy
+    s = settings.from_scene(sc)
+    live.start(sc, open_capture, s, pipeline_step=step)
+    worker = live._session.worker
+    worker.reconnect_s = 0.05
+    def pump(seconds):   # what Blender's event loop does with the registered timer
+        t_end = time.monotonic() + seconds
+        while time.monotonic() < t_end:
+            assert live._timer() is not None
+            time.sleep(0.005)
+    out = {}
+    for v in (1.0, 2.0, 3.0):
+        q.put((v, time.monotonic()))
+    pump(0.3)
+    out["energy_after_3"] = lamp_pool.read_params(sc).energy.tolist()
+    out["status1"] = sc.vem_lights.live_status
+    q.put((-1.0, time.monotonic()))          # a corrupt frame: skipped, session goes on
+    q.put((5.0, time.monotonic() - 0.04))    # captured 40 ms ago
+    pump(0.2)
+    out["energy_after_bad"] = lamp_pool.read_params(sc).energy.tolist()
+    out["latency_ms"] = sc.vem_lights.live_latency_ms
+    out["bad_frames"] = worker.bad_frames
+    # The device goes away (twice refuses to reopen), then comes back.
+    fail_open["n"] = 2
+    q.put(RuntimeError("USB disconnect"))
+    pump(0.05)
+    out["status_lost"] = sc.vem_lights.live_status
+    out["energy_while_lost"] = lamp_pool.read_params(sc).energy.tolist()
+    pump(0.4)
+    for v in range(20):
+        q.put((7.0, time.monotonic())); pump(0.01)
+    pump(0.1)
+    out["status_back"] = sc.vem_lights.live_status
+    out["energy_back"] = lamp_pool.read_params(sc).energy.tolist()
+    out["opened"] = len(opened)
+    out["fps"] = sc.vem_lights.live_fps
+    out["main_thread_only"] = all(touched) and len(touched) > 0
+    th = worker._thread
+    live.stop()
+    out["stopped"] = [live.running(), th.is_alive(), bpy.app.timers.is_registered(live._timer),
+                      sc.vem_lights.live_running, sc.vem_lights.live_status]
+    out["closed"] = len(closed)
+    # Unregister while running stops it too.
+    live.start(sc, open_capture, s, pipeline_step=step)
+    th2 = live._session.worker._thread
+    vem_lights.unregister()
+    out["after_unregister"] = [th2.is_alive(), any(t.name == "vem-live-worker" and t.is_alive() for t in threading.enumerate())]
+    done(out)
+    """)
+    assert res["energy_after_3"] == [3.0, 3.0]
+    assert res["status1"] == "running"
+    assert res["energy_after_bad"] == [5.0, 5.0] and res["bad_frames"] == 1
+    assert 40.0 <= res["latency_ms"] < 1000.0
+    assert res["status_lost"].startswith("lost") and \
+        ("USB disconnect" in res["status_lost"] or "probe unplugged" in res["status_lost"])
+    assert res["energy_while_lost"] == [5.0, 5.0], "lamps keep their last values while the device is gone"
+    assert res["status_back"] == "running" and res["energy_back"] == [7.0, 7.0] and res["opened"] == 2
+    assert res["fps"] > 0 and res["main_thread_only"]
+    assert res["stopped"] == [False, False, False, False, "stopped"] and res["closed"] >= 2
+    assert res["after_unregister"] == [False, False]
