@@ -4,6 +4,7 @@
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 vem_result vem_sampler_alloc(uint32_t max_width, uint32_t max_height, uint32_t max_lights,
                              vem_sampler **out)
@@ -88,13 +89,14 @@ static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const
         const double k = hds ? omega / (s->ring_edges[j + 1] - s->ring_edges[j]) : omega;
         float *row = rgb + (size_t)j * w * 3;
         double *c = s->cum + (size_t)j * (w + 1);
-        double acc = 0.0, lum_row = 0.0;
+        double acc = 0.0;
         c[0] = 0.0;
         for (uint32_t i = 0; i < w; ++i) {
             float *p = row + 3 * (size_t)i;
-            /* One test catches NaN, negatives and +Inf. */
-            if (!(p[0] >= 0.0f && p[0] <= FLT_MAX) || !(p[1] >= 0.0f && p[1] <= FLT_MAX) ||
-                !(p[2] >= 0.0f && p[2] <= FLT_MAX)) {
+            uint32_t b0, b1, b2;
+            memcpy(&b0, p, 4); memcpy(&b1, p + 1, 4); memcpy(&b2, p + 2, 4);
+            /* Bits below 0x7f800000: finite and non-negative (−0 goes the slow way and passes). */
+            if ((b0 | b1 | b2) >= 0x7f800000u && (b0 >= 0x7f800000u || b1 >= 0x7f800000u || b2 >= 0x7f800000u)) {
                 for (int ch = 0; ch < 3; ++ch) {
                     const float v = p[ch];
                     if (isfinite(v) && v >= 0.0f) continue;
@@ -106,12 +108,11 @@ static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const
                     ++n_changed;
                 }
             }
-            const double lum = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
-            lum_row += lum;
-            acc += lum * k;
+            acc += (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) * k;
             c[i + 1] = acc;
         }
-        total += lum_row * omega;
+        /* Σ luminance × Ω of the row, from its cumulative sum (k = Ω / Δa or Ω). */
+        total += hds ? acc * (s->ring_edges[j + 1] - s->ring_edges[j]) : acc;
     }
     if (changed) *changed = n_changed;
     *lum_total = total;
