@@ -103,12 +103,19 @@ def test_total_power_is_kept_when_lights_appear_and_vanish():
     np.testing.assert_allclose(totals, 8.0, rtol=1e-12)
 
 
-def test_restart_does_not_filter_across_a_region_change():
-    f = LightFilter("paper")
+@pytest.mark.parametrize("use_native", [True, False])
+def test_restart_does_not_filter_across_a_region_change(use_native):
+    """A hop flagged restart: the old direction for `delay` more steps, then the new one,
+    never a blend in between (the switch is delayed like everything else)."""
+    f = LightFilter("paper", use_native=use_native)
     for t in range(6):
         f.step(_lights([0], [[1, 0, 0]], [1.0]))
-    out = f.step(_lights([0], [[0, 0, 1]], [1.0]), restart=np.array([True]))
-    np.testing.assert_allclose(out.directions[0], [0, 0, 1], atol=1e-12)
+    seen = []
+    for t in range(8):
+        out = f.step(_lights([0], [[0, 0, 1]], [1.0]), restart=np.array([t == 0]))
+        seen.append(out.directions[0].copy())
+    for t, d in enumerate(seen):
+        np.testing.assert_allclose(d, [1, 0, 0] if t < 4 else [0, 0, 1], atol=1e-12)
 
 
 def test_id_beyond_capacity_is_refused():

@@ -81,9 +81,13 @@ vem_result vem_pixel_pdf(float *rgb, uint32_t width, uint32_t height, vem_map_la
  * run independently on `channels` doubles for each light id in [0, capacity) — id is the
  * light's index in the progressive point sequence. Direct form I, per id a ring of the last
  * max(nb, na) inputs and outputs; the state lives in the handle, a step allocates nothing.
- * An id not filtered in the previous step (new, back after an absence, after reset, or with
- * restart[j] != 0) is primed: its whole history is set to its current input, so with a
- * unit-DC-gain filter it outputs its input until that changes (no dimmed or swinging start).
+ * An id not filtered in the previous step (new, back after an absence, after reset) is
+ * primed: its whole history is set to its current input, so with a unit-DC-gain filter it
+ * outputs its input until that changes (no dimmed or swinging start). restart[j] != 0 says
+ * the light changed region at this step h: an IIR is primed afresh; an FIR of delay
+ * D = (nb − 1) / 2 filters the two segments apart, each held constant beyond its end
+ * (outputs with t − D < h read frames ≥ h as h − 1, later ones read frames < h as h), so
+ * the switch lands D steps late like the rest of the stream and never blends two regions.
  * The caller normalises the coefficients to unit DC gain and accounts for the delay.
  * Thread safety: one thread at a time per handle.
  */

@@ -26,6 +26,7 @@ struct vem_filter_bank {
     double *x, *y;               /* L × capacity × channels rings of inputs and outputs
                                     (y only for an IIR) */
     uint64_t *last;              /* 1 + the step an id was last filtered at (0 = never) */
+    uint64_t *seg;               /* 1 + the step an FIR id was last restarted at (0 = none) */
     uint64_t *seen;              /* epoch in which an id was last named by a call */
 };
 
@@ -54,7 +55,8 @@ vem_result vem_filter_bank_alloc(const double *b, uint32_t nb, const double *a, 
     f->y = na > 1 ? malloc(sizeof(double) * ring) : NULL;
     f->last = calloc(capacity, sizeof(uint64_t));
     f->seen = calloc(capacity, sizeof(uint64_t));
-    if (!f->x || (na > 1 && !f->y) || !f->last || !f->seen) { vem_filter_bank_free(f); return VEM_ERR_NOMEM; }
+    f->seg = calloc(capacity, sizeof(uint64_t));
+    if (!f->x || (na > 1 && !f->y) || !f->last || !f->seen || !f->seg) { vem_filter_bank_free(f); return VEM_ERR_NOMEM; }
     *out = f;
     return VEM_OK;
 }
@@ -62,7 +64,7 @@ vem_result vem_filter_bank_alloc(const double *b, uint32_t nb, const double *a, 
 void vem_filter_bank_free(vem_filter_bank *bank)
 {
     if (!bank) return;
-    free(bank->x); free(bank->y); free(bank->last); free(bank->seen);
+    free(bank->x); free(bank->y); free(bank->last); free(bank->seen); free(bank->seg);
     free(bank);
 }
 
@@ -70,6 +72,7 @@ void vem_filter_bank_reset(vem_filter_bank *bank)
 {
     if (!bank) return;
     memset(bank->last, 0, sizeof(uint64_t) * bank->capacity);
+    memset(bank->seg, 0, sizeof(uint64_t) * bank->capacity);
     bank->t = 0;
 }
 
@@ -81,13 +84,16 @@ uint32_t vem_filter_bank_channels(const vem_filter_bank *bank) { return bank ? b
  * accumulators live in registers. Rings are slot-major (slot, id, channel). The restrict
  * qualifiers promise what the public contract states: out does not alias in or the state. */
 VEM_INLINE void filter_frame(const vem_filter_bank *bank, double *restrict xs,
-                                double *restrict ys, uint64_t *restrict last, uint32_t n,
+                                double *restrict ys, uint64_t *restrict last,
+                                uint64_t *restrict seg, uint32_t n,
                                 const int64_t *restrict ids, const double *restrict in,
                                 const int32_t *restrict restart, double *restrict out,
                                 const uint32_t *restrict slot, const uint32_t C)
 {
     const uint32_t L = bank->L, nb = bank->nb, na = bank->na;
     const uint64_t t = bank->t;
+    const int fir = na == 1;
+    const uint32_t D = (nb - 1) / 2;   /* an FIR's delay (exact for the symmetric presets) */
     const size_t stride = (size_t)bank->capacity * C;   /* one slot's block */
     double b[VEM_FILTER_MAX_COEFFS], a[VEM_FILTER_MAX_COEFFS];
     size_t off[VEM_FILTER_MAX_COEFFS];
@@ -100,15 +106,36 @@ VEM_INLINE void filter_frame(const vem_filter_bank *bank, double *restrict xs,
         const size_t id = (size_t)ids[j];
         const double *xin = in + (size_t)j * C;
         double *xr = xs + id * C, *yr = ys ? ys + id * C : NULL;
-        /* Prime a new, returning or restarted id with its current value (steady state). */
-        if (t == 0 || last[id] != t || (restart && restart[j])) {
+        /* Prime a new or returning id (and a restarted one under an IIR) with its current
+         * value (steady state). */
+        const int fresh = t == 0 || last[id] != t, split = restart && restart[j];
+        if (fresh || (split && !fir)) {
             for (uint32_t k = 0; k < L; ++k)
                 for (uint32_t c = 0; c < C; ++c) {
                     xr[k * stride + c] = xin[c];
                     if (yr) yr[k * stride + c] = xin[c];
                 }
+            seg[id] = 0;
+        } else if (split) {
+            seg[id] = t + 1;
         }
         for (uint32_t c = 0; c < C; ++c) xr[off[0] + c] = xin[c];
+        /* A restarted FIR id is filtered as two segments, each held constant beyond its end:
+         * outputs describing frames before the restart step h (t − D < h) see frames ≥ h as
+         * frame h − 1, later ones see frames < h as frame h. The switch thus lands exactly
+         * D steps late, like the rest of the stream, and no output blends the two regions. */
+        const size_t *o = off;
+        size_t off2[VEM_FILTER_MAX_COEFFS];
+        if (fir && seg[id] && t - (seg[id] - 1) < L) {
+            const uint64_t h = seg[id] - 1;
+            const int before = t < h + D;
+            for (uint32_t k = 0; k < L; ++k) {   /* frame t − k may be "negative": compare k */
+                off2[k] = off[k];
+                if (before && k <= t - h) off2[k] = (size_t)((h - 1) % L) * stride;
+                else if (!before && k > t - h) off2[k] = (size_t)(h % L) * stride;
+            }
+            o = off2;
+        }
         double acc[VEM_FILTER_MAX_CHANNELS];
         /* Terms in k order per channel, as the numpy reference sums them (SSE2 lanes round
          * exactly like scalar code: no FMA, so results stay bit-identical). */
@@ -117,7 +144,7 @@ VEM_INLINE void filter_frame(const vem_filter_bank *bank, double *restrict xs,
             __m128d a0 = _mm_setzero_pd(), a1 = a0, a2 = a0, a3 = a0;
             for (uint32_t k = 0; k < nb; ++k) {
                 const __m128d bk = _mm_set1_pd(b[k]);
-                const double *xk = xr + off[k];
+                const double *xk = xr + o[k];
                 a0 = _mm_add_pd(a0, _mm_mul_pd(bk, _mm_loadu_pd(xk)));
                 a1 = _mm_add_pd(a1, _mm_mul_pd(bk, _mm_loadu_pd(xk + 2)));
                 a2 = _mm_add_pd(a2, _mm_mul_pd(bk, _mm_loadu_pd(xk + 4)));
@@ -130,7 +157,7 @@ VEM_INLINE void filter_frame(const vem_filter_bank *bank, double *restrict xs,
         {
             for (uint32_t c = 0; c < C; ++c) acc[c] = 0.0;
             for (uint32_t k = 0; k < nb; ++k)
-                for (uint32_t c = 0; c < C; ++c) acc[c] += b[k] * xr[off[k] + c];
+                for (uint32_t c = 0; c < C; ++c) acc[c] += b[k] * xr[o[k] + c];
         }
         if (yr) {
             for (uint32_t k = 1; k < na; ++k)
@@ -177,8 +204,8 @@ vem_result vem_filter_bank_step(vem_filter_bank *bank, uint32_t n, const int64_t
     const uint32_t pos = (uint32_t)(bank->t % L);
     for (uint32_t k = 0; k < L; ++k) slot[k] = (pos + L - k) % L;
     /* The light filter's 8 channels get a copy with C known at compile time (registers). */
-    if (C == 8) filter_frame(bank, bank->x, bank->y, bank->last, n, ids, in, restart, out, slot, 8);
-    else filter_frame(bank, bank->x, bank->y, bank->last, n, ids, in, restart, out, slot, C);
+    if (C == 8) filter_frame(bank, bank->x, bank->y, bank->last, bank->seg, n, ids, in, restart, out, slot, 8);
+    else filter_frame(bank, bank->x, bank->y, bank->last, bank->seg, n, ids, in, restart, out, slot, C);
     ++bank->t;
     return VEM_OK;
 }

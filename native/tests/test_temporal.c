@@ -89,10 +89,6 @@ static void test_absence_and_restart(void)
     CHECK(fabs(out[0] - (1.0 + 3.0 * taps[0])) < 1e-12);                   /* filtered step */
     CHECK(vem_filter_bank_step(f, 2, ids, in, NULL, out, NULL) == VEM_OK);
     CHECK(fabs(out[1] - 4.0) < 1e-12);                                     /* 5 re-primed */
-    int32_t restart[2] = {1, 0};
-    in[0] = -2.0; in[1] = 4.0;
-    CHECK(vem_filter_bank_step(f, 2, ids, in, restart, out, NULL) == VEM_OK);
-    CHECK(fabs(out[0] + 2.0) < 1e-12 && fabs(out[1] - 4.0) < 1e-12);
     vem_filter_bank_reset(f);
     in[1] = 9.0;
     CHECK(vem_filter_bank_step(f, 2, ids, in, NULL, out, NULL) == VEM_OK && fabs(out[1] - 9.0) < 1e-12);
@@ -124,6 +120,31 @@ static void test_bad_frames(void)
     vem_filter_bank_free(f);
 }
 
+/* A restart splits an FIR's input into two segments: the output holds the old value for
+ * D = 4 more steps, then shows the new one, never a blend; an IIR is primed afresh. */
+static void test_restart_splits_segments(void)
+{
+    vem_filter_bank *f = NULL;
+    CHECK(vem_filter_bank_alloc(taps, 9, &ONE, 1, 2, 1, &f) == VEM_OK);
+    int64_t id = 1;
+    for (int t = 0; t < 30; ++t) {
+        double x = t < 12 ? -2.0 : 5.0 + 0.0 * t, y;
+        int32_t rs = t == 12;
+        CHECK(vem_filter_bank_step(f, 1, &id, &x, &rs, &y, NULL) == VEM_OK);
+        CHECK(fabs(y - (t < 16 ? -2.0 : 5.0)) < 1e-12);
+    }
+    vem_filter_bank_free(f);
+    const double b[3] = {0.25, 0.5, 0.25}, a[3] = {1.0, -0.2, 0.2};
+    CHECK(vem_filter_bank_alloc(b, 3, a, 3, 2, 1, &f) == VEM_OK);
+    for (int t = 0; t < 10; ++t) {
+        double x = t < 5 ? 1.0 : 3.0, y;
+        int32_t rs = t == 5;
+        CHECK(vem_filter_bank_step(f, 1, &id, &x, &rs, &y, NULL) == VEM_OK);
+        CHECK(fabs(y - x) < 1e-12);
+    }
+    vem_filter_bank_free(f);
+}
+
 static void test_alloc_arguments(void)
 {
     vem_filter_bank *f = (vem_filter_bank *)&f;
@@ -151,6 +172,7 @@ int main(void)
     test_iir_recurrence();
     test_absence_and_restart();
     test_bad_frames();
+    test_restart_splits_segments();
     test_alloc_arguments();
     printf("test_temporal: %d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;

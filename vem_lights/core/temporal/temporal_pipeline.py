@@ -1,0 +1,95 @@
+"""The per-frame temporal pipeline: sample → detect region changes → filter → cluster.
+
+``TemporalPipeline.step(rgb)`` samples the frame into N lights (ids 0…N−1 of the progressive
+sequence, so N may change every frame without moving an existing light), restarts the filter
+of any light that changed region (its raw direction jumped by more than ``restart_deg`` or its
+power changed by more than ``restart_power_ratio``: filtering across such a hop smears a light
+between two places), filters power, direction, colour and total power, and optionally
+clusters (paper 4.3). The output of step t describes input frame t − delay
+(meta['delay_frames'], meta['frame'] = that input's index); meta['raw'] holds the unfiltered
+lights of the current input.
+"""
+import numpy as np
+
+from ..envmap import LUMINANCE_REC709
+from ..sampling.sampler import sample_lights
+from .clustering import Clusterer
+from .light_filter import DEFAULT_CAPACITY, LightFilter
+
+
+def default_restart_deg(n):
+    """Angular spacing of n lights spread evenly over the sphere, degrees: a raw step larger
+    than one cell means the light now stands for another region."""
+    return float(np.degrees(np.sqrt(4.0 * np.pi / max(int(n), 1))))
+
+
+class TemporalPipeline:
+    def __init__(self, n=64, filter="paper", cluster_q=None, c_f=1.85, layout="latlong",
+                 warp="hds", estimator="cell", sanitize=False, restart_deg="auto",
+                 restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True):
+        self.n = int(n)
+        self.layout = layout
+        self.sample_args = dict(layout=layout, warp=warp, estimator=estimator, sanitize=sanitize,
+                                use_native=use_native)
+        self.filter = LightFilter(filter, capacity, use_native) if filter else None
+        self.cluster_q = cluster_q
+        self.c_f = c_f
+        self.clusterer = Clusterer(capacity, use_native) if cluster_q else None
+        self.restart_deg = restart_deg
+        self.restart_power_ratio = float(restart_power_ratio)
+        self.capacity = int(capacity)
+        self._prev = None     # raw lights of the previous input
+        self.t = 0
+
+    @property
+    def delay_frames(self):
+        return self.filter.delay_frames if self.filter else 0.0
+
+    def reset(self):
+        if self.filter:
+            self.filter.reset()
+        self._prev = None
+        self.t = 0
+
+    def restart_mask(self, raw):
+        """(n,) bool: lights whose raw sample hopped to another region since the last frame."""
+        prev = self._prev
+        mask = np.zeros(len(raw), dtype=bool)
+        if prev is None or len(raw) == 0:
+            return mask
+        lim = default_restart_deg(len(raw)) if self.restart_deg == "auto" else self.restart_deg
+        if lim is None:
+            return mask
+        pos = np.full(self.capacity, -1)
+        pos[prev.ids] = np.arange(len(prev))
+        j = pos[raw.ids]
+        seen = j >= 0
+        cosang = np.sum(raw.directions[seen] * prev.directions[j[seen]], axis=1)
+        jump = cosang < np.cos(np.radians(lim))
+        p_new = raw.rgb[seen] @ LUMINANCE_REC709
+        p_old = prev.rgb[j[seen]] @ LUMINANCE_REC709
+        r = self.restart_power_ratio
+        hop = (p_new > r * p_old) | (p_old > r * p_new)
+        mask[np.flatnonzero(seen)] = jump | hop
+        return mask
+
+    def step(self, rgb, n=None):
+        """Lights for one frame (filtered, clustered when asked). n overrides the light count."""
+        n = self.n if n is None else int(n)
+        if n >= self.capacity:
+            raise ValueError(f"{n} lights exceed the pipeline capacity {self.capacity}")
+        raw = sample_lights(rgb, n, **self.sample_args)
+        restart = self.restart_mask(raw)
+        out = self.filter.step(raw, restart) if self.filter else raw
+        self._prev = raw
+        out.meta["raw"] = raw
+        out.meta["restarted"] = int(restart.sum())
+        out.meta["delay_frames"] = self.delay_frames
+        out.meta["frame"] = self.t - int(round(self.delay_frames))
+        if self.clusterer:
+            domain = "hemisphere" if self.layout == "polar_hemi" else "sphere"
+            meta = out.meta
+            out = self.clusterer.cluster(out, self.cluster_q, self.c_f, domain)
+            out.meta.update({k: v for k, v in meta.items() if k not in out.meta})
+        self.t += 1
+        return out
