@@ -1,0 +1,99 @@
+"""Preview frame time vs light count, shadow count, culling and glossy path, as ratios in one run.
+
+Runs the VEM Preview GPU passes (Blender's gpu module, inside a RenderEngine's GPU context) on
+the core test scene (glossy sphere on a ground square) lit by the bundled "sunrise" map.
+A frame = shadow atlas + illumination pass + read-back (the read-back makes the time include
+the GPU work). Median of REPEAT frames per configuration.
+Usage: python benchmarks/bench_preview.py [--res 128] [--shadow-res 128] [--repeat 3]
+Works the same on a GPU machine (larger --res is then sensible).
+"""
+import argparse
+import dataclasses
+import statistics
+import sys
+import time
+
+import bpy
+import numpy as np
+
+from vem_lights.blender.preview.gpu_renderer import PreviewRenderer, read
+from vem_lights.core import image_io, paths
+from vem_lights.core.preview_reference import scene as sc
+from vem_lights.core.preview_reference.light_sets import build_light_sets, build_tables
+from vem_lights.core.preview_reference.settings import PreviewSettings
+from vem_lights.core.sampling.sampler import sample_lights
+
+ARGS = None
+
+
+def frame_time(r, scene, lights, cfg, repeat):
+    sets = build_light_sets(lights.ids, lights.directions, lights.rgb, cfg.high_count, cfg.shadow_count)
+    tables = build_tables(sets, cfg)
+    times = []
+    for _ in range(repeat + 1):
+        t = time.perf_counter()
+        read(r.illumination_pass(scene, sets, tables, cfg, scene.width, scene.height))
+        times.append(time.perf_counter() - t)
+    return statistics.median(times[1:])
+
+
+def run():
+    a = ARGS
+    scene = sc.test_scene(a.res, a.res, roughness=0.3)
+    lights = sample_lights(image_io.read_rgb(paths.bundled_hdri("sunrise")), 1024, sanitize=True)
+    r = PreviewRenderer()
+    r.set_scene(scene)
+    base = PreviewSettings(shadow_resolution=a.shadow_res, shadow_count=0, high_count=72)
+    rows = []
+
+    def t(label, **kw):
+        cfg = dataclasses.replace(base, **kw)
+        ms = frame_time(r, scene, lights, cfg, a.repeat) * 1e3
+        rows.append((label, ms))
+        print(f"{label:48s} {ms:9.1f} ms", flush=True)
+        return ms
+
+    print(f"device: {__import__('gpu').platform.renderer_get()}  image {a.res}²  shadow tile {a.shadow_res}²")
+    print("-- light count |H| (no shadows, no glossy path)")
+    ref = None
+    for n in (18, 36, 72, 144, 288):
+        ms = t(f"|H|={n}", high_count=n, use_glossy=False)
+        ref = ref or ms
+    print("-- shadow count K (|H| = 72, glossy on)")
+    k0 = None
+    for k in (0, 8, 16, 32, 72):
+        ms = t(f"K={k}", shadow_count=k)
+        k0 = k0 or ms
+    print("-- culling speedup (angular regions vs brute force)")
+    for n, k in ((72, 0), (288, 0), (72, 16)):
+        on = t(f"culling on  |H|={n} K={k} (Lambert path)", high_count=n, shadow_count=k, use_glossy=False)
+        off = t(f"culling off |H|={n} K={k} (Lambert path)", high_count=n, shadow_count=k, use_glossy=False,
+                use_culling=False)
+        print(f"   speedup {off / on:.2f}x")
+    print("-- glossy path cost (|H| = 72, L = 1024 lights)")
+    no = t("glossy off", use_glossy=False)
+    yes = t("glossy on (culled S_L)")
+    brute = t("glossy on, no culling", use_culling=False)
+    print(f"   glossy/lambert {yes / no:.2f}x, glossy culled speedup {brute / yes:.2f}x")
+
+
+class BenchEngine(bpy.types.RenderEngine):
+    bl_idname = "VEM_BENCH"
+    bl_label = "bench"
+    bl_use_gpu_context = True
+
+    def render(self, depsgraph):
+        run()
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--res", type=int, default=128)
+    ap.add_argument("--shadow-res", type=int, default=128)
+    ap.add_argument("--repeat", type=int, default=3)
+    ARGS = ap.parse_args(sys.argv[1:])
+    bpy.utils.register_class(BenchEngine)
+    s = bpy.context.scene
+    s.render.engine = "VEM_BENCH"
+    s.render.resolution_x = s.render.resolution_y = 4
+    bpy.ops.render.render()
