@@ -43,6 +43,13 @@ def irradiance_flicker(stream, exact_irradiance, normals, delay=0):
     return float(np.sqrt(np.mean(excess ** 2)) / np.mean(ex))
 
 
+def angle_deg(a, b):
+    """Angle between unit vectors, degrees, via atan2(|a × b|, a · b): accurate near 0 and 180°
+    where arccos of the dot product loses half its digits."""
+    a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
+    return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1)))
+
+
 def emd_directions(d_a, w_a, d_b, w_b):
     """Earth mover's distance (degrees) between two weighted direction sets, weights normalised
     to unit mass each, ground distance = great-circle angle. Exact (scipy linprog, HiGHS)."""
@@ -57,7 +64,7 @@ def emd_directions(d_a, w_a, d_b, w_b):
     d_a, w_a = np.asarray(d_a)[keep_a], w_a[keep_a] / w_a[keep_a].sum()
     d_b, w_b = np.asarray(d_b)[keep_b], w_b[keep_b] / w_b[keep_b].sum()
     na, nb = len(w_a), len(w_b)
-    cost = np.degrees(np.arccos(np.clip(d_a @ d_b.T, -1.0, 1.0)))
+    cost = angle_deg(d_a[:, None, :], d_b[None, :, :])
     rows = np.repeat(np.arange(na), nb)
     cols = np.arange(na * nb)
     a_rows = coo_matrix((np.ones(na * nb), (rows, cols)), shape=(na, na * nb))
@@ -91,7 +98,7 @@ def largest_step(stream):
         common, ia, ib = np.intersect1d(a.ids, b.ids, return_indices=True)
         if len(common) == 0:
             continue
-        ang = np.degrees(np.arccos(np.clip(np.sum(a.directions[ia] * b.directions[ib], axis=1), -1, 1)))
+        ang = angle_deg(a.directions[ia], b.directions[ib])
         k = int(np.argmax(ang))
         if ang[k] > best[0]:
             best = (float(ang[k]), int(common[k]), t)

@@ -8,6 +8,10 @@ between two places), filters power, direction, colour and total power, and optio
 clusters (paper 4.3). The output of step t describes input frame t − delay
 (meta['delay_frames'], meta['frame'] = that input's index); meta['raw'] holds the unfiltered
 lights of the current input.
+
+The default estimator is 'paper' (equal power): with it N → N + 1 leaves the first N
+directions bit-identical. The 'cell' estimator relaxes cells jointly, so changing N moves
+every light (measured: up to 0.34 rad on sunset, N 64 → 65); it is accepted but breaks that.
 """
 import numpy as np
 
@@ -25,7 +29,7 @@ def default_restart_deg(n):
 
 class TemporalPipeline:
     def __init__(self, n=64, filter="paper", cluster_q=None, c_f=1.85, layout="latlong",
-                 warp="hds", estimator="cell", sanitize=False, restart_deg="auto",
+                 warp="hds", estimator="paper", sanitize=False, restart_deg="auto",
                  restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True):
         self.n = int(n)
         self.layout = layout
