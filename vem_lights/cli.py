@@ -89,8 +89,10 @@ def build_parser():
 
 def _argv():
     """sys.argv[1:], or what follows ``--`` when Blender itself runs us (blender -b -P …)."""
-    if "--" in sys.argv and os.path.basename(sys.argv[0]).lower().startswith("blender"):
-        return sys.argv[sys.argv.index("--") + 1:]
+    if "--" in sys.argv:
+        head = sys.argv[: sys.argv.index("--")]
+        if any(a in ("-P", "--python", "-b", "--background") for a in head):
+            return sys.argv[sys.argv.index("--") + 1:]
     return sys.argv[1:]
 
 
