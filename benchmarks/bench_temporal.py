@@ -1,0 +1,205 @@
+#!/usr/bin/env python3
+"""Temporal benchmark: speed of the FIR bank, clustering and a whole 360×90 frame (one core,
+min of repeats, ratios to the numpy references taken in the same run), and stability of the
+light stream on the test sequences (issue 4 items 6 and 7).
+
+Writes docs/benchmarks/temporal.json and temporal.md. Usage:
+  python benchmarks/bench_temporal.py [--frames 24] [--quick]
+"""
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from vem_lights.core import native  # noqa: E402
+from vem_lights.core.lights import Lights  # noqa: E402
+from vem_lights.core.metrics.irradiance import irradiance_exact  # noqa: E402
+from vem_lights.core.metrics.normals import fibonacci_sphere  # noqa: E402
+from vem_lights.core.metrics.shadow import ShadowScene, shadow_error, shadow_exact  # noqa: E402
+from vem_lights.core.sampling.sampler import sample_lights  # noqa: E402
+from vem_lights.core.sequences import camera_pan, fluorescent_flicker, light_switched_on, setting_sun  # noqa: E402
+from vem_lights.core.temporal import stability_metrics as sm  # noqa: E402
+from vem_lights.core.temporal.clustering import Clusterer, cluster_radius  # noqa: E402
+from vem_lights.core.temporal.filter_bank import FilterBank  # noqa: E402
+from vem_lights.core.temporal.filter_bank_reference import FilterBankReference  # noqa: E402
+from vem_lights.core.temporal.filter_design import load_preset  # noqa: E402
+from vem_lights.core.temporal.light_filter import LightFilter  # noqa: E402
+from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline  # noqa: E402
+
+
+def best_us(fn, reps=2000, rounds=1):
+    """Fastest single call, µs: each call timed alone, so other jobs on the shared machine
+    inflate the median but rarely the minimum (the median is printed too)."""
+    t = np.empty(reps * rounds)
+    clock = time.perf_counter
+    for i in range(len(t)):
+        t0 = clock()
+        fn()
+        t[i] = clock() - t0
+    MEDIANS[fn] = float(np.median(t)) * 1e6
+    return float(t.min()) * 1e6
+
+
+MEDIANS = {}
+
+
+def random_lights(n, seed=0):
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return Lights(np.arange(n), d, rng.random((n, 3)), rng.random(n))
+
+
+def speed():
+    mod = native.load()
+    out = {"native_call_overhead_us": best_us(mod.version, 20000)}
+    d = load_preset("paper")
+    ids = np.arange(300)
+    x = np.random.default_rng(1).random((300, 8))
+    y = np.empty_like(x)
+    bank = FilterBank(d, 4096, 8)
+    h = bank._h
+    out["fir_300_lights_8ch_us"] = best_us(lambda: mod.filter_bank_step(h, ids, x, None, y))
+    ref = FilterBankReference(d, 4096, 8)
+    out["fir_300_reference_us"] = best_us(lambda: ref.step(ids, x), reps=3, rounds=2)
+    lights = random_lights(300)
+    lf = LightFilter(d)
+    out["light_filter_300_python_us"] = best_us(lambda: lf.step(lights), reps=300)
+    cl = Clusterer(4096)
+    eps = cluster_radius(64)
+    lab = np.empty(300, np.int32)
+    fi = np.empty(64, np.int32)
+    cd, cr, cs = np.empty((64, 3)), np.empty((64, 3)), np.empty(64)
+    dirs, rgb, sol = lights.directions, lights.rgb, lights.solid_angle
+    out["cluster_300_q64_us"] = best_us(lambda: mod.cluster_lights(cl._h, dirs, rgb, sol, eps, 64, lab, fi, cd, cr, cs))
+    cref = Clusterer(300, use_native=False)
+    out["cluster_300_reference_us"] = best_us(lambda: cref.cluster(lights, 64), reps=3, rounds=2)
+    rgb_map = (np.random.default_rng(2).random((90, 360, 3)) ** 8 * 50).astype(np.float32)
+    out["sample_360x90_300_paper_us"] = best_us(
+        lambda: sample_lights(rgb_map, 300, layout="polar_hemi", estimator="paper"), reps=100)
+    p = TemporalPipeline(300, filter="paper", cluster_q=64, layout="polar_hemi")
+    out["whole_frame_360x90_300_us"] = best_us(lambda: p.step(rgb_map), reps=100)
+    return out
+
+
+CONFIGS = {
+    "raw (no filter)": dict(filter=None),
+    "paper FIR": dict(filter="paper", restart_deg=None, restart_power_ratio=np.inf),
+    "paper FIR + restart on hops": dict(filter="paper"),
+}
+
+
+def stability(seq, n=64, warp="hds", shadow_every=1):
+    nrm = fibonacci_sphere(256)
+    ex = [irradiance_exact(f, nrm, subdivide=1) for f in seq.frames]
+    scene = ShadowScene(grid=32)
+    sx = {t: shadow_exact(f, scene) for t, f in enumerate(seq.frames) if t % shadow_every == 0}
+    res = {}
+    for name, cfg in CONFIGS.items():
+        p = TemporalPipeline(n, warp=warp, **cfg)
+        st = [p.step(f) for f in seq.frames]
+        dly = int(round(p.delay_frames))
+        live = st[dly:]
+        motion, rigid = sm.light_set_motion(live, seq.rotation[: len(live)])
+        step = sm.largest_step(live)
+        sh = [shadow_error(st[t], exact=sx[t - dly], scene=scene) for t in range(dly, len(st)) if (t - dly) in sx]
+        res[name] = {
+            "irradiance_flicker_pct": 100 * sm.irradiance_flicker(st, ex, nrm, dly),
+            "light_set_motion_ratio": float(motion.sum() / rigid.sum()) if rigid.sum() > 0 else None,
+            "light_set_motion_deg_mean": float(motion.mean()),
+            "map_motion_deg_mean": float(rigid.mean()),
+            "largest_step_deg": step[0],
+            "shadow_error_max_pct": 100 * max(sh),
+            "restarts": int(sum(s.meta["restarted"] for s in st)),
+        }
+    return res
+
+
+def flicker_attenuation(fps, frames):
+    seq = fluorescent_flicker(frames=frames, fps=fps)
+    preset = {25.0: "fir_25fps", 30.0: "fir_30fps"}[fps]
+    p = TemporalPipeline(32, filter=preset)
+    st = [p.step(f) for f in seq.frames]
+    raw = [s.meta["raw"].strength.sum() for s in st]
+    filt = [s.strength.sum() for s in st]
+    return {"alias_hz": seq.truth["alias_hz"], "input_ptp": float(np.ptp(raw)),
+            "attenuation_db": sm.power_flicker_db(raw, filt, p.delay_frames, skip=10)}
+
+
+def switch_on(frames=20, on=5):
+    seq = light_switched_on(frames=frames, on_frame=on)
+    p = TemporalPipeline(64, filter="paper")
+    tot = [p.step(f).strength.sum() for f in seq.frames]
+    b, a = tot[0], tot[-1]
+    reach = next(t for t, v in enumerate(tot) if v >= b + 0.9 * (a - b))
+    return {"frames_to_90pct": reach - on, "delay_frames": p.delay_frames}
+
+
+def write_md(r, path):
+    s = r["speed"]
+    lines = ["# Temporal pipeline benchmark", "",
+             f"Machine: {r['machine']}. One core, min of repeats; µs per call through the binding "
+             f"(native call overhead {s['native_call_overhead_us']:.2f} µs).", "",
+             "| what | measured | target | numpy reference | ratio |", "|---|---|---|---|---|",
+             f"| FIR bank, 300 lights × 8 channels (paper 9 taps) | {s['fir_300_lights_8ch_us']:.1f} µs | ≤ 10 µs | "
+             f"{s['fir_300_reference_us']:.0f} µs | {s['fir_300_reference_us'] / s['fir_300_lights_8ch_us']:.0f}× |",
+             f"| LightFilter.step (Python around it), 300 lights | {s['light_filter_300_python_us']:.1f} µs | | | |",
+             f"| clustering 300 lights, Q = 64 | {s['cluster_300_q64_us']:.1f} µs | ≤ 20 µs | "
+             f"{s['cluster_300_reference_us']:.0f} µs | {s['cluster_300_reference_us'] / s['cluster_300_q64_us']:.0f}× |",
+             f"| sample_lights 360×90, 300 lights (paper estimator) | {s['sample_360x90_300_paper_us']:.0f} µs | | | |",
+             f"| whole frame 360×90: sample 300 + FIR + cluster Q 64 | {s['whole_frame_360x90_300_us']:.0f} µs | ≤ 100 µs | | |",
+             ""]
+    for seq_name, res in r["stability"].items():
+        lines += [f"## {seq_name}", "", "| config | irradiance flicker % | set motion / map motion | "
+                  "largest step ° | shadow error max % | restarts |", "|---|---|---|---|---|---|"]
+        for cfg, m in res.items():
+            ratio = "–" if m["light_set_motion_ratio"] is None else f"{m['light_set_motion_ratio']:.2f}"
+            lines.append(f"| {cfg} | {m['irradiance_flicker_pct']:.4f} | {ratio} | {m['largest_step_deg']:.2f} | "
+                         f"{m['shadow_error_max_pct']:.3f} | {m['restarts']} |")
+        lines.append("")
+    lines += ["## Fluorescent flicker (total power)", "", "| capture | alias | attenuation |", "|---|---|---|"]
+    for k, v in r["flicker"].items():
+        lines.append(f"| {k} | {v['alias_hz']:.1f} Hz | {v['attenuation_db']:.1f} dB (input peak-to-peak {v['input_ptp']:.3g} W/m²) |")
+    so = r["switch_on"]
+    lines += ["", f"Switched-on light: 90 % of its power {so['frames_to_90pct']} frames after the switch "
+              f"(filter delay {so['delay_frames']:.0f}; target ≤ delay + 2).", ""]
+    with open(path, "w") as f:
+        f.write("\n".join(lines))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--frames", type=int, default=24)
+    ap.add_argument("--n", type=int, default=64)
+    args = ap.parse_args()
+    import platform
+    r = {"machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores (shared)",
+         "frames": args.frames, "n": args.n}
+    r["speed"] = speed()
+    print(json.dumps(r["speed"], indent=1), flush=True)
+    r["stability"] = {
+        f"Pan 0.7°/frame across the seam (sunset, N = {args.n}, {args.frames} frames)":
+            stability(camera_pan("sunset", args.frames), args.n),
+        f"Setting sun on courtyard (N = {args.n}, {args.frames} frames)":
+            stability(setting_sun("courtyard", args.frames), args.n),
+    }
+    print(json.dumps(r["stability"], indent=1), flush=True)
+    r["flicker"] = {"100 Hz at 30 fps (fir_30fps)": flicker_attenuation(30.0, 80),
+                    "100 Hz at 25 fps (fir_25fps)": flicker_attenuation(25.0, 80)}
+    r["switch_on"] = switch_on()
+    out = os.path.join(ROOT, "docs", "benchmarks")
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "temporal.json"), "w") as f:
+        json.dump(r, f, indent=1, default=float)
+    write_md(r, os.path.join(out, "temporal.md"))
+    print(open(os.path.join(out, "temporal.md")).read())
+
+
+if __name__ == "__main__":
+    main()
