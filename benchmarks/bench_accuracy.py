@@ -113,6 +113,7 @@ def write_charts(res, ns, out_dir):
     files = []
     for metric in METRICS:
         fig, ax = plt.subplots(figsize=(8, 5.5))
+        ax.set_prop_cycle(color=plt.cm.tab20.colors)     # more methods than tab10 has colours
         for meth, v in res.items():
             xs = [n for n in ns if n in v and "median" in v[n]]
             if not xs:
@@ -190,7 +191,16 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="a sanity run in seconds; writes no files")
     ap.add_argument("--out", default=DOCS)
     ap.add_argument("--only", default="", help="comma-separated substrings of method names to run")
+    ap.add_argument("--replot", action="store_true", help="redraw charts and accuracy.md from accuracy.json")
     args = ap.parse_args(argv)
+    if args.replot:
+        with open(os.path.join(args.out, "accuracy.json"), encoding="utf-8") as fh:
+            doc = json.load(fh)
+        res = {k: {int(n): c for n, c in v.items()} for k, v in doc["results"].items()}
+        write_charts(res, doc["meta"]["ns"], args.out)
+        with open(os.path.join(args.out, "accuracy.md"), "w", encoding="utf-8") as fh:
+            fh.write(markdown(res, doc["meta"]["ns"], doc["meta"]))
+        return 0
     ns = [64, 256] if args.quick else [2 ** k for k in range(2, 11)]
     t0 = time.perf_counter()
     maps, sanitized = bundled_maps(4)
