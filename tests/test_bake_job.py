@@ -76,3 +76,18 @@ def test_expand_sequence_patterns(tmp_path):
     assert pipeline.expand_sequence(str(tmp_path / "shot.*.exr")) == by_hash
     with pytest.raises(SourceError, match="no frames"):
         pipeline.expand_sequence(str(tmp_path / "none.####.exr"))
+
+
+def test_temporal_pipeline_plugs_in_with_its_delay(maps):
+    """core/temporal's TemporalPipeline as the pipeline's temporal stage: its delay reaches
+    the bake, a bad frame feeds the previous map again (the filter's clock keeps running)."""
+    from vem_lights.core.temporal.filter_design import load_preset
+    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+
+    seq = list(maps)
+    seq[5] = SourceError("frame 5: unreadable")
+    tp = TemporalPipeline(8, filter="fir_25fps", sanitize=True)
+    arr = BakeJob(pipeline.MapListPipeline(seq, 8, temporal=tp)).run()
+    assert arr.delay_frames == pytest.approx(load_preset("fir_25fps").delay_frames) and arr.delay_frames > 0
+    assert len(arr) == 12 and sorted(arr.errors) == [5]
+    assert np.isfinite(arr.rgb).all() and (arr.rgb.sum(axis=(1, 2)) > 0).all()

@@ -57,7 +57,7 @@ def test_bad_frames_strict_and_errors(seq, tmp_path):
     finally:
         os.replace(tmp_path / "keep.exr", seq / "take_002.exr")
     r = run_py(["-m", "vem_lights", "bake", str(tmp_path / "none_####.exr"), "--out", str(tmp_path / "x.blend")])
-    assert r.returncode == 1 and "no frames found" in r.stderr
+    assert r.returncode == 1 and "none_####.exr" in r.stderr and "error" in r.stderr
     r = run_py(["-m", "vem_lights", "bake", str(seq), "--out", str(tmp_path / "x.json")])
     assert r.returncode == 1 and "must be a .blend" in r.stderr
     r = run_py(["-m", "vem_lights", "render", str(tmp_path / "missing.blend"), "--out", str(tmp_path)])

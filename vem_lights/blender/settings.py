@@ -12,6 +12,7 @@ class Settings:
     light_count: int = 64
     warp: str = "standard"
     fir_preset: str = "NONE"
+    cluster_budget: int = 0
     intensity_scale: float = 1.0
     rotation_offset: float = 0.0
     shadow_count: int = -1
@@ -49,21 +50,32 @@ def make_pipeline(s):
     if s.source_kind == "RIG" or s.source_path.lower().endswith(".json"):
         return pipeline.RigPipeline(s.source_path)
     temporal = make_temporal(s)
-    if s.source_kind == "IMAGE":
-        src = pipeline.ImageSequenceSource([s.source_path], s.source_fps, s.projection)
-    else:
-        src = pipeline.ImageSequenceSource(pipeline.expand_sequence(s.source_path), s.source_fps, s.projection)
+    src = make_source(s)
     return pipeline.SampledPipeline(src, s.light_count, layout=s.projection, warp=s.warp,
                                     sanitize=True, temporal=temporal)
 
 
+def make_source(s):
+    """A sequence source for the settings: core/acquisition's sources (EXR parts/layers,
+    numbered sequences with gaps, video files, pixel repair) when present, else plain files."""
+    from ..core import pipeline
+
+    try:
+        from ..core.acquisition.open_source import open_source
+    except ImportError:
+        open_source = None
+    if open_source is not None:
+        return pipeline.AcquisitionSequence(open_source(s.source_path, fps=s.source_fps), s.source_fps)
+    files = [s.source_path] if s.source_kind == "IMAGE" else pipeline.expand_sequence(s.source_path)
+    return pipeline.ImageSequenceSource(files, s.source_fps, s.projection)
+
+
 def make_temporal(s):
-    """The temporal filter for the FIR preset, when core/temporal provides a per-frame object."""
+    """core/temporal's per-frame pipeline (sample → filter → cluster) for a filter preset, or
+    None for no temporal filter."""
     if s.fir_preset in ("", "NONE"):
         return None
-    try:
-        from ..core.temporal import pipeline as tp   # lands with the temporal pipeline
-    except ImportError:
-        raise ValueError(f"temporal filter {s.fir_preset!r} needs core/temporal's pipeline, "
-                         f"which this build does not have; choose 'None'") from None
-    return tp.from_preset(s.fir_preset, capacity=max(4096, s.light_count))
+    from ..core.temporal.temporal_pipeline import TemporalPipeline
+
+    return TemporalPipeline(s.light_count, filter=s.fir_preset, layout=s.projection, warp=s.warp,
+                            sanitize=True, cluster_q=s.cluster_budget or None)

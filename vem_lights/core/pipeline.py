@@ -11,12 +11,14 @@ A *light pipeline* is anything with
 
 A *sequence source* (recordings) has ``fps``, ``__len__``, ``read(i)`` → (H, W, 3) float32
 radiance (raising errors.SourceError naming the frame on a bad frame) and ``describe()``.
-core/acquisition's sources plug in through that interface; core/temporal's filter through
-``SampledPipeline(temporal=…)``: an object with ``delay_frames`` and ``step(Lights) → Lights``
-(and ``reset()``), called once per frame in order.
+``AcquisitionSequence`` adapts core/acquisition's FileSequence/video sources (iterables of
+Frame that skip what they cannot decode) to it. core/temporal's TemporalPipeline plugs in as
+``SampledPipeline(temporal=…)``: an object with ``delay_frames``, ``reset()`` and
+``step(rgb) → Lights`` (it samples and filters), called once per input frame, in order.
 
-A bad frame never stops a pipeline: it yields the previous good lights again (black before
-the first good frame) with ``meta['error']`` holding the message.
+A bad frame never stops a pipeline: the previous good map is fed again (so a temporal filter
+keeps its clock), or the previous lights are held without a filter (black before the first
+good frame); ``meta['error']`` holds the message.
 """
 import os
 
@@ -97,6 +99,9 @@ class SampledPipeline:
         return sample_lights(rgb, self.n, layout=self.layout, warp=self.warp,
                              estimator=self.estimator, sanitize=self.sanitize)
 
+    def _step(self, rgb):
+        return self.temporal.step(rgb) if self.temporal is not None else self.sample(rgb)
+
     def frames(self, start=0):
         # A temporal filter needs its history: restart it far enough back and drop the warm-up.
         warm = 0
@@ -104,18 +109,19 @@ class SampledPipeline:
             if hasattr(self.temporal, "reset"):
                 self.temporal.reset()
             warm = min(start, int(np.ceil(getattr(self.temporal, "history_frames", 4 * self.delay_frames + 1))))
-        last = None
+        last_rgb, last = None, None
         for i in range(start - warm, len(self.source)):
             err = None
             try:
-                lights = self.sample(self.source.read(i))
+                rgb = self.source.read(i)
+                lights = self._step(rgb)
+                last_rgb, last = rgb, lights
             except (ValueError, OSError) as exc:   # SourceError/MapError/native errors are ValueErrors
                 err = str(exc) if str(exc).startswith("frame") else f"frame {i}: {exc}"
-                lights = _hold(last, self.n)
-            if self.temporal is not None:
-                lights = self.temporal.step(lights)
-            if err is None:
-                last = lights
+                if self.temporal is not None and last_rgb is not None:
+                    lights = self._step(last_rgb)      # hold the map: the filter's clock runs on
+                else:
+                    lights = _hold(last, self.n)
             if i < start:
                 continue
             if err is not None:
@@ -131,6 +137,51 @@ def _hold(last, n):
     d = np.zeros((n, 3))
     d[:, 2] = 1.0
     return Lights(np.arange(n, dtype=np.int64), d, np.zeros((n, 3)), np.full(n, 4 * np.pi / n), True, {})
+
+
+class AcquisitionSequence:
+    """core/acquisition's recorded sources (FileSequence, video) as a sequence source: frames
+    are decoded in order (with its prefetching) and cached one ahead, so ``read(i)`` in
+    increasing i costs one decode each; a frame the source skipped (unreadable, bad pixels,
+    size change, a missing number) raises SourceError naming it and its reason."""
+
+    def __init__(self, src, fps=None):
+        self.src = src
+        self.fps = float(fps or getattr(src, "fps", 25.0))
+        self.numbers = list(getattr(src, "numbers", range(len(src))))
+        self._pos = {n: k for k, n in enumerate(self.numbers)}
+        self._it = None
+        self._next = None
+        self._at = -1
+
+    def __len__(self):
+        return len(self.numbers)
+
+    def _advance(self):
+        try:
+            self._next = next(self._it)
+        except StopIteration:
+            self._next = None
+
+    def read(self, i):
+        if self._it is None or i <= self._at:
+            self._it = iter(self.src)
+            self._advance()
+        self._at = i
+        want = self.numbers[i]
+        while self._next is not None and self._pos.get(self._next.index, -1) < i:
+            self._advance()
+        if self._next is not None and self._next.index == want:
+            frame, self._next = self._next, None
+            self._advance()
+            return frame.rgb
+        events = list(getattr(getattr(self.src, "skips", None), "events", []))
+        why = next((e for e in reversed(events) if f"frame {want}" in str(e)), "skipped by the source")
+        raise SourceError(f"frame {i}: {why}" if not str(why).startswith("frame") else str(why))
+
+    def describe(self):
+        d = self.src.describe() if hasattr(self.src, "describe") else repr(self.src)
+        return {"kind": "acquisition", "source": d, "count": len(self), "fps": self.fps}
 
 
 class RigPipeline:
