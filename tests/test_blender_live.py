@@ -96,3 +96,47 @@ def test_live_mode_with_fake_queue_device():
     assert res["fps"] > 0 and res["main_thread_only"]
     assert res["stopped"] == [False, False, False, False, "stopped"] and res["closed"] >= 2
     assert res["after_unregister"] == [False, False]
+
+
+def test_live_mode_through_acquisition_live_capture(tmp_path, bundled_maps):
+    """core/acquisition's LiveCapture (its thread, drop-oldest queue, reconnect) behind the
+    worker: a source that dies after 3 frames shows 'lost', reconnects and lights again."""
+    res = run_blender("""
+    import time, threading
+    from vem_lights.blender import live, lamp_pool, settings
+    from vem_lights.core import live as core_live
+    from vem_lights.core.acquisition.frame import Frame
+    from vem_lights.core.acquisition.live_capture import LiveCapture
+    from vem_lights.core.errors import SourceError
+    sc = bpy.context.scene
+    m = np.ones((16, 32, 3), np.float32)
+    conn = {"n": 0}
+    class Dev:
+        def __iter__(self):
+            conn["n"] += 1
+            for i in range(3):
+                time.sleep(0.02)
+                yield Frame(i, i * 0.04, m * (conn["n"] + i))
+            time.sleep(0.15)
+            raise SourceError("camera unplugged")
+        def close(self):
+            pass
+    s = settings.from_scene(sc); s.light_count = 4
+    live.start(sc, lambda: core_live.LiveCaptureAdapter(LiveCapture(Dev, reconnect_delay=0.1, name="probe")), s)
+    seen, statuses = [], set()
+    t_end = time.monotonic() + 2.0
+    while time.monotonic() < t_end:
+        live._timer()
+        statuses.add(sc.vem_lights.live_status.split(":")[0])
+        p = lamp_pool.read_params(sc)
+        if len(p):
+            seen.append(round(float(p.energy.sum()), 3))
+        time.sleep(0.01)
+    live.stop()
+    done({"statuses": sorted(statuses), "levels": sorted(set(seen)), "conn": conn["n"],
+          "threads": [t.name for t in threading.enumerate() if t.name.startswith("vem-")]})
+    """)
+    assert "running" in res["statuses"] and "lost" in res["statuses"]
+    assert res["conn"] >= 2, "the capture reconnected"
+    assert len(res["levels"]) >= 3, "lamps followed the frames across the reconnect"
+    assert res["threads"] == [], "no capture or worker thread left after stop"

@@ -113,19 +113,33 @@ def stop():
 
 
 def open_capture_for(s):
-    """The capture factory for the settings' live source: core/acquisition's live capture when
-    that module provides one, else a recording (Path) replayed at Source FPS as a fake device."""
+    """The capture factory for the settings' live source. With core/acquisition: its
+    LiveCapture thread around open_source(Path) — a camera index, /dev/video*, a stream URL or
+    a video file — and a recording (sequence/image) replayed in real time (PacedSource) as a
+    rehearsal device. Without it: the recording replayed by core/live.SequenceCapture."""
     from ..core import pipeline
 
-    try:
-        from ..core.acquisition import live_capture   # lands with the acquisition work
-    except ImportError:
-        live_capture = None
-    if live_capture is not None and hasattr(live_capture, "open_capture") and not s.source_path:
-        return lambda: live_capture.open_capture(s)
     if not s.source_path:
-        raise ValueError("live mode needs a device or a recording to replay (set Path)")
-    files = pipeline.expand_sequence(s.source_path)
+        raise ValueError("live mode needs a device (index, /dev/video0, URL) or a recording to replay (Path)")
+    try:
+        from ..core.acquisition.live_capture import LiveCapture
+        from ..core.acquisition.open_source import VIDEO_EXTS, open_source
+        from ..core.acquisition.paced_source import PacedSource
+    except ImportError:
+        LiveCapture = None
+    spec = s.source_path
+    if LiveCapture is not None:
+        import os
+
+        is_device = spec.isdigit() or spec.startswith("/dev/") or "://" in spec or \
+            os.path.splitext(spec)[1].lower() in VIDEO_EXTS
+
+        def opener():
+            if is_device:
+                return open_source(int(spec) if spec.isdigit() else spec)
+            return PacedSource(open_source(spec, fps=s.source_fps))
+        return lambda: core_live.LiveCaptureAdapter(LiveCapture(opener, name="probe"))
+    files = pipeline.expand_sequence(spec)
     src = pipeline.ImageSequenceSource(files, s.source_fps, s.projection)
     return lambda: core_live.SequenceCapture(src)
 

@@ -40,6 +40,34 @@ class QueueCapture:
         pass
 
 
+class LiveCaptureAdapter:
+    """core/acquisition's LiveCapture (its own capture thread, drop-oldest queue, reconnects)
+    seen through the capture protocol. It reconnects by itself, so ``read`` never raises; its
+    ``state``/``last_error`` tell the worker when the device is gone. The capture time is the
+    host clock when the frame left its queue (``meta['host_time']`` when the source gives one)."""
+
+    def __init__(self, live_capture):
+        self.cap = live_capture
+        self.cap.start()
+
+    @property
+    def state(self):
+        return self.cap.state
+
+    @property
+    def last_error(self):
+        return self.cap.last_error or ""
+
+    def read(self, timeout_s=0.1):
+        frame = self.cap.get_latest(timeout_s)
+        if frame is None:
+            return None
+        return frame.rgb, float(frame.meta.get("host_time", time.monotonic()))
+
+    def close(self):
+        self.cap.stop()
+
+
 class LiveWorker:
     def __init__(self, open_capture, pipeline_step, maxsize=2, reconnect_s=1.0, read_timeout_s=0.1):
         """open_capture() → a capture (may raise SourceError: retried); pipeline_step(rgb) → Lights."""
@@ -119,6 +147,11 @@ class LiveWorker:
                     cap = None
                     self._stop.wait(self.reconnect_s)
                     continue
+                st = getattr(cap, "state", None)
+                if st in ("connecting", "reconnecting", "ended"):
+                    self.state, self.error = "lost", getattr(cap, "last_error", "") or st
+                elif got is not None and self.state != "running":
+                    self.state, self.error = "running", ""
                 if got is None:
                     continue
                 rgb, t_cap = got
