@@ -66,3 +66,14 @@ def test_black_frame_is_flagged_not_nan():
 def test_non_contiguous_input_is_accepted():
     m = np.ones((8, 32, 3), np.float32)[:, ::2]
     assert pixel_pdf(m).total == pytest.approx(pixel_pdf_reference(m).total)
+
+
+def test_pixel_directions_match_blender_convention():
+    d = envmap.pixel_directions("latlong", 8, 4)
+    assert d.shape == (4, 8, 3)
+    np.testing.assert_allclose(np.linalg.norm(d, axis=2), 1.0)
+    # u = 0.5 − atan2(y, x)/2π: the image centre faces +X; rows go from the zenith down.
+    u, f = envmap.direction_to_uv(d)
+    np.testing.assert_allclose(u, np.broadcast_to((np.arange(8) + 0.5) / 8, (4, 8)))
+    np.testing.assert_allclose(f, np.broadcast_to(((np.arange(4) + 0.5) / 4)[:, None], (4, 8)))
+    assert envmap.direction_to_uv(np.array([1.0, 0, 0]))[0] == 0.5

@@ -47,6 +47,7 @@ def uv_to_direction(u, v_theta_frac, layout="latlong"):
     from the top row (0 = zenith). Returns (..., 3) unit vectors in Blender's world frame."""
     phi = 2.0 * np.pi * (0.5 - np.asarray(u, dtype=np.float64))
     theta = np.asarray(v_theta_frac, dtype=np.float64) * theta_span(layout)
+    phi, theta = np.broadcast_arrays(phi, theta)
     st = np.sin(theta)
     return np.stack([st * np.cos(phi), st * np.sin(phi), np.cos(theta)], axis=-1)
 
