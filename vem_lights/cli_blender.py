@@ -167,7 +167,29 @@ def cmd_render(args):
     return 0
 
 
+def cmd_pipeline(args):
+    from . import main_job
+
+    try:
+        w, h = (int(v) for v in args.res.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"--res {args.res!r}: expected WIDTHxHEIGHT") from None
+    main_job.run(args.out, args.hdri, args.frames, args.lights, args.fir, args.render_frames, (w, h), args.samples)
+    return 0
+
+
 def add_parsers(sub):
+    m = sub.add_parser("pipeline", help="end to end: synthetic VEM sequence → filtered rig → .blend → renders + chart")
+    m.add_argument("--hdri", default="courtyard", help="bundled HDRI the sequence is made from (default courtyard)")
+    m.add_argument("--frames", type=int, default=75, help="sequence length at 25 fps (default 75)")
+    m.add_argument("--lights", type=int, default=64)
+    m.add_argument("--fir", default="fir_25fps", help="temporal filter preset (default fir_25fps; NONE: off)")
+    m.add_argument("--render-frames", type=int, default=4)
+    m.add_argument("--res", default="200x150")
+    m.add_argument("--samples", type=int, default=16)
+    m.add_argument("--out", default="out/pipeline")
+    m.set_defaults(func=cmd_pipeline)
+
     b = sub.add_parser("bake", help="bake a recording (or rig JSON) into sun-lamp keyframes in a .blend")
     b.add_argument("input", help="sequence (folder, glob, frame.####.exr), single HDR image, or rig .json")
     b.add_argument("--out", required=True, help="output .blend (saved atomically)")
