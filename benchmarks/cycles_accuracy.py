@@ -200,10 +200,10 @@ def run(hdris, counts, res, samples, out_json=None, png_dir=None):
         lamp_pool.clear(sc)
         per["seconds"] = time.perf_counter() - t0
         results["hdris"][name] = per
-    if out_json:
-        os.makedirs(os.path.dirname(os.path.abspath(out_json)), exist_ok=True)
-        with open(out_json, "w") as f:
-            json.dump(results, f, indent=1)
+        if out_json:   # after every HDRI, so a long run that is stopped keeps what it measured
+            os.makedirs(os.path.dirname(os.path.abspath(out_json)), exist_ok=True)
+            with open(out_json, "w") as f:
+                json.dump(results, f, indent=1)
     return results
 
 

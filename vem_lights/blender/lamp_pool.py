@@ -106,6 +106,7 @@ def clear_animation(scene):
 
 
 _CACHE = {}
+_OBJECT = {"OBJECT"}
 
 
 def _uids(coll_prop):
@@ -138,7 +139,9 @@ def _mapping(scene, ids):
     # Sun-only properties (angle) can go through bpy.data.lights only when every light is a Sun.
     all_suns = all(l.type == "SUN" for l in bpy.data.lights)
     c = {"obj_uids": obj_uids, "light_uids": light_uids, "obj_rows": obj_rows, "light_rows": light_rows,
-         "coll": coll, "objects": objs, "lights": [o.data for o in objs], "all_suns": all_suns}
+         "coll": coll, "objects": objs, "lights": [o.data for o in objs], "all_suns": all_suns,
+         # bound methods, looked up once: the tags are most of the per-frame cost
+         "obj_tags": [o.update_tag for o in objs], "light_tags": [o.data.update_tag for o in objs]}
     _CACHE.clear()
     _CACHE[key] = c
     return c
@@ -176,10 +179,10 @@ def apply_params(scene, params, tag=True):
             d.angle = a
     _bulk(lights, "use_shadow", m["light_rows"], params.shadow, 1)
     if tag:
-        for o in m["objects"]:
-            o.update_tag(refresh={"OBJECT"})
-        for d in m["lights"]:
-            d.update_tag()
+        for t in m["obj_tags"]:
+            t(refresh=_OBJECT)     # transform only: half the evaluation cost of a full tag
+        for t in m["light_tags"]:
+            t()
     return m["coll"]
 
 
