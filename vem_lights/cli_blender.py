@@ -45,6 +45,7 @@ def _settings(args):
     s.source_fps = args.fps
     s.projection = args.layout
     s.light_count = args.lights
+    s.warp = args.warp
     s.fir_preset = args.fir
     s.intensity_scale = args.intensity
     s.rotation_offset = args.rotation
@@ -197,6 +198,7 @@ def add_parsers(sub):
     b.add_argument("--fps", type=float, default=25.0, help="frame rate of the recording (default 25)")
     b.add_argument("--scene-fps", type=float, help="scene frame rate (default: the template's, 24 for a new scene)")
     b.add_argument("--layout", choices=("latlong", "polar_hemi"), default="latlong")
+    b.add_argument("--warp", choices=("hds", "standard"), default="hds", help="point warp (default hds)")
     b.add_argument("--fir", default="NONE", help="temporal filter preset (presets/fir; default NONE)")
     b.add_argument("--intensity", type=float, default=1.0, help="strength multiplier")
     b.add_argument("--rotation", type=float, default=0.0, help="azimuth offset about Z, radians")

@@ -81,10 +81,16 @@ def start(scene, open_capture, s, pipeline_step=None):
     global _session
     stop()
     if pipeline_step is None:
-        from ..core.sampling.sampler import sample_lights
+        from .settings import make_temporal
 
-        def pipeline_step(rgb, n=s.light_count, layout=s.projection):
-            return sample_lights(rgb, n, layout=layout, sanitize=True)
+        temporal = make_temporal(s)   # core/temporal's pipeline when a filter preset is set
+        if temporal is not None:
+            pipeline_step = temporal.step
+        else:
+            from ..core.sampling.sampler import sample_lights
+
+            def pipeline_step(rgb, n=s.light_count, layout=s.projection, warp=s.warp):
+                return sample_lights(rgb, n, layout=layout, warp=warp, sanitize=True)
     lamp_pool.clear_animation(scene)
     worker = core_live.LiveWorker(open_capture, pipeline_step)
     _session = LiveSession(scene.name, worker, s)

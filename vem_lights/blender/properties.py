@@ -64,8 +64,9 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
         description="Number of sun lamps (N); lamp i is the same light for every N")
     fps_budget: FloatProperty(name="Target FPS", default=25.0, min=1.0, max=240.0)
     warp: EnumProperty(
-        name="Warp", default="standard",
-        items=[("standard", "Standard inversion", "Marginal over rows, conditional per row")],
+        name="Warp", default="hds",
+        items=[("hds", "HDS (paper)", "Havran et al.'s warp: concentric disk, interpolated CDFs, equal-area sphere"),
+               ("standard", "Standard inversion", "Marginal over rows, conditional per row")],
         description="How points of the fixed sequence are mapped onto the map")
     fir_preset: EnumProperty(name="Temporal Filter", items=_fir_items,
                              description="Filter on light power, direction and colour over time")

@@ -10,7 +10,7 @@ class Settings:
     source_fps: float = 25.0
     projection: str = "latlong"
     light_count: int = 64
-    warp: str = "standard"
+    warp: str = "hds"
     fir_preset: str = "NONE"
     cluster_budget: int = 0
     intensity_scale: float = 1.0
