@@ -1,7 +1,7 @@
 """Shared set-up for the baselines: a validated map, its pixel energies and summed-area tables."""
 import numpy as np
 
-from ..envmap import LUMINANCE_REC709, check_map, layout_code, pixel_solid_angles, uv_to_direction
+from ..envmap import LUMINANCE_REC709, check_map, layout_code, pixel_directions, pixel_solid_angles
 from ..errors import MapError
 from ..lights import Lights
 
@@ -36,11 +36,7 @@ class PixelField:
         self.omega = np.broadcast_to(pixel_solid_angles(layout, w, h)[:, None], (h, w))
         self.power = rgb.astype(np.float64) * self.omega[..., None]
         self.energy = self.power @ LUMINANCE_REC709
-        # envmap.pixel_directions fails on its (H, 1) z-column today, so broadcast here.
-        u = (np.arange(w) + 0.5) / w
-        v = (np.arange(h) + 0.5) / h
-        uu, vv = np.meshgrid(u, v)
-        self.dirs = uv_to_direction(uu, vv, layout)
+        self.dirs = pixel_directions(layout, w, h)
         self.total = float(self.energy.sum())
 
 
