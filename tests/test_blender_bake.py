@@ -51,13 +51,19 @@ def test_keys_follow_frame_rate_and_delay():
         err = max(err, float(np.abs(sp.euler_to_direction(p.euler) - arr.directions[k]).max()),
                   float(np.abs(p.energy[:, None] * p.color - arr.rgb[k]).max()))
     fc = act.layers[0].strips[0].channelbags[0].fcurves[0]
-    done({"x2": float(x[2]), "x9": float(x[9]), "err": err, "interp": fc.keyframe_points[0].interpolation,
-          "n_keys": len(fc.keyframe_points), "range": [sc.frame_start, sc.frame_end],
-          "actions": len(bpy.data.actions)})
+    out = {"x2": float(x[2]), "x9": float(x[9]), "err": err, "interp": fc.keyframe_points[0].interpolation,
+           "n_keys": len(fc.keyframe_points), "range": [sc.frame_start, sc.frame_end],
+           "actions": len(bpy.data.actions)}
+    keyframes.bake_arrays(sc, arr, frame_start=1)        # a re-bake replaces the action
+    out["actions_after_rebake"] = len(bpy.data.actions)
+    lamp_pool.clear_animation(sc)                        # live/linked playback take over
+    out["actions_after_clear"] = len(bpy.data.actions)
+    done(out)
     """)
     assert res["x2"] == pytest.approx(1.0) and res["x9"] == pytest.approx(1 + 7 / 21 * 24)
     assert res["err"] < 1e-4   # float32 key values
     assert res["interp"] == "LINEAR" and res["n_keys"] == 21 and res["actions"] == 1
+    assert res["actions_after_rebake"] == 1 and res["actions_after_clear"] == 0, "no orphan actions"
     assert res["range"] == [1, int(np.ceil(1 + 18 / 21 * 24))]
 
 

@@ -95,13 +95,17 @@ def clear(scene):
 
 
 def clear_animation(scene):
-    """Drop baked animation from the lamps (live and linked playback write values directly)."""
+    """Drop baked animation from the lamps (live and linked playback write values directly);
+    the rig action goes too once nothing uses it (no orphan left)."""
     n = 0
     for obj in lamps(scene).values():
         for idb in (obj, obj.data):
             if idb.animation_data is not None:
                 idb.animation_data_clear()
                 n += 1
+    act = bpy.data.actions.get("VEM Rig")
+    if act is not None and act.users == 0:
+        bpy.data.actions.remove(act)
     return n
 
 
