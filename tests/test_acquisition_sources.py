@@ -167,3 +167,18 @@ def test_open_source_dispatch_and_errors(tmp_path):
         open_source(str(tmp_path / "x.####.exr"))
     with pytest.raises(SourceError, match="no such file"):
         open_source(str(tmp_path / "probe.hdr"))
+
+
+def test_remap_in_the_prefetch_workers(tmp_path, small_maps):
+    from vem_lights.core.acquisition.camera_models import LatLongModel
+    from vem_lights.core.acquisition.remap_table import RemapTable
+
+    for i, m in enumerate(small_maps):
+        write_exr(tmp_path / f"r.{i:03d}.exr", {"RGB": m})
+    write_exr(tmp_path / "r.005.exr", {"RGB": small_maps[0][:64, :128].copy()})   # wrong size
+    table = RemapTable(LatLongModel(256, 128), "polar_hemi", 72, 18)
+    seq = FileSequence(str(tmp_path / "r.###.exr"), transform=table.apply)
+    frames = list(seq)
+    assert len(frames) == 5 and all(f.rgb.shape == (18, 72, 3) for f in frames)
+    assert np.array_equal(frames[2].rgb, table.apply(small_maps[2]))
+    assert seq.skips.counts["size_change"] == 1

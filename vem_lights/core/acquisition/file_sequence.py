@@ -38,10 +38,13 @@ class FileSequence:
     pixel_policy, max_bad_fraction : see pixel_check.check_pixels.
     prefetch : int
         Frames decoded ahead in threads (0: decode in the caller's thread).
+    transform : callable, optional
+        rgb → rgb run in the worker right after decoding (a RemapTable's ``apply``), so the
+        remap runs in parallel with the next decode.  meta['source_size'] keeps the file's size.
     """
 
     def __init__(self, spec, fps=None, part=None, layer=None, size=None, pixel_policy="repair",
-                 max_bad_fraction=0.01, prefetch=2, units="source linear"):
+                 max_bad_fraction=0.01, prefetch=2, units="source linear", transform=None):
         self.spec = os.fspath(spec)
         ext = os.path.splitext(self.spec)[1].lower()
         self.kind = "exr" if ext == ".exr" or (os.path.isdir(self.spec) and self._folder_has_exr()) else "oiio"
@@ -52,7 +55,9 @@ class FileSequence:
         self.gaps = numbering.gaps(self.numbers)
         self.part, self.layer, self.size = part, layer, tuple(size) if size else None
         self.pixel_policy, self.max_bad_fraction = pixel_policy, max_bad_fraction
-        self.prefetch, self.units = int(prefetch), units
+        self.prefetch, self.units, self.transform = int(prefetch), units, transform
+        if self.size is None and transform is not None:
+            self.size = getattr(getattr(transform, "__self__", None), "source_size", None)
         self.skips = SkipLog()
         for a, b in self.gaps:
             self.skips.add("gap", f"{self.spec}: frames {a}–{b} missing" if b > a
@@ -116,6 +121,16 @@ class FileSequence:
         if counts:
             meta["repaired_pixels"] = counts
         meta["units"] = self.units
+        h, w = rgb.shape[:2]
+        meta["source_size"] = (w, h)
+        if self.size is not None and (w, h) != tuple(self.size):
+            return None, ("size_change", f"frame {number} ({path}): {w}×{h}, but the sequence is "
+                          f"{self.size[0]}×{self.size[1]}; skipped")
+        if self.transform is not None:
+            try:
+                rgb = self.transform(rgb)
+            except ValueError as e:
+                return None, ("transform", f"frame {number} ({path}): {e}")
         return Frame(number, self.timestamp(number), rgb, meta), None
 
     def _results(self):
@@ -138,10 +153,10 @@ class FileSequence:
             if problem is not None:
                 self.skips.add(*problem)
                 continue
-            h, w = frame.rgb.shape[:2]
+            w, h = frame.meta["source_size"]
             if self.size is None:
                 self.size = (w, h)
-            elif (w, h) != self.size:
+            elif (w, h) != tuple(self.size):
                 self.skips.add("size_change", f"frame {frame.index} ({frame.meta['path']}): "
                                f"{w}×{h}, but the sequence is {self.size[0]}×{self.size[1]}; skipped")
                 continue
