@@ -63,12 +63,17 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "bake.blend")
         t0 = time.perf_counter()
-        bake.save_blend_atomic(path)
+        bake.save_blend_atomic(path, compress=False)
         t_save = time.perf_counter() - t0
         size = os.path.getsize(path)
+        t0 = time.perf_counter()
+        bake.save_blend_atomic(path, compress=True)
+        t_save_z = time.perf_counter() - t0
+        size_z = os.path.getsize(path)
     out = {"frames": a.frames, "lights": a.lights, "keys": nkeys, "bake_s": t_bake, "target_s": 10.0,
            "meets_target": t_bake <= 10.0, "keys_per_s": nkeys / t_bake, "save_blend_s": t_save,
-           "blend_mb": size / 1e6, "max_spot_error": err}
+           "blend_mb": size / 1e6, "save_blend_compressed_s": t_save_z, "blend_compressed_mb": size_z / 1e6,
+           "max_spot_error": err}
     print(json.dumps(out, indent=1))
     if a.json:
         with open(a.json, "w") as f:

@@ -48,6 +48,60 @@ def timed(fn, fr, evaluate):
 
 
 
+def drivers_variant(scene, fr):
+    from vem_lights.core import sun_params as sp
+
+    have = lamp_pool.lamps(scene)
+    n = len(have)
+    holder = bpy.data.objects.new("VEM Driver Holder", None)
+    scene.collection.objects.link(holder)
+    names = ("t", "p", "e", "r", "g", "b", "a")
+    for k in names:
+        holder[k] = [0.0] * n
+
+    def drv(idb, path, index, prop, j):
+        fc = idb.driver_add(path, index) if index >= 0 else idb.driver_add(path)
+        fc.driver.type = "AVERAGE"
+        v = fc.driver.variables.new()
+        v.targets[0].id = holder
+        v.targets[0].data_path = f'["{prop}"][{j}]'
+
+    for j in range(n):
+        o = have[j]
+        drv(o, "rotation_euler", 1, "t", j)
+        drv(o, "rotation_euler", 2, "p", j)
+        drv(o.data, "energy", -1, "e", j)
+        drv(o.data, "angle", -1, "a", j)
+        for c, ch in enumerate("rgb"):
+            drv(o.data, "color", c, ch, j)
+    bpy.context.view_layer.update()
+
+    def apply(scene_, lights):
+        p = sp.sun_params(lights)
+        holder["t"], holder["p"], holder["e"] = p.euler[:, 1], p.euler[:, 2], p.energy
+        holder["r"], holder["g"], holder["b"] = p.color[:, 0], p.color[:, 1], p.color[:, 2]
+        holder["a"] = p.angle
+        holder.update_tag()
+
+    timed(apply, fr[:5], True)
+    u, e = [], []
+    for lights in fr:
+        a, b = timed(apply, [lights], True)
+        u.append(a)
+        e.append(b)
+    dg = bpy.context.evaluated_depsgraph_get()
+    ev = [have[j].evaluated_get(dg) for j in range(n)]
+    got = np.array([ob.data.energy for ob in ev])
+    ok = bool(np.allclose(got, sp.sun_params(fr[-1]).energy, rtol=1e-5))
+    for j in range(n):
+        have[j].driver_remove("rotation_euler")
+        for path in ("energy", "angle", "color"):
+            have[j].data.driver_remove(path)
+    bpy.data.objects.remove(holder)
+    return {"drivers.update_ms": float(np.median(u)), "drivers.eval_ms": float(np.median(e)),
+            "drivers.evaluated_correct": ok}
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--lights", type=int, default=256)
@@ -83,6 +137,10 @@ def main():
         pn = lamp_pool.read_params(scene)
         out[f"{config}.bulk_equals_naive"] = bool(all(np.allclose(getattr(pb, k), getattr(pn, k), atol=1e-6)
                                                       for k in ("euler", "energy", "color", "angle")))
+    # For the record, the drivers variant (not used by the add-on): every lamp property driven
+    # by an AVERAGE driver reading one holder object's array properties; a frame is 7 array
+    # writes + one tag. Cheap in Python, but the depsgraph then evaluates 7 drivers per lamp.
+    out.update(drivers_variant(scene, fr))
     # Baked playback: keyframes on every lamp, then frame_set per frame.
     from vem_lights.blender import keyframes
     from vem_lights.core import rig_arrays

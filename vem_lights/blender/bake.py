@@ -48,7 +48,7 @@ def finish(scene, job, s, frame_start=None, progress=None):
     return rep
 
 
-def save_blend_atomic(path):
+def save_blend_atomic(path, compress=True):
     """Save a copy of the open file to ``path`` atomically: write a temporary .blend in the same
     folder, then rename over the target (an interrupted save leaves the old file intact)."""
     path = os.path.abspath(path)
@@ -57,7 +57,7 @@ def save_blend_atomic(path):
     fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + os.path.basename(path) + ".", suffix=".blend")
     os.close(fd)
     try:
-        res = bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False, compress=False)
+        res = bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False, compress=compress)
         if "FINISHED" not in res or not os.path.getsize(tmp):
             raise OSError(f"{path}: Blender could not save the file")
         os.replace(tmp, path)
