@@ -24,6 +24,10 @@ class SrgbResponse:
     """Default response: 8-bit display-encoded video decoded with the sRGB EOTF (relative units)."""
 
     units = "relative (sRGB decoded)"
+    kind = "srgb"
+
+    def to_dict(self):
+        return {"model": self.kind}
 
     def lut(self, levels=256):
         v = srgb_to_linear(np.arange(levels, dtype=np.float32) / (levels - 1))
