@@ -50,12 +50,17 @@ def euler_to_direction(euler):
 
 
 def split_rgb(rgb, intensity_scale=1.0):
-    """(N, 3) irradiance W/m² → (energy (N,), color (N, 3) in [0, 1]); zero lights are white, 0 W/m²."""
-    rgb = np.clip(np.nan_to_num(np.asarray(rgb, dtype=np.float64).reshape(-1, 3)), 0.0, None)
-    peak = rgb.max(axis=1)
-    color = np.ones_like(rgb)
-    nz = peak > 0
-    color[nz] = rgb[nz] / peak[nz, None]
+    """(N, 3) irradiance W/m² → (energy (N,), color (N, 3) in [0, 1]); zero lights are white,
+    0 W/m²; NaN and negative channels count as 0."""
+    rgb = np.asarray(rgb, dtype=np.float64).reshape(-1, 3)
+    if not (rgb >= 0).all():            # also catches NaN; the common case skips the copies
+        rgb = np.clip(np.nan_to_num(rgb, posinf=0.0), 0.0, None)
+    elif not np.isfinite(rgb).all():
+        rgb = np.nan_to_num(rgb, posinf=0.0)
+    peak = np.maximum(np.maximum(rgb[:, 0], rgb[:, 1]), rgb[:, 2])   # faster than max(axis=1)
+    zero = peak <= 0
+    color = rgb / np.where(zero, 1.0, peak)[:, None]
+    color += zero[:, None]              # a zero light (rgb 0) is white
     return peak * float(intensity_scale), color
 
 
@@ -74,6 +79,8 @@ def sun_params(lights, intensity_scale=1.0, rotation_offset=0.0, shadow_count=-1
     """SunParams for one frame of core.lights.Lights."""
     energy, color = split_rgb(lights.rgb, intensity_scale)
     angle = np.minimum(np.nan_to_num(lights.angle), MAX_SUN_ANGLE)
+    n = len(energy)
+    shadow = np.ones(n, dtype=bool) if shadow_count < 0 else shadow_mask(lights.strength, shadow_count)
     return SunParams(np.asarray(lights.ids, dtype=np.int64),
                      direction_to_euler(lights.directions, rotation_offset),
-                     energy, color, angle, shadow_mask(lights.strength, shadow_count))
+                     energy, color, angle, shadow)
