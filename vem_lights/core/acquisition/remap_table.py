@@ -35,14 +35,8 @@ def auto_factors(model, layout, width, height):
 
 
 def output_directions(layout, width, height):
-    """Unit world direction of every pixel centre of a map, (H, W, 3), as envmap.py defines them.
-
-    (envmap.pixel_directions broadcasts its θ column against the φ row only for some shapes,
-    so the grids are expanded here before the call.)"""
-    u = (np.arange(width) + 0.5) / width
-    f = (np.arange(height) + 0.5) / height
-    uu, ff = np.meshgrid(u, f)
-    return envmap.uv_to_direction(uu, ff, layout)
+    """Unit world direction of every pixel centre of a map, (H, W, 3), as envmap.py defines them."""
+    return envmap.pixel_directions(layout, width, height)
 
 
 class RemapTable:
