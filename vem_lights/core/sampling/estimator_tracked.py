@@ -1,0 +1,226 @@
+"""Tracked cells: the cell estimator warm-started from the previous frame, with compact sources
+taken out first (numpy; beyond the paper, issue 4 items 2 and 3).
+
+Per frame:
+1. Compact sources (sun_extraction): each becomes its own light with its exact power, tracked
+   from frame to frame by direction (a source keeps its id while one lies within half a light
+   spacing of where it was); ids come from a reserved block counting down from
+   ``source_id_base`` so they never collide with sequence ids.
+2. The rest of the map is shared by the cell lights, ids 0 … m−1 (m = n − sources). Their
+   start is last frame's directions of the same ids (first frame: the sampler's cell estimator
+   from the warped progressive points), then ``iterations`` power-weighted Lloyd steps. Lights
+   therefore follow the map instead of being re-placed by the warp each frame.
+3. Soft cell boundaries: a pixel within about a pixel width of the bisector between its two
+   nearest lights is split between them linearly (weight ½ + d/s, d its angular distance to the
+   bisector, s = √Ω its angular size). A hard Voronoi cell gains or loses whole pixels as it
+   slides, so its power steps; the split makes cell power and centroid continuous in both the
+   map and the light directions. Energy is still partitioned exactly.
+4. Light count changes never move an existing light: the relaxation runs on last frame's set;
+   only then are lights dropped (ids ≥ m) or added (id i at the warp of sequence point i on
+   this frame's map), and the final assignment shares power among the new set. Added lights
+   relax from the next frame on.
+
+Directions point towards the light; rgb is W/m² at normal incidence; solid angle sr.
+"""
+import numpy as np
+
+from ..envmap import LUMINANCE_REC709, check_map, pixel_solid_angles
+from ..errors import MapError
+from ..pixel_pdf import _first_bad, _sanitize_reference
+from ..lights import Lights
+from .estimators import pixel_centre_directions
+from .sun_extraction import DEFAULT_MAX_SOURCES, find_compact_sources, light_spacing
+
+DEFAULT_TRACKED_ITERATIONS = 2
+DEFAULT_SOURCE_ID_BASE = 4095
+DEFAULT_COLD_ITERATIONS = 64
+
+
+class _Field:
+    """Pixel directions, angular sizes and solid angles of one map shape (cached)."""
+
+    def __init__(self, layout, w, h):
+        self.pix = pixel_centre_directions(layout, w, h)
+        om = pixel_solid_angles(layout, w, h)
+        self.omega = np.repeat(om, w)
+        self.size = np.sqrt(self.omega)
+
+
+def soft_assign(pix, size, dirs):
+    """(first, second, weight_first) per pixel: its two nearest lights (largest dot, lowest
+    index on ties) and the share of the first, ½ … 1, ramping over one pixel size (rad) from the
+    bisector. With a single light every pixel is wholly its."""
+    dots = pix @ dirs.T
+    first = np.argmax(dots, axis=1)
+    if dirs.shape[0] == 1:
+        return first, first, np.ones(len(pix))
+    rows = np.arange(len(pix))
+    d1 = dots[rows, first]
+    dots[rows, first] = -np.inf
+    second = np.argmax(dots, axis=1)
+    d2 = dots[rows, second]
+    sep = np.linalg.norm(dirs[first] - dirs[second], axis=1)
+    # sin of the angle from the bisector plane (normal (a − b)/|a − b|).
+    dist = (d1 - d2) / np.where(sep > 0, sep, 1.0)
+    wt = np.clip(0.5 + dist / size, 0.5, 1.0)
+    wt[sep <= 0] = 1.0
+    return first, second, wt
+
+
+def cell_sums(first, second, wt, values, m):
+    """(m, k) sums of per-pixel values (P, k) shared between the two lights by weight."""
+    out = np.empty((m, values.shape[1]))
+    for j in range(values.shape[1]):
+        v = values[:, j]
+        out[:, j] = np.bincount(first, v * wt, m) + np.bincount(second, v * (1.0 - wt), m)
+    return out
+
+
+class TrackedCellEstimator:
+    """Stateful per-stream estimator; ``step(rgb, n)`` returns the frame's Lights."""
+
+    def __init__(self, layout="latlong", iterations=DEFAULT_TRACKED_ITERATIONS, sources=True,
+                 max_sources=DEFAULT_MAX_SOURCES, source_id_base=DEFAULT_SOURCE_ID_BASE,
+                 warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS):
+        self.cold_iterations = int(cold_iterations)
+        self.layout = layout
+        self.iterations = int(iterations)
+        self.sources = bool(sources)
+        self.max_sources = int(max_sources)
+        self.source_id_base = int(source_id_base)
+        self.warm = bool(warm)
+        self.soft = bool(soft)
+        self.sanitize = bool(sanitize)
+        self._field = None
+        self.reset()
+
+    def reset(self):
+        self._dirs = None          # (m, 3) cell-light directions of the last frame, ids 0 … m−1
+        self._src_ids = np.zeros(0, np.int64)
+        self._src_dirs = np.zeros((0, 3))
+
+    def _get_field(self, w, h):
+        if self._field is None or self._field[0] != (w, h):
+            self._field = ((w, h), _Field(self.layout, w, h))
+        return self._field[1]
+
+    def _warped(self, rgb, ids):
+        """Directions of sequence points ``ids`` warped on this map (the sampler's HDS warp)."""
+        from .sampler import default_points, sample_lights
+        pts = default_points(int(ids.max()) + 1)[ids]
+        return sample_lights(rgb, len(ids), self.layout, estimator="paper", points=pts,
+                             sanitize=self.sanitize).directions
+
+    def _cold_start(self, rgb, m):
+        """First frame: the native cell estimator run to (near) convergence, so that later
+        frames' few steps track the map rather than finish converging."""
+        from .sampler import sample_lights
+        return sample_lights(rgb, m, self.layout, estimator="cell", iterations=self.cold_iterations,
+                             sanitize=self.sanitize).directions
+
+    def _track_sources(self, src, n):
+        """Ids for this frame's sources: nearest previous source within half a spacing keeps
+        its id; others take the lowest free reserved id."""
+        lim = np.cos(0.5 * light_spacing(n, self.layout))
+        ids = np.full(len(src), -1, np.int64)
+        taken = set()
+        if len(self._src_ids) and len(src):
+            dots = src.directions @ self._src_dirs.T
+            for i in range(len(src)):          # brightest first claims its match
+                for j in np.argsort(-dots[i]):
+                    if dots[i, j] < lim:
+                        break
+                    if self._src_ids[j] not in taken:
+                        ids[i] = self._src_ids[j]
+                        taken.add(int(ids[i]))
+                        break
+        free = (self.source_id_base - k for k in range(10 ** 6))
+        for i in range(len(src)):
+            if ids[i] < 0:
+                ids[i] = next(f for f in free if f not in taken)
+                taken.add(int(ids[i]))
+        return ids
+
+    def step(self, rgb, n):
+        """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells)."""
+        rgb = check_map(rgb)
+        if self.sanitize:
+            rgb, changed = _sanitize_reference(rgb)
+        else:
+            msg = _first_bad(rgb)
+            if msg:
+                raise MapError(msg)
+            changed = 0
+        n = int(n)
+        if n < 1:
+            raise ValueError(f"light count must be a positive integer, got {n!r}")
+        h, w = rgb.shape[:2]
+        f = self._get_field(w, h)
+        rgb_w = rgb.reshape(-1, 3).astype(np.float64) * f.omega[:, None]     # W/m² per pixel
+        src = find_compact_sources(rgb, n, self.layout, self.max_sources) if self.sources else None
+        s = len(src) if src is not None else 0
+        if s:
+            rgb_w[src.mask.ravel()] = 0.0
+        sky = (rgb_w / f.omega[:, None]).reshape(h, w, 3).astype(np.float32) if s else rgb
+        lum_w = rgb_w @ LUMINANCE_REC709
+        m = n - s
+        prev = self._dirs if self.warm else None
+        if prev is None or len(prev) == 0:
+            dirs = self._cold_start(sky, m)
+        else:
+            dirs = prev.copy()
+        vals = np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
+        for _ in range(self.iterations):
+            dirs = self._relax(f, dirs, vals)
+        # Count change: drop or add only after relaxing, so kept lights do not move.
+        if len(dirs) > m:
+            dirs = dirs[:m]
+        elif len(dirs) < m:
+            new = np.arange(len(dirs), m)
+            dirs = np.concatenate([dirs, self._warped(sky, new)], axis=0)
+        first, second, wt = self._assign(f, dirs)
+        sums = cell_sums(first, second, wt, vals[:, 3:], m)
+        self._dirs = dirs
+        ids = np.arange(m, dtype=np.int64)
+        rgb_out, solid = sums[:, :3], sums[:, 3]
+        out_dirs = dirs
+        if s:
+            sid = self._track_sources(src, n)
+            self._src_ids, self._src_dirs = sid, src.directions.copy()
+            ids = np.concatenate([ids, sid])
+            out_dirs = np.concatenate([dirs, src.directions])
+            rgb_out = np.concatenate([rgb_out, src.rgb])
+            solid = np.concatenate([solid, src.solid_angle])
+        else:
+            self._src_ids, self._src_dirs = np.zeros(0, np.int64), np.zeros((0, 3))
+        black = bool(rgb_out.sum() <= 0)
+        lights = Lights(ids, out_dirs.copy(), rgb_out, solid, black=black)
+        lights.meta.update(sanitized=changed, sources=s, source_radius_rad=(src.radius.copy() if s else np.zeros(0)),
+                           total_luminous_irradiance=float((rgb_out @ LUMINANCE_REC709).sum()),
+                           estimator="tracked", spread=self._spread(first, second, wt, vals, m, dirs))
+        return lights
+
+    def _assign(self, f, dirs):
+        if self.soft:
+            return soft_assign(f.pix, f.size, dirs)
+        first = np.argmax(f.pix @ dirs.T, axis=1)
+        return first, first, np.ones(len(first))
+
+    def _relax(self, f, dirs, vals):
+        """One power-weighted Lloyd step: lights move to their cells' energy centroids; a light
+        with an empty cell stays."""
+        first, second, wt = self._assign(f, dirs)
+        vec = cell_sums(first, second, wt, vals[:, :3], len(dirs))
+        norm = np.linalg.norm(vec, axis=1)
+        moved = norm > 0
+        out = dirs.copy()
+        out[moved] = vec[moved] / norm[moved, None]
+        return out
+
+    @staticmethod
+    def _spread(first, second, wt, vals, m, dirs):
+        """(m,) per cell: energy × (1 − |energy-weighted mean direction|) (W/m²), ≈ E σ²/2 with
+        σ the cell's RMS angular radius — the quantity a point light's error grows with."""
+        vec = cell_sums(first, second, wt, vals[:, :3], m)
+        e = cell_sums(first, second, wt, vals[:, 3:6] @ LUMINANCE_REC709[:, None], m)[:, 0]
+        return np.clip(e - np.linalg.norm(vec, axis=1), 0.0, None)
