@@ -18,7 +18,7 @@ setup(
             include_dirs=["include", "python"],
             define_macros=[("Py_LIMITED_API", "0x030B0000")],
             py_limited_api=True,
-            extra_compile_args=["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror",
+            extra_compile_args=["-std=c99", "-O3", "-Wall", "-Wextra", "-Werror",
                                 "-fno-strict-aliasing", "-fvisibility=hidden"],
             libraries=["m"],
         )

@@ -32,7 +32,8 @@ def test_native_matches_reference(layout, warp, estimator, bundled_maps):
         np.testing.assert_allclose(a.rgb, b.rgb, rtol=1e-4, atol=0, err_msg=name)
         np.testing.assert_allclose(a.solid_angle, b.solid_angle, rtol=1e-4, atol=0, err_msg=name)
         assert a.black is b.black is False
-        assert a.meta["total_luminous_irradiance"] == pytest.approx(b.meta["total_luminous_irradiance"], rel=1e-12)
+        # The native pixel weights are float32 (speed); the total keeps their rounding, ~1e-7.
+        assert a.meta["total_luminous_irradiance"] == pytest.approx(b.meta["total_luminous_irradiance"], rel=1e-6)
 
 
 @pytest.mark.parametrize("warp", ["hds", "standard"])

@@ -18,7 +18,8 @@ vem_result vem_sampler_alloc(uint32_t max_width, uint32_t max_height, uint32_t m
     if (!s) return VEM_ERR_NOMEM;
     const size_t w = max_width, h = max_height, n = max_lights;
     s->max_w = max_width; s->max_h = max_height; s->max_n = max_lights;
-    s->cum = malloc(sizeof(double) * h * (w + 1));
+    s->wpx = malloc(sizeof(float) * h * w);
+    s->bcum = malloc(sizeof(double) * h * ((w + VEM_BLOCK - 1) / VEM_BLOCK + 1));
     s->marg = malloc(sizeof(double) * (h + 1));
     s->ring_edges = malloc(sizeof(double) * (h + 1));
     s->knots = malloc(sizeof(double) * (2 * h + 1));
@@ -34,7 +35,7 @@ vem_result vem_sampler_alloc(uint32_t max_width, uint32_t max_height, uint32_t m
     s->cand = malloc(sizeof(uint32_t) * n);
     s->lpix = malloc(sizeof(uint32_t) * n);
     s->lpdf = malloc(sizeof(double) * n);
-    if (!s->cum || !s->marg || !s->ring_edges || !s->knots || !s->knot_a || !s->knot_z ||
+    if (!s->wpx || !s->bcum || !s->marg || !s->ring_edges || !s->knots || !s->knot_a || !s->knot_z ||
         !s->row_cos || !s->row_sin || !s->row_omega || !s->col_cos || !s->col_sin ||
         !s->labels || !s->acc || !s->cand || !s->lpix || !s->lpdf) {
         vem_sampler_free(s);
@@ -47,16 +48,18 @@ vem_result vem_sampler_alloc(uint32_t max_width, uint32_t max_height, uint32_t m
 void vem_sampler_free(vem_sampler *s)
 {
     if (!s) return;
-    free(s->cum); free(s->marg); free(s->ring_edges); free(s->knots); free(s->knot_a);
+    free(s->wpx); free(s->bcum); free(s->marg); free(s->ring_edges); free(s->knots); free(s->knot_a);
     free(s->knot_z); free(s->row_cos); free(s->row_sin); free(s->row_omega); free(s->col_cos);
     free(s->col_sin); free(s->labels); free(s->acc); free(s->cand); free(s->lpix); free(s->lpdf);
     free(s);
 }
 
-/* Geometry of the grid: ring edges in disk area, pixel-centre trig, pixel solid angles. */
+/* Geometry of the grid: ring edges in disk area, pixel-centre trig, pixel solid angles.
+ * Depends only on the shape and layout, so it is rebuilt only when they change. */
 static void build_geometry(vem_sampler *s)
 {
     const uint32_t w = s->w, h = s->h;
+    if (s->geo_valid && s->geo_w == w && s->geo_h == h && s->geo_layout == s->layout) return;
     const double span = s->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_SPI : VEM_SPI;
     for (uint32_t j = 0; j <= h; ++j) {
         const double sh = sin(0.5 * span * (double)j / (double)h);
@@ -73,46 +76,84 @@ static void build_geometry(vem_sampler *s)
         s->col_cos[i] = cos(phi);
         s->col_sin[i] = sin(phi);
     }
+    s->geo_w = w; s->geo_h = h; s->geo_layout = s->layout; s->geo_valid = 1;
 }
 
-/* Validate pixels and fill each row's cumulative sum of luminance × scale[j]; returns the map's
- * luminous irradiance through *lum_total. */
+/* Bits of a float that is NaN, ±Inf or negative (−0 included) are ≥ 0x7f800000. */
+#define VEM_BAD_BITS 0x7f800000u
+
+/* Row j holds a bad channel: zero it (and count) or report the first one. */
+static vem_result fix_row(float *row, uint32_t w, uint32_t j, vem_sanitize mode,
+                          uint64_t *n_changed, uint64_t *bad_index)
+{
+    for (uint32_t i = 0; i < w; ++i) {
+        for (int ch = 0; ch < 3; ++ch) {
+            float *p = row + 3 * (size_t)i + ch;
+            if (isfinite(*p) && *p >= 0.0f) continue;   /* −0 passes */
+            if (mode == VEM_SANITIZE_NONE) {
+                if (bad_index) *bad_index = (uint64_t)j * w + i;
+                return isfinite(*p) ? VEM_ERR_NEGATIVE : VEM_ERR_NONFINITE;
+            }
+            *p = 0.0f;
+            ++*n_changed;
+        }
+    }
+    return VEM_OK;
+}
+
+/* Validate pixels, fill each row's pixel weights (luminance × k_j, k_j = Ω_j / Δa_j for HDS,
+ * Ω_j for the standard inversion) and their block cumulative sums; returns the map's luminous
+ * irradiance Σ luminance × Ω (W/m²) through *lum_total. */
+VEM_HOT_CLONES
 static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const int hds,
                             uint64_t *changed, uint64_t *bad_index, double *lum_total)
 {
-    const uint32_t w = s->w, h = s->h;
+    const uint32_t w = s->w, h = s->h, nb = s->nb;
     uint64_t n_changed = 0;
     double total = 0.0;
     for (uint32_t j = 0; j < h; ++j) {
-        const double omega = s->row_omega[j];
-        /* HDS: density per unit disk area (weight / Δa); standard: the weight itself. */
-        const double k = hds ? omega / (s->ring_edges[j + 1] - s->ring_edges[j]) : omega;
         float *row = rgb + (size_t)j * w * 3;
-        double *c = s->cum + (size_t)j * (w + 1);
-        double acc = 0.0;
-        c[0] = 0.0;
+        const double da = s->ring_edges[j + 1] - s->ring_edges[j];
+        const double k = hds ? s->row_omega[j] / da : s->row_omega[j];
+        const float kr = (float)(0.2126 * k), kg = (float)(0.7152 * k), kb = (float)(0.0722 * k);
+        float *wp = s->wpx + (size_t)j * w;
+        /* One vectorisable pass: weights, and the largest bit pattern to catch bad channels. */
+        uint32_t worst = 0;
         for (uint32_t i = 0; i < w; ++i) {
-            float *p = row + 3 * (size_t)i;
+            const float *p = row + 3 * (size_t)i;
             uint32_t b0, b1, b2;
             memcpy(&b0, p, 4); memcpy(&b1, p + 1, 4); memcpy(&b2, p + 2, 4);
-            /* Bits below 0x7f800000: finite and non-negative (−0 goes the slow way and passes). */
-            if ((b0 | b1 | b2) >= 0x7f800000u && (b0 >= 0x7f800000u || b1 >= 0x7f800000u || b2 >= 0x7f800000u)) {
-                for (int ch = 0; ch < 3; ++ch) {
-                    const float v = p[ch];
-                    if (isfinite(v) && v >= 0.0f) continue;
-                    if (mode == VEM_SANITIZE_NONE) {
-                        if (bad_index) *bad_index = (uint64_t)j * w + i;
-                        return isfinite(v) ? VEM_ERR_NEGATIVE : VEM_ERR_NONFINITE;
-                    }
-                    p[ch] = 0.0f;
-                    ++n_changed;
-                }
-            }
-            acc += (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) * k;
-            c[i + 1] = acc;
+            const uint32_t m = b0 > b1 ? b0 : b1;
+            worst = worst > m ? worst : m;
+            worst = worst > b2 ? worst : b2;
+            wp[i] = kr * p[0] + kg * p[1] + kb * p[2];
         }
-        /* Σ luminance × Ω of the row, from its cumulative sum (k = Ω / Δa or Ω). */
-        total += hds ? acc * (s->ring_edges[j + 1] - s->ring_edges[j]) : acc;
+        if (worst >= VEM_BAD_BITS) {
+            vem_result r = fix_row(row, w, j, mode, &n_changed, bad_index);
+            if (r != VEM_OK) return r;
+            for (uint32_t i = 0; i < w; ++i) {
+                const float *p = row + 3 * (size_t)i;
+                wp[i] = kr * p[0] + kg * p[1] + kb * p[2];
+            }
+        }
+        /* Block sums are independent of each other; only the short chain over blocks is serial. */
+        double *bc = s->bcum + (size_t)j * (nb + 1);
+        bc[0] = 0.0;
+        for (uint32_t b = 0; b < nb; ++b) {
+            const uint32_t i0 = b * VEM_BLOCK;
+            double sum;
+            if (i0 + VEM_BLOCK <= w) {
+                const float *q = wp + i0;
+                sum = (((double)q[0] + q[1]) + ((double)q[2] + q[3])) + (((double)q[4] + q[5]) + ((double)q[6] + q[7]));
+            } else {
+                sum = 0.0;
+                for (uint32_t i = i0; i < w; ++i) sum += (double)wp[i];
+            }
+            bc[b + 1] = bc[b] + sum;
+        }
+        /* Σ luminance × Ω of the row (k = Ω / Δa or Ω): the float weights summed in double,
+         * so the total carries only their rounding (≈ 1e-8 relative, far below capture noise). */
+        total += hds ? bc[nb] * da : bc[nb];
     }
     if (changed) *changed = n_changed;
     *lum_total = total;
@@ -122,11 +163,11 @@ static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const
 /* HDS marginal: knots at ring edges and centres, the density linear in between. */
 static void build_hds_marginal(vem_sampler *s)
 {
-    const uint32_t w = s->w, h = s->h;
+    const uint32_t h = s->h;
     for (uint32_t j = 0; j < h; ++j) {
         s->knot_a[2 * j] = s->ring_edges[j];
         s->knot_a[2 * j + 1] = 0.5 * (s->ring_edges[j] + s->ring_edges[j + 1]);
-        s->knot_z[2 * j + 1] = s->cum[(size_t)j * (w + 1) + w];
+        s->knot_z[2 * j + 1] = vem_row_total(s, j);
     }
     s->knot_a[2 * h] = s->ring_edges[h];
     for (uint32_t j = 1; j < h; ++j)
@@ -145,7 +186,7 @@ static void build_standard_marginal(vem_sampler *s)
     const uint32_t w = s->w, h = s->h;
     s->marg[0] = 0.0;
     for (uint32_t j = 0; j < h; ++j) {
-        const double row = s->uniform ? s->row_omega[j] * w : s->cum[(size_t)j * (w + 1) + w];
+        const double row = s->uniform ? s->row_omega[j] * w : vem_row_total(s, j);
         s->marg[j + 1] = s->marg[j] + row;
     }
     s->table_total = s->marg[h];
@@ -165,6 +206,7 @@ vem_result vem_sampler_build(vem_sampler *s, float *rgb, uint32_t width, uint32_
     if (mode != VEM_SANITIZE_NONE && mode != VEM_SANITIZE_ZERO) return VEM_ERR_ARGUMENT;
     if (width == 0 || height == 0 || width > s->max_w || height > s->max_h) return VEM_ERR_SHAPE;
     s->w = width; s->h = height; s->layout = layout; s->warp = warp;
+    s->nb = (width + VEM_BLOCK - 1) / VEM_BLOCK;
     s->area_scale = layout == VEM_MAP_POLAR_HEMI ? 1.0 : 0.5;
     s->full = layout == VEM_MAP_POLAR_HEMI ? 2.0 * VEM_SPI : 4.0 * VEM_SPI;
     build_geometry(s);

@@ -17,7 +17,13 @@ struct vem_sampler {
     int uniform;                /* all-black frame: the warp is uniform in solid angle */
     double area_scale;          /* a = scale · (1 − cos θ) */
     double full;                /* solid angle of the domain, 4π or 2π */
-    double *cum;                /* h × (w + 1) per-row cumulative sums */
+    float *wpx;                 /* h × w pixel weights (HDS: per unit disk area; standard: W/m²);
+                                   float halves the bandwidth, sums are taken in double */
+    double *bcum;               /* h × (nb + 1) per-row cumulative sums at block boundaries */
+    uint32_t nb;                /* blocks of VEM_BLOCK pixels per row, ⌈w / VEM_BLOCK⌉ */
+    uint32_t geo_w, geo_h;      /* shape and layout the geometry tables were built for */
+    vem_map_layout geo_layout;
+    int geo_valid;
     double *marg;               /* h + 1, standard marginal */
     double *ring_edges;         /* h + 1, disk area coordinate of ring boundaries */
     double *knots, *knot_a, *knot_z;   /* 2h + 1, HDS marginal at ring edges and centres */
@@ -29,6 +35,45 @@ struct vem_sampler {
     uint32_t *lpix;             /* max_n pixel of each warped light */
     double *lpdf;               /* max_n density (per sr) at each warped light */
 };
+
+/* Hot loops get an AVX2 clone picked at load time (GNU ifunc) where the toolchain has it; the
+ * baseline stays x86-64-v2 (SSE4.2, what Blender itself requires). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__)
+#define VEM_HOT_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define VEM_HOT_CLONES
+#endif
+
+/* Row cumulative sums are kept at block boundaries only: building them is then a vectorisable
+ * pass plus a short chain per row, and a lookup adds at most VEM_BLOCK − 1 weights. */
+#define VEM_BLOCK 8u
+
+/* Cumulative weight of row j up to (not including) pixel i, 0 ≤ i ≤ w. */
+static inline double vem_row_cum(const vem_sampler *s, uint32_t j, uint32_t i)
+{
+    const uint32_t b = i / VEM_BLOCK;
+    double v = s->bcum[(size_t)j * (s->nb + 1) + b];
+    const float *wp = s->wpx + (size_t)j * s->w;
+    for (uint32_t k = b * VEM_BLOCK; k < i; ++k) v += (double)wp[k];
+    return v;
+}
+
+/* Total weight of row j. */
+static inline double vem_row_total(const vem_sampler *s, uint32_t j)
+{
+    return s->bcum[(size_t)j * (s->nb + 1) + s->nb];
+}
+
+/* Weight of pixel (j, i). */
+static inline double vem_px_weight(const vem_sampler *s, uint32_t j, uint32_t i)
+{
+    return (double)s->wpx[(size_t)j * s->w + i];
+}
+
+/* In the blend (1 − t)·row j0 + t·row j1 of cumulative sums C, the largest column lo ≤ w − 1
+ * with C(lo) ≤ target, with C(lo) and C(lo + 1). */
+void vem_row_search(const vem_sampler *s, uint32_t j0, uint32_t j1, double t, double target,
+                    uint32_t *lo, double *vlo, double *vhi);
 
 /* One point → direction, pixel index and the warp's density per sr there (vem_sampler_warp.c). */
 void vem_sampler_warp_one(const vem_sampler *s, double px, double py, double *dir,

@@ -9,15 +9,48 @@
 
 static double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v); }
 
-/* Largest k in [0, n − 2] with a[k] <= v (a non-decreasing, length n ≥ 2). */
+/* Largest k in [0, n − 2] with a[k] <= v, or 0 (a non-decreasing, length n ≥ 2).
+ * Branch-free halving: the compiler turns the select into a conditional move, so the
+ * unpredictable comparisons of a search over CDFs cost no mispredictions. */
 static uint32_t bisect(const double *a, uint32_t n, double v)
 {
-    uint32_t lo = 0, hi = n - 1;
-    while (hi - lo > 1) {
-        const uint32_t mid = lo + (hi - lo) / 2;
-        if (a[mid] <= v) lo = mid; else hi = mid;
+    const double *base = a;
+    uint32_t len = n - 1;
+    while (len > 1) {
+        const uint32_t half = len / 2;
+        base = base[half] <= v ? base + half : base;
+        len -= half;
     }
-    return lo;
+    return (uint32_t)(base - a);
+}
+
+void vem_row_search(const vem_sampler *s, uint32_t j0, uint32_t j1, double t, double target,
+                    uint32_t *lo, double *vlo, double *vhi)
+{
+    const uint32_t w = s->w, nb = s->nb;
+    const double *b0 = s->bcum + (size_t)j0 * (nb + 1), *b1 = s->bcum + (size_t)j1 * (nb + 1);
+    const float *w0 = s->wpx + (size_t)j0 * w, *w1 = s->wpx + (size_t)j1 * w;
+    const double u = 1.0 - t;
+    /* The last block whose start lies at or below the target (branch-free halving)... */
+    uint32_t base = 0, len = nb;
+    while (len > 1) {
+        const uint32_t half = len / 2;
+        base = u * b0[base + half] + t * b1[base + half] <= target ? base + half : base;
+        len -= half;
+    }
+    /* ...then a walk of at most VEM_BLOCK − 1 pixels inside it. */
+    uint32_t i = base * VEM_BLOCK;
+    double v = u * b0[base] + t * b1[base];
+    double step = u * w0[i] + t * w1[i];
+    const uint32_t end = (base + 1) * VEM_BLOCK < w ? (base + 1) * VEM_BLOCK : w;
+    while (i + 1 < end && v + step <= target) {
+        v += step;
+        ++i;
+        step = u * w0[i] + t * w1[i];
+    }
+    *lo = i;
+    *vlo = v;
+    *vhi = v + step;
 }
 
 /* Shirley–Chiu: square point → disk area coordinate r² and angle fraction φ_d / 2π. */
@@ -120,18 +153,13 @@ static void hds_forward(const vem_sampler *s, double area, double angle, double 
     uint32_t j0, j1;
     double t;
     blend_of(s, y, &j0, &j1, &t);
-    const double *c0 = s->cum + (size_t)j0 * (w + 1), *c1 = s->cum + (size_t)j1 * (w + 1);
     if (!s->uniform) {
-        const double tot = (1.0 - t) * c0[w] + t * c1[w];
+        const double tot = (1.0 - t) * vem_row_total(s, j0) + t * vem_row_total(s, j1);
         if (tot > 0.0) {
             const double target = angle * tot;
-            uint32_t lo = 0, hi = w;
-            while (hi - lo > 1) {
-                const uint32_t mid = lo + (hi - lo) / 2;
-                if ((1.0 - t) * c0[mid] + t * c1[mid] <= target) lo = mid; else hi = mid;
-            }
-            const double vlo = (1.0 - t) * c0[lo] + t * c1[lo];
-            const double vhi = (1.0 - t) * c0[lo + 1] + t * c1[lo + 1];
+            uint32_t lo;
+            double vlo, vhi;
+            vem_row_search(s, j0, j1, t, target, &lo, &vlo, &vhi);
             const double frac = vhi > vlo ? (target - vlo) / (vhi - vlo) : 0.5;
             x = ((double)lo + clamp01(frac)) / (double)w;
         }
@@ -144,7 +172,7 @@ static void hds_forward(const vem_sampler *s, double area, double angle, double 
     if (pdf) {
         if (s->uniform) *pdf = 1.0 / s->full;
         else {
-            const double f = ((1.0 - t) * (c0[i + 1] - c0[i]) + t * (c1[i + 1] - c1[i])) * (double)w;
+            const double f = ((1.0 - t) * vem_px_weight(s, j0, i) + t * vem_px_weight(s, j1, i)) * (double)w;
             *pdf = f / (s->table_total * s->full);
         }
     }
@@ -162,14 +190,15 @@ static void standard_forward(const vem_sampler *s, double px, double py, double 
     const double mspan = s->marg[j + 1] - s->marg[j];
     double fy = mspan > 0.0 ? (ty - s->marg[j]) / mspan : 0.5;
     fy = fy < 0.0 ? 0.0 : (fy > ONE_MINUS_EPS ? ONE_MINUS_EPS : fy);
-    const double *c = s->cum + (size_t)j * (w + 1);
+    const double row_tot = vem_row_total(s, j);
     uint32_t i;
     double fx;
-    if (c[w] > 0.0) {
-        const double tx = px * c[w];
-        i = bisect(c, w + 1, tx);
-        const double cs = c[i + 1] - c[i];
-        fx = cs > 0.0 ? (tx - c[i]) / cs : 0.5;
+    if (row_tot > 0.0) {
+        const double tx = px * row_tot;
+        double clo, chi;
+        vem_row_search(s, j, j, 0.0, tx, &i, &clo, &chi);
+        const double cs = chi - clo;
+        fx = cs > 0.0 ? (tx - clo) / cs : 0.5;
     } else {   /* a weightless row (or map): uniform over its columns */
         const double ux = px * (double)w;
         i = (uint32_t)ux;
@@ -191,7 +220,7 @@ static void standard_forward(const vem_sampler *s, double px, double py, double 
     *row = j; *col = i;
     if (pdf) {
         /* Pixel probability / pixel solid angle. */
-        const double pp = (mspan / s->table_total) * (c[w] > 0.0 ? (c[i + 1] - c[i]) / c[w] : 1.0 / w);
+        const double pp = (mspan / s->table_total) * (row_tot > 0.0 ? vem_px_weight(s, j, i) / row_tot : 1.0 / w);
         *pdf = pp / s->row_omega[j];
     }
 }
@@ -252,13 +281,12 @@ static void hds_inverse(const vem_sampler *s, const double *d, double *pt)
         uint32_t j0, j1;
         double t;
         blend_of(s, y, &j0, &j1, &t);
-        const double *c0 = s->cum + (size_t)j0 * (w + 1), *c1 = s->cum + (size_t)j1 * (w + 1);
-        const double tot = (1.0 - t) * c0[w] + t * c1[w];
+        const double tot = (1.0 - t) * vem_row_total(s, j0) + t * vem_row_total(s, j1);
         uint32_t i = (uint32_t)(x * (double)w);
         if (i > w - 1) i = w - 1;
         const double f = x * (double)w - (double)i;
-        const double v0 = (1.0 - t) * c0[i] + t * c1[i];
-        const double v1 = (1.0 - t) * c0[i + 1] + t * c1[i + 1];
+        const double v0 = (1.0 - t) * vem_row_cum(s, j0, i) + t * vem_row_cum(s, j1, i);
+        const double v1 = v0 + (1.0 - t) * vem_px_weight(s, j0, i) + t * vem_px_weight(s, j1, i);
         if (tot > 0.0) angle = (v0 + f * (v1 - v0)) / tot;
     }
     disk_to_square(area, angle, pt, pt + 1);
@@ -279,10 +307,10 @@ static void standard_inverse(const vem_sampler *s, const double *d, double *pt)
     uint32_t i = (uint32_t)(u * (double)w);
     if (i > w - 1) i = w - 1;
     const double fx = u * (double)w - (double)i;
-    const double *c = s->cum + (size_t)j * (w + 1);
     const double tot = s->table_total;
+    const double row_tot = vem_row_total(s, j);
     pt[1] = (s->marg[j] + fy * (s->marg[j + 1] - s->marg[j])) / tot;
-    if (c[w] > 0.0) pt[0] = (c[i] + fx * (c[i + 1] - c[i])) / c[w];
+    if (row_tot > 0.0) pt[0] = (vem_row_cum(s, j, i) + fx * vem_px_weight(s, j, i)) / row_tot;
     else pt[0] = ((double)i + fx) / (double)w;
 }
 

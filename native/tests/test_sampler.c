@@ -49,7 +49,8 @@ static void test_alloc_and_arguments(void)
     CHECK(vem_sampler_build(NULL, m, 16, 8, VEM_MAP_LATLONG, VEM_WARP_HDS, VEM_SANITIZE_NONE, NULL, NULL, NULL) == VEM_ERR_ARGUMENT);
     double total = 0;
     CHECK(vem_sampler_build(s, m, 16, 8, VEM_MAP_LATLONG, VEM_WARP_HDS, VEM_SANITIZE_NONE, &total, NULL, NULL) == VEM_OK);
-    CHECK(fabs(total - 4.0 * 3.14159265358979323846) < 1e-9);
+    /* Pixel weights are float (the total carries their rounding, ~1e-7 relative). */
+    CHECK(fabs(total / (4.0 * 3.14159265358979323846) - 1.0) < 1e-6);
     pts[1] = NAN;
     CHECK(vem_sampler_warp(s, pts, 2, dirs, NULL) == VEM_ERR_NONFINITE);
     CHECK(vem_sampler_lights(s, m, VEM_ESTIMATOR_CELL, pts, 2, 1, dirs, rgbo, sol, NULL) == VEM_ERR_NONFINITE);
