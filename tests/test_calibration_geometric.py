@@ -76,3 +76,20 @@ def test_blank_views_are_rejected_not_fatal(views):
     # The blank is listed; CALIB_CHECK_COND may also leave out a weak view of the six.
     assert cal.rejected[0] == "view 6 (no board found)" and "view 6" not in cal.used
     assert len(cal.used) >= 5 and all(r.endswith("(ill-conditioned)") for r in cal.rejected[1:])
+
+
+def test_command_line_writes_a_preset(views, tmp_path):
+    import cv2
+
+    from conftest import run_py
+
+    paths = []
+    for k, (img, _, _) in enumerate(views):
+        paths.append(str(tmp_path / f"v{k}.png"))
+        cv2.imwrite(paths[-1], img)
+    out = str(tmp_path / "cam.json")
+    r = run_py(["-m", "vem_lights.core.calibration.geometric", *paths, "--board", "9x6", "--square", "0.04",
+                "--fov", "170", "--name", "cam", "--out", out], timeout=300)
+    assert r.returncode == 0, r.stderr
+    pre = load_preset(out)
+    assert abs(pre.model.K[0, 0] / K[0, 0] - 1) < 0.005 and pre.model.fov_deg == 170.0

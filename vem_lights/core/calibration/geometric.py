@@ -94,3 +94,34 @@ def calibrate_fisheye_images(images, cols, rows, square, names=None):
     cal = calibrate_fisheye_points(obj, img, size, used)
     cal.rejected = [f"{n} (no board found)" for n in rejected] + cal.rejected
     return cal
+
+
+def main(argv=None):
+    """python -m vem_lights.core.calibration.geometric IMAGE… --board 9x6 --square 0.04
+    --fov 185 --name my_probe [--out presets/cameras/my_probe.json]"""
+    import argparse
+    import os
+
+    from .camera_preset import cameras_dir, save_preset
+
+    ap = argparse.ArgumentParser(prog="python -m vem_lights.core.calibration.geometric",
+                                 description="Fisheye calibration from checkerboard images → camera preset")
+    ap.add_argument("images", nargs="+")
+    ap.add_argument("--board", default="9x6", help="inner corners, COLSxROWS")
+    ap.add_argument("--square", type=float, required=True, help="square size, metres")
+    ap.add_argument("--fov", type=float, default=180.0, help="lens field of view, degrees")
+    ap.add_argument("--name", required=True)
+    ap.add_argument("--out", help="preset path (default presets/cameras/NAME.json)")
+    a = ap.parse_args(argv)
+    cols, rows = (int(v) for v in a.board.lower().split("x"))
+    cal = calibrate_fisheye_images(a.images, cols, rows, a.square)
+    out = a.out or os.path.join(cameras_dir(), f"{a.name}.json")
+    save_preset(out, a.name, cal.to_dict(fov_deg=a.fov),
+                description=f"cv2.fisheye.calibrate from {len(cal.used)} views, RMS {cal.rms:.3f} px")
+    print(f"{out}: K={cal.K.round(3).tolist()} D={cal.D.round(6).tolist()} RMS {cal.rms:.3f} px; "
+          f"{len(cal.used)} views used, rejected: {cal.rejected or 'none'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
