@@ -25,3 +25,75 @@ def bundled_maps(factor=4, names=paths.BUNDLED_HDRI_NAMES):
         a[bad] = 0.0
         maps[name] = envmap.box_downsample(a, factor) if factor > 1 else a
     return maps, sanitized
+
+
+# --- shared by run_all / bench_pareto / bench_sequences (issue 8 items 4–5) -------------------
+
+import json  # noqa: E402
+import math  # noqa: E402
+import time  # noqa: E402
+
+# How each method is implemented (said in every chart and table next to its time).
+IMPLEMENTATION = {
+    "median_cut": "numpy (summed-area tables, Python heap)",
+    "variance_min": "numpy (summed-area tables, Python heap)",
+    "random_is": "C sampler (standard warp, equal power), numpy RNG",
+    "single_sun": "numpy",
+    "kollig_keller": "numpy Lloyd steps (C sampler for the start)",
+    "standard_inversion": "C sampler (standard warp, equal power)",
+}
+
+
+def implementation(method):
+    """A short 'how it is implemented' label for a method name used by the benchmarks."""
+    if method in IMPLEMENTATION:
+        return IMPLEMENTATION[method]
+    if method.startswith("ours:pipeline") or method.startswith("paper"):
+        return "C sampler + C FIR bank, Python glue"
+    if method.startswith("ours"):
+        return "C sampler (native module)"
+    return "?"
+
+
+def min_time(fn, reps=3, budget_s=None):
+    """Fastest of ``reps`` calls of fn() in seconds (each call timed alone: other jobs on a shared
+    machine inflate the mean, rarely the minimum); stops early once ``budget_s`` is spent after
+    the first call. Returns (seconds, last result)."""
+    best, out, spent = math.inf, None, 0.0
+    for i in range(max(1, int(reps))):
+        t0 = time.perf_counter()
+        out = fn()
+        dt = time.perf_counter() - t0
+        best, spent = min(best, dt), spent + dt
+        if budget_s is not None and spent > budget_s:
+            break
+    return best, out
+
+
+def _clean(x):
+    """JSON-safe copy: numpy scalars/arrays to Python, non-finite floats to None."""
+    if isinstance(x, dict):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _clean(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(float(x)) else None
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def write_json(path, obj):
+    """Strict JSON (no NaN/Infinity: they become null), UTF-8, indented."""
+    with open(path, "w", encoding="utf-8") as fh:
+        json.dump(_clean(obj), fh, indent=1, allow_nan=False)
+    return path
+
+
+def machine():
+    import platform
+    return f"{platform.machine()}, {os.cpu_count()} cores (shared), Python {platform.python_version()}"

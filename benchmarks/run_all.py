@@ -1,0 +1,336 @@
+#!/usr/bin/env python3
+"""Regenerate docs/benchmarks/ in one run (issue 8 items 4–5): error against N for every method
+(bench_accuracy), error against time per frame with the physical limit (bench_pareto),
+stability per sequence and method (bench_sequences), and the claims measured in this same run
+(claims.{json,md,png}) — each PASS or FAIL with its figures. The README's "## Results" block
+(between the results markers) is rewritten from them on a full run into docs/benchmarks.
+
+    bash scripts/benchmarks.sh            # full: 8 maps, N = 4 … 1024, 32-frame sequences
+    bash scripts/benchmarks.sh --quick    # minutes: 3 maps, N = 16, 64, 256; 12 frames; no
+                                          # Kollig–Keller; writes to out/benchmarks-quick/
+Options: --out DIR, --frames T, --skip-accuracy (reuse DIR/accuracy.json), --no-readme.
+Nothing here is tuned to the data: thresholds are the issue's, methods run with their defaults.
+"""
+import argparse
+import json
+import os
+import re
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from common import DOCS, ROOT, bundled_maps, machine, write_json  # noqa: E402
+
+import bench_accuracy  # noqa: E402
+import bench_pareto  # noqa: E402
+import bench_sequences  # noqa: E402
+from vem_lights.core import metrics, paths  # noqa: E402
+from vem_lights.core.baselines import BASELINES  # noqa: E402
+from vem_lights.core.sampling import pointset, sampler  # noqa: E402
+
+ACC_RATIO = 0.7        # issue 8 item 5: ours ≤ 0.7 × median cut at every N ≥ 16
+PAN_FLICKER_RATIO = 0.4
+SEQ_CLAIMS = (("irradiance_flicker_pct", "irradiance flicker", "%"),
+              ("motion_excess_deg", "light-set motion beyond the map's", "°/frame"),
+              ("irradiance_error_pct_mean", "per-frame irradiance error", "%"))
+# Resolution of each stability figure: differences below it are measurement noise (the LP solver's
+# tolerance, float32 maps), so "ours ≤ best" is read as ours ≤ best + resolution. Fixed a priori.
+RESOLUTION = {"irradiance_flicker_pct": 1e-3, "motion_excess_deg": 1e-3, "irradiance_error_pct_mean": 1e-3}
+README_BEGIN = "<!-- results:begin (written by benchmarks/run_all.py) -->"
+README_END = "<!-- results:end -->"
+
+
+# ---------------------------------------------------------------- accuracy (bench_accuracy)
+
+def accuracy(maps, sanitized, ns, quick, scene, out, log=print):
+    methods = {"ours": lambda m, n: sampler.sample_lights(m, n)}        # the shipped default
+    methods.update(bench_accuracy.our_methods(quick))
+    methods.update({k: f for k, f in BASELINES.items() if not (quick and k == "kollig_keller")})
+    res = bench_accuracy.run(ns, methods, maps, scene, log=log)
+    meta = {"when": time.strftime("%Y-%m-%d %H:%M"), "maps": list(maps),
+            "resolution": [next(iter(maps.values())).shape[1], next(iter(maps.values())).shape[0]],
+            "sanitized": sanitized, "ns": ns, "scene": scene.__dict__, "normals": 256,
+            "glossy_exponent": 32.0, "warps": list(sampler.WARPS), "estimators": list(sampler.ESTIMATORS),
+            "ours": f"sampler default: warp {sampler.DEFAULT_WARP}, estimator {sampler.DEFAULT_ESTIMATOR}, "
+                    "default points", "machine": machine(),
+            "pointset": {k: v for k, v in pointset.load().items() if k in ("version", "sha256", "parameters")}}
+    write_json(os.path.join(out, "accuracy.json"),
+               {"meta": meta, "results": {k: {str(n): c for n, c in v.items()} for k, v in res.items()}})
+    bench_accuracy.write_charts(res, ns, out)
+    with open(os.path.join(out, "accuracy.md"), "w", encoding="utf-8") as fh:
+        fh.write(bench_accuracy.markdown(res, ns, meta))
+    return res
+
+
+def load_accuracy(out):
+    with open(os.path.join(out, "accuracy.json"), encoding="utf-8") as fh:
+        doc = json.load(fh)
+    return {k: {int(n): c for n, c in v.items()} for k, v in doc["results"].items()}, doc["meta"]["ns"]
+
+
+# ---------------------------------------------------------------- claims
+
+def _claim(group, what, value, bound, ok, detail, **kw):
+    c = {"group": group, "claim": what, "value": value, "bound": bound, "pass": bool(ok), "detail": detail}
+    c.update(kw)
+    return c
+
+
+def accuracy_claims(acc, ns):
+    out = []
+    for n in ns:
+        if n < 16:
+            continue
+        for metric in ("irradiance", "shadow"):
+            o = acc.get("ours", {}).get(n, {})
+            mc = acc.get("median_cut", {}).get(n, {})
+            if "median" not in o or "median" not in mc:
+                out.append(_claim("accuracy", f"N={n} {metric}: ours ≤ {ACC_RATIO} × median cut", None, ACC_RATIO,
+                                  False, "missing: " + (o.get("failed") or mc.get("failed") or "not run"),
+                                  n=n, metric=metric))
+                continue
+            r = o["median"][metric] / mc["median"][metric]
+            best_k, best_e = bench_accuracy.best_ours(acc, n, metric)
+            out.append(_claim("accuracy", f"N={n} {metric}: ours ≤ {ACC_RATIO} × median cut", r, ACC_RATIO,
+                              r <= ACC_RATIO,
+                              f"ours {100 * o['median'][metric]:.3f} % vs median cut {100 * mc['median'][metric]:.3f} %"
+                              f" (best variant of ours: {best_k} {100 * best_e:.3f} %, "
+                              f"{best_e / mc['median'][metric]:.2f}×)", n=n, metric=metric))
+    return out
+
+
+def sequence_claims(seqdoc):
+    out = []
+    baselines = seqdoc["meta"]["baselines"]
+    for s, v in seqdoc["sequences"].items():
+        res = v["results"]
+        ours = res.get(bench_sequences.OURS, {})
+        for key, label, unit in SEQ_CLAIMS:
+            cands = [(res[b][key], b) for b in baselines if b in res and res[b].get(key) is not None]
+            if "failed" in ours or not cands:
+                out.append(_claim("stability", f"{s}: {label} ≤ best baseline's", None, None, False,
+                                  "ours failed: " + ours.get("failed", "no baseline"), sequence=s, metric=key,
+                                  short=label))
+                continue
+            best, who = min(cands)
+            o = ours[key]
+            r = o / best if best > 0 else (0.0 if o == 0 else float("inf"))
+            out.append(_claim("stability", f"{s}: {label} ≤ best baseline's", r, 1.0, o <= best + RESOLUTION[key],
+                              f"ours {o:.4g} {unit} vs {who} {best:.4g} {unit}", sequence=s, metric=key,
+                              short=f"{label} {r:.2f}× {who}"))
+            if key == "irradiance_flicker_pct" and v["kind"] == "pan":
+                out.append(_claim("stability", f"{s}: {label} ≤ {PAN_FLICKER_RATIO} × best baseline's (pan)", r,
+                                  PAN_FLICKER_RATIO, o <= PAN_FLICKER_RATIO * best + RESOLUTION[key],
+                                  f"ours {o:.4g} {unit} vs {who} {best:.4g} {unit}", sequence=s, metric=key,
+                                  short=f"flicker {r:.2f}× {who} > {PAN_FLICKER_RATIO}×"))
+    return out
+
+
+def time_claims(pdoc):
+    out = []
+    res, lim = pdoc["results"], pdoc["physical_limit"]["stream_from_memory_s"]
+    for n in pdoc["meta"]["ns"]:
+        o = res.get(bench_pareto.OURS, {}).get("by_n", {}).get(n, {})
+        p = res.get(bench_pareto.PIPELINE, {}).get("by_n", {}).get(n, {})
+        if "time_s" not in o:
+            continue
+        for b in BASELINES:
+            c = res.get(b, {}).get("by_n", {}).get(n, {})
+            if "time_s" not in c:
+                continue
+            r = o["time_s"] / c["time_s"]
+            extra = f"; pipeline {1e3 * p['time_s']:.2f} ms ({p['time_s'] / c['time_s']:.2f}×)" if "time_s" in p else ""
+            out.append(_claim("time", f"N={n}: ours per frame ≤ {b} ({res[b]['implementation']})", r, 1.0, r <= 1.0,
+                              f"ours {1e3 * o['time_s']:.2f} ms vs {1e3 * c['time_s']:.2f} ms{extra}", n=n,
+                              baseline=b))
+        for name, c in (("ours", o), ("ours:pipeline", p)):
+            if "time_s" in c:
+                out.append(_claim("time", f"N={n}: {name} against reading the map once", c["time_s"] / lim, None,
+                                  True, f"{1e3 * c['time_s']:.3f} ms vs {1e6 * lim:.0f} µs (informational: a "
+                                  "ratio, no bound)", n=n, info=True))
+    return out
+
+
+def claims_markdown(claims, meta):
+    lines = ["# Claims (issue 8 item 5), measured in one run", "",
+             f"Generated by `benchmarks/run_all.py` ({meta['when']}, {meta['machine']}{', QUICK configuration' if meta['quick'] else ''}). "
+             "`ours` is what ships: for accuracy and time the sampler's default "
+             f"({sampler.DEFAULT_WARP}/{sampler.DEFAULT_ESTIMATOR}); for stability the temporal pipeline's run-time "
+             "defaults. Baselines for stability: " + ", ".join(meta["baselines"]) + " (the paper's configuration "
+             "counts as a baseline). Ratio = ours / comparator.", "",
+             f"**{sum(c['pass'] for c in claims if not c.get('info'))} of "
+             f"{sum(1 for c in claims if not c.get('info'))} claims pass.**", "",
+             "| group | claim | ratio | bound | result | figures |", "|---|---|---:|---:|---|---|"]
+    for c in claims:
+        v = "–" if c["value"] is None else f"{c['value']:.3g}"
+        b = "–" if c["bound"] is None else f"{c['bound']:g}"
+        res = "info" if c.get("info") else ("PASS" if c["pass"] else "**FAIL**")
+        lines.append(f"| {c['group']} | {c['claim']} | {v} | {b} | {res} | {c['detail']} |")
+    lines += ["", "Charts: `claims.png` (every ratio against its bound), `pareto.png`, `sequences.png`, "
+              "`accuracy_*.png`. Definitions and how to rerun: `docs/evaluation.md`.", ""]
+    return "\n".join(lines)
+
+
+def claims_chart(claims, path, quick):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = [("accuracy", "accuracy: ours / median cut"), ("stability", "stability: ours / best baseline"),
+              ("time", "time per frame: ours / baseline")]
+    fig, axes = plt.subplots(1, 3, figsize=(17, max(5, 0.22 * len(claims) / 2 + 3)),
+                             gridspec_kw={"width_ratios": [1, 1.6, 1.2]})
+    for ax, (g, title) in zip(axes, groups):
+        cs = [c for c in claims if c["group"] == g and not c.get("info") and c["value"] is not None]
+        y = np.arange(len(cs))
+        vals = [max(c["value"], 1e-3) for c in cs]
+        ax.barh(y, vals, color=["tab:green" if c["pass"] else "tab:red" for c in cs])
+        for yi, c in zip(y, cs):
+            ax.plot([c["bound"]] * 2, [yi - 0.45, yi + 0.45], "k-", lw=1.5)
+            ax.text(max(c["value"], 1e-3), yi, f" {c['value']:.2f} {'PASS' if c['pass'] else 'FAIL'}",
+                    va="center", fontsize=6.5)
+        ax.set_yticks(y)
+        ax.set_yticklabels([c["claim"] for c in cs], fontsize=6.5)
+        ax.invert_yaxis()
+        ax.set_xscale("log")
+        ax.set_title(title + "  (black tick = bound; red = FAIL)", fontsize=9)
+        ax.grid(True, axis="x", which="both", alpha=0.3)
+    n_pass = sum(c["pass"] for c in claims if not c.get("info"))
+    n_all = sum(1 for c in claims if not c.get("info"))
+    fig.suptitle(f"Issue 8 claims measured in one run: {n_pass}/{n_all} pass" + (" (QUICK configuration)" if quick else ""))
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------- README
+
+def readme_block(claims, pdoc, seqdoc, meta):
+    lim = pdoc["physical_limit"]
+    n0 = 64 if 64 in pdoc["meta"]["ns"] else pdoc["meta"]["ns"][0]
+    rows = []
+    for meth, v in pdoc["results"].items():
+        c = v["by_n"].get(n0, {})
+        if "time_s" in c:
+            rows.append(f"| {meth} | {v['implementation']} | {1e3 * c['time_s']:.2f} | "
+                        f"{100 * c['error']['irradiance']:.3f} | {100 * c['error']['shadow']:.3f} |")
+    fails = [c for c in claims if not c["pass"] and not c.get("info")]
+    n_all = sum(1 for c in claims if not c.get("info"))
+    seq_rows = []
+    for s, v in seqdoc["sequences"].items():
+        o = v["results"].get(bench_sequences.OURS, {})
+        cands = {k: min((v["results"][b][k], b) for b in seqdoc["meta"]["baselines"]
+                        if b in v["results"] and v["results"][b].get(k) is not None)
+                 for k, _, _ in SEQ_CLAIMS}
+        if "failed" in o:
+            continue
+        seq_rows.append(f"| {s} | " + " | ".join(f"{o[k]:.3g} / {cands[k][0]:.3g} ({cands[k][1]})"
+                                                  for k, _, _ in SEQ_CLAIMS) + " |")
+    lines = [README_BEGIN,
+             f"Measured by `bash scripts/benchmarks.sh` ({meta['when']}, {meta['machine']}); method, metrics "
+             "and how to rerun: [docs/evaluation.md](docs/evaluation.md). Every figure below comes from one run.", "",
+             "![speed against accuracy](docs/benchmarks/pareto.png)", "",
+             f"Speed against accuracy at N = {n0}, 256×128 maps, median over {len(pdoc['meta']['maps'])} bundled HDRIs "
+             f"(reading the map once from memory: {1e6 * lim['stream_from_memory_s']:.0f} µs):", "",
+             "| method | implementation | ms / frame | irradiance error % | shadow error % |",
+             "|---|---|---:|---:|---:|", *rows, "",
+             f"Stability at N = {seqdoc['meta']['n']} (ours = the temporal pipeline's defaults / best baseline):", "",
+             "| sequence | irradiance flicker % | motion beyond the map's °/frame | per-frame irradiance error % |",
+             "|---|---|---|---|", *seq_rows, "",
+             f"Claims of issue 8: **{n_all - len(fails)} of {n_all} pass**"
+             + (". Failing: " + "; ".join(f"{c['claim']} ({c['value']:.2f}×)" if c["value"] is not None
+                                           else c["claim"] for c in fails) if fails else "") + ". Table: "
+             "[docs/benchmarks/claims.md](docs/benchmarks/claims.md), chart: "
+             "[claims.png](docs/benchmarks/claims.png); stability per sequence: "
+             "[sequences.md](docs/benchmarks/sequences.md); error against N: "
+             "[accuracy.md](docs/benchmarks/accuracy.md).", README_END]
+    return "\n".join(lines)
+
+
+def update_readme(block, path=os.path.join(ROOT, "README.md")):
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    if README_BEGIN in text and README_END in text:
+        text = re.sub(re.escape(README_BEGIN) + ".*?" + re.escape(README_END), lambda _: block, text, flags=re.S)
+    else:
+        text = text.rstrip("\n") + "\n\n## Results\n\n" + block + "\n"
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(text)
+
+
+# ---------------------------------------------------------------- main
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="minutes, not the full run; writes out/benchmarks-quick")
+    ap.add_argument("--out", default=None)
+    ap.add_argument("--frames", type=int, default=None, help="frames per sequence (32; quick 12; tiny 10)")
+    ap.add_argument("--maps", type=int, default=None, help="use the first K bundled maps (8; quick 3)")
+    ap.add_argument("--tiny", action="store_true", help="seconds: 1 map and sequences at 64×32, N 16, "
+                    "10 frames (the smoke test's configuration; figures mean nothing)")
+    ap.add_argument("--skip-accuracy", action="store_true", help="reuse OUT/accuracy.json")
+    ap.add_argument("--no-readme", action="store_true")
+    args = ap.parse_args(argv)
+    tiny = args.tiny
+    q = args.quick or tiny
+    out = args.out or (os.path.join(ROOT, "out", "benchmarks-tiny" if tiny else "benchmarks-quick") if q else DOCS)
+    os.makedirs(out, exist_ok=True)
+    t0 = time.perf_counter()
+    timings = {}
+
+    def log(msg):
+        print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", flush=True)
+
+    factor = 16 if tiny else 4
+    k = args.maps or (1 if tiny else 3 if q else len(paths.BUNDLED_HDRI_NAMES))
+    maps, sanitized = bundled_maps(factor, paths.BUNDLED_HDRI_NAMES[:k])
+    scene = metrics.ShadowScene()
+    skip = ("kollig_keller",) if q else ()
+
+    log(f"accuracy: {len(maps)} maps")
+    if args.skip_accuracy:
+        acc, acc_ns = load_accuracy(out)
+    else:
+        acc_ns = [16] if tiny else [16, 64, 256] if q else [2 ** j for j in range(2, 11)]
+        acc = accuracy(maps, sanitized, acc_ns, q, scene, out, log)
+    timings["accuracy_s"] = time.perf_counter() - t0
+
+    log("pareto: speed against accuracy")
+    t1 = time.perf_counter()
+    exact = {n: bench_accuracy.exact_fields(m, scene) for n, m in maps.items()}
+    pdoc = bench_pareto.build(maps, (16,) if tiny else (16, 64) if q else (16, 64, 256), 1 if tiny else 2 if q else 3,
+                              skip, exact, scene, log=log)
+    timings["pareto_s"] = time.perf_counter() - t1
+
+    log("sequences: stability")
+    t1 = time.perf_counter()
+    seqdoc = bench_sequences.build(args.frames or (10 if tiny else 12 if q else 32), n=16 if tiny else 64,
+                                   skip=skip, factor=factor, log=log,
+                                   kinds=("pan", "fluorescent flicker") if tiny else None)
+    timings["sequences_s"] = time.perf_counter() - t1
+
+    meta = {"when": time.strftime("%Y-%m-%d %H:%M"), "machine": machine(), "quick": q, "tiny": tiny,
+            "baselines": seqdoc["meta"]["baselines"], "timings": timings}
+    claims = accuracy_claims(acc, acc_ns) + sequence_claims(seqdoc) + time_claims(pdoc)
+    bench_pareto.write(pdoc, out, claims)
+    bench_sequences.write(seqdoc, out, claims)
+    write_json(os.path.join(out, "claims.json"), {"meta": meta, "claims": claims})
+    with open(os.path.join(out, "claims.md"), "w", encoding="utf-8") as fh:
+        fh.write(claims_markdown(claims, meta))
+    claims_chart(claims, os.path.join(out, "claims.png"), q)
+    if not q and not args.no_readme and os.path.abspath(out) == os.path.abspath(DOCS):
+        update_readme(readme_block(claims, pdoc, seqdoc, meta))
+        log("README.md: Results block rewritten")
+    n_pass = sum(c["pass"] for c in claims if not c.get("info"))
+    n_all = sum(1 for c in claims if not c.get("info"))
+    for c in claims:
+        if not c.get("info"):
+            print(f"{'PASS' if c['pass'] else 'FAIL'}  {c['claim']}: {c['detail']}")
+    log(f"claims: {n_pass}/{n_all} pass; wrote {out}/ (accuracy, pareto, sequences, claims)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
