@@ -47,6 +47,7 @@ def _settings(args):
     s.light_count = args.lights
     s.warp = args.warp
     s.fir_preset = args.fir
+    s.cluster_budget = args.cluster
     s.intensity_scale = args.intensity
     s.rotation_offset = args.rotation
     s.shadow_count = args.shadow_count
@@ -200,6 +201,7 @@ def add_parsers(sub):
     b.add_argument("--layout", choices=("latlong", "polar_hemi"), default="latlong")
     b.add_argument("--warp", choices=("hds", "standard"), default="hds", help="point warp (default hds)")
     b.add_argument("--fir", default="NONE", help="temporal filter preset (presets/fir; default NONE)")
+    b.add_argument("--cluster", type=int, default=0, help="cluster budget Q (paper 4.3; 0: off)")
     b.add_argument("--intensity", type=float, default=1.0, help="strength multiplier")
     b.add_argument("--rotation", type=float, default=0.0, help="azimuth offset about Z, radians")
     b.add_argument("--shadow-count", type=int, default=-1, help="only the K strongest lamps cast shadows")

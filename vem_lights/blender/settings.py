@@ -71,11 +71,12 @@ def make_source(s):
 
 
 def make_temporal(s):
-    """core/temporal's per-frame pipeline (sample → filter → cluster) for a filter preset, or
-    None for no temporal filter."""
-    if s.fir_preset in ("", "NONE"):
+    """core/temporal's per-frame pipeline (sample → filter → cluster) for a filter preset and/or
+    a cluster budget Q, or None for neither."""
+    fir = None if s.fir_preset in ("", "NONE") else s.fir_preset
+    if fir is None and not s.cluster_budget:
         return None
     from ..core.temporal.temporal_pipeline import TemporalPipeline
 
-    return TemporalPipeline(s.light_count, filter=s.fir_preset, layout=s.projection, warp=s.warp,
+    return TemporalPipeline(s.light_count, filter=fir, layout=s.projection, warp=s.warp,
                             sanitize=True, cluster_q=s.cluster_budget or None)
