@@ -52,9 +52,9 @@ def test_power_flicker_db():
     assert sm.power_flicker_db(x, y, delay=3) == pytest.approx(20 * np.log10(2), abs=0.05)
 
 
-def test_changing_n_moves_no_existing_light():
+def test_changing_n_moves_no_existing_light_paper_estimator():
     seq = changing_light_count("sunset", frames=4, schedule=((0, 64), (1, 65), (2, 40), (3, 96)))
-    p = TemporalPipeline(64, filter=None)
+    p = TemporalPipeline(64, filter=None, estimator="paper")
     outs = [p.step(f, n) for f, n in zip(seq.frames, seq.truth["n"])]
     for a, b in zip(outs[:-1], outs[1:]):
         k = min(len(a), len(b))

@@ -29,9 +29,10 @@ from ..errors import MapError
 from ..pixel_pdf import _first_bad, _sanitize_reference
 from ..lights import Lights
 from .estimators import pixel_centre_directions
-from .sun_extraction import DEFAULT_MAX_SOURCES, find_compact_sources, light_spacing
+from .sun_extraction import (DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES, find_compact_sources,
+                             light_spacing)
 
-DEFAULT_TRACKED_ITERATIONS = 2
+DEFAULT_TRACKED_ITERATIONS = 1
 DEFAULT_SOURCE_ID_BASE = 4095
 DEFAULT_COLD_ITERATIONS = 64
 
@@ -80,13 +81,15 @@ class TrackedCellEstimator:
     """Stateful per-stream estimator; ``step(rgb, n)`` returns the frame's Lights."""
 
     def __init__(self, layout="latlong", iterations=DEFAULT_TRACKED_ITERATIONS, sources=True,
-                 max_sources=DEFAULT_MAX_SOURCES, source_id_base=DEFAULT_SOURCE_ID_BASE,
+                 max_sources=DEFAULT_MAX_SOURCES, lights_per_source=DEFAULT_LIGHTS_PER_SOURCE,
+                 source_id_base=DEFAULT_SOURCE_ID_BASE,
                  warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS):
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
         self.sources = bool(sources)
         self.max_sources = int(max_sources)
+        self.lights_per_source = int(lights_per_source)
         self.source_id_base = int(source_id_base)
         self.warm = bool(warm)
         self.soft = bool(soft)
@@ -157,7 +160,8 @@ class TrackedCellEstimator:
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
         rgb_w = rgb.reshape(-1, 3).astype(np.float64) * f.omega[:, None]     # W/m² per pixel
-        src = find_compact_sources(rgb, n, self.layout, self.max_sources) if self.sources else None
+        src = find_compact_sources(rgb, n, self.layout, self.max_sources,
+                                   self.lights_per_source) if self.sources else None
         s = len(src) if src is not None else 0
         if s:
             rgb_w[src.mask.ravel()] = 0.0

@@ -18,6 +18,11 @@ Components are 8-connected on the pixel grid, joined across the lat-long seam (u
 Each source carries the exact RGB power Σ rgb·Ω of its pixels (W/m²), its solid angle Σ Ω (sr)
 and its RMS angular radius (rad); its pixels are removed from the map the cells then share, so
 the partition of the map's energy stays exact.
+
+A source spanning several pixels is resolved into up to ``lights_per_source`` lights (one per
+pixel when it has that few; else an energy-weighted Lloyd split of its pixels): one point at
+the centroid of a two-pixel sun casts a hard shadow where the map's own pixels cast a penumbra
+(measured on the city map at N = 64: 1.2 % shadow error from the sun alone, 0.0 % per pixel).
 """
 from dataclasses import dataclass
 
@@ -28,17 +33,20 @@ from ..envmap import LUMINANCE_REC709, pixel_solid_angles
 from .estimators import FULL_SOLID_ANGLE, pixel_centre_directions
 
 DEFAULT_MAX_SOURCES = 4
+DEFAULT_LIGHTS_PER_SOURCE = 4
 
 
 @dataclass
 class CompactSources:
-    """Sources of one frame, brightest first. directions (S, 3), rgb (S, 3) W/m², solid_angle
-    (S,) sr, radius (S,) rad RMS angle; mask (H, W) bool: pixels belonging to any source."""
+    """Lights of the sources of one frame, brightest source first. directions (S, 3), rgb (S, 3)
+    W/m², solid_angle (S,) sr, radius (S,) rad: the RMS angle of the whole source each light
+    belongs to; source (S,) int: that source's index; mask (H, W) bool: pixels of any source."""
     directions: np.ndarray
     rgb: np.ndarray
     solid_angle: np.ndarray
     radius: np.ndarray
     mask: np.ndarray
+    source: np.ndarray
 
     def __len__(self):
         return int(self.directions.shape[0])
@@ -76,9 +84,11 @@ def _seam_joined_labels(mask):
     return count, roots[lab]
 
 
-def find_compact_sources(rgb, n, layout="latlong", max_sources=DEFAULT_MAX_SOURCES):
+def find_compact_sources(rgb, n, layout="latlong", max_sources=DEFAULT_MAX_SOURCES,
+                         lights_per_source=DEFAULT_LIGHTS_PER_SOURCE):
     """Compact sources (see the module docstring) of an (H, W, 3) radiance map for a budget of
-    n lights; at most min(max_sources, n − 1) of them, so at least one light samples the rest."""
+    n lights; at most min(max_sources, n − 1) of them, so at least one light samples the rest,
+    and at most n − 1 source lights in all."""
     rgb = np.asarray(rgb)
     h, w = rgb.shape[:2]
     omega = pixel_solid_angles(layout, w, h)
@@ -86,7 +96,7 @@ def find_compact_sources(rgb, n, layout="latlong", max_sources=DEFAULT_MAX_SOURC
     total = float((lum * omega[:, None]).sum())
     limit = min(int(max_sources), int(n) - 1)
     empty = CompactSources(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
-                           np.zeros((h, w), bool))
+                           np.zeros((h, w), bool), np.zeros(0, np.int64))
     if total <= 0 or limit < 1:
         return empty
     bright = lum >= n * total / FULL_SOLID_ANGLE[layout]
@@ -110,9 +120,40 @@ def find_compact_sources(rgb, n, layout="latlong", max_sources=DEFAULT_MAX_SOURC
     if not order:
         return empty
     rgb_px = rgb.reshape(-1, 3)[idx].astype(np.float64) * omega[rows][:, None]
-    rgb_c = np.stack([np.bincount(inv, rgb_px[:, j], k) for j in range(3)], 1)
-    solid = np.bincount(inv, omega[rows], k)
-    order = np.array(order)
-    mask = np.isin(lab, uniq[order])
-    return CompactSources(vec[order] / norm[order, None], rgb_c[order], solid[order],
-                          radius[order], mask)
+    om_px = omega[rows]
+    dirs, rgbs, sols, rads, srcs = [], [], [], [], []
+    budget = int(n) - 1
+    for si, c in enumerate(order):
+        sel = np.flatnonzero(inv == c)
+        k = max(1, min(int(lights_per_source), len(sel), budget))
+        budget -= k
+        part = _split(pix[sel], e[sel], k)
+        for j in range(k):
+            q = sel[part == j]
+            v = (e[q, None] * pix[q]).sum(0)
+            dirs.append(v / np.linalg.norm(v))
+            rgbs.append(rgb_px[q].sum(0))
+            sols.append(om_px[q].sum())
+            rads.append(radius[c])
+            srcs.append(si)
+        if budget < 1:
+            order = order[: si + 1]
+            break
+    mask = np.isin(lab, uniq[np.array(order)])
+    return CompactSources(np.array(dirs), np.array(rgbs), np.array(sols), np.array(rads), mask,
+                          np.array(srcs, np.int64))
+
+
+def _split(pix, e, k, steps=8):
+    """Labels (P,) splitting a source's pixels into k parts: one per pixel when k equals their
+    count, else energy-weighted Lloyd steps started from the k brightest pixels."""
+    if k >= len(pix):
+        return np.arange(len(pix))
+    centres = pix[np.argsort(-e, kind="stable")[:k]]
+    lab = np.zeros(len(pix), np.int64)
+    for _ in range(steps):
+        lab = np.argmax(pix @ centres.T, axis=1)
+        v = np.stack([np.bincount(lab, e * pix[:, j], k) for j in range(3)], 1)
+        nv = np.linalg.norm(v, axis=1)
+        centres = np.where(nv[:, None] > 0, v / np.where(nv > 0, nv, 1.0)[:, None], centres)
+    return np.argmax(pix @ centres.T, axis=1)

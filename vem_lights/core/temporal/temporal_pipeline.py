@@ -9,15 +9,26 @@ clusters (paper 4.3). The output of step t describes input frame t − delay
 (meta['delay_frames'], meta['frame'] = that input's index); meta['raw'] holds the unfiltered
 lights of the current input.
 
-The default estimator is 'paper' (equal power): with it N → N + 1 leaves the first N
-directions bit-identical. The 'cell' estimator relaxes cells jointly, so changing N moves
-every light (measured: up to 0.34 rad on sunset, N 64 → 65); it is accepted but breaks that.
+The default estimator is 'tracked' (sampling/estimator_tracked.py): compact sources get their
+own lights, the rest is shared by cells warm-started from last frame's lights (they move with
+the map), with soft boundaries; a change of N relaxes last frame's set first and only then adds
+or drops the newest ids, so N → N + 1 leaves the first N directions bit-identical to the run
+with N unchanged (docs/temporal.md, docs/benchmarks/stability.md). 'paper' (equal power,
+stateless) also keeps them; the stateless 'cell' estimator relaxes cells jointly, so changing N
+moves every light (up to 0.34 rad on sunset, N 64 → 65).
+
+n may be an int or 'auto' (light_count.AutoLightCount on the frame's own error estimate, tracked
+estimator only); ``time_budget_s`` adds light_count.TimeBudget on the measured sampling time.
+meta['n_next'] is the count the controllers chose for the next frame.
 """
+import time
+
 import numpy as np
 
 from ..envmap import LUMINANCE_REC709
 from ..sampling.sampler import sample_lights
 from .clustering import Clusterer
+from .light_count import AutoLightCount, TimeBudget
 from .light_filter import DEFAULT_CAPACITY, LightFilter
 
 
@@ -29,10 +40,24 @@ def default_restart_deg(n):
 
 class TemporalPipeline:
     def __init__(self, n=64, filter="paper", cluster_q=None, c_f=1.85, layout="latlong",
-                 warp="hds", estimator="paper", sanitize=False, restart_deg="auto",
-                 restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True):
-        self.n = int(n)
+                 warp="hds", estimator="tracked", sanitize=False, restart_deg="auto",
+                 restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True,
+                 tracked_options=None, auto_target=None, n_range=(4, 256), time_budget_s=None):
+        self.auto = n == "auto"
+        self.n = int(n_range[0] if self.auto else n)
         self.layout = layout
+        self.tracker = None
+        if estimator == "tracked":
+            from ..sampling.estimator_tracked import TrackedCellEstimator
+            opts = dict(source_id_base=int(capacity) - 1)
+            opts.update(tracked_options or {})
+            self.tracker = TrackedCellEstimator(layout, sanitize=sanitize, **opts)
+        elif self.auto:
+            raise ValueError("n='auto' needs the tracked estimator (its per-cell error estimate)")
+        lo, hi = n_range
+        self.count = AutoLightCount(auto_target, lo, hi) if self.auto and auto_target else (
+            AutoLightCount(n_min=lo, n_max=hi) if self.auto else None)
+        self.budget = TimeBudget(time_budget_s, lo, hi) if time_budget_s else None
         self.sample_args = dict(layout=layout, warp=warp, estimator=estimator, sanitize=sanitize,
                                 use_native=use_native)
         self.filter = LightFilter(filter, capacity, use_native) if filter else None
@@ -52,6 +77,8 @@ class TemporalPipeline:
     def reset(self):
         if self.filter:
             self.filter.reset()
+        if self.tracker:
+            self.tracker.reset()
         self._prev = None
         self.t = 0
 
@@ -80,14 +107,29 @@ class TemporalPipeline:
     def step(self, rgb, n=None):
         """Lights for one frame (filtered, clustered when asked). n overrides the light count."""
         n = self.n if n is None else int(n)
-        if n >= self.capacity:
+        if n >= self.capacity - (self.tracker.max_sources * self.tracker.lights_per_source if self.tracker else 0):
             raise ValueError(f"{n} lights exceed the pipeline capacity {self.capacity}")
-        raw = sample_lights(rgb, n, **self.sample_args)
+        t0 = time.perf_counter()
+        if self.tracker:
+            raw = self.tracker.step(rgb, n)
+        else:
+            raw = sample_lights(rgb, n, **self.sample_args)
+        seconds = time.perf_counter() - t0
+        n_next = n
+        if self.count:
+            n_next = self.count.next_n(n, raw)
+        if self.budget:
+            n_next = min(n_next, self.budget.next_n(n, seconds))
+        if self.count or self.budget:
+            self.n = n_next
         restart = self.restart_mask(raw)
         out = self.filter.step(raw, restart) if self.filter else raw
         self._prev = raw
         out.meta["raw"] = raw
         out.meta["restarted"] = int(restart.sum())
+        out.meta["n"] = n
+        out.meta["n_next"] = n_next
+        out.meta["sample_seconds"] = seconds
         out.meta["delay_frames"] = self.delay_frames
         out.meta["frame"] = self.t - int(round(self.delay_frames))
         if self.clusterer:

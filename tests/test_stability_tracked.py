@@ -1,0 +1,95 @@
+"""Tracked cell estimator and adaptive light count: exact energy partition, lights follow a
+turning map, N changes move no existing light, sources keep their ids, controllers."""
+import numpy as np
+import pytest
+
+from vem_lights.core.envmap import LUMINANCE_REC709, pixel_solid_angles
+from vem_lights.core.lights import Lights
+from vem_lights.core.sampling.estimator_tracked import TrackedCellEstimator
+from vem_lights.core.sequences import camera_pan, changing_light_count, setting_sun
+from vem_lights.core.temporal import stability_metrics as sm
+from vem_lights.core.temporal.light_count import AutoLightCount, TimeBudget, relative_spread
+from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+
+
+def map_power(rgb):
+    om = pixel_solid_angles("latlong", rgb.shape[1], rgb.shape[0])
+    return (rgb.astype(np.float64) * om[:, None, None]).sum((0, 1))
+
+
+def test_partition_is_exact_and_sun_gets_its_own_light():
+    seq = setting_sun("courtyard", frames=2)
+    e = TrackedCellEstimator()
+    L = e.step(seq.frames[0], 32)
+    assert len(L) == 32 and len(set(L.ids)) == 32
+    np.testing.assert_allclose(L.rgb.sum(0), map_power(seq.frames[0]), rtol=1e-9)
+    src = L.ids >= 4000
+    assert src.sum() >= 1
+    sun = seq.truth["sun_direction"][0]
+    k = np.argmax(L.strength)
+    assert src[k] and sm.angle_deg(L.directions[k], sun) < 1.0     # within a pixel (1.4°)
+    assert L.strength[k] == pytest.approx(60.0, rel=0.01)
+
+
+def test_lights_follow_a_pan_and_sources_keep_ids():
+    seq = camera_pan("sunset", frames=5)
+    e = TrackedCellEstimator()
+    st = [e.step(f, 64) for f in seq.frames]
+    step = sm.largest_step(st)[0]
+    assert step < 3.0                 # map turns 0.7°/frame; a warp-driven light hops tens of °
+    sid = [set(s.ids[s.ids >= 4000]) for s in st]
+    assert sid[0] and all(s & sid[0] for s in sid)
+    # Without warm start the relaxation re-converges from the warp each frame and hops more.
+    cold = TrackedCellEstimator(warm=False)
+    st_cold = [cold.step(f, 64) for f in seq.frames]
+    assert sm.largest_step(st_cold)[0] > step
+
+
+def test_n_change_leaves_kept_lights_bit_identical():
+    seq = changing_light_count("sunset", frames=3, schedule=((0, 40),), deg_per_frame=0.7)
+    for n_new in (41, 30):
+        a, b = TrackedCellEstimator(), TrackedCellEstimator()
+        ra = [a.step(f, 40) for f in seq.frames]
+        rb = [b.step(seq.frames[0], 40), b.step(seq.frames[1], 40), b.step(seq.frames[2], n_new)]
+        for x, y in zip(ra[:2], rb[:2]):
+            np.testing.assert_array_equal(x.directions, y.directions)
+        ca = ra[2].ids < 4000
+        cb = rb[2].ids < 4000
+        k = min(ca.sum(), cb.sum())
+        np.testing.assert_array_equal(ra[2].ids[ca][:k], rb[2].ids[cb][:k])
+        np.testing.assert_array_equal(ra[2].directions[ca][:k], rb[2].directions[cb][:k])
+        assert len(rb[2]) == n_new
+        np.testing.assert_allclose(rb[2].rgb.sum(0), map_power(seq.frames[2]), rtol=1e-9)
+
+
+def test_auto_count_needs_few_lights_when_a_sun_dominates():
+    from vem_lights.core.sequences.map_ops import add_disc
+    h, w = 64, 128
+    u = np.linspace(0, 1, h)[:, None, None]
+    sky = np.broadcast_to((1.0 + 0.5 * np.cos(np.pi * u)).astype(np.float32), (h, w, 3)).copy()
+    sunny = add_disc(sky, (0.5, 0.2, 0.6), 1.0, [9 * map_power(sky)[1]] * 3)
+    out = {}
+    for name, m in (("sky", sky), ("sunny", sunny)):
+        p = TemporalPipeline("auto", filter=None, n_range=(4, 256), auto_target=2e-2)
+        for _ in range(16):
+            o = p.step(m)
+        out[name] = o
+    # The sun carries 90 % of the power with its own light: the sky's cells matter 10× less.
+    assert out["sunny"].meta["n"] <= 16 and out["sunny"].meta["n_next"] == out["sunny"].meta["n"]
+    assert relative_spread(out["sunny"].meta["raw"]) <= 2e-2
+    assert out["sky"].meta["n"] >= 40
+
+
+def test_controllers_step_limits_and_hysteresis():
+    c = AutoLightCount(target=1e-3, n_min=4, n_max=100, max_step=4)
+    lights = Lights(np.arange(2), np.eye(3)[:2], np.ones((2, 3)), np.ones(2), meta={"spread": np.array([0.01, 0.01])})
+    # estimate = 0.02 / 2 = 0.01, ten times the target: grow by at most 4
+    assert c.next_n(10, lights) == 14
+    lights.meta["spread"] = np.array([9e-4, 0.0])    # estimate 4.5e-4 → want 5 for n = 10: shrink by 4
+    assert c.next_n(10, lights) == 6
+    lights.meta["spread"] = np.array([1.7e-3, 0.0])   # estimate 8.5e-4 → want 9: inside the band, hold
+    assert c.next_n(10, lights) == 10
+    b = TimeBudget(0.010, n_min=4, n_max=500, max_step=8, smoothing=1.0)
+    assert b.next_n(100, 0.020) == 92          # over budget: shrink at once, max_step
+    assert b.next_n(50, 0.0025) == 58          # well under: grow
+    assert b.next_n(100, 0.0095) == 100        # just under: hold
