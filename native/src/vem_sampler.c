@@ -30,13 +30,14 @@ vem_result vem_sampler_alloc(uint32_t max_width, uint32_t max_height, uint32_t m
     s->row_omega = malloc(sizeof(double) * h);
     s->col_cos = malloc(sizeof(double) * w);
     s->col_sin = malloc(sizeof(double) * w);
+    s->edge_z = malloc(sizeof(double) * (h + 1));
     s->labels = malloc(sizeof(uint32_t) * w * h);
     s->acc = malloc(sizeof(double) * 8 * n);
     s->cand = malloc(sizeof(uint32_t) * n);
     s->lpix = malloc(sizeof(uint32_t) * n);
     s->lpdf = malloc(sizeof(double) * n);
     if (!s->wpx || !s->bcum || !s->marg || !s->ring_edges || !s->knots || !s->knot_a || !s->knot_z ||
-        !s->row_cos || !s->row_sin || !s->row_omega || !s->col_cos || !s->col_sin ||
+        !s->row_cos || !s->row_sin || !s->row_omega || !s->col_cos || !s->col_sin || !s->edge_z ||
         !s->labels || !s->acc || !s->cand || !s->lpix || !s->lpdf) {
         vem_sampler_free(s);
         return VEM_ERR_NOMEM;
@@ -50,7 +51,7 @@ void vem_sampler_free(vem_sampler *s)
     if (!s) return;
     free(s->wpx); free(s->bcum); free(s->marg); free(s->ring_edges); free(s->knots); free(s->knot_a);
     free(s->knot_z); free(s->row_cos); free(s->row_sin); free(s->row_omega); free(s->col_cos);
-    free(s->col_sin); free(s->labels); free(s->acc); free(s->cand); free(s->lpix); free(s->lpdf);
+    free(s->col_sin); free(s->edge_z); free(s->labels); free(s->acc); free(s->cand); free(s->lpix); free(s->lpdf);
     free(s);
 }
 
@@ -64,6 +65,7 @@ static void build_geometry(vem_sampler *s)
     for (uint32_t j = 0; j <= h; ++j) {
         const double sh = sin(0.5 * span * (double)j / (double)h);
         s->ring_edges[j] = s->area_scale * 2.0 * sh * sh;   /* 1 − cos θ = 2 sin²(θ/2) */
+        s->edge_z[j] = cos(span * (double)j / (double)h);
     }
     for (uint32_t j = 0; j < h; ++j) {
         const double t = ((double)j + 0.5) / (double)h * span;
@@ -207,6 +209,7 @@ vem_result vem_sampler_build(vem_sampler *s, float *rgb, uint32_t width, uint32_
     if (width == 0 || height == 0 || width > s->max_w || height > s->max_h) return VEM_ERR_SHAPE;
     s->w = width; s->h = height; s->layout = layout; s->warp = warp;
     s->nb = (width + VEM_BLOCK - 1) / VEM_BLOCK;
+    s->inv_w = 1.0 / (double)width;
     s->area_scale = layout == VEM_MAP_POLAR_HEMI ? 1.0 : 0.5;
     s->full = layout == VEM_MAP_POLAR_HEMI ? 2.0 * VEM_SPI : 4.0 * VEM_SPI;
     build_geometry(s);

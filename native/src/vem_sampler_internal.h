@@ -20,6 +20,7 @@ struct vem_sampler {
     float *wpx;                 /* h × w pixel weights (HDS: per unit disk area; standard: W/m²);
                                    float halves the bandwidth, sums are taken in double */
     double *bcum;               /* h × (nb + 1) per-row cumulative sums at block boundaries */
+    double inv_w;               /* 1 / w */
     uint32_t nb;                /* blocks of VEM_BLOCK pixels per row, ⌈w / VEM_BLOCK⌉ */
     uint32_t geo_w, geo_h;      /* shape and layout the geometry tables were built for */
     vem_map_layout geo_layout;
@@ -29,6 +30,7 @@ struct vem_sampler {
     double *knots, *knot_a, *knot_z;   /* 2h + 1, HDS marginal at ring edges and centres */
     double *row_cos, *row_sin, *row_omega;   /* h: pixel-centre cos θ, sin θ; pixel Ω (sr) */
     double *col_cos, *col_sin;  /* w: pixel-centre cos φ, sin φ */
+    double *edge_z;             /* h + 1: cos θ at the row boundaries */
     uint32_t *labels;           /* w × h, cell of each pixel */
     double *acc;                /* max_n × 8 cell accumulators */
     uint32_t *cand;             /* max_n candidate lights of one tile */
@@ -74,6 +76,14 @@ static inline double vem_px_weight(const vem_sampler *s, uint32_t j, uint32_t i)
  * with C(lo) ≤ target, with C(lo) and C(lo + 1). */
 void vem_row_search(const vem_sampler *s, uint32_t j0, uint32_t j1, double t, double target,
                     uint32_t *lo, double *vlo, double *vhi);
+
+/* The walk part of vem_row_search, from a known block. */
+void vem_row_walk(const vem_sampler *s, uint32_t j0, uint32_t j1, double t, double target,
+                  uint32_t block, uint32_t *lo, double *vlo, double *vhi);
+
+/* Many points → directions, pixels and densities (pixel, pdf may be NULL); batched for HDS. */
+void vem_sampler_warp_many(const vem_sampler *s, const double *points, size_t n, double *dirs,
+                           uint32_t *pixel, double *pdf);
 
 /* One point → direction, pixel index and the warp's density per sr there (vem_sampler_warp.c). */
 void vem_sampler_warp_one(const vem_sampler *s, double px, double py, double *dir,

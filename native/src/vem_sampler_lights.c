@@ -20,10 +20,10 @@ static void lights_paper(vem_sampler *s, const float *rgb, const double *points,
                          double *dirs, double *rgb_out, double *solid)
 {
     const double share = s->lum_total / (double)n;
+    vem_sampler_warp_many(s, points, n, dirs, s->lpix, s->lpdf);
     for (size_t k = 0; k < n; ++k) {
-        uint32_t pix;
-        double p;
-        vem_sampler_warp_one(s, points[2 * k], points[2 * k + 1], dirs + 3 * k, &pix, &p);
+        const uint32_t pix = s->lpix[k];
+        const double p = s->lpdf[k];
         const float *px = rgb + 3 * (size_t)pix;
         const double lum = 0.2126 * px[0] + 0.7152 * px[1] + 0.0722 * px[2];
         for (int c = 0; c < 3; ++c)

@@ -2,6 +2,7 @@
  * standard inversion. Mirrors vem_lights/core/sampling/{concentric,hds_warp,standard_inversion}.py. */
 #include "vem_sampler_internal.h"
 
+#include <float.h>
 #include <math.h>
 
 #define QUARTER (0.25 * VEM_SPI)
@@ -24,25 +25,18 @@ static uint32_t bisect(const double *a, uint32_t n, double v)
     return (uint32_t)(base - a);
 }
 
-void vem_row_search(const vem_sampler *s, uint32_t j0, uint32_t j1, double t, double target,
-                    uint32_t *lo, double *vlo, double *vhi)
+void vem_row_walk(const vem_sampler *s, uint32_t j0, uint32_t j1, double t, double target,
+                  uint32_t block, uint32_t *lo, double *vlo, double *vhi)
 {
     const uint32_t w = s->w, nb = s->nb;
     const double *b0 = s->bcum + (size_t)j0 * (nb + 1), *b1 = s->bcum + (size_t)j1 * (nb + 1);
     const float *w0 = s->wpx + (size_t)j0 * w, *w1 = s->wpx + (size_t)j1 * w;
     const double u = 1.0 - t;
-    /* The last block whose start lies at or below the target (branch-free halving)... */
-    uint32_t base = 0, len = nb;
-    while (len > 1) {
-        const uint32_t half = len / 2;
-        base = u * b0[base + half] + t * b1[base + half] <= target ? base + half : base;
-        len -= half;
-    }
-    /* ...then a walk of at most VEM_BLOCK − 1 pixels inside it. */
-    uint32_t i = base * VEM_BLOCK;
-    double v = u * b0[base] + t * b1[base];
+    /* A walk of at most VEM_BLOCK − 1 pixels inside the block. */
+    uint32_t i = block * VEM_BLOCK;
+    double v = u * b0[block] + t * b1[block];
     double step = u * w0[i] + t * w1[i];
-    const uint32_t end = (base + 1) * VEM_BLOCK < w ? (base + 1) * VEM_BLOCK : w;
+    const uint32_t end = (block + 1) * VEM_BLOCK < w ? (block + 1) * VEM_BLOCK : w;
     while (i + 1 < end && v + step <= target) {
         v += step;
         ++i;
@@ -51,6 +45,22 @@ void vem_row_search(const vem_sampler *s, uint32_t j0, uint32_t j1, double t, do
     *lo = i;
     *vlo = v;
     *vhi = v + step;
+}
+
+void vem_row_search(const vem_sampler *s, uint32_t j0, uint32_t j1, double t, double target,
+                    uint32_t *lo, double *vlo, double *vhi)
+{
+    const uint32_t nb = s->nb;
+    const double *b0 = s->bcum + (size_t)j0 * (nb + 1), *b1 = s->bcum + (size_t)j1 * (nb + 1);
+    const double u = 1.0 - t;
+    /* The last block whose start lies at or below the target (branch-free halving). */
+    uint32_t base = 0, len = nb;
+    while (len > 1) {
+        const uint32_t half = len / 2;
+        base = u * b0[base + half] + t * b1[base + half] <= target ? base + half : base;
+        len -= half;
+    }
+    vem_row_walk(s, j0, j1, t, target, base, lo, vlo, vhi);
 }
 
 /* Shirley–Chiu: square point → disk area coordinate r² and angle fraction φ_d / 2π. */
@@ -91,15 +101,42 @@ static void disk_to_square(double area, double angle, double *px, double *py)
     *py = 0.5 * (b + 1.0);
 }
 
+/* cos and sin of the azimuth φ = 2π(0.5 − x): from the pixel centre's tabulated values and a
+ * short series in the offset δ, |δ| ≤ π/w (error below 1e-13 for w ≥ 16; libm otherwise). */
+static void azimuth_cos_sin(const vem_sampler *s, double x, double *c, double *sn)
+{
+    const uint32_t w = s->w;
+    if (w < 16) {
+        const double phi = 2.0 * VEM_SPI * (0.5 - x);
+        *c = cos(phi);
+        *sn = sin(phi);
+        return;
+    }
+    double fi = floor(x * (double)w);
+    if (fi < 0.0) fi = 0.0;
+    if (fi > (double)(w - 1)) fi = (double)(w - 1);
+    const uint32_t i = (uint32_t)fi;
+    const double d = -2.0 * VEM_SPI * (x - (fi + 0.5) * s->inv_w);
+    const double d2 = d * d;
+    /* Taylor series to δ¹⁰ / δ¹¹ in Horner form, with reciprocals so no division remains. */
+    const double cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) *
+                      (1.0 - d2 * (1.0 / 56.0) * (1.0 - d2 * (1.0 / 90.0)))));
+    const double sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0) *
+                      (1.0 - d2 * (1.0 / 72.0) * (1.0 - d2 * (1.0 / 110.0))))));
+    *c = s->col_cos[i] * cd - s->col_sin[i] * sd;
+    *sn = s->col_sin[i] * cd + s->col_cos[i] * sd;
+}
+
 /* Direction for disk area coordinate a and map u = x. */
 static void area_to_direction(const vem_sampler *s, double a, double x, double *d)
 {
     const double om = a / s->area_scale;             /* 1 − cos θ */
     const double st2 = om * (2.0 - om);
     const double st = st2 > 0.0 ? sqrt(st2) : 0.0;
-    const double phi = 2.0 * VEM_SPI * (0.5 - x);
-    d[0] = st * cos(phi);
-    d[1] = st * sin(phi);
+    double c, sn;
+    azimuth_cos_sin(s, x, &c, &sn);
+    d[0] = st * c;
+    d[1] = st * sn;
     d[2] = 1.0 - om;
 }
 
@@ -127,55 +164,127 @@ static void blend_of(const vem_sampler *s, double y, uint32_t *j0, uint32_t *j1,
     *t = sy - (double)k;
 }
 
-/* Uniform disk (area, angle) → (a, x) following the interpolated density. Returns t and rows. */
-static void hds_forward(const vem_sampler *s, double area, double angle, double *a_out,
-                        double *x_out, uint32_t *row, uint32_t *col, double *pdf)
+/* Disk area a for the uniform disk area `area`, given the knot k holding its target. */
+static double hds_radius(const vem_sampler *s, double area, uint32_t k)
 {
-    const uint32_t w = s->w, h = s->h;
-    double a = area, x = angle;
+    const double target = area * s->table_total;
+    const double wa = s->knot_a[k + 1] - s->knot_a[k];
+    const double z0 = s->knot_z[k], z1 = s->knot_z[k + 1];
+    double delta = target - s->knots[k];
+    if (delta < 0.0) delta = 0.0;
+    /* wa · (z0 τ + (z1 − z0) τ² / 2) = delta, solved stably as z1 → z0. */
+    const double q = wa > 0.0 ? delta / wa : delta;
+    double disc = z0 * z0 + 2.0 * (z1 - z0) * q;
+    disc = disc > 0.0 ? sqrt(disc) : 0.0;
+    const double den = z0 + disc;
+    const double tau = den > 0.0 ? 2.0 * q / den : 0.0;
+    return s->knot_a[k] + wa * clamp01(tau);
+}
+
+/* The state of one HDS point between the searches (so a batch can interleave them). */
+typedef struct {
+    double area, angle;   /* uniform disk coordinates */
+    double a;             /* disk area after the radial CDF */
+    double t, target;     /* blend weight of ring j1; angular target in the blended row */
+    uint32_t j, j0, j1;   /* ring, and the two rings blended */
+    uint32_t block;       /* block of the angular search */
+    int angular;          /* the blended row has weight: search it */
+} hds_state;
+
+/* After the radial search: ring, blend and the angular target. */
+static void hds_after_radius(const vem_sampler *s, hds_state *st, uint32_t ring)
+{
+    const double lo = s->ring_edges[ring], hi = s->ring_edges[ring + 1];
+    const double y = (double)ring + clamp01((st->a - lo) / (hi - lo));
+    st->j = ring;
+    blend_of(s, y, &st->j0, &st->j1, &st->t);
+    st->angular = 0;
     if (!s->uniform) {
-        const double target = area * s->table_total;
-        const uint32_t k = bisect(s->knots, 2 * h + 1, target);
-        const double wa = s->knot_a[k + 1] - s->knot_a[k];
-        const double z0 = s->knot_z[k], z1 = s->knot_z[k + 1];
-        double delta = target - s->knots[k];
-        if (delta < 0.0) delta = 0.0;
-        /* wa · (z0 τ + (z1 − z0) τ² / 2) = delta, solved stably as z1 → z0. */
-        const double q = wa > 0.0 ? delta / wa : delta;
-        double disc = z0 * z0 + 2.0 * (z1 - z0) * q;
-        disc = disc > 0.0 ? sqrt(disc) : 0.0;
-        const double den = z0 + disc;
-        const double tau = den > 0.0 ? 2.0 * q / den : 0.0;
-        a = s->knot_a[k] + wa * clamp01(tau);
-    }
-    double y;
-    const uint32_t j = ring_of(s, a, &y);
-    uint32_t j0, j1;
-    double t;
-    blend_of(s, y, &j0, &j1, &t);
-    if (!s->uniform) {
-        const double tot = (1.0 - t) * vem_row_total(s, j0) + t * vem_row_total(s, j1);
+        const double tot = (1.0 - st->t) * vem_row_total(s, st->j0) + st->t * vem_row_total(s, st->j1);
         if (tot > 0.0) {
-            const double target = angle * tot;
-            uint32_t lo;
-            double vlo, vhi;
-            vem_row_search(s, j0, j1, t, target, &lo, &vlo, &vhi);
-            const double frac = vhi > vlo ? (target - vlo) / (vhi - vlo) : 0.5;
-            x = ((double)lo + clamp01(frac)) / (double)w;
+            st->angular = 1;
+            st->target = st->angle * tot;
         }
     }
-    if (x >= 1.0) x = nextafter(1.0, 0.0);
+}
+
+/* Last step: the walk inside the angular block, pixel, density and direction. */
+static void hds_finish(const vem_sampler *s, const hds_state *st, double *dir, uint32_t *pixel,
+                       double *pdf)
+{
+    const uint32_t w = s->w;
+    double x = st->angle;
+    const double t = st->t;
+    if (st->angular) {
+        uint32_t lo;
+        double vlo, vhi;
+        vem_row_walk(s, st->j0, st->j1, t, st->target, st->block, &lo, &vlo, &vhi);
+        const double frac = vhi > vlo ? (st->target - vlo) / (vhi - vlo) : 0.5;
+        x = ((double)lo + clamp01(frac)) / (double)w;
+    }
+    if (x >= 1.0) x = 1.0 - DBL_EPSILON / 2.0;
     if (x < 0.0) x = 0.0;
     uint32_t i = (uint32_t)(x * (double)w);
     if (i > w - 1) i = w - 1;
-    *a_out = a; *x_out = x; *row = j; *col = i;
+    if (pixel) *pixel = st->j * w + i;
     if (pdf) {
         if (s->uniform) *pdf = 1.0 / s->full;
         else {
-            const double f = ((1.0 - t) * vem_px_weight(s, j0, i) + t * vem_px_weight(s, j1, i)) * (double)w;
+            const double f = ((1.0 - t) * vem_px_weight(s, st->j0, i) + t * vem_px_weight(s, st->j1, i)) * (double)w;
             *pdf = f / (s->table_total * s->full);
         }
     }
+    area_to_direction(s, st->a, x, dir);
+}
+
+/* HDS for up to HDS_BATCH points at once: the three searches (radial knots, ring, angular
+ * block) run in lock-step over the batch, so their dependent loads overlap instead of
+ * waiting on each other; each point's arithmetic is exactly that of a single warp. */
+#define HDS_BATCH 8
+static void hds_batch(const vem_sampler *s, const double *points, size_t m, double *dirs,
+                      uint32_t *pixel, double *pdf)
+{
+    hds_state st[HDS_BATCH];
+    const uint32_t h = s->h, nb = s->nb;
+    for (size_t k = 0; k < m; ++k) {
+        square_to_disk(clamp01(points[2 * k]), clamp01(points[2 * k + 1]), &st[k].area, &st[k].angle);
+        st[k].a = st[k].area;
+    }
+    if (!s->uniform) {
+        const double *kb[HDS_BATCH];
+        double tg[HDS_BATCH];
+        for (size_t k = 0; k < m; ++k) { kb[k] = s->knots; tg[k] = st[k].area * s->table_total; }
+        for (uint32_t len = 2 * h; len > 1;) {
+            const uint32_t half = len / 2;
+            for (size_t k = 0; k < m; ++k) kb[k] = kb[k][half] <= tg[k] ? kb[k] + half : kb[k];
+            len -= half;
+        }
+        for (size_t k = 0; k < m; ++k) st[k].a = hds_radius(s, st[k].area, (uint32_t)(kb[k] - s->knots));
+    }
+    const double *rb[HDS_BATCH];
+    for (size_t k = 0; k < m; ++k) rb[k] = s->ring_edges;
+    for (uint32_t len = h; len > 1;) {
+        const uint32_t half = len / 2;
+        for (size_t k = 0; k < m; ++k) rb[k] = rb[k][half] <= st[k].a ? rb[k] + half : rb[k];
+        len -= half;
+    }
+    for (size_t k = 0; k < m; ++k) hds_after_radius(s, &st[k], (uint32_t)(rb[k] - s->ring_edges));
+    const double *b0[HDS_BATCH], *b1[HDS_BATCH];
+    for (size_t k = 0; k < m; ++k) {
+        st[k].block = 0;
+        b0[k] = s->bcum + (size_t)st[k].j0 * (nb + 1);
+        b1[k] = s->bcum + (size_t)st[k].j1 * (nb + 1);
+    }
+    for (uint32_t len = nb; len > 1;) {
+        const uint32_t half = len / 2;
+        for (size_t k = 0; k < m; ++k) {
+            const uint32_t c = st[k].block + half;
+            st[k].block = (1.0 - st[k].t) * b0[k][c] + st[k].t * b1[k][c] <= st[k].target ? c : st[k].block;
+        }
+        len -= half;
+    }
+    for (size_t k = 0; k < m; ++k)
+        hds_finish(s, &st[k], dirs + 3 * k, pixel ? pixel + k : NULL, pdf ? pdf + k : NULL);
 }
 
 /* Standard inversion of one point: row from py, column from px, uniform in Ω in the pixel. */
@@ -206,16 +315,15 @@ static void standard_forward(const vem_sampler *s, double px, double py, double 
         fx = ux - (double)i;
     }
     fx = fx < 0.0 ? 0.0 : (fx > ONE_MINUS_EPS ? ONE_MINUS_EPS : fx);
-    const double span = s->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_SPI : VEM_SPI;
-    const double z0 = cos(span * (double)j / (double)h);
-    const double z1 = cos(span * (double)(j + 1) / (double)h);
+    const double z0 = s->edge_z[j], z1 = s->edge_z[j + 1];
     const double z = z0 + (z1 - z0) * fy;
     const double u = ((double)i + fx) / (double)w;
-    const double phi = 2.0 * VEM_SPI * (0.5 - u);
     const double s2 = 1.0 - z * z;
     const double st = s2 > 0.0 ? sqrt(s2) : 0.0;
-    d[0] = st * cos(phi);
-    d[1] = st * sin(phi);
+    double c, sn;
+    azimuth_cos_sin(s, u, &c, &sn);
+    d[0] = st * c;
+    d[1] = st * sn;
     d[2] = z;
     *row = j; *col = i;
     if (pdf) {
@@ -230,16 +338,29 @@ void vem_sampler_warp_one(const vem_sampler *s, double px, double py, double *di
 {
     px = clamp01(px);
     py = clamp01(py);
-    uint32_t row, col;
     if (s->warp == VEM_WARP_HDS) {
-        double area, angle, a, x;
-        square_to_disk(px, py, &area, &angle);
-        hds_forward(s, area, angle, &a, &x, &row, &col, pdf);
-        area_to_direction(s, a, x, dir);
-    } else {
-        standard_forward(s, px, py, dir, &row, &col, pdf);
+        const double pt[2] = {px, py};
+        hds_batch(s, pt, 1, dir, pixel, pdf);
+        return;
     }
+    uint32_t row, col;
+    standard_forward(s, px, py, dir, &row, &col, pdf);
     if (pixel) *pixel = row * s->w + col;
+}
+
+void vem_sampler_warp_many(const vem_sampler *s, const double *points, size_t n, double *dirs,
+                           uint32_t *pixel, double *pdf)
+{
+    if (s->warp != VEM_WARP_HDS) {
+        for (size_t k = 0; k < n; ++k)
+            vem_sampler_warp_one(s, points[2 * k], points[2 * k + 1], dirs + 3 * k,
+                                 pixel ? pixel + k : NULL, pdf ? pdf + k : NULL);
+        return;
+    }
+    for (size_t k0 = 0; k0 < n; k0 += HDS_BATCH) {
+        const size_t m = n - k0 < HDS_BATCH ? n - k0 : HDS_BATCH;
+        hds_batch(s, points + 2 * k0, m, dirs + 3 * k0, pixel ? pixel + k0 : NULL, pdf ? pdf + k0 : NULL);
+    }
 }
 
 vem_result vem_sampler_warp(const vem_sampler *s, const double *points, size_t n, double *dirs,
@@ -248,9 +369,7 @@ vem_result vem_sampler_warp(const vem_sampler *s, const double *points, size_t n
     if (!s || !s->built || (n && (!points || !dirs))) return VEM_ERR_ARGUMENT;
     for (size_t k = 0; k < n; ++k)
         if (isnan(points[2 * k]) || isnan(points[2 * k + 1])) return VEM_ERR_NONFINITE;
-    for (size_t k = 0; k < n; ++k)
-        vem_sampler_warp_one(s, points[2 * k], points[2 * k + 1], dirs + 3 * k,
-                             pixel ? pixel + k : NULL, NULL);
+    vem_sampler_warp_many(s, points, n, dirs, pixel, NULL);
     return VEM_OK;
 }
 
