@@ -211,7 +211,7 @@ def _score(name, meth, seq, ns, nrm, ex, ex_capture, scene, sx, steady, exact_po
     sh = [shadow_error(st[t], exact=sx[f], scene=scene) for t, f in pairs if f in sx]
     motion, rigid = sm.light_set_motion(st, seq.rotation, d)
     step = sm.largest_step(st[d:])
-    r = {"implementation": implementation(name), "delay_frames": d, "filter": filt,
+    r = {"implementation": implementation(name, getattr(meth, "kwargs", None)), "delay_frames": d, "filter": filt,
          "irradiance_flicker_pct": 100 * sm.irradiance_flicker(st, ex, nrm, d),
          "motion_excess_deg": float(np.mean(np.abs(motion - rigid))),
          "motion_deg_mean": float(motion.mean()), "map_motion_deg_mean": float(rigid.mean()),
@@ -270,24 +270,29 @@ def write_chart(doc, path, claims=None):
             ys = [doc["sequences"][s]["results"].get(m, {}).get(key) for s in seqs]
             ys = [np.nan if y is None else max(y, 1e-5) for y in ys]
             ax.bar(np.arange(len(seqs)) + (i - len(meths) / 2 + 0.5) * w, ys, w,
-                   color=colours[i % len(colours)], label=m, edgecolor="k" if m == OURS else None,
+                   color=colours[i % len(colours)], label=m, edgecolor="k" if m == OURS else "none",
                    linewidth=1.5 if m == OURS else 0)
         ax.set_yscale("log")
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi * 30)                  # head room for the FAIL notes
         ax.set_xticks(np.arange(len(seqs)))
         ax.set_xticklabels([f"{s}\n({doc['sequences'][s]['kind']})" for s in seqs], fontsize=8)
         ax.set_ylabel(label, fontsize=8)
         ax.grid(True, axis="y", which="both", alpha=0.3)
+        ax.set_axisbelow(True)
         if claims:
             for j, s in enumerate(seqs):
                 bad = [c for c in claims if c.get("sequence") == s and c["metric"] == key and not c["pass"]]
                 if bad:
-                    ax.text(j, ax.get_ylim()[1], "FAIL: " + "; ".join(c["short"] for c in bad), ha="center",
-                            va="top", fontsize=6.5, color="red")
-    axes[0].legend(fontsize=7, ncol=6, loc="upper left", bbox_to_anchor=(0, 1.35))
+                    ax.text(j, 0.98, "\n".join("FAIL " + (f"{c['value']:.2g}× (bound {c['bound']:g}×)"
+                                                         if c["value"] is not None else c["claim"]) for c in bad),
+                            ha="center", va="top", fontsize=6.5, color="red", transform=ax.get_xaxis_transform())
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7, ncol=len(labels), loc="upper center", bbox_to_anchor=(0.5, 0.975))
     fig.suptitle(f"Stability per sequence (N = {doc['meta']['n']}, {doc['meta']['frames']} frames, "
                  f"{doc['meta']['resolution'][0]}×{doc['meta']['resolution'][1]}); "
-                 "black edge = ours (temporal pipeline defaults)", fontsize=10)
-    fig.tight_layout()
+                 "black edge = ours (temporal pipeline defaults); red = failed claims", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path

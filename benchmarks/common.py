@@ -44,14 +44,35 @@ IMPLEMENTATION = {
 }
 
 
-def implementation(method):
-    """A short 'how it is implemented' label for a method name used by the benchmarks."""
+NATIVE_ESTIMATORS = ("cell", "paper")     # what native/src/vem_sampler_lights.c implements
+
+
+def pipeline_implementation(kwargs=None):
+    """Label of a TemporalPipeline built with kwargs (its run-time defaults for the rest): the C
+    FIR bank always; the C sampler for the estimators the native module has, numpy otherwise."""
+    import inspect
+
+    from vem_lights.core.temporal import temporal_pipeline
+    params = {k: p.default for k, p in inspect.signature(temporal_pipeline.TemporalPipeline.__init__).parameters.items()}
+    params.update(kwargs or {})
+    est = params.get("estimator")
+    where = "C sampler" if est in NATIVE_ESTIMATORS else f"numpy estimator {est!r}"
+    return f"{where} + C FIR bank, Python glue"
+
+
+def implementation(method, kwargs=None):
+    """A short 'how it is implemented' label for a method name used by the benchmarks
+    (pipeline methods: pass the kwargs they are built with)."""
     if method in IMPLEMENTATION:
         return IMPLEMENTATION[method]
-    if method.startswith("ours:pipeline") or method.startswith("paper"):
-        return "C sampler + C FIR bank, Python glue"
-    if method.startswith("ours"):
-        return "C sampler (native module)"
+    if method.startswith("ours:pipeline") or kwargs is not None:
+        return pipeline_implementation(kwargs)
+    if method.startswith("ours:"):
+        est = method.split("/")[-1]
+        return "C sampler (native module)" if est in NATIVE_ESTIMATORS else f"numpy ({est})"
+    if method == "ours":
+        from vem_lights.core.sampling import sampler
+        return "C sampler (native module)" if sampler.DEFAULT_ESTIMATOR in NATIVE_ESTIMATORS else "numpy"
     return "?"
 
 

@@ -180,23 +180,25 @@ def claims_chart(claims, path, quick):
 
     groups = [("accuracy", "accuracy: ours / median cut"), ("stability", "stability: ours / best baseline"),
               ("time", "time per frame: ours / baseline")]
-    fig, axes = plt.subplots(1, 3, figsize=(17, max(5, 0.22 * len(claims) / 2 + 3)),
-                             gridspec_kw={"width_ratios": [1, 1.6, 1.2]})
+    counts = [sum(1 for c in claims if c["group"] == g and not c.get("info") and c["value"] is not None)
+              for g, _ in groups]
+    fig, axes = plt.subplots(len(groups), 1, figsize=(12, 2.5 + 0.19 * sum(counts)),
+                             gridspec_kw={"height_ratios": [max(k, 1) + 2 for k in counts]})
     for ax, (g, title) in zip(axes, groups):
         cs = [c for c in claims if c["group"] == g and not c.get("info") and c["value"] is not None]
         y = np.arange(len(cs))
-        vals = [max(c["value"], 1e-3) for c in cs]
+        vals = [min(max(c["value"], 1e-3), 1e4) for c in cs]
         ax.barh(y, vals, color=["tab:green" if c["pass"] else "tab:red" for c in cs])
-        for yi, c in zip(y, cs):
+        for yi, c, v in zip(y, cs, vals):
             ax.plot([c["bound"]] * 2, [yi - 0.45, yi + 0.45], "k-", lw=1.5)
-            ax.text(max(c["value"], 1e-3), yi, f" {c['value']:.2f} {'PASS' if c['pass'] else 'FAIL'}",
-                    va="center", fontsize=6.5)
+            ax.text(v, yi, f" {c['value']:.3g}× {'PASS' if c['pass'] else 'FAIL'}", va="center", fontsize=7)
         ax.set_yticks(y)
-        ax.set_yticklabels([c["claim"] for c in cs], fontsize=6.5)
+        ax.set_yticklabels([c["claim"] for c in cs], fontsize=7)
         ax.invert_yaxis()
         ax.set_xscale("log")
-        ax.set_title(title + "  (black tick = bound; red = FAIL)", fontsize=9)
-        ax.grid(True, axis="x", which="both", alpha=0.3)
+        ax.set_xlim(min(vals + [0.1]) / 2, max(vals + [2.0]) * 8)
+        ax.set_title(title + " (ratio, log; black tick = bound; red = FAIL)", fontsize=9)
+        ax.grid(True, axis="x", which="major", alpha=0.3)
     n_pass = sum(c["pass"] for c in claims if not c.get("info"))
     n_all = sum(1 for c in claims if not c.get("info"))
     fig.suptitle(f"Issue 8 claims measured in one run: {n_pass}/{n_all} pass" + (" (QUICK configuration)" if quick else ""))
