@@ -24,14 +24,35 @@ from vem_lights.core.sampling.warp import WarpReference  # noqa: E402
 
 
 def best_time(fn, repeat, inner=1):
-    """Best of `repeat` runs of `inner` calls, seconds per call (least disturbed by neighbours)."""
+    """Best of `repeat` runs of `inner` calls, seconds per call. Thread CPU time, so time the
+    scheduler gives to other processes on this shared machine is not counted."""
     best = float("inf")
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = time.thread_time()
         for _ in range(inner):
             fn()
-        best = min(best, (time.perf_counter() - t) / inner)
+        best = min(best, (time.thread_time() - t) / inner)
     return best
+
+
+def c_only():
+    """The C library alone (native/bench/bench_sampler.c, same flags as the wheel): no Python
+    in the loop. Returns its JSON, or None when no C compiler is available."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        return None
+    nat = os.path.join(ROOT, "native")
+    srcs = sorted(os.path.join(nat, "src", f) for f in os.listdir(os.path.join(nat, "src")) if f.endswith(".c"))
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = os.path.join(tmp, "bench_sampler")
+        subprocess.run([cc, "-std=c99", "-O3", "-I", os.path.join(nat, "include"), "-o", exe,
+                        os.path.join(nat, "bench", "bench_sampler.c")] + srcs + ["-lm"], check=True)
+        out = subprocess.run([exe, "25"], check=True, capture_output=True, text=True).stdout
+    return json.loads(out)
 
 
 def maps():
@@ -50,7 +71,8 @@ def main(quick=False):
     rep = 5 if quick else 15
     n_lights = 4096
     pts = halton.halton_2d(n_lights)
-    results = {"machine_note": "one core of a shared 2-core machine; best of repeated runs",
+    results = {"machine_note": "one core of a shared 2-core machine; best of repeated runs, thread CPU time",
+               "c_only": c_only(),
                "lights_points": n_lights, "maps": {}}
     for name, (rgb, layout) in maps().items():
         h, w = rgb.shape[:2]
@@ -108,6 +130,11 @@ def write(results):
         q = r["ratios"]
         lines.append(f"| {name} | {q['cdf_numpy_over_native_hds']:.0f}× | {q['lights_native_over_numpy_hds']:.0f}× | "
                      f"{q['cdf_hds_over_standard']:.2f} | {q['lights_standard_over_hds']:.2f} |")
+    if results.get("c_only"):
+        lines += ["", "C library alone (native/bench/bench_sampler.c, random heavy-tailed maps, 4096 Halton points):", "",
+                  "| map / warp | CDF build µs | warp lights/ms |", "|---|---:|---:|"]
+        for k, v in results["c_only"].items():
+            lines.append(f"| {k} | {v['cdf_us']:.1f} | {v['warp_lights_per_ms']:.0f} |")
     with open(os.path.join(out, "sampling.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))
