@@ -93,3 +93,26 @@ def test_controllers_step_limits_and_hysteresis():
     assert b.next_n(100, 0.020) == 92          # over budget: shrink at once, max_step
     assert b.next_n(50, 0.0025) == 58          # well under: grow
     assert b.next_n(100, 0.0095) == 100        # just under: hold
+
+
+def test_filtered_pipeline_delays_sources_exactly_and_filters_cells():
+    seq = setting_sun("courtyard", frames=12, start_elevation_deg=2.0, end_elevation_deg=-2.0)
+    p = TemporalPipeline(32, filter="paper")
+    d = int(p.delay_frames)
+    raws, outs = [], []
+    for f in seq.frames:
+        o = p.step(f)
+        outs.append(o)
+        raws.append(o.meta["raw"])
+    for t in range(d, len(outs)):
+        r, o = raws[t - d], outs[t]
+        rs, os_ = r.ids >= 4000, o.ids >= 4000
+        np.testing.assert_array_equal(o.ids[os_], r.ids[rs])          # the sun of frame t − d …
+        np.testing.assert_array_equal(o.rgb[os_], r.rgb[rs])          # … unsmoothed
+        np.testing.assert_array_equal(o.directions[os_], r.directions[rs])
+    # Sun and sky power follow frame t − d through the set: no cell inherits the sun's power
+    # (cells keep their own filtered total; the sky is static but for the sky inside the sun's
+    # moving pixel, 6e-4 W/m², which the FIR smooths: hence abs 1e-3 W/m², not rounding; the sun alone is 60 W/m²).
+    assert raws[0].strength.sum() > 10 * raws[-1].strength.sum()
+    for t in range(d, len(outs)):
+        assert outs[t].strength.sum() == pytest.approx(raws[t - d].strength.sum(), abs=1e-3)

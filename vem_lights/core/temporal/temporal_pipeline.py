@@ -22,12 +22,14 @@ estimator only); ``time_budget_s`` adds light_count.TimeBudget on the measured s
 meta['n_next'] is the count the controllers chose for the next frame.
 """
 import time
+from collections import deque
 
 import numpy as np
 
 from ..envmap import LUMINANCE_REC709
 from ..sampling.sampler import sample_lights
 from .clustering import Clusterer
+from ..lights import Lights
 from .light_count import AutoLightCount, TimeBudget
 from .light_filter import DEFAULT_CAPACITY, LightFilter
 
@@ -42,7 +44,8 @@ class TemporalPipeline:
     def __init__(self, n=64, filter="paper", cluster_q=None, c_f=1.85, layout="latlong",
                  warp="hds", estimator="tracked", sanitize=False, restart_deg="auto",
                  restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True,
-                 tracked_options=None, auto_target=None, n_range=(4, 256), time_budget_s=None):
+                 tracked_options=None, auto_target=None, n_range=(4, 256), time_budget_s=None,
+                 source_filter="delay"):
         self.auto = n == "auto"
         self.n = int(n_range[0] if self.auto else n)
         self.layout = layout
@@ -58,6 +61,11 @@ class TemporalPipeline:
         self.count = AutoLightCount(auto_target, lo, hi) if self.auto and auto_target else (
             AutoLightCount(n_min=lo, n_max=hi) if self.auto else None)
         self.budget = TimeBudget(time_budget_s, lo, hi) if time_budget_s else None
+        # Compact-source lights are exact measurements, not estimates with sampling noise: they
+        # pass through a pure delay of the filter's length (so they stay aligned with the
+        # filtered cells) instead of the FIR, which would smear a sun that sets or jumps a pixel.
+        self.source_filter = source_filter
+        self._src_line = deque()
         self.sample_args = dict(layout=layout, warp=warp, estimator=estimator, sanitize=sanitize,
                                 use_native=use_native)
         self.filter = LightFilter(filter, capacity, use_native) if filter else None
@@ -79,6 +87,7 @@ class TemporalPipeline:
             self.filter.reset()
         if self.tracker:
             self.tracker.reset()
+        self._src_line.clear()
         self._prev = None
         self.t = 0
 
@@ -104,6 +113,21 @@ class TemporalPipeline:
         mask[np.flatnonzero(seen)] = jump | hop
         return mask
 
+    def _filter_split(self, raw, restart):
+        """Cells through the FIR (their own total), source lights through a pure delay."""
+        src = raw.ids >= self.capacity - self.tracker.max_sources * self.tracker.lights_per_source
+        cells = _subset(raw, ~src)
+        out = self.filter.step(cells, restart[~src])
+        self._src_line.append(_subset(raw, src))
+        d = int(round(self.delay_frames))
+        while len(self._src_line) > d + 1:
+            self._src_line.popleft()
+        s = self._src_line[0]   # the frame the cells describe (the first one while priming)
+        merged = Lights(np.concatenate([out.ids, s.ids]), np.concatenate([out.directions, s.directions]),
+                        np.concatenate([out.rgb, s.rgb]), np.concatenate([out.solid_angle, s.solid_angle]),
+                        black=bool(out.black and len(s) == 0), meta=out.meta)
+        return merged
+
     def step(self, rgb, n=None):
         """Lights for one frame (filtered, clustered when asked). n overrides the light count."""
         n = self.n if n is None else int(n)
@@ -123,7 +147,10 @@ class TemporalPipeline:
         if self.count or self.budget:
             self.n = n_next
         restart = self.restart_mask(raw)
-        out = self.filter.step(raw, restart) if self.filter else raw
+        if self.filter and self.tracker and self.source_filter == "delay":
+            out = self._filter_split(raw, restart)
+        else:
+            out = self.filter.step(raw, restart) if self.filter else raw
         self._prev = raw
         out.meta["raw"] = raw
         out.meta["restarted"] = int(restart.sum())
@@ -139,3 +166,8 @@ class TemporalPipeline:
             out.meta.update({k: v for k, v in meta.items() if k not in out.meta})
         self.t += 1
         return out
+
+
+def _subset(lights, keep):
+    return Lights(lights.ids[keep], lights.directions[keep], lights.rgb[keep], lights.solid_angle[keep],
+                  black=lights.black, meta=dict(lights.meta))
