@@ -139,10 +139,11 @@ def write_docs(exr_rows, fish_rows, video_fps, args):
     with open(os.path.join(DOCS, "acquisition.json"), "w") as f:
         json.dump({"exr": exr_rows, "fisheye": fish_rows, "fisheye_video_uint8_fps": video_fps,
                    "frames": args.frames, "cv2_threads": __import__("cv2").getNumThreads(),
-                   "cpu_count": os.cpu_count()}, f, indent=1)
+                   "cpu_count": os.cpu_count(), "load_average": os.getloadavg()}, f, indent=1)
     L = ["# Acquisition speed and accuracy (benchmarks/bench_acquisition.py)", "",
-         f"Shared {os.cpu_count()}-core machine; frames/s over {args.frames} frames, best of 3, "
-         "all in one run. Targets (issue 5): decode + remap of a 1024×512 EXR ≥ 60 frames/s; "
+         f"Shared {os.cpu_count()}-core machine (load average at the end of the run: "
+         f"{os.getloadavg()[0]:.1f}, i.e. other engineers' jobs competing for the cores); frames/s "
+         f"over {args.frames} frames, best of 3, all in one run. Targets (issue 5): decode + remap of a 1024×512 EXR ≥ 60 frames/s; "
          "fisheye 1920×1080 → 360×90 polar ≥ 200 frames/s.", "",
          "## 1024×512 EXR sequence: decode, and decode + remap", "",
          "Sequence written from the bundled HDRIs (ZIP/PIZ/DWAB/none; half/float). 'prefetch 2' "
