@@ -38,7 +38,8 @@ def test_contract(name, n, small_map):
         assert lights.solid_angle.sum() == pytest.approx(4 * np.pi, rel=1e-10)
     else:
         lum = envmap.LUMINANCE_REC709
-        assert lights.rgb.sum(axis=0) @ lum == pytest.approx(_power(small_map) @ lum, rel=1e-10)
+        # Equal-power lights share the native sampler's total, summed from float32 pixel weights.
+        assert lights.rgb.sum(axis=0) @ lum == pytest.approx(_power(small_map) @ lum, rel=1e-6)
 
 
 @pytest.mark.parametrize("name", sorted(BASELINES))
