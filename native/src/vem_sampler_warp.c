@@ -112,10 +112,11 @@ static void azimuth_cos_sin(const vem_sampler *s, double x, double *c, double *s
         *sn = sin(phi);
         return;
     }
-    double fi = floor(x * (double)w);
-    if (fi < 0.0) fi = 0.0;
-    if (fi > (double)(w - 1)) fi = (double)(w - 1);
-    const uint32_t i = (uint32_t)fi;
+    /* x ∈ [0, 1): truncation is floor, without libm's SSE2 floor. */
+    const double xw = x * (double)w;
+    uint32_t i = xw > 0.0 ? (uint32_t)xw : 0u;
+    if (i > w - 1) i = w - 1;
+    const double fi = (double)i;
     const double d = -2.0 * VEM_SPI * (x - (fi + 0.5) * s->inv_w);
     const double d2 = d * d;
     /* Taylor series to δ¹⁰ / δ¹¹ in Horner form, with reciprocals so no division remains. */
