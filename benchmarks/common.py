@@ -67,10 +67,10 @@ def implementation(method, kwargs=None):
         return IMPLEMENTATION[method]
     if method.startswith("ours:pipeline") or kwargs is not None:
         return pipeline_implementation(kwargs)
-    if method.startswith("ours:"):
+    if method.startswith("ours:") and "/" in method:
         est = method.split("/")[-1]
         return "C sampler (native module)" if est in NATIVE_ESTIMATORS else f"numpy ({est})"
-    if method == "ours":
+    if method in ("ours", "ours:per-frame"):      # the sampler's default
         from vem_lights.core.sampling import sampler
         return "C sampler (native module)" if sampler.DEFAULT_ESTIMATOR in NATIVE_ESTIMATORS else "numpy"
     return "?"

@@ -6,9 +6,10 @@ stability per sequence and method (bench_sequences), and the claims measured in 
 (between the results markers) is rewritten from them on a full run into docs/benchmarks.
 
     bash scripts/benchmarks.sh            # full: 8 maps, N = 4 … 1024, 32-frame sequences
-    bash scripts/benchmarks.sh --quick    # minutes: 3 maps, N = 16, 64, 256; 12 frames; no
+    bash scripts/benchmarks.sh --quick    # minutes: 3 maps, N = 16, 64, 256 (Pareto 16, 64); 12 frames; no
                                           # Kollig–Keller; writes to out/benchmarks-quick/
-Options: --out DIR, --frames T, --skip-accuracy (reuse DIR/accuracy.json), --no-readme.
+Options: --out DIR, --frames T, --maps K, --skip-accuracy (reuse DIR/accuracy.json), --no-readme,
+--replot (claims, tables, charts, README again from DIR/*.json), --tiny (the smoke test's seconds).
 Nothing here is tuned to the data: thresholds are the issue's, methods run with their defaults.
 """
 import argparse
@@ -21,7 +22,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import DOCS, ROOT, bundled_maps, machine, write_json  # noqa: E402
+from common import DOCS, ROOT, bundled_maps, implementation, machine, write_json  # noqa: E402
 
 import bench_accuracy  # noqa: E402
 import bench_pareto  # noqa: E402
@@ -241,14 +242,42 @@ def readme_block(claims, pdoc, seqdoc, meta):
              f"Stability at N = {seqdoc['meta']['n']} (ours = the temporal pipeline's defaults / best baseline):", "",
              "| sequence | irradiance flicker % | motion beyond the map's °/frame | per-frame irradiance error % |",
              "|---|---|---|---|", *seq_rows, "",
-             f"Claims of issue 8: **{n_all - len(fails)} of {n_all} pass**"
-             + (". Failing: " + "; ".join(f"{c['claim']} ({c['value']:.2f}×)" if c["value"] is not None
-                                           else c["claim"] for c in fails) if fails else "") + ". Table: "
+             f"Claims of issue 8: **{n_all - len(fails)} of {n_all} pass**" + fail_summary(fails) + " Table: "
              "[docs/benchmarks/claims.md](docs/benchmarks/claims.md), chart: "
              "[claims.png](docs/benchmarks/claims.png); stability per sequence: "
              "[sequences.md](docs/benchmarks/sequences.md); error against N: "
              "[accuracy.md](docs/benchmarks/accuracy.md).", README_END]
     return "\n".join(lines)
+
+
+def fail_summary(fails):
+    """'. Failing — accuracy: …; stability: …; time: ….' in a few words per group."""
+    if not fails:
+        return "."
+    parts = []
+    acc = {}
+    for c in fails:
+        if c["group"] == "accuracy":
+            acc.setdefault(c["metric"], []).append(str(c["n"]))
+    if acc:
+        parts.append("accuracy (≤ 0.7× median cut): " + ", ".join(f"{m} at N = {', '.join(ns)}" for m, ns in acc.items()))
+    seq = {}
+    short = {"irradiance_flicker_pct": "flicker", "motion_excess_deg": "motion", "irradiance_error_pct_mean": "error"}
+    for c in fails:
+        if c["group"] == "stability":
+            tag = short.get(c["metric"], c["metric"])
+            if "0.4" in c["claim"]:
+                tag = "flicker ≤ 0.4×"
+            seq.setdefault(c["sequence"], []).append(tag)
+    if seq:
+        parts.append("stability (≤ best baseline): " + "; ".join(f"{s} {', '.join(t)}" for s, t in seq.items()))
+    tm = {}
+    for c in fails:
+        if c["group"] == "time":
+            tm.setdefault(c["baseline"], []).append(str(c["n"]))
+    if tm:
+        parts.append("time (ours ≤ baseline): " + "; ".join(f"slower than {b} at N = {', '.join(ns)}" for b, ns in tm.items()))
+    return ". Failing — " + ". ".join(parts) + "."
 
 
 def update_readme(block, path=os.path.join(ROOT, "README.md")):
@@ -274,11 +303,15 @@ def main(argv=None):
                     "10 frames (the smoke test's configuration; figures mean nothing)")
     ap.add_argument("--skip-accuracy", action="store_true", help="reuse OUT/accuracy.json")
     ap.add_argument("--no-readme", action="store_true")
+    ap.add_argument("--replot", action="store_true", help="recompute claims, tables, charts and the README "
+                    "block from OUT/*.json without measuring anything")
     args = ap.parse_args(argv)
     tiny = args.tiny
     q = args.quick or tiny
     out = args.out or (os.path.join(ROOT, "out", "benchmarks-tiny" if tiny else "benchmarks-quick") if q else DOCS)
     os.makedirs(out, exist_ok=True)
+    if args.replot:
+        return replot(out, args.no_readme)
     t0 = time.perf_counter()
     timings = {}
 
@@ -315,14 +348,37 @@ def main(argv=None):
 
     meta = {"when": time.strftime("%Y-%m-%d %H:%M"), "machine": machine(), "quick": q, "tiny": tiny,
             "baselines": seqdoc["meta"]["baselines"], "timings": timings}
+    return finish(out, acc, acc_ns, pdoc, seqdoc, meta, write_readme=not q and not args.no_readme, log=log)
+
+
+def replot(out, no_readme):
+    """Claims, tables, charts and README block again from the JSON of the last run in out."""
+    acc, acc_ns = load_accuracy(out)
+    with open(os.path.join(out, "pareto.json"), encoding="utf-8") as fh:
+        pdoc = json.load(fh)
+    for v in pdoc["results"].values():
+        v["by_n"] = {int(n): c for n, c in v["by_n"].items()}
+    with open(os.path.join(out, "sequences.json"), encoding="utf-8") as fh:
+        seqdoc = json.load(fh)
+    for v in seqdoc["sequences"].values():     # labels of per-frame methods follow the code
+        for k, r in v["results"].items():
+            if "failed" not in r and r.get("filter") is None and r.get("delay_frames") == 0:
+                r["implementation"] = implementation(k)
+    with open(os.path.join(out, "claims.json"), encoding="utf-8") as fh:
+        meta = json.load(fh)["meta"]
+    return finish(out, acc, acc_ns, pdoc, seqdoc, meta, write_readme=not meta["quick"] and not no_readme)
+
+
+def finish(out, acc, acc_ns, pdoc, seqdoc, meta, write_readme, log=print):
+    """Claims from the three results, then every file that shows them."""
     claims = accuracy_claims(acc, acc_ns) + sequence_claims(seqdoc) + time_claims(pdoc)
     bench_pareto.write(pdoc, out, claims)
     bench_sequences.write(seqdoc, out, claims)
     write_json(os.path.join(out, "claims.json"), {"meta": meta, "claims": claims})
     with open(os.path.join(out, "claims.md"), "w", encoding="utf-8") as fh:
         fh.write(claims_markdown(claims, meta))
-    claims_chart(claims, os.path.join(out, "claims.png"), q)
-    if not q and not args.no_readme and os.path.abspath(out) == os.path.abspath(DOCS):
+    claims_chart(claims, os.path.join(out, "claims.png"), meta["quick"])
+    if write_readme and os.path.abspath(out) == os.path.abspath(DOCS):
         update_readme(readme_block(claims, pdoc, seqdoc, meta))
         log("README.md: Results block rewritten")
     n_pass = sum(c["pass"] for c in claims if not c.get("info"))
