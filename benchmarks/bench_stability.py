@@ -31,14 +31,16 @@ VARIANTS = {
     "cell (stateless) raw": dict(estimator="cell", filter=None),
     "cell (stateless) + paper FIR": dict(estimator="cell", filter="paper"),
     "tracked raw": dict(filter=None),
-    "tracked + paper FIR, sources delayed (default)": dict(filter="paper"),
-    "tracked + paper FIR on sources too": dict(filter="paper", source_filter="fir"),
+    "tracked + paper FIR, per-source FIR (default)": dict(filter="paper"),
+    "tracked + paper FIR, sources delayed": dict(filter="paper", source_filter="delay"),
+    "tracked + paper FIR, sources fade in/out": dict(filter="paper", source_filter="fade"),
+    "tracked + paper FIR, sources in the cells' filter": dict(filter="paper", source_filter="joint"),
     "tracked, no source lights, raw": dict(filter=None, tracked_options=dict(sources=False)),
     "tracked, hard cell boundaries, raw": dict(filter=None, tracked_options=dict(soft=False)),
     "tracked, 2 steps/frame, raw": dict(filter=None, tracked_options=dict(iterations=2)),
     "tracked, no warm start, raw": dict(filter=None, tracked_options=dict(warm=False)),
 }
-DEFAULT_VARIANT = "tracked + paper FIR, sources delayed (default)"
+DEFAULT_VARIANT = "tracked + paper FIR, per-source FIR (default)"
 
 
 def stability(seq, n):
@@ -73,14 +75,15 @@ def stability(seq, n):
     return res
 
 
-def flicker_attenuation(fps, frames=80):
+def flicker_attenuation(fps, frames=80, **cfg):
     seq = fluorescent_flicker(frames=frames, fps=fps)
     preset = {25.0: "fir_25fps", 30.0: "fir_30fps"}[fps]
-    p = TemporalPipeline(32, filter=preset)
+    p = TemporalPipeline(32, filter=preset, **cfg)
     st = [p.step(f) for f in seq.frames]
     raw = [s.meta["raw"].strength.sum() for s in st]
     filt = [s.strength.sum() for s in st]
     return {"alias_hz": seq.truth["alias_hz"], "input_ptp": float(np.ptp(raw)),
+            "sources": int(st[-1].meta["raw"].meta["sources"]),
             "attenuation_db": sm.power_flicker_db(raw, filt, p.delay_frames, skip=10)}
 
 
@@ -155,9 +158,11 @@ def write_md(r, path):
                          f"{m['shadow_error_max_pct']:.3f} | {m['shadow_error_mean_pct']:.3f} | {m['restarts']} | "
                          f"{m['seconds_per_frame']:.3f} |")
         lines.append("")
-    lines += ["## Fluorescent flicker (total power, tracked + FIR)", "", "| capture | alias | attenuation |", "|---|---|---|"]
+    lines += ["## Fluorescent flicker (total power, tracked + FIR, N = 32)", "",
+              "| capture | alias | source lights | attenuation |", "|---|---|---|---|"]
     for k, v in r["flicker"].items():
-        lines.append(f"| {k} | {v['alias_hz']:.1f} Hz | {v['attenuation_db']:.1f} dB (input peak-to-peak {v['input_ptp']:.3g} W/m²) |")
+        lines.append(f"| {k} | {v['alias_hz']:.1f} Hz | {v['sources']} | {v['attenuation_db']:.1f} dB "
+                     f"(input peak-to-peak {v['input_ptp']:.3g} W/m²) |")
     so, nc = r["switch_on"], r["n_change"]
     lines += ["", f"Switched-on light (tracked + paper FIR): 90 % of its power {so['frames_to_90pct']} frames after the "
               f"switch (filter delay {so['delay_frames']:.0f}; target ≤ delay + 2).", "",
@@ -183,6 +188,7 @@ def main():
         f"Setting sun on courtyard (N = {args.n})": stability(setting_sun("courtyard", args.frames), args.n),
     }
     r["flicker"] = {"100 Hz at 30 fps (fir_30fps)": flicker_attenuation(30.0),
+                    "100 Hz at 30 fps (fir_30fps), sources delayed": flicker_attenuation(30.0, source_filter="delay"),
                     "100 Hz at 25 fps (fir_25fps)": flicker_attenuation(25.0)}
     r["switch_on"] = switch_on()
     r["n_change"] = n_change()

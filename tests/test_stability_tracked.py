@@ -95,7 +95,7 @@ def test_controllers_step_limits_and_hysteresis():
     assert b.next_n(100, 0.0095) == 100        # just under: hold
 
 
-def test_filtered_pipeline_delays_sources_exactly_and_filters_cells():
+def test_filtered_pipeline_delays_source_geometry_exactly_and_filters_power():
     seq = setting_sun("courtyard", frames=12, start_elevation_deg=2.0, end_elevation_deg=-2.0)
     p = TemporalPipeline(32, filter="paper")
     d = int(p.delay_frames)
@@ -107,12 +107,109 @@ def test_filtered_pipeline_delays_sources_exactly_and_filters_cells():
     for t in range(d, len(outs)):
         r, o = raws[t - d], outs[t]
         rs, os_ = r.ids >= 4000, o.ids >= 4000
-        np.testing.assert_array_equal(o.ids[os_], r.ids[rs])          # the sun of frame t − d …
-        np.testing.assert_array_equal(o.rgb[os_], r.rgb[rs])          # … unsmoothed
-        np.testing.assert_array_equal(o.directions[os_], r.directions[rs])
+        np.testing.assert_array_equal(o.ids[os_], r.ids[rs])          # the sun of frame t − d,
+        np.testing.assert_array_equal(o.directions[os_], r.directions[rs])   # exactly there;
+        # its power is the FIR of the source's total: constant 60 W/m² but for the sky inside
+        # its pixels (≤ 1e-3 W/m², see below), so equal to 1e-5, and its birth/death unsmoothed.
+        np.testing.assert_allclose(o.rgb[os_], r.rgb[rs], rtol=1e-5)
     # Sun and sky power follow frame t − d through the set: no cell inherits the sun's power
     # (cells keep their own filtered total; the sky is static but for the sky inside the sun's
     # moving pixel, 6e-4 W/m², which the FIR smooths: hence abs 1e-3 W/m², not rounding; the sun alone is 60 W/m²).
     assert raws[0].strength.sum() > 10 * raws[-1].strength.sum()
     for t in range(d, len(outs)):
         assert outs[t].strength.sum() == pytest.approx(raws[t - d].strength.sum(), abs=1e-3)
+
+
+# --- Source lights through the temporal filter (temporal/source_filter.py) ---
+
+from vem_lights.core.temporal.filter_design import load_preset  # noqa: E402
+from vem_lights.core.temporal.source_filter import SourceFilter  # noqa: E402
+
+
+def _src(ids, dirs, lum, group):
+    ids = np.asarray(ids, np.int64)
+    d = np.asarray(dirs, float).reshape(len(ids), 3)
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    rgb = np.asarray(lum, float).reshape(-1, 1) * np.array([[1.0, 0.5, 0.25]]) / (np.array([1.0, 0.5, 0.25]) @ LUMINANCE_REC709)
+    return Lights(ids, d, rgb, np.full(len(ids), 1e-4)), np.asarray(group, np.int64)
+
+
+def _fir_ref(x, b, t):
+    """Σ_k b_k x[t − k] with x held at x[0] before the start."""
+    return sum(bk * x[max(t - k, 0)] for k, bk in enumerate(b))
+
+
+def test_source_power_is_fir_filtered_and_its_geometry_delayed():
+    des = load_preset("fir_30fps")
+    D, b = int(des.delay_frames), np.asarray(des.b)
+    f = SourceFilter(des)
+    T = 40
+    p = 5.0 * (1 + 0.3 * np.cos(2 * np.pi * 10.0 / 30.0 * np.arange(T)))   # 10 Hz at 30 fps
+    # Two pixel lights of one source exchange power (the sun moving across pixels), total p.
+    share = np.clip(np.arange(T) / 7.0 % 2.0, 0, 1)
+    dirs = [np.array([[1, 0.01 * t, 0.2], [1, 0.01 * t + 0.02, 0.2]]) for t in range(T)]
+    outs = [f.step(*_src([4095, 4094], dirs[t], [p[t] * share[t], p[t] * (1 - share[t])], [0, 0]))
+            for t in range(T)]
+    for t in range(D, T):
+        o, c = outs[t], t - D
+        assert list(o.ids) == [4095, 4094]
+        np.testing.assert_allclose(o.directions, dirs[c] / np.linalg.norm(dirs[c], axis=1, keepdims=True), rtol=0, atol=0)
+        # Power: the source's FIR-filtered total, split as in frame c; colour kept.
+        assert o.strength.sum() == pytest.approx(_fir_ref(p, b, t), rel=1e-12)
+        np.testing.assert_allclose(o.strength, _fir_ref(p, b, t) * np.array([share[c], 1 - share[c]]), rtol=1e-12, atol=1e-12)
+        lit = o.strength > 0
+        np.testing.assert_allclose(o.colour[lit], np.tile([[1.0, 0.5, 0.25]], (lit.sum(), 1)) /
+                                   (np.array([1.0, 0.5, 0.25]) @ LUMINANCE_REC709), rtol=1e-12)
+    filt = np.array([o.strength.sum() for o in outs])
+    assert sm.power_flicker_db(p, filt, D, skip=2 * D) >= 20.0
+
+
+def test_source_birth_and_death_are_exact_at_the_delay_with_hold_edges():
+    des = load_preset("paper")
+    D = int(des.delay_frames)
+    f = SourceFilter(des)          # edges='hold'
+    life = range(6, 15)
+    outs = []
+    for t in range(24):
+        on = t in life
+        outs.append(f.step(*_src([4095] if on else [], [[0, 1, 0.1]] if on else np.zeros((0, 3)),
+                                 [60.0] if on else [], [7] if on else [])))
+    for t, o in enumerate(outs):
+        c = t - D
+        if c in life:
+            assert len(o) == 1 and o.strength[0] == pytest.approx(60.0, rel=1e-12)
+        else:
+            assert len(o) == 0
+
+
+def test_source_fade_edges_conserve_the_filtered_total_and_fade():
+    des = load_preset("paper")
+    b, D = np.asarray(des.b), int(des.delay_frames)
+    f = SourceFilter(des, edges="fade")
+    T = 30
+    # Source A (group 0) throughout; B (group 1) exists on frames 8 … 15 only.
+    pa = np.full(T, 10.0)
+    pb = np.where((np.arange(T) >= 8) & (np.arange(T) < 16), 30.0, 0.0)
+    outs = []
+    for t in range(T):
+        ids, dirs, lum, grp = [4095], [[1, 0, 0]], [pa[t]], [0]
+        if pb[t] > 0:
+            ids, dirs, lum, grp = ids + [4090], dirs + [[0, 0, 1]], lum + [pb[t]], grp + [1]
+        outs.append(f.step(*_src(ids, dirs, lum, grp)))
+    total = pa + pb
+    for t in range(T):
+        got_a = outs[t].strength[outs[t].ids == 4095].sum()
+        got_b = outs[t].strength[outs[t].ids == 4090].sum()
+        assert got_a == pytest.approx(10.0, rel=1e-12)     # A does not inherit B's power
+        fb = _fir_ref(pb, b, t)
+        # The sources' total is the filtered raw total (linear), but for the clamp of B's
+        # undershoot (the FIR's negative taps) at its edges.
+        assert got_a + got_b == pytest.approx(_fir_ref(total, b, t) if fb >= 0 else 10.0, rel=1e-12)
+    sb = np.array([o.strength[o.ids == 4090].sum() for o in outs])
+    # Fades in and out through the filter: intermediate values, gone len(b) − 1 frames after.
+    assert 0 < sb[8 + D - 1] < 30 and 0 < sb[16 + D] < 30
+    assert np.all(sb[:8] == 0) and np.all(sb[16 + len(b) - 1:] == 0)
+    assert all(4090 not in o.ids for o in outs[16 + len(b) - 1:])
+    # Its direction never moves while it fades.
+    for o in outs:
+        np.testing.assert_array_equal(o.directions[o.ids == 4090], np.array([[0, 0, 1.0]])[: (o.ids == 4090).sum()])

@@ -89,3 +89,21 @@ def test_clustered_pipeline_bounds_the_count():
     out = p.step(seq.frames[0])
     assert len(out) <= 16 and out.meta["delay_frames"] == 4
     assert out.strength.sum() == pytest.approx(out.meta["raw"].strength.sum(), rel=1e-9)
+
+
+def test_fluorescent_flicker_is_attenuated_20db_by_the_default_pipeline():
+    """100 Hz tubes captured at 30 fps alias to 10 Hz, in fir_30fps's stop band. The interior
+    map's lamps are compact sources (own lights): their power must go through the filter too."""
+    from vem_lights.core.sequences import fluorescent_flicker
+    seq = fluorescent_flicker(frames=36, fps=30.0)
+    p = TemporalPipeline(32, filter="fir_30fps")
+    st = [p.step(f) for f in seq.frames]
+    raw = [s.meta["raw"].strength.sum() for s in st]
+    assert all(s.meta["raw"].meta["sources"] >= 1 for s in st)      # the source path is exercised
+    filt = [s.strength.sum() for s in st]
+    d = int(p.delay_frames)
+    assert sm.power_flicker_db(raw, filt, d, skip=2 * d) >= 20.0
+    # Sources keep their measured geometry: directions of frame t − d exactly.
+    for t in range(d, len(st)):
+        r, o = st[t - d].meta["raw"], st[t]
+        np.testing.assert_array_equal(o.directions[o.ids >= 4000], r.directions[r.ids >= 4000])

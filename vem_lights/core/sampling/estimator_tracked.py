@@ -5,7 +5,9 @@ Per frame:
 1. Compact sources (sun_extraction): each becomes its own light with its exact power, tracked
    from frame to frame by direction (a source keeps its id while one lies within half a light
    spacing of where it was); ids come from a reserved block counting down from
-   ``source_id_base`` so they never collide with sequence ids.
+   ``source_id_base`` so they never collide with sequence ids. Each source as a whole is
+   tracked too (its energy centroid, same rule): meta['source_group'] (n,) holds its key per
+   light (−1 for cells), which the temporal filter uses to filter a source's total power.
 2. The rest of the map is shared by the cell lights, ids 0 … m−1 (m = n − sources). Their
    start is last frame's directions of the same ids (first frame: the sampler's cell estimator
    from the warped progressive points), then ``iterations`` power-weighted Lloyd steps. Lights
@@ -101,6 +103,9 @@ class TrackedCellEstimator:
         self._dirs = None          # (m, 3) cell-light directions of the last frame, ids 0 … m−1
         self._src_ids = np.zeros(0, np.int64)
         self._src_dirs = np.zeros((0, 3))
+        self._grp_keys = np.zeros(0, np.int64)   # tracked keys of last frame's sources
+        self._grp_dirs = np.zeros((0, 3))        # and their energy centroids
+        self._next_key = 0
 
     def _get_field(self, w, h):
         if self._field is None or self._field[0] != (w, h):
@@ -143,6 +148,34 @@ class TrackedCellEstimator:
                 ids[i] = next(f for f in free if f not in taken)
                 taken.add(int(ids[i]))
         return ids
+
+    def _track_groups(self, src, n):
+        """(S_lights,) key of the source each light belongs to. A source keeps the key of the
+        previous frame's source whose energy centroid lies within half a light spacing of its
+        own (brightest first); others get a new key. Keys never repeat within a stream."""
+        k = int(src.source.max()) + 1
+        lum = src.rgb @ LUMINANCE_REC709
+        cen = np.stack([np.bincount(src.source, lum * src.directions[:, j], k) for j in range(3)], 1)
+        cen /= np.linalg.norm(cen, axis=1, keepdims=True)
+        lim = np.cos(0.5 * light_spacing(n, self.layout))
+        keys = np.full(k, -1, np.int64)
+        taken = set()
+        if len(self._grp_keys):
+            dots = cen @ self._grp_dirs.T
+            for g in range(k):                 # sources come brightest first
+                for j in np.argsort(-dots[g]):
+                    if dots[g, j] < lim:
+                        break
+                    if self._grp_keys[j] not in taken:
+                        keys[g] = self._grp_keys[j]
+                        taken.add(int(keys[g]))
+                        break
+        for g in range(k):
+            if keys[g] < 0:
+                keys[g] = self._next_key
+                self._next_key += 1
+        self._grp_keys, self._grp_dirs = keys, cen
+        return keys[src.source]
 
     def step(self, rgb, n):
         """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells)."""
@@ -188,20 +221,23 @@ class TrackedCellEstimator:
         ids = np.arange(m, dtype=np.int64)
         rgb_out, solid = sums[:, :3], sums[:, 3]
         out_dirs = dirs
+        group = np.full(m, -1, np.int64)
         if s:
             sid = self._track_sources(src, n)
             self._src_ids, self._src_dirs = sid, src.directions.copy()
+            group = np.concatenate([group, self._track_groups(src, n)])
             ids = np.concatenate([ids, sid])
             out_dirs = np.concatenate([dirs, src.directions])
             rgb_out = np.concatenate([rgb_out, src.rgb])
             solid = np.concatenate([solid, src.solid_angle])
         else:
             self._src_ids, self._src_dirs = np.zeros(0, np.int64), np.zeros((0, 3))
+            self._grp_keys, self._grp_dirs = np.zeros(0, np.int64), np.zeros((0, 3))
         black = bool(rgb_out.sum() <= 0)
         lights = Lights(ids, out_dirs.copy(), rgb_out, solid, black=black)
         lights.meta.update(sanitized=changed, sources=s, source_radius_rad=(src.radius.copy() if s else np.zeros(0)),
                            total_luminous_irradiance=float((rgb_out @ LUMINANCE_REC709).sum()),
-                           estimator="tracked", spread=self._spread(first, second, wt, vals, m, dirs))
+                           estimator="tracked", source_group=group, spread=self._spread(first, second, wt, vals, m, dirs))
         return lights
 
     def _assign(self, f, dirs):

@@ -10,8 +10,9 @@ clusters (paper 4.3). The output of step t describes input frame t − delay
 lights of the current input.
 
 The default estimator is 'tracked' (sampling/estimator_tracked.py): compact sources get their
-own lights, the rest is shared by cells warm-started from last frame's lights (they move with
-the map), with soft boundaries; a change of N relaxes last frame's set first and only then adds
+own lights (each source's power and colour through the same filter, its lights' geometry on a
+pure delay: source_filter.py), the rest is shared by cells warm-started from last frame's
+lights (they move with the map), with soft boundaries; a change of N relaxes last frame's set first and only then adds
 or drops the newest ids, so N → N + 1 leaves the first N directions bit-identical to the run
 with N unchanged (docs/temporal.md, docs/benchmarks/stability.md). 'paper' (equal power,
 stateless) also keeps them; the stateless 'cell' estimator relaxes cells jointly, so changing N
@@ -31,7 +32,9 @@ from ..sampling.sampler import sample_lights
 from .clustering import Clusterer
 from ..lights import Lights
 from .light_count import AutoLightCount, TimeBudget
+from .filter_design import load_preset
 from .light_filter import DEFAULT_CAPACITY, LightFilter
+from .source_filter import SourceFilter
 
 
 def default_restart_deg(n):
@@ -45,7 +48,7 @@ class TemporalPipeline:
                  warp="hds", estimator="tracked", sanitize=False, restart_deg="auto",
                  restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True,
                  tracked_options=None, auto_target=None, n_range=(4, 256), time_budget_s=None,
-                 source_filter="delay"):
+                 source_filter="fir"):
         self.auto = n == "auto"
         self.n = int(n_range[0] if self.auto else n)
         self.layout = layout
@@ -61,11 +64,19 @@ class TemporalPipeline:
         self.count = AutoLightCount(auto_target, lo, hi) if self.auto and auto_target else (
             AutoLightCount(n_min=lo, n_max=hi) if self.auto else None)
         self.budget = TimeBudget(time_budget_s, lo, hi) if time_budget_s else None
-        # Compact-source lights are exact measurements, not estimates with sampling noise: they
-        # pass through a pure delay of the filter's length (so they stay aligned with the
-        # filtered cells) instead of the FIR, which would smear a sun that sets or jumps a pixel.
+        # Compact-source lights (tracked estimator), source_filter.py: 'fir' (default) filters
+        # each source's power and colour with the cells' design within the source's life; its
+        # lights' directions and shares on a pure delay, birth and death exact at the delay;
+        # 'fade' fades births and deaths through the filter; 'delay' passes them on a pure delay (flicker passes);
+        # 'joint' runs them through the cells' LightFilter (a vanished source's power lands on
+        # the cells through the total rescaling).
+        if source_filter not in ("fir", "fade", "delay", "joint"):
+            raise ValueError(f"source_filter must be 'fir', 'fade', 'delay' or 'joint', got {source_filter!r}")
         self.source_filter = source_filter
         self._src_line = deque()
+        self._src_fir = SourceFilter(load_preset(filter) if isinstance(filter, str) else filter,
+                                     "fade" if source_filter == "fade" else "hold") \
+            if filter and source_filter in ("fir", "fade") else None
         self.sample_args = dict(layout=layout, warp=warp, estimator=estimator, sanitize=sanitize,
                                 use_native=use_native)
         self.filter = LightFilter(filter, capacity, use_native) if filter else None
@@ -88,6 +99,8 @@ class TemporalPipeline:
         if self.tracker:
             self.tracker.reset()
         self._src_line.clear()
+        if self._src_fir:
+            self._src_fir.reset()
         self._prev = None
         self.t = 0
 
@@ -114,15 +127,20 @@ class TemporalPipeline:
         return mask
 
     def _filter_split(self, raw, restart):
-        """Cells through the FIR (their own total), source lights through a pure delay."""
+        """Cells through the FIR (their own total); source lights through the SourceFilter
+        ('fir') or a pure delay ('delay')."""
         src = raw.ids >= self.capacity - self.tracker.max_sources * self.tracker.lights_per_source
         cells = _subset(raw, ~src)
         out = self.filter.step(cells, restart[~src])
-        self._src_line.append(_subset(raw, src))
-        d = int(round(self.delay_frames))
-        while len(self._src_line) > d + 1:
-            self._src_line.popleft()
-        s = self._src_line[0]   # the frame the cells describe (the first one while priming)
+        if self._src_fir:
+            s = self._src_fir.step(_subset(raw, src), raw.meta["source_group"][src])
+        else:
+            self._src_line.append(_subset(raw, src))
+            d = int(round(self.delay_frames))
+            while len(self._src_line) > d + 1:
+                self._src_line.popleft()
+            s = self._src_line[0]   # the frame the cells describe (the first one while priming)
+        out.meta["filtered_total_power"] = out.meta["filtered_total_power"] + float(s.strength.sum())
         merged = Lights(np.concatenate([out.ids, s.ids]), np.concatenate([out.directions, s.directions]),
                         np.concatenate([out.rgb, s.rgb]), np.concatenate([out.solid_angle, s.solid_angle]),
                         black=bool(out.black and len(s) == 0), meta=out.meta)
@@ -147,7 +165,7 @@ class TemporalPipeline:
         if self.count or self.budget:
             self.n = n_next
         restart = self.restart_mask(raw)
-        if self.filter and self.tracker and self.source_filter == "delay":
+        if self.filter and self.tracker and self.source_filter != "joint":
             out = self._filter_split(raw, restart)
         else:
             out = self.filter.step(raw, restart) if self.filter else raw

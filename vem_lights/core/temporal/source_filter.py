@@ -1,0 +1,137 @@
+"""Temporal filter of compact-source lights (the sun, lamps): each source's total power and
+colour through the cells' filter; its lights' directions, solid angles and shares of its power
+on a pure delay.
+
+Why not the cells' LightFilter: it primes a new id with its current value and rescales the
+lights to a filtered total, so a source that vanishes (a sun setting) leaves its power, via the
+total, on the remaining lights (measured: 797 % shadow error on the sunset). Why not a pure
+delay: a source is exact in each frame, but a flickering lamp is exactly flickering, and a
+delay passes the flicker (measured: 8.8 dB on 100 Hz fluorescent light captured at 30 fps).
+Why per source and not per light: a sun spanning 2–3 pixels is split into one light per pixel,
+and as it moves the power passes from pixel to pixel within a few frames; filtering each
+pixel light's power distorts that exchange (the FIR's pass band is not flat) while the source's
+total is steady (measured on the pan: irradiance flicker 0.031 % → 0.053 %). Filtering each
+light's power-weighted direction as well follows the exchange but moves a sun near the horizon
+off its pixels (sunset: shadow error 1.2 % → 28 %).
+
+Per source (key = meta['source_group'], tracked by the estimator):
+- rgb, summed over the source's lights (W/m² at normal incidence), runs through the same design
+  b, a as the cells, direct form I, so with a linear-phase FIR it lags by the same ``delay``
+  frames. The lights of frame c = t − delay keep their directions, solid angles and luminance
+  shares of the source exactly; their rgb = share × the filtered source rgb (the source's
+  filtered colour).
+- Edges, ``edges='hold'`` (default): a source's life is filtered as a segment held constant
+  beyond its ends (what the filter bank's restart does for a light that changed region), so
+  its birth and death appear exactly ``delay`` frames late, unsmoothed — a sun that sets
+  behind a hard horizon is gone in the frame it is gone (fading it over the filter's length
+  was measured: sunset irradiance flicker 0.006 % → 2.1 %, shadow error 1.2 % → 4.7 %), and a
+  lamp switched on is at full power after exactly the delay. ``edges='fade'``: a source born
+  after the first frame starts from a zero history and a vanished one is fed zeros until its
+  output is zero, so births and deaths fade through the filter and the sources' total is the
+  filtered sum of their raw power.
+- The first frame primes every source with its value (no dimmed first frames).
+- Negative output (FIR undershoot after a drop) is clamped to zero per channel.
+- The restart flag is not used: directions are never averaged.
+
+An IIR design works the same way (its delay rounded for the geometry); with 'fade' a source
+retires once its last len(b) inputs are zero and its output is below float32 resolution of its
+peak (the rig stores float32; below that the light is nothing).
+"""
+import numpy as np
+
+from ..envmap import LUMINANCE_REC709
+from ..lights import Lights
+
+_EPS32 = float(np.finfo(np.float32).eps)
+
+
+class _Track:
+    __slots__ = ("x", "y", "peak", "zeros", "last", "geo")
+
+    def __init__(self, L, value):
+        self.x = np.tile(value, (L, 1))   # inputs, slot 0 = newest
+        self.y = np.tile(value, (L, 1))   # outputs
+        self.peak = float(value @ LUMINANCE_REC709)
+        self.zeros = 0                    # consecutive steps without input
+        self.last = value                 # rgb of the last frame the source was present
+        self.geo = []                     # [(frame, ids, directions, rgb, solid_angle)], ascending
+
+
+class SourceFilter:
+    """step(lights, groups) → filtered Lights. ``design``: a FilterDesign (b, a,
+    delay_frames); ``edges``: 'hold' or 'fade' (module docstring); groups (n,) int: the source
+    key of each light."""
+
+    def __init__(self, design, edges="hold"):
+        if edges not in ("hold", "fade"):
+            raise ValueError(f"edges must be 'hold' or 'fade', got {edges!r}")
+        self.edges = edges
+        self.b = np.asarray(design.b, np.float64)
+        self.a = np.asarray(design.a, np.float64)
+        self.L = max(len(self.b), len(self.a))
+        self.delay = int(round(design.delay_frames))
+        self.reset()
+
+    def reset(self):
+        self._tracks = {}
+        self.t = 0
+
+    def step(self, lights, groups):
+        # c: the frame the output describes (frame 0 while the filter primes, as for the cells)
+        t, c = self.t, max(self.t - self.delay, 0)
+        hold = self.edges == "hold"
+        groups = np.asarray(groups, np.int64)
+        present = {}
+        for g in np.unique(groups):
+            sel = groups == g
+            rgb = lights.rgb[sel]
+            present[int(g)] = rgb.sum(0)
+            if int(g) not in self._tracks:
+                # hold: primed with the value (the segment is held constant before its start);
+                # fade: primed only on the first frame, later a zero history.
+                start = present[int(g)] if (hold or t == 0) else np.zeros(3)
+                self._tracks[int(g)] = _Track(self.L, start)
+            self._tracks[int(g)].geo.append((t, lights.ids[sel].copy(), lights.directions[sel].copy(),
+                                             rgb.copy(), lights.solid_angle[sel].copy()))
+        parts = []
+        for g in sorted(self._tracks):
+            tr = self._tracks[g]
+            if g in present:
+                x = tr.last = present[g]
+                tr.zeros = 0
+            else:
+                x = tr.last if hold else np.zeros(3)
+                tr.zeros += 1
+            tr.peak = max(tr.peak, float(x @ LUMINANCE_REC709))
+            tr.x = np.roll(tr.x, 1, axis=0)
+            tr.x[0] = x
+            tr.y = np.roll(tr.y, 1, axis=0)
+            y = self.b @ tr.x[: len(self.b)]
+            if len(self.a) > 1:
+                y = y - self.a[1:] @ tr.y[1: len(self.a)]
+            tr.y[0] = y
+            rec = tr.geo
+            if hold:
+                if tr.zeros > self.delay:          # c is past the source's last frame
+                    del self._tracks[g]
+                    continue
+                if not any(r[0] == c for r in rec):  # not yet born (or absent) in frame c
+                    continue
+            elif tr.zeros >= len(self.b) and np.all(np.abs(tr.y[: len(self.a)]) <= _EPS32 * tr.peak):
+                del self._tracks[g]
+                continue
+            # Geometry of frame c: the latest record at or before c, else the first one.
+            j = max((n for n, r in enumerate(rec) if r[0] <= c), default=0)
+            del rec[:j]                            # older records are never read again
+            _, ids, dirs, rgb, solid = rec[0]
+            lum = rgb @ LUMINANCE_REC709
+            share = lum / lum.sum() if lum.sum() > 0 else np.full(len(lum), 1.0 / len(lum))
+            parts.append((ids, dirs, share[:, None] * np.clip(y, 0.0, None), solid))
+        self.t += 1
+        if parts:
+            ids, dirs, rgb, solid = (np.concatenate(v) for v in zip(*parts))
+        else:
+            ids, dirs, rgb, solid = np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
+        out = Lights(ids.astype(np.int64), dirs, rgb, solid, black=bool(len(ids) == 0 or rgb.sum() <= 0.0))
+        out.meta["delay_frames"] = self.delay
+        return out
