@@ -69,12 +69,16 @@ out["orphan_lights"] = sum(1 for l in bpy.data.lights if l.users == 0)
 # Timers the add-on may hold (live mode, playback): after disabling none may stay registered.
 reg = sys.modules[MOD + ".blender.registration"]
 timer_fns = list(reg.timers)
+all_classes = list(reg.classes)   # every class the add-on registers (settings, operators, panels, preview engine)
+out["all_classes_registered"] = all(getattr(c, "is_registered", False) for c in all_classes)
+out["class_count"] = len(all_classes)
 out["timer_count_declared"] = len(timer_fns)
 
 # Disable, then uninstall.
 bpy.ops.preferences.addon_disable(module=MOD)
 out["disabled"] = MOD not in bpy.context.preferences.addons.keys()
-out["classes_left"] = [c for c in CLASSES if registered(c)]
+out["classes_left"] = [c for c in CLASSES if registered(c)] + [
+    c.__name__ for c in all_classes if getattr(c, "is_registered", False)]
 out["scene_property_left"] = hasattr(bpy.types.Scene, "vem_lights")
 out["timers_left"] = sum(1 for fn in timer_fns if bpy.app.timers.is_registered(fn))
 after = handler_snapshot()

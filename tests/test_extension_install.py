@@ -32,6 +32,7 @@ def test_install_enable_disable_remove(extension_zip):
     assert res["user_resources"] == user
     assert res["install"] == ["FINISHED"] and res["enabled"]
     assert all(res["classes_registered"].values()), res["classes_registered"]
+    assert res["all_classes_registered"] and res["class_count"] >= 10
     assert res["scene_property"] and res["scene_defaults"] == {"light_count": 64}
     # The wheels the manifest names were installed, and the native one is the one that loads.
     for name in ("vem_native.abi3.so", "cv2", "OpenEXR.cpython-311-x86_64-linux-gnu.so"):
