@@ -78,12 +78,22 @@ def read_exr(path, part=None, layer=None, num_threads=1):
             raise SourceError(f"{path}: channel {c.name} is subsampled; not supported")
     pixel_type = "half" if px.dtype == np.float16 else "float"
     if px.ndim == 2:
-        rgb = np.repeat(px[:, :, None].astype(np.float32), 3, axis=2)
+        rgb = np.repeat(_to_float32(px)[:, :, None], 3, axis=2)
     else:
-        rgb = np.ascontiguousarray(px[:, :, :3], dtype=np.float32)
+        rgb = _to_float32(px[:, :, :3])
     rgb = _into_display_window(rgb, header, path)
     return rgb, {"part": chosen.name() or chosen.part_index, "channels": name,
                  "pixel_type": pixel_type, "header": header}
+
+
+def _to_float32(px):
+    """C-contiguous float32 copy of half or float pixels. Half goes through OpenCV's hardware
+    conversion: numpy's float16 cast is ~16× slower (13 ms for a 1024×512 RGB frame here)."""
+    if px.dtype == np.float16:
+        import cv2
+
+        return cv2.convertFp16(np.ascontiguousarray(px).view(np.int16))
+    return np.ascontiguousarray(px, dtype=np.float32)
 
 
 def _into_display_window(rgb, header, path):
