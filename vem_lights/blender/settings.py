@@ -10,6 +10,8 @@ class Settings:
     source_fps: float = 25.0
     projection: str = "latlong"
     light_count: int = 64
+    light_count_mode: str = "FIXED"   # FIXED | AUTO (adaptive N, up to light_count) | BUDGET
+    fps_budget: float = 25.0          # BUDGET: frames per second the sampling must keep
     warp: str = "hds"
     fir_preset: str = "NONE"
     cluster_budget: int = 0
@@ -71,12 +73,20 @@ def make_source(s):
 
 
 def make_temporal(s):
-    """core/temporal's per-frame pipeline (sample → filter → cluster) for a filter preset and/or
-    a cluster budget Q, or None for neither."""
+    """core/temporal's per-frame pipeline (sample → filter → cluster, adaptive N) for a filter
+    preset, a cluster budget Q or an adaptive light count; None when none of them is asked for.
+    AUTO: the smallest N (≥ 4, ≤ light_count) whose per-frame error estimate meets the target;
+    BUDGET: the largest N (≤ light_count) whose measured sampling time fits 1 / fps_budget."""
     fir = None if s.fir_preset in ("", "NONE") else s.fir_preset
-    if fir is None and not s.cluster_budget:
+    mode = s.light_count_mode
+    if mode not in ("FIXED", "AUTO", "BUDGET"):
+        raise ValueError(f"unknown light count mode {mode!r}; expected FIXED, AUTO or BUDGET")
+    if fir is None and not s.cluster_budget and mode == "FIXED":
         return None
     from ..core.temporal.temporal_pipeline import TemporalPipeline
 
-    return TemporalPipeline(s.light_count, filter=fir, layout=s.projection, warp=s.warp,
-                            sanitize=True, cluster_q=s.cluster_budget or None)
+    n_max = int(s.light_count)
+    return TemporalPipeline("auto" if mode == "AUTO" else n_max, filter=fir, layout=s.projection,
+                            warp=s.warp, sanitize=True, cluster_q=s.cluster_budget or None,
+                            n_range=(min(4, n_max), n_max),
+                            time_budget_s=1.0 / s.fps_budget if mode == "BUDGET" else None)
