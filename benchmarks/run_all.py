@@ -233,7 +233,7 @@ def readme_block(claims, pdoc, seqdoc, meta):
         seq_rows.append(f"| {s} | " + " | ".join(f"{o[k]:.3g} / {cands[k][0]:.3g} ({cands[k][1]})"
                                                   for k, _, _ in SEQ_CLAIMS) + " |")
     lines = [README_BEGIN,
-             f"Measured by `bash scripts/benchmarks.sh` ({meta['when']}, {meta['machine']}, code "
+             f"Measured in one run of `bash scripts/benchmarks.sh` ({meta['when']}, {meta['machine']}, code "
              f"{meta.get('code', '?')}); method, metrics "
              "and how to rerun: [docs/evaluation.md](docs/evaluation.md). Every figure below comes from one run.", "",
              "![speed against accuracy](docs/benchmarks/pareto.png)", "",
