@@ -25,9 +25,9 @@ def _calibration_items(self, context):
     try:
         from ..core.paths import presets_dir
 
-        d = os.path.join(presets_dir(), "calibration")
+        d = os.path.join(presets_dir(), "cameras")
         if os.path.isdir(d):
-            items += [(f[:-5], f[:-5], f"presets/calibration/{f}") for f in sorted(os.listdir(d)) if f.endswith(".json")]
+            items += [(f[:-5], f[:-5], f"presets/cameras/{f}") for f in sorted(os.listdir(d)) if f.endswith(".json")]
     except OSError:
         pass
     _calibration_items.cache = items
@@ -52,7 +52,7 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
         items=[("latlong", "Lat-long", "Equirectangular, Blender's Environment Texture mapping"),
                ("polar_hemi", "Polar hemisphere", "The paper's hemisphere map (rows uniform in θ)")])
     calibration: EnumProperty(name="Calibration", items=_calibration_items,
-                              description="Camera calibration preset (presets/calibration)")
+                              description="Camera preset (presets/cameras): lens model, orientation and response that turn camera images into the map")
     # --- lights -------------------------------------------------------------------------
     light_count_mode: EnumProperty(
         name="Count", default="FIXED",

@@ -9,12 +9,14 @@ class Settings:
     source_path: str = ""
     source_fps: float = 25.0
     projection: str = "latlong"
+    calibration: str = "NONE"         # camera preset name in presets/cameras/, or NONE
     light_count: int = 64
     light_count_mode: str = "FIXED"   # FIXED | AUTO (adaptive N, up to light_count) | BUDGET
     fps_budget: float = 25.0          # BUDGET: frames per second the sampling must keep
     warp: str = "hds"
     fir_preset: str = "NONE"
     cluster_budget: int = 0
+    sun_extraction: bool = False      # compact bright sources get their own lights (tracked estimator)
     intensity_scale: float = 1.0
     rotation_offset: float = 0.0
     shadow_count: int = -1
@@ -59,17 +61,24 @@ def make_pipeline(s):
 
 def make_source(s):
     """A sequence source for the settings: core/acquisition's sources (EXR parts/layers,
-    numbered sequences with gaps, video files, pixel repair) when present, else plain files."""
+    numbered sequences with gaps, video files, pixel repair) when present, else plain files;
+    camera images go through the chosen calibration preset into the sampler's map."""
     from ..core import pipeline
 
     try:
         from ..core.acquisition.open_source import open_source
     except ImportError:
         open_source = None
-    if open_source is not None:
-        return pipeline.AcquisitionSequence(open_source(s.source_path, fps=s.source_fps), s.source_fps)
-    files = [s.source_path] if s.source_kind == "IMAGE" else pipeline.expand_sequence(s.source_path)
-    return pipeline.ImageSequenceSource(files, s.source_fps, s.projection)
+    if open_source is not None and s.source_kind != "IMAGE":   # one still image: a plain file
+        src = pipeline.AcquisitionSequence(open_source(s.source_path, fps=s.source_fps), s.source_fps)
+    else:
+        files = [s.source_path] if s.source_kind == "IMAGE" else pipeline.expand_sequence(s.source_path)
+        src = pipeline.ImageSequenceSource(files, s.source_fps, s.projection)
+    if s.calibration not in ("", "NONE"):
+        from ..core.calibration.camera_preset import load_preset
+
+        src = pipeline.CalibratedSequence(src, load_preset(s.calibration), s.projection)
+    return src
 
 
 def make_temporal(s):
@@ -81,7 +90,7 @@ def make_temporal(s):
     mode = s.light_count_mode
     if mode not in ("FIXED", "AUTO", "BUDGET"):
         raise ValueError(f"unknown light count mode {mode!r}; expected FIXED, AUTO or BUDGET")
-    if fir is None and not s.cluster_budget and mode == "FIXED":
+    if fir is None and not s.cluster_budget and mode == "FIXED" and not s.sun_extraction:
         return None
     from ..core.temporal.temporal_pipeline import TemporalPipeline
 
@@ -89,4 +98,5 @@ def make_temporal(s):
     return TemporalPipeline("auto" if mode == "AUTO" else n_max, filter=fir, layout=s.projection,
                             warp=s.warp, sanitize=True, cluster_q=s.cluster_budget or None,
                             n_range=(min(4, n_max), n_max),
-                            time_budget_s=1.0 / s.fps_budget if mode == "BUDGET" else None)
+                            time_budget_s=1.0 / s.fps_budget if mode == "BUDGET" else None,
+                            tracked_options={"sources": bool(s.sun_extraction)})

@@ -184,6 +184,34 @@ class AcquisitionSequence:
         return {"kind": "acquisition", "source": d, "count": len(self), "fps": self.fps}
 
 
+class CalibratedSequence:
+    """A sequence of camera images (fisheye, mirror ball, …) turned into the sampler's maps
+    through a camera preset (presets/cameras/, core/calibration): the preset's remap table is
+    built once, then every frame is resampled in radiance (its photometric part converts camera
+    codes for video sources; float EXR/HDR frames are taken as linear radiance)."""
+
+    MAP_SIZES = {"latlong": (512, 256), "polar_hemi": (360, 90)}
+
+    def __init__(self, seq, preset, layout="latlong"):
+        from .acquisition.remap_table import RemapTable
+
+        self.seq, self.preset, self.layout = seq, preset, layout
+        self.fps = seq.fps
+        w, h = self.MAP_SIZES[layout]
+        self.table = RemapTable(preset.model, layout, w, h, orientation=preset.orientation,
+                                mask=preset.mask())
+
+    def __len__(self):
+        return len(self.seq)
+
+    def read(self, i):
+        return self.table.apply(self.seq.read(i), f"frame {i}")
+
+    def describe(self):
+        d = self.seq.describe() if hasattr(self.seq, "describe") else repr(self.seq)
+        return {"kind": "calibrated", "camera": self.preset.name, "layout": self.layout, "source": d}
+
+
 class RigPipeline:
     """A rig file (docs/rig-format.md) replayed as a pipeline; its delay_frames is the file's."""
 
