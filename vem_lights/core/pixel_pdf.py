@@ -49,17 +49,23 @@ def _first_bad(rgb):
     return f"{kind} at pixel (row {row}, column {col})"
 
 
+def validated_map(rgb, sanitize=False):
+    """(map, channels changed): an (H, W, 3) float32 map checked for shape and dtype, and for
+    NaN/±Inf/negative channels — an error naming the first bad pixel, or with ``sanitize``
+    those channels zeroed on a copy and counted."""
+    rgb = check_map(rgb)
+    if sanitize:
+        return _sanitize_reference(rgb)
+    msg = _first_bad(rgb)
+    if msg:
+        raise MapError(msg)
+    return rgb, 0
+
+
 def pixel_pdf_reference(rgb, layout="latlong", sanitize=False):
     """Numpy reference. rgb: (H, W, 3) float32 radiance W/(m²·sr). Returns PixelPdf."""
-    rgb = check_map(rgb)
     layout_code(layout)
-    if sanitize:
-        rgb, changed = _sanitize_reference(rgb)
-    else:
-        msg = _first_bad(rgb)
-        if msg:
-            raise MapError(msg)
-        changed = 0
+    rgb, changed = validated_map(rgb, sanitize)
     h, w = rgb.shape[:2]
     lum = rgb.astype(np.float64) @ LUMINANCE_REC709
     weights = lum * pixel_solid_angles(layout, w, h)[:, None]

@@ -26,9 +26,8 @@ Directions point towards the light; rgb is W/m² at normal incidence; solid angl
 """
 import numpy as np
 
-from ..envmap import LUMINANCE_REC709, check_map, pixel_solid_angles
-from ..errors import MapError
-from ..pixel_pdf import _first_bad, _sanitize_reference
+from ..envmap import LUMINANCE_REC709, pixel_solid_angles
+from ..pixel_pdf import validated_map
 from ..lights import Lights
 from .estimators import pixel_centre_directions
 from .sun_extraction import (DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES, find_compact_sources,
@@ -179,14 +178,7 @@ class TrackedCellEstimator:
 
     def step(self, rgb, n):
         """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells)."""
-        rgb = check_map(rgb)
-        if self.sanitize:
-            rgb, changed = _sanitize_reference(rgb)
-        else:
-            msg = _first_bad(rgb)
-            if msg:
-                raise MapError(msg)
-            changed = 0
+        rgb, changed = validated_map(rgb, self.sanitize)
         n = int(n)
         if n < 1:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
