@@ -20,6 +20,14 @@ PyObject *vem_bind_raise(PyObject *module, vem_result r, const char *context)
     return NULL;
 }
 
+PyObject *vem_bind_raise_pixel(PyObject *module, vem_result r, uint32_t w, uint64_t bad)
+{
+    char msg[160];
+    PyOS_snprintf(msg, sizeof msg, "%s at pixel (row %llu, column %llu)", vem_result_string(r),
+                  (unsigned long long)(w ? bad / w : 0), (unsigned long long)(w ? bad % w : 0));
+    return vem_bind_raise(module, r, msg);
+}
+
 PyObject *vem_bind_error(PyObject *module, const char *fmt, ...)
 {
     char msg[512];

@@ -13,6 +13,10 @@ typedef struct { PyObject *error; } vem_module_state;
 /* Raise vem_native.VemError with `context` (or the result's text) and `code` = r. Returns NULL. */
 PyObject *vem_bind_raise(PyObject *module, vem_result r, const char *context);
 
+/* Raise VemError for a bad pixel (r = VEM_ERR_NONFINITE or VEM_ERR_NEGATIVE) at flat index
+ * `bad` of a map `w` pixels wide, naming its row and column. Returns NULL. */
+PyObject *vem_bind_raise_pixel(PyObject *module, vem_result r, uint32_t w, uint64_t bad);
+
 /* Raise VemError with a formatted message. Returns NULL. */
 PyObject *vem_bind_error(PyObject *module, const char *fmt, ...);
 

@@ -37,10 +37,7 @@ static PyObject *py_pixel_pdf(PyObject *module, PyObject *args)
                       (double *)pdf.buf, &total, &changed, &bad);
     Py_END_ALLOW_THREADS
     if (r == VEM_ERR_NONFINITE || r == VEM_ERR_NEGATIVE) {
-        char msg[160];
-        PyOS_snprintf(msg, sizeof msg, "%s at pixel (row %llu, column %llu)", vem_result_string(r),
-                      (unsigned long long)(w ? bad / w : 0), (unsigned long long)(w ? bad % w : 0));
-        vem_bind_raise(module, r, msg);
+        vem_bind_raise_pixel(module, r, w, bad);
         goto done;
     }
     if (r != VEM_OK) { vem_bind_raise(module, r, NULL); goto done; }
