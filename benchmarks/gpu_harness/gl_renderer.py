@@ -2,18 +2,18 @@
 
 Same .glsl files as the engine (vem_lights/blender/preview/shaders/), wrapped with the
 declarations GPUShaderCreateInfo gives them (core/preview_reference/shader_interface.py), same
-uniform block (gpu_renderer.pack_params layout, rebuilt here without the gpu module), same
+uniform block (core/preview_reference/params_block.pack_params, the engine's own packing), same
 textures (RGBA32F/R32F, DEPTH_COMPONENT32F atlas compared in the shader) and pass order as
 vem_lights/blender/preview/gpu_renderer.py.
 """
 import ctypes.util
-import math
 import os
 
 import numpy as np
 
 from vem_lights.core.preview_reference import shader_interface as si
 from vem_lights.core.preview_reference import shadow as sh
+from vem_lights.core.preview_reference.params_block import pack_params
 
 NEAREST = 0x2600   # GL_NEAREST (moderngl.NEAREST)
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -46,26 +46,6 @@ def read_glsl(name):
     """A shader file's text with the same marker line as blender/preview/shaders.glsl."""
     with open(os.path.join(SHADER_DIR, name), encoding="utf-8") as f:
         return f"/* ---- {name} ---- */\n" + f.read()
-
-
-def pack_params(scene, tables, settings, bounds, grid):
-    """VemParams (shaders/params.glsl), std140, 240 bytes: the layout of gpu_renderer.pack_params."""
-    centre, radius = bounds
-    ha, soft = settings.cone_half_angle, settings.cone_softness
-    f = np.zeros(60, np.float32)
-    f[0:16] = np.asarray(scene.view_proj, np.float64).T.ravel()
-    f[16:32] = sh.projection(radius).T.ravel()
-    f[32:35], f[35] = scene.cam_pos, 1.0 if scene.ortho else 0.0
-    f[36:39] = scene.cam_forward
-    f[40:43], f[43] = centre, radius
-    f[44:48] = (settings.bias_const, settings.bias_slope, math.cos(ha),
-                math.cos(ha * (1.0 - soft)) if soft > 0 else 1.0)
-    i = f.view(np.int32)
-    i[48:52] = (grid, settings.shadow_resolution, settings.pcf_radius, 0)
-    i[52:56] = (tables.table_h.resolution, tables.table_l.resolution,
-                len(tables.table_h) > 1, len(tables.table_l) > 1)
-    i[56:60] = (bool(settings.use_glossy), soft > 0, 0, 0)
-    return f
 
 
 def _mat(m):

@@ -4,13 +4,13 @@ Inputs are the plain arrays of core/preview_reference (PreviewScene, LightSets, 
 PreviewSettings); a GPU context must be current (RenderEngine with bl_use_gpu_context, or a
 draw handler). Textures are RGBA32F/R32F, the atlas DEPTH_COMPONENT32F.
 """
-import math
 
 import gpu
 import numpy as np
 from gpu_extras.batch import batch_for_shader
 
 from ...core.preview_reference import shadow as sh
+from ...core.preview_reference.params_block import pack_params
 from . import shaders
 
 
@@ -40,26 +40,6 @@ def _mat(m):
     """mathutils.Matrix of a row-major 4×4 array, for uniform_float."""
     import mathutils
     return mathutils.Matrix(np.asarray(m, dtype=np.float64).tolist())
-
-
-def pack_params(scene, tables, settings, bounds, grid):
-    """The VemParams uniform block (shaders/params.glsl) as 240 bytes, std140."""
-    centre, radius = bounds
-    ha, soft = settings.cone_half_angle, settings.cone_softness
-    f = np.zeros(60, np.float32)
-    f[0:16] = np.asarray(scene.view_proj, np.float64).T.ravel()     # column-major
-    f[16:32] = sh.projection(radius).T.ravel()
-    f[32:35], f[35] = scene.cam_pos, 1.0 if scene.ortho else 0.0
-    f[36:39] = scene.cam_forward
-    f[40:43], f[43] = centre, radius
-    f[44:48] = (settings.bias_const, settings.bias_slope, math.cos(ha),
-                math.cos(ha * (1.0 - soft)) if soft > 0 else 1.0)
-    i = f.view(np.int32)
-    i[48:52] = (grid, settings.shadow_resolution, settings.pcf_radius, 0)
-    i[52:56] = (tables.table_h.resolution, tables.table_l.resolution,
-                len(tables.table_h) > 1, len(tables.table_l) > 1)
-    i[56:60] = (bool(settings.use_glossy), soft > 0, 0, 0)
-    return f
 
 
 class PreviewRenderer:

@@ -1,0 +1,28 @@
+"""The VemParams uniform block (shaders/params.glsl) packed as std140 bytes: shared by the
+Blender engine (blender/preview/gpu_renderer.py) and the standalone GPU harness
+(benchmarks/gpu_harness), so the two hosts cannot disagree on its layout. Pure numpy."""
+import math
+
+import numpy as np
+
+from . import shadow as sh
+
+
+def pack_params(scene, tables, settings, bounds, grid):
+    """The VemParams uniform block (shaders/params.glsl) as 240 bytes, std140."""
+    centre, radius = bounds
+    ha, soft = settings.cone_half_angle, settings.cone_softness
+    f = np.zeros(60, np.float32)
+    f[0:16] = np.asarray(scene.view_proj, np.float64).T.ravel()     # column-major
+    f[16:32] = sh.projection(radius).T.ravel()
+    f[32:35], f[35] = scene.cam_pos, 1.0 if scene.ortho else 0.0
+    f[36:39] = scene.cam_forward
+    f[40:43], f[43] = centre, radius
+    f[44:48] = (settings.bias_const, settings.bias_slope, math.cos(ha),
+                math.cos(ha * (1.0 - soft)) if soft > 0 else 1.0)
+    i = f.view(np.int32)
+    i[48:52] = (grid, settings.shadow_resolution, settings.pcf_radius, 0)
+    i[52:56] = (tables.table_h.resolution, tables.table_l.resolution,
+                len(tables.table_h) > 1, len(tables.table_l) > 1)
+    i[56:60] = (bool(settings.use_glossy), soft > 0, 0, 0)
+    return f
