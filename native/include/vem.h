@@ -228,6 +228,96 @@ vem_result vem_sampler_lights(vem_sampler *sampler, const float *rgb, vem_estima
                               double *dirs, double *rgb_out, double *solid, int *black);
 /* ==== end sampler ==== */
 
+/* ==== frame ==== */
+/*
+ * One frame of the paper's pipeline in one call (Havran et al., Sections 3–4.3): CDF tables of
+ * the map → n lights (ids 0 … n−1, the first n points of the progressive set) → restart
+ * detection against the previous frame's raw lights of the same id → the FIR/IIR bank over
+ * power, direction, colour and solid angle plus a second bank over the frame's total power →
+ * optional greedy clustering. It computes what vem_lights.core.temporal.TemporalPipeline does
+ * for the 'paper' and 'cell' estimators (that Python code is the oracle):
+ *   restart     light i (seen last frame) restarts when its raw direction turned by more than
+ *               the limit (VEM_RESTART_AUTO: the spacing √(4π/n) rad of n lights, in degrees as
+ *               the Python does) or its luminous power changed by more than the ratio r
+ *               (p_new > r·p_old or p_old > r·p_new); VEM_RESTART_OFF checks neither.
+ *   filter      per light x = (power, dir xyz, colour rgb with unit luminance, solid angle)
+ *               through vem_filter_bank_step; powers clamped at 0 and scaled so they sum to
+ *               the filtered total (clamped at 0); directions normalised (the raw one kept
+ *               when the filtered vector is shorter than 1e-9); colour clamped at 0 and
+ *               brought to unit luminance (white when it has none); solid angle clamped at 0.
+ *   cluster     ε = min(π, c_f · asin(min(1, √(A/Q)))), A = 2 for VEM_MAP_POLAR_HEMI, else 4.
+ * The output of a step describes the input `delay_frames` steps earlier (given at alloc).
+ * Memory: everything is allocated by vem_frame_alloc / vem_frame_reserve; a step allocates
+ * nothing. Thread safety: one thread at a time per context; distinct contexts concurrently.
+ */
+typedef struct vem_frame vem_frame;
+
+typedef enum vem_restart_mode {
+    VEM_RESTART_OFF = 0,     /* never restart a light */
+    VEM_RESTART_AUTO = 1,    /* angle limit: the spacing of n lights, √(4π/n) */
+    VEM_RESTART_ANGLE = 2    /* angle limit: restart_deg */
+} vem_restart_mode;
+
+typedef struct vem_frame_params {
+    vem_map_layout layout;
+    vem_warp warp;
+    vem_estimator estimator;
+    vem_sanitize sanitize;        /* as vem_sampler_build: bad channels zeroed in place */
+    uint32_t iterations;          /* Lloyd steps of VEM_ESTIMATOR_CELL (≤ VEM_SAMPLER_MAX_ITERATIONS) */
+    vem_restart_mode restart;
+    double restart_deg;           /* VEM_RESTART_ANGLE: limit in degrees (finite) */
+    double restart_power_ratio;   /* r above (not NaN; +Inf: power never restarts) */
+    uint32_t cluster_q;           /* 0: no clustering, else at most Q clusters */
+    double cluster_c_f;           /* c_f > 0 (finite) when cluster_q > 0 */
+} vem_frame_params;
+
+/* Caller-owned outputs of one step. Arrays have room for the n lights asked for; raw_* and
+ * labels may be NULL. Scalars are written by a successful step. */
+typedef struct vem_frame_out {
+    int64_t *ids;          /* count: light ids (clusters: the id of the opening light) */
+    double *dirs;          /* count × 3 unit vectors towards the light */
+    double *rgb;           /* count × 3 irradiance at normal incidence, W/m² */
+    double *solid;         /* count, sr */
+    uint32_t *labels;      /* n: cluster of each filtered light (written when clustering) */
+    double *raw_dirs, *raw_rgb, *raw_solid;   /* n raw lights of this input (ids 0 … n−1) */
+    uint32_t count;        /* lights written: n, or the cluster count */
+    uint32_t restarted;    /* lights restarted at this step */
+    double delay_frames;   /* delay of the output behind the input, frames (0 unfiltered) */
+    double total;          /* the map's luminous irradiance, W/m² */
+    double filtered_total; /* filtered total power, W/m² (total when unfiltered) */
+    double eps;            /* clustering radius used, rad (0 when not clustering) */
+    uint64_t sanitized;    /* channels zeroed by sanitizing */
+    int raw_black;         /* the input frame is all black */
+    int black;             /* the output carries no light */
+} vem_frame_out;
+
+/* Context for maps up to max_width × max_height, up to max_lights lights (≤ capacity) and
+ * light ids below capacity (≤ VEM_FILTER_MAX_CAPACITY). b, a: the filter (as
+ * vem_filter_bank_alloc, unit DC gain), or nb = 0 for no filtering (b, a ignored);
+ * delay_frames ≥ 0 its delay. *out = NULL on failure. */
+vem_result vem_frame_alloc(uint32_t max_width, uint32_t max_height, uint32_t max_lights,
+                           uint32_t capacity, const double *b, uint32_t nb, const double *a,
+                           uint32_t na, double delay_frames, vem_frame **out);
+void vem_frame_free(vem_frame *frame);
+/* Grow the map and light maxima (never shrinks), keeping the filter state and the previous
+ * frame. On failure the context is unchanged. */
+vem_result vem_frame_reserve(vem_frame *frame, uint32_t max_width, uint32_t max_height,
+                             uint32_t max_lights);
+/* Forget every light and the previous frame: the next step primes all (a new shot). */
+void vem_frame_reset(vem_frame *frame);
+/*
+ * One frame: rgb (W·H·3 float32 radiance, written only when sanitizing), points (n × 2 in
+ * [0, 1]², the first n of the progressive set; light i has id i), 1 ≤ n ≤ max_lights.
+ * VEM_ERR_SHAPE for a map larger than the context or empty; VEM_ERR_NONFINITE /
+ * VEM_ERR_NEGATIVE for a bad pixel (then *bad_index = row·W + column; may be NULL), and
+ * VEM_ERR_NONFINITE with *bad_index untouched for a NaN point; VEM_ERR_ARGUMENT for NULLs or
+ * params out of range. A failed step leaves the filter state and the previous frame unchanged.
+ */
+vem_result vem_frame_step(vem_frame *frame, float *rgb, uint32_t width, uint32_t height,
+                          const vem_frame_params *params, const double *points, uint32_t n,
+                          vem_frame_out *out, uint64_t *bad_index);
+/* ==== end frame ==== */
+
 #ifdef __cplusplus
 }
 #endif

@@ -25,6 +25,7 @@ static PyMethodDef *const method_tables[] = {
     vem_bind_temporal_methods,
     vem_bind_cluster_methods,
     vem_bind_sampler_methods,
+    vem_bind_frame_methods,
 };
 
 static int module_exec(PyObject *module)
