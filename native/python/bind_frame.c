@@ -89,7 +89,7 @@ static PyObject *py_frame_configure(PyObject *module, PyObject *args)
     int sanitize;
     unsigned long iters, q;
     double deg, ratio, c_f;
-    if (!PyArg_ParseTuple(args, "Olllpkiddkd", &cap, &layout_l, &warp_l, &est_l, &sanitize, &iters,
+    if (!PyArg_ParseTuple(args, "Olllpklddkd", &cap, &layout_l, &warp_l, &est_l, &sanitize, &iters,
                           &mode_l, &deg, &ratio, &q, &c_f)) return NULL;
     vem_map_layout layout;
     if (vem_bind_layout(module, layout_l, &layout) != 0) return NULL;
