@@ -375,6 +375,6 @@ int main(void)
     test_bad_frame_changes_nothing();
     test_arguments_and_reserve();
     test_black();
-    printf("test_frame: %d checks, %d failures\n", checks, failures);
+    printf("test_frame: %d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;
 }
