@@ -2,9 +2,10 @@
 
 Only the main thread touches bpy: the worker thread captures and samples, the timer
 (``bpy.app.timers``, ~60 Hz) takes the newest lights, writes the lamps and the panel's
-fps/latency/status. Stopping (operator, unregister, file load) stops the worker and closes the
-device on every path; a lost device shows as status ``lost`` while the worker reconnects, and
-the lamps keep their last values.
+fps/latency/status. With VEM Preview's Frame Budget on, the sampled N follows the lights the
+viewport preview can draw at its target fps (preview_budget_for). Stopping (operator,
+unregister, file load) stops the worker and closes the device on every path; a lost device
+shows as status ``lost`` while the worker reconnects, and the lamps keep their last values.
 """
 import time
 
@@ -76,6 +77,17 @@ def running():
     return _session is not None
 
 
+def preview_budget_for(scene):
+    """The viewport preview's frame stats when the scene renders with VEM Preview and its Frame
+    Budget is on (the sampled N then follows what the preview can draw), else None."""
+    p = getattr(scene, "vem_preview", None)
+    if scene.render.engine != "VEM_PREVIEW" or p is None or not p.frame_budget:
+        return None
+    from ..core.preview_reference.frame_budget import stats_for, stats_key
+
+    return stats_for(stats_key(scene.name, "viewport"))
+
+
 def start(scene, open_capture, s, pipeline_step=None):
     """Start live mode on ``scene`` with a capture factory (core/live.py protocol)."""
     global _session
@@ -83,7 +95,8 @@ def start(scene, open_capture, s, pipeline_step=None):
     if pipeline_step is None:
         from .settings import make_temporal
 
-        temporal = make_temporal(s)   # core/temporal's pipeline when a filter preset is set
+        # core/temporal's pipeline when a filter preset, adaptive N or a preview budget is set
+        temporal = make_temporal(s, preview_budget=preview_budget_for(scene))
         if temporal is not None:
             pipeline_step = temporal.step
         else:

@@ -81,16 +81,19 @@ def make_source(s):
     return src
 
 
-def make_temporal(s):
+def make_temporal(s, preview_budget=None):
     """core/temporal's per-frame pipeline (sample → filter → cluster, adaptive N) for a filter
-    preset, a cluster budget Q or an adaptive light count; None when none of them is asked for.
-    AUTO: the smallest N (≥ 4, ≤ light_count) whose per-frame error estimate meets the target;
-    BUDGET: the largest N (≤ light_count) whose measured sampling time fits 1 / fps_budget."""
+    preset, a cluster budget Q, an adaptive light count or a preview budget; None when none of
+    them is asked for. AUTO: the smallest N (≥ 4, ≤ light_count) whose per-frame error estimate
+    meets the target; BUDGET: the largest N (≤ light_count) whose measured sampling time fits
+    1 / fps_budget. preview_budget (the VEM Preview's frame_budget.PreviewFrameStats, live mode):
+    N also stays within the lights the preview's frame budget lets it draw."""
     fir = None if s.fir_preset in ("", "NONE") else s.fir_preset
     mode = s.light_count_mode
     if mode not in ("FIXED", "AUTO", "BUDGET"):
         raise ValueError(f"unknown light count mode {mode!r}; expected FIXED, AUTO or BUDGET")
-    if fir is None and not s.cluster_budget and mode == "FIXED" and not s.sun_extraction:
+    if fir is None and not s.cluster_budget and mode == "FIXED" and not s.sun_extraction \
+            and preview_budget is None:
         return None
     from ..core.temporal.temporal_pipeline import TemporalPipeline
 
@@ -99,4 +102,5 @@ def make_temporal(s):
                             warp=s.warp, sanitize=True, cluster_q=s.cluster_budget or None,
                             n_range=(min(4, n_max), n_max),
                             time_budget_s=1.0 / s.fps_budget if mode == "BUDGET" else None,
-                            tracked_options={"sources": bool(s.sun_extraction)})
+                            tracked_options={"sources": bool(s.sun_extraction)},
+                            preview_budget=preview_budget)

@@ -121,6 +121,13 @@ class PreviewRenderer:
                 gpu.state.depth_mask_set(False)
         return colour
 
+    def finish(self, tex):
+        """Wait until the GPU has drawn tex: reads one texel back (the gpu module has no glFinish),
+        so a frame's measured time includes the GPU work, not only its submission."""
+        fb = gpu.types.GPUFrameBuffer(color_slots=(tex,))
+        with fb.bind():
+            fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
+
     def tonemap_pass(self, hdr, lavg, key, white):
         """RGBA32F texture of the tone-mapped frame (linear display values)."""
         w, h = hdr.width, hdr.height

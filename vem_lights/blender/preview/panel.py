@@ -1,6 +1,8 @@
 """The engine's settings in Render Properties (shown only while VEM Preview is the engine)."""
 import bpy
 
+from ...core.preview_reference.frame_budget import stats_for, stats_key
+
 
 class VEM_PT_preview(bpy.types.Panel):
     bl_label = "VEM Preview"
@@ -49,3 +51,13 @@ class VEM_PT_preview(bpy.types.Panel):
         sub.prop(s, "key")
         sub.prop(s, "white")
         sub.prop(s, "tau")
+        col = layout.column(heading="Frame Budget")
+        col.prop(s, "frame_budget")
+        sub = col.column()
+        sub.enabled = s.frame_budget
+        sub.prop(s, "target_fps")
+        for mode in ("viewport", "render"):
+            last = stats_for(stats_key(context.scene.name, mode)).last
+            if last is not None:
+                col.label(text=f"{mode.title()}: {last.seconds * 1e3:.1f} ms, lights {last.lights_drawn}/"
+                               f"{last.lights_total}, shadow maps {last.shadow_maps}")

@@ -48,6 +48,11 @@ class VEM_PG_preview(bpy.types.PropertyGroup):
                          description="Burn-out white L_white; 0 = none")
     tau: FloatProperty(name="Adaptation", default=0.5, min=0.0, soft_max=5.0, unit="TIME_ABSOLUTE",
                        description="Time constant smoothing world luminance and key, seconds")
+    frame_budget: BoolProperty(name="Frame Budget", default=False,
+                               description="Hold the target frame rate by drawing only the first lights "
+                                           "(power rescaled); live mode samples no more than are drawn")
+    target_fps: FloatProperty(name="Target FPS", default=30.0, min=0.1, soft_max=120.0, max=1000.0,
+                              description="Preview frames per second the frame budget holds")
 
     @classmethod
     def register(cls):

@@ -27,3 +27,5 @@ class PreviewSettings:
     key: float = 0.0                # Reinhard key a; 0 = estimated per frame (Reinhard 2002)
     white: float = 0.0              # L_white in scaled luminance; 0 = none (L / (1 + L))
     tau: float = 0.5                # temporal smoothing time constant, s
+    frame_budget: bool = False      # hold target_fps by drawing fewer lights (frame_budget.py)
+    target_fps: float = 30.0        # preview frames per second the budget holds

@@ -13,6 +13,9 @@ need similar N).
 For cells of equal area on a smooth map σ² ∝ 1/N, so the N that meets a target is ≈
 N · estimate / target; the controller moves towards it by at most ``max_step`` per frame with
 a 25 % hysteresis band (no oscillation between neighbouring N on a static map).
+``TimeBudget`` holds the sampling time (cost ∝ N); ``FrameBudget`` holds a measured frame time
+with an affine cost model (the preview's frame rate: docs/preview.md); both step through
+``budget_step``.
 """
 import math
 
@@ -53,6 +56,18 @@ class AutoLightCount:
         return _towards(n, math.ceil(n * est / self.target), self.max_step, self.n_min, self.n_max)
 
 
+def budget_step(n, fit, room, max_step, n_min, shrink_to=None, max_shrink=None):
+    """Next count from the largest count whose predicted cost fits the budget (``fit``) and the
+    largest that fits it with the hysteresis margin (``room``): over budget (fit < n) shrink at
+    once, towards ``shrink_to`` (default fit) by at most ``max_shrink`` (default max_step); under
+    it grow only past the margin, by at most max_step; in between hold (no oscillation)."""
+    if fit < n:
+        target = fit if shrink_to is None else min(shrink_to, fit)
+        return max(n - (max_step if max_shrink is None else max_shrink), target, n_min)
+    room = max(room, n_min)
+    return min(n + max_step, room) if room > n else n
+
+
 class TimeBudget:
     """Largest N whose frame time (EWMA of measured seconds, cost ∝ N: the assignment visits
     every pixel for every light) fits ``budget_s``."""
@@ -70,7 +85,130 @@ class TimeBudget:
             (1 - self.smoothing) * self.per_light_s + self.smoothing * per)
         want = min(max(math.floor(self.budget_s / self.per_light_s), self.n_min), self.n_max)
         # Over budget: shrink at once; under it: grow only past the hysteresis band.
-        if want < n:
-            return max(n - self.max_step, want)
-        room = max(math.floor(want / HYSTERESIS), self.n_min)
-        return min(n + self.max_step, room) if room > n else n
+        return budget_step(n, want, math.floor(want / HYSTERESIS), self.max_step, self.n_min)
+
+
+class FrameBudget:
+    """Largest light count n whose predicted frame time fits ``budget_s`` (e.g. 1 / target fps
+    of the preview), from measured (n, k, seconds) of past frames, k = shadow maps drawn.
+
+    Cost model t ≈ a + b·n + c·k, fitted by weighted least squares. Why a fit and not
+    TimeBudget's EWMA of t/n: a frame has a fixed part (tables, uploads, passes, the wait for
+    the GPU) that t/n charges to the lights, so after a cut the proportional model predicts
+    too low a time (several over-budget frames follow) and, settled, too high a gain from
+    growing (it never grows into the room it has); the fit learns the intercept.
+    Data: one point per distinct count drawn (its frame time smoothed by ``smoothing`` when
+    revisited), weighted ``forget``^(frames since it was drawn): the controller rarely varies
+    n, so points of earlier counts must outlive many frames to keep a and b apart.
+    A small ridge (``ridge`` × the data's weight) pulls a and c to 0 with b free: with one
+    distinct n the fit is exactly the proportional model t = (t/n)·n (safe: it under-predicts
+    nothing when growing), and it becomes affine as n moves. Negative a or c are refitted as
+    0; b ≤ 0 falls back to the newest frame's t/n. k(n) = min(n, shadow_cap): the shadow maps
+    belong to the first lights, so cutting the count also cuts them.
+    Changes and spikes (a shared machine): a frame at an already drawn n more than the
+    hysteresis margin off its point means the cost changed, so the other points are dropped;
+    a frame over ``spike`` × its prediction is held back (n kept) until the next frame
+    confirms it, so one stalled frame does not cut the lights.
+
+    Decision (budget_step): over budget (prediction at the current n above budget_s) go at
+    once to the count that fits budget_s / HYSTERESIS (≤ ``max_shrink`` lights per frame,
+    default unlimited: an over-budget preview frame is a visible stall); under it grow by at
+    most ``max_step`` up to that count; in between hold. Settled, the prediction sits in
+    [budget/HYSTERESIS, budget]: 25 % headroom for noise, no oscillation.
+    """
+
+    def __init__(self, budget_s, n_min=4, n_max=4096, max_step=8, max_shrink=None,
+                 shadow_cap=0, forget=0.95, smoothing=0.5, ridge=1e-3, spike=2.0):
+        if not budget_s > 0:
+            raise ValueError(f"frame budget must be positive seconds, got {budget_s!r}")
+        if not 0 < forget <= 1:
+            raise ValueError(f"forgetting factor must be in (0, 1], got {forget!r}")
+        self.budget_s, self.n_min, self.n_max = float(budget_s), int(n_min), int(n_max)
+        self.max_step, self.max_shrink = int(max_step), max_shrink
+        self.shadow_cap, self.forget, self.smoothing = int(shadow_cap), float(forget), float(smoothing)
+        self.ridge, self.spike = float(ridge), float(spike)
+        self._points = {}      # n → [seconds, k, frame last drawn]
+        self._frame = 0
+        self._held = None      # a spike waiting for confirmation: (n, k, seconds)
+        self._last = None      # (n, seconds) of the newest accepted frame
+        self.coef = None       # (a s, b s/light, c s/shadow map) of the current fit
+
+    def shadows(self, n):
+        return np.minimum(np.asarray(n), self.shadow_cap)
+
+    def observe(self, n, k, seconds):
+        """Add one measured frame (n lights, k shadow maps, seconds); False when it was held
+        back as a possible spike."""
+        n, k, t = max(int(n), 1), int(k), float(seconds)
+        self._frame += 1
+        if self.coef is not None and t > self.spike * float(self.predict(n)):
+            if self._held is None:
+                self._held = (n, k, t)
+                return False
+            self._points.clear()        # confirmed: the cost went up
+            hn, hk, ht = self._held
+            self._points[hn] = [ht, hk, self._frame - 1]
+        self._held = None
+        p = self._points.get(n)
+        if p is not None and abs(t - p[0]) > (HYSTERESIS - 1.0) * p[0]:
+            self._points = {}           # the same count, another cost: start again from here
+            p = None
+        if p is None:
+            self._points[n] = [t, k, self._frame]
+        else:
+            p[0] += self.smoothing * (t - p[0])
+            p[1], p[2] = k, self._frame
+        self._last = (n, t)
+        self.coef = self._fit()
+        return True
+
+    def _fit(self):
+        scale = float(max(self.n_max, 1))     # features n/scale, k/scale: a well-scaled system
+        rows = np.array([[1.0, m / scale, pk / scale, pt, self.forget ** (self._frame - f)]
+                         for m, (pt, pk, f) in self._points.items()])
+        x, t, w = rows[:, :3], rows[:, 3], rows[:, 4]
+        free = [0, 1, 2]
+        for _ in range(3):
+            xf = x[:, free]
+            a = (xf * w[:, None]).T @ xf
+            pen = [j for j, i in enumerate(free) if i != 1]
+            a[pen, pen] += self.ridge * w.sum()
+            try:
+                th = np.linalg.solve(a, (xf * w[:, None]).T @ t)
+            except np.linalg.LinAlgError:
+                break
+            coef = np.zeros(3)
+            coef[free] = th
+            neg = [i for i in free if i != 1 and coef[i] < 0]
+            if not neg:
+                if coef[1] > 0:
+                    return np.array([coef[0], coef[1] / scale, coef[2] / scale])
+                break
+            free = [i for i in free if i not in neg]
+        n, t = self._last
+        return np.array([0.0, t / n, 0.0])
+
+    def predict(self, n):
+        """Predicted seconds of a frame drawing n lights (and their k(n) shadow maps)."""
+        a, b, c = self.coef
+        return a + b * np.asarray(n) + c * self.shadows(n)
+
+    def largest_fitting(self, budget_s, n_max=None):
+        """Largest n in [n_min, n_max] whose prediction fits budget_s (n_min when none does)."""
+        hi = self.n_max if n_max is None else min(int(n_max), self.n_max)
+        ns = np.arange(self.n_min, max(hi, self.n_min) + 1)
+        ok = np.flatnonzero(self.predict(ns) <= budget_s)
+        return int(ns[ok[-1]]) if ok.size else self.n_min
+
+    def next_n(self, n, seconds, k=None, n_max=None):
+        """Count for the next frame after a frame of n lights (k shadow maps, default k(n))
+        measured at ``seconds``; n_max caps growth (e.g. the lights there are)."""
+        n = int(n)
+        if not self.observe(n, self.shadows(n) if k is None else k, seconds):
+            return n
+        fit = self.largest_fitting(self.budget_s, n_max)
+        room = self.largest_fitting(self.budget_s / HYSTERESIS, n_max)
+        if self.predict(n) <= self.budget_s:
+            fit = max(fit, n)     # n itself fits (the search stops at n_max)
+        return budget_step(n, fit, room, self.max_step, self.n_min, shrink_to=room,
+                           max_shrink=self.max_shrink if self.max_shrink is not None else n)

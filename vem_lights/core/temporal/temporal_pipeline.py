@@ -19,7 +19,8 @@ stateless) also keeps them; the stateless 'cell' estimator relaxes cells jointly
 moves every light (up to 0.34 rad on sunset, N 64 → 65).
 
 n may be an int or 'auto' (light_count.AutoLightCount on the frame's own error estimate, tracked
-estimator only); ``time_budget_s`` adds light_count.TimeBudget on the measured sampling time.
+estimator only); ``time_budget_s`` adds light_count.TimeBudget on the measured sampling time;
+``preview_budget`` caps N at the lights the preview's frame budget lets it draw (both hold).
 meta['n_next'] is the count the controllers chose for the next frame.
 """
 import time
@@ -48,7 +49,7 @@ class TemporalPipeline:
                  warp="hds", estimator="tracked", sanitize=False, restart_deg="auto",
                  restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True,
                  tracked_options=None, auto_target=None, n_range=(4, 256), time_budget_s=None,
-                 source_filter="fir"):
+                 source_filter="fir", preview_budget=None):
         self.auto = n == "auto"
         self.n = int(n_range[0] if self.auto else n)
         self.layout = layout
@@ -64,6 +65,11 @@ class TemporalPipeline:
         self.count = AutoLightCount(auto_target, lo, hi) if self.auto and auto_target else (
             AutoLightCount(n_min=lo, n_max=hi) if self.auto else None)
         self.budget = TimeBudget(time_budget_s, lo, hi) if time_budget_s else None
+        # The preview's frame budget (preview_reference/frame_budget.PreviewFrameStats, or any
+        # object with .limit: lights the preview can draw, None = no limit): N never exceeds it,
+        # so no more lights are sampled than the preview draws; with n fixed, n is the maximum.
+        self.preview_budget = preview_budget
+        self.n_user, self.n_min = self.n, int(lo)
         # Compact-source lights (tracked estimator), source_filter.py: 'fir' (default) filters
         # each source's power and colour with the cells' design within the source's life; its
         # lights' directions and shares on a pure delay, birth and death exact at the delay;
@@ -162,7 +168,13 @@ class TemporalPipeline:
             n_next = self.count.next_n(n, raw)
         if self.budget:
             n_next = min(n_next, self.budget.next_n(n, seconds))
-        if self.count or self.budget:
+        if self.preview_budget is not None:
+            if not (self.count or self.budget):
+                n_next = self.n_user          # a fixed n comes back once the preview allows it
+            limit = self.preview_budget.limit
+            if limit is not None:             # the preview's count holds the sources' lights too
+                n_next = min(n_next, max(int(limit) - (len(raw) - n), self.n_min))
+        if self.count or self.budget or self.preview_budget is not None:
             self.n = n_next
         restart = self.restart_mask(raw)
         if self.filter and self.tracker and self.source_filter != "joint":

@@ -1,0 +1,153 @@
+"""The preview's frame timing and frame-rate budget, without bpy (issue 7).
+
+``PreviewFrameStats`` holds what the engine measured of its recent frames (seconds, lights
+drawn of those there are, shadow maps, drawn power) and, with a target frame rate, the
+light_count.FrameBudget that picks how many lights the next frame draws (``limit``). One
+object per (scene, viewport|render) in a registry (``stats_for``): the engine writes it on the
+main thread, the panel reads it, and live mode's TemporalPipeline reads ``limit`` from its
+worker thread (``preview_budget``), so the sampled N follows what the preview can draw.
+
+``draw_prefix`` is the cut: the first k lights by id (a prefix of the progressive sequence is
+itself a well-spread sample: the paper's Observation 1, as build_light_sets does for H) with
+their power scaled to carry the dropped lights' luminous power, so the total is kept.
+"""
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..sampling.estimator_tracked import DEFAULT_SOURCE_ID_BASE
+from ..sampling.sun_extraction import DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES
+from ..temporal.light_count import FrameBudget
+from .light_sets import LUM
+
+# Ids of the tracked estimator's compact-source lights: a block counting down from 4095 holding
+# at most max_sources × lights_per_source ids at once (the pipeline keeps sequence ids below
+# it). They are not part of the progressive sequence, so a prefix by id would drop the sun
+# first: the cut keeps them ahead of the prefix.
+SOURCE_ID_FIRST = DEFAULT_SOURCE_ID_BASE + 1 - DEFAULT_MAX_SOURCES * DEFAULT_LIGHTS_PER_SOURCE
+
+
+@dataclass
+class FrameRecord:
+    seconds: float          # shadow atlas + illumination pass + GPU completion (engine.py)
+    lights_drawn: int
+    lights_total: int
+    shadow_maps: int
+    power_drawn: float      # Σ luminance of the drawn (rescaled) lights, W/m²
+    power_total: float      # Σ luminance of all the scene's lights, W/m²
+    scale: float            # power factor of the drawn prefix (1: nothing cut)
+    when: float             # time.monotonic()
+
+
+def draw_prefix(ids, directions, rgb, k):
+    """(ids, directions, rgb, scale) of the lights a frame drawing at most k of them uses:
+    compact-source lights (ids ≥ SOURCE_ID_FIRST) first with their own power, then the first
+    lights by id, whose power × scale = Σ lum(all of them) / Σ lum(kept) carries the dropped
+    ones'. k None or ≥ the count: everything, unchanged (scale 1)."""
+    ids = np.asarray(ids)
+    n = len(ids)
+    if k is None or int(k) >= n:
+        return ids, np.asarray(directions), np.asarray(rgb), 1.0
+    k = max(int(k), 0)
+    rgb = np.asarray(rgb, dtype=np.float64)
+    src = ids >= SOURCE_ID_FIRST
+    order = np.r_[np.flatnonzero(src)[np.argsort(ids[src], kind="stable")],
+                  np.flatnonzero(~src)[np.argsort(ids[~src], kind="stable")]]
+    keep = order[:k]
+    seq_all = ~src
+    seq_keep = np.zeros(n, bool)
+    seq_keep[keep] = True
+    seq_keep &= seq_all
+    lum = rgb @ LUM
+    if seq_keep.any() and lum[seq_keep].sum() > 0:
+        scale = float(lum[seq_all].sum() / lum[seq_keep].sum())
+        out = rgb[keep].copy()
+        out[~src[keep]] *= scale
+    else:   # only source lights kept (k ≤ their count): they carry everything
+        kept = lum[keep].sum()
+        scale = float(lum.sum() / kept) if kept > 0 else 1.0
+        out = rgb[keep] * scale
+    return ids[keep], np.asarray(directions)[keep], out, scale
+
+
+class PreviewFrameStats:
+    """Recent frames of one preview (thread-safe) and its frame-rate budget."""
+
+    def __init__(self, keep=120):
+        self._lock = threading.Lock()
+        self.frames = deque(maxlen=int(keep))
+        self.budget = None        # FrameBudget while a target fps is set
+        self._limit = None        # lights the next frame may draw (None: all)
+
+    @property
+    def last(self):
+        with self._lock:
+            return self.frames[-1] if self.frames else None
+
+    @property
+    def limit(self):
+        """Lights the preview's budget lets the next frame draw; None without a budget."""
+        with self._lock:
+            return self._limit
+
+    def mean_ms(self, frames=10):
+        with self._lock:
+            recent = list(self.frames)[-frames:]
+        return 1e3 * float(np.mean([f.seconds for f in recent])) if recent else 0.0
+
+    def configure(self, target_fps, shadow_cap, n_min=4):
+        """Budget of 1/target_fps s (0 or None: off, every light drawn); kept across frames
+        while the target and the shadow cap (min(K, |H|)) stay the same."""
+        with self._lock:
+            if not target_fps or target_fps <= 0:
+                self.budget, self._limit = None, None
+                return None
+            b = self.budget
+            if b is None or b.budget_s != 1.0 / target_fps or b.shadow_cap != int(shadow_cap):
+                self.budget = FrameBudget(1.0 / target_fps, n_min=n_min, n_max=4096,
+                                          shadow_cap=int(shadow_cap))
+                self._limit = None
+            return self.budget
+
+    def record(self, seconds, lights_drawn, lights_total, shadow_maps, power_drawn, power_total, scale):
+        """Add one measured frame; with a budget, update ``limit`` for the next frame."""
+        rec = FrameRecord(float(seconds), int(lights_drawn), int(lights_total), int(shadow_maps),
+                          float(power_drawn), float(power_total), float(scale), time.monotonic())
+        with self._lock:
+            self.frames.append(rec)
+            if self.budget is not None and lights_drawn > 0:
+                # Growth is capped at the lights there are plus one step, so the limit never
+                # runs away from what was measured (and a sampler following it grows by steps).
+                self._limit = self.budget.next_n(lights_drawn, seconds, k=shadow_maps,
+                                                 n_max=lights_total + self.budget.max_step)
+        return rec
+
+
+_REGISTRY = {}
+_REG_LOCK = threading.Lock()
+
+
+def stats_key(scene_name, mode="viewport"):
+    """Registry key of a scene's viewport ("viewport") or final-render ("render") preview."""
+    return f"{scene_name}/{mode}"
+
+
+def stats_for(key):
+    """The PreviewFrameStats of key (created on first use)."""
+    with _REG_LOCK:
+        st = _REGISTRY.get(key)
+        if st is None:
+            st = _REGISTRY[key] = PreviewFrameStats()
+        return st
+
+
+def forget(key=None):
+    """Drop one key's stats (all with None)."""
+    with _REG_LOCK:
+        if key is None:
+            _REGISTRY.clear()
+        else:
+            _REGISTRY.pop(key, None)
