@@ -4,7 +4,9 @@ Runs the VEM Preview GPU passes (Blender's gpu module, inside a RenderEngine's G
 the core test scene (glossy sphere on a ground square) lit by the bundled "sunrise" map.
 A frame = shadow atlas + illumination pass + read-back (the read-back makes the time include
 the GPU work). Median of REPEAT frames per configuration.
+Last section: the frame budget (issue 7) holding 2x and 4x the full-count frame rate.
 Usage: python benchmarks/bench_preview.py [--res 128] [--shadow-res 128] [--repeat 3]
+       [--budget-lights 288] [--budget-frames 30]
 Works the same on a GPU machine (larger --res is then sensible).
 """
 import argparse
@@ -75,6 +77,42 @@ def run():
     yes = t("glossy on (culled S_L)")
     brute = t("glossy on, no culling", use_culling=False)
     print(f"   glossy/lambert {yes / no:.2f}x, glossy culled speedup {brute / yes:.2f}x")
+    frame_budget_section(r, scene, lights, a)
+
+
+def frame_budget_section(r, scene, lights, a):
+    """Frame Budget (issue 7): the engine's own draw_hdr (timed: tables + shadow atlas +
+    illumination + GPU finish) with the controller on, for targets of 2x and 4x the full-count
+    frame rate; every light drawn is a bright (H) light, K = 32. Full count measured first
+    (median of REPEAT frames, budget off), then FRAMES frames per target."""
+    from vem_lights.blender.preview.engine import draw_hdr
+    from vem_lights.core.preview_reference.frame_budget import PreviewFrameStats
+
+    n_all = a.budget_lights
+    sub = (lights.ids[:n_all], lights.directions[:n_all], lights.rgb[:n_all])
+    cfg = PreviewSettings(shadow_resolution=a.shadow_res, high_count=n_all, shadow_count=32)
+    st = PreviewFrameStats()
+    for _ in range(a.repeat + 1):
+        draw_hdr(r, scene, sub, cfg, st)
+    full_ms = statistics.median([f.seconds for f in list(st.frames)[1:]]) * 1e3
+    print(f"-- frame budget: {n_all} lights (|H| = {n_all}, K = 32), full count {full_ms:.1f} ms")
+    print(f"   {'target':>10s} {'budget ms':>10s} {'N drawn':>8s} {'K':>4s} {'frame ms':>9s} "
+          f"{'(p90)':>7s} {'ms/budget':>9s} {'frames to settle':>16s}")
+    for factor in (2.0, 4.0):
+        cfg_b = dataclasses.replace(cfg, frame_budget=True, target_fps=factor * 1e3 / full_ms)
+        st = PreviewFrameStats()
+        for _ in range(a.budget_frames):
+            draw_hdr(r, scene, sub, cfg_b, st)
+        fr = list(st.frames)
+        tail = fr[-10:]
+        ms = [f.seconds * 1e3 for f in tail]
+        ns = [f.lights_drawn for f in fr]
+        settle = next((i for i in range(len(ns)) if len(set(ns[i:])) <= 2), len(ns))
+        budget_ms = 1e3 / cfg_b.target_fps
+        print(f"   {factor:>4.0f}x full {budget_ms:10.1f} {statistics.median([f.lights_drawn for f in tail]):8.0f} "
+              f"{tail[-1].shadow_maps:4d} {statistics.median(ms):9.1f} {sorted(ms)[8]:7.1f} "
+              f"{statistics.median(ms) / budget_ms:9.2f} {settle:16d}", flush=True)
+        print(f"   N per frame: {ns}")
 
 
 class BenchEngine(bpy.types.RenderEngine):
@@ -91,6 +129,8 @@ if __name__ == "__main__":
     ap.add_argument("--res", type=int, default=128)
     ap.add_argument("--shadow-res", type=int, default=128)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--budget-lights", type=int, default=288)
+    ap.add_argument("--budget-frames", type=int, default=30)
     ARGS = ap.parse_args(sys.argv[1:])
     bpy.utils.register_class(BenchEngine)
     s = bpy.context.scene
