@@ -5,6 +5,7 @@ light stream on the test sequences (issue 4 items 6 and 7).
 
 Writes docs/benchmarks/temporal.json and temporal.md. Usage:
   python benchmarks/bench_temporal.py [--frames 24] [--quick]
+(--quick: the speed rows only, printed; no stability runs, no files written)
 """
 import argparse
 import json
@@ -49,6 +50,21 @@ def best_us(fn, reps=2000, rounds=1):
 MEDIANS = {}
 
 
+def best_pair_us(fa, fb, reps):
+    """Fastest call of fa and of fb, alternated call by call so that both see the same load:
+    (wall a, wall b, thread CPU a, thread CPU b) in µs, and medians in MEDIANS."""
+    t = np.empty((reps, 4))
+    wall, cpu = time.perf_counter, time.thread_time
+    for i in range(reps):
+        for k, fn in enumerate((fa, fb)):
+            c0, t0 = cpu(), wall()
+            fn()
+            t[i, k] = wall() - t0
+            t[i, 2 + k] = cpu() - c0
+    MEDIANS[fa], MEDIANS[fb] = float(np.median(t[:, 0])) * 1e6, float(np.median(t[:, 1])) * 1e6
+    return tuple(float(v) * 1e6 for v in t.min(axis=0))
+
+
 def random_lights(n, seed=0):
     rng = np.random.default_rng(seed)
     d = rng.normal(size=(n, 3))
@@ -83,8 +99,24 @@ def speed():
     rgb_map = (np.random.default_rng(2).random((90, 360, 3)) ** 8 * 50).astype(np.float32)
     out["sample_360x90_300_paper_us"] = best_us(
         lambda: sample_lights(rgb_map, 300, layout="polar_hemi", estimator="paper"), reps=100)
-    p = TemporalPipeline(300, filter="paper", cluster_q=64, layout="polar_hemi")
-    out["whole_frame_360x90_300_us"] = best_us(lambda: p.step(rgb_map), reps=100)
+    # The whole frame: one native call (native_frame.NativeFrame) against the Python glue around
+    # the C pieces, same settings, alternated in one run; and the bare C call through the binding.
+    kw = dict(n=300, filter="paper", cluster_q=64, layout="polar_hemi", estimator="paper")
+    pn, pp = TemporalPipeline(**kw), TemporalPipeline(native_frame=False, **kw)
+    def fa():
+        pn.step(rgb_map)
+
+    def fb():
+        pp.step(rgb_map)
+    a, b, ca, cb = best_pair_us(fa, fb, reps=300)
+    out.update(whole_frame_360x90_300_us=a, whole_frame_360x90_300_python_us=b,
+               whole_frame_360x90_300_cpu_us=ca, whole_frame_360x90_300_python_cpu_us=cb,
+               whole_frame_360x90_300_median_us=MEDIANS[fa], whole_frame_360x90_300_python_median_us=MEDIANS[fb])
+    nf = pn._native
+    pts = nf._points[:300]
+    bufs = (np.empty(300, np.int64), np.empty((300, 3)), np.empty((300, 3)), np.empty(300),
+            np.empty(300, np.int32), None, None, None)
+    out["whole_frame_360x90_300_c_call_us"] = best_us(lambda: mod.frame_step(nf._ctx, rgb_map, pts, *bufs), reps=2000)
     return out
 
 
@@ -153,7 +185,11 @@ def write_md(r, path):
              f"| clustering 300 lights, Q = 64 | {s['cluster_300_q64_us']:.1f} µs | ≤ 20 µs | "
              f"{s['cluster_300_reference_us']:.0f} µs | {s['cluster_300_reference_us'] / s['cluster_300_q64_us']:.0f}× |",
              f"| sample_lights 360×90, 300 lights (paper estimator) | {s['sample_360x90_300_paper_us']:.0f} µs | | | |",
-             f"| whole frame 360×90: sample 300 + FIR + cluster Q 64 | {s['whole_frame_360x90_300_us']:.0f} µs | ≤ 100 µs | | |",
+             f"| whole frame 360×90: sample 300 + FIR + cluster Q 64 (TemporalPipeline.step, one native call) "
+             f"| {s['whole_frame_360x90_300_us']:.0f} µs (thread CPU {s['whole_frame_360x90_300_cpu_us']:.0f} µs) | ≤ 100 µs "
+             f"| Python glue around the C pieces: {s['whole_frame_360x90_300_python_us']:.0f} µs "
+             f"| {s['whole_frame_360x90_300_python_us'] / s['whole_frame_360x90_300_us']:.1f}× |",
+             f"| the same frame, bare vem_frame_step through the binding | {s['whole_frame_360x90_300_c_call_us']:.0f} µs | | | |",
              ""]
     for seq_name, res in r["stability"].items():
         lines += [f"## {seq_name}", "", "| config | irradiance flicker % | set motion / map motion | "
@@ -177,12 +213,15 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=24)
     ap.add_argument("--n", type=int, default=64)
+    ap.add_argument("--quick", action="store_true", help="the speed rows only, printed; no files written")
     args = ap.parse_args()
     import platform
     r = {"machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores (shared)",
          "frames": args.frames, "n": args.n}
     r["speed"] = speed()
     print(json.dumps(r["speed"], indent=1), flush=True)
+    if args.quick:
+        return
     r["stability"] = {
         f"Pan 0.7°/frame across the seam (sunset, N = {args.n}, {args.frames} frames)":
             stability(camera_pan("sunset", args.frames), args.n),
