@@ -18,6 +18,11 @@ with N unchanged (docs/temporal.md, docs/benchmarks/stability.md). 'paper' (equa
 stateless) also keeps them; the stateless 'cell' estimator relaxes cells jointly, so changing N
 moves every light (up to 0.34 rad on sunset, N 64 → 65).
 
+With use_native and the 'paper' or 'cell' estimator, a step is one native call
+(native_frame.NativeFrame: CDF, lights, restarts, filter banks and clustering in C, the same
+numbers within rounding); native_frame=False keeps the Python glue around the C pieces, the
+reference it is tested against. meta['sample_seconds'] then times that whole call.
+
 n may be an int or 'auto' (light_count.AutoLightCount on the frame's own error estimate, tracked
 estimator only); ``time_budget_s`` adds light_count.TimeBudget on the measured sampling time;
 ``preview_budget`` caps N at the lights the preview's frame budget lets it draw (both hold).
@@ -49,7 +54,7 @@ class TemporalPipeline:
                  warp="hds", estimator="tracked", sanitize=False, restart_deg="auto",
                  restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True,
                  tracked_options=None, auto_target=None, n_range=(4, 256), time_budget_s=None,
-                 source_filter="fir", preview_budget=None):
+                 source_filter="fir", preview_budget=None, native_frame=True):
         self.auto = n == "auto"
         self.n = int(n_range[0] if self.auto else n)
         self.layout = layout
@@ -94,6 +99,12 @@ class TemporalPipeline:
         self.capacity = int(capacity)
         self._prev = None     # raw lights of the previous input
         self.t = 0
+        self._native = None
+        if use_native and native_frame and estimator in ("paper", "cell"):
+            from .native_frame import NativeFrame
+            self._native = NativeFrame(self.filter.design if self.filter else None, self.capacity, layout,
+                                       warp, estimator, sanitize, restart_deg, restart_power_ratio,
+                                       cluster_q, c_f)
 
     @property
     def delay_frames(self):
@@ -107,6 +118,8 @@ class TemporalPipeline:
         self._src_line.clear()
         if self._src_fir:
             self._src_fir.reset()
+        if self._native:
+            self._native.reset()
         self._prev = None
         self.t = 0
 
@@ -158,7 +171,9 @@ class TemporalPipeline:
         if n >= self.capacity - (self.tracker.max_sources * self.tracker.lights_per_source if self.tracker else 0):
             raise ValueError(f"{n} lights exceed the pipeline capacity {self.capacity}")
         t0 = time.perf_counter()
-        if self.tracker:
+        if self._native:   # sampling, restarts, filtering and clustering in one call
+            done, raw, restarted = self._native.step(rgb, n)
+        elif self.tracker:
             raw = self.tracker.step(rgb, n)
         else:
             raw = sample_lights(rgb, n, **self.sample_args)
@@ -176,14 +191,18 @@ class TemporalPipeline:
                 n_next = min(n_next, max(int(limit) - (len(raw) - n), self.n_min))
         if self.count or self.budget or self.preview_budget is not None:
             self.n = n_next
-        restart = self.restart_mask(raw)
-        if self.filter and self.tracker and self.source_filter != "joint":
-            out = self._filter_split(raw, restart)
+        if self._native:
+            out = done if self.filter else raw   # unfiltered: raw carries the keys, as below
         else:
-            out = self.filter.step(raw, restart) if self.filter else raw
+            restart = self.restart_mask(raw)
+            restarted = int(restart.sum())
+            if self.filter and self.tracker and self.source_filter != "joint":
+                out = self._filter_split(raw, restart)
+            else:
+                out = self.filter.step(raw, restart) if self.filter else raw
         self._prev = raw
         out.meta["raw"] = raw
-        out.meta["restarted"] = int(restart.sum())
+        out.meta["restarted"] = restarted
         out.meta["n"] = n
         out.meta["n_next"] = n_next
         out.meta["sample_seconds"] = seconds
@@ -192,7 +211,7 @@ class TemporalPipeline:
         if self.clusterer:
             domain = "hemisphere" if self.layout == "polar_hemi" else "sphere"
             meta = out.meta
-            out = self.clusterer.cluster(out, self.cluster_q, self.c_f, domain)
+            out = done if self._native else self.clusterer.cluster(out, self.cluster_q, self.c_f, domain)
             out.meta.update({k: v for k, v in meta.items() if k not in out.meta})
         self.t += 1
         return out
