@@ -148,3 +148,13 @@ def test_binding_names_bad_arrays():
 def test_tracked_estimator_keeps_the_python_path():
     assert TemporalPipeline()._native is None
     assert TemporalPipeline(estimator="paper", use_native=False)._native is None
+
+
+def test_growing_light_count_reserves_geometrically():
+    p = TemporalPipeline(estimator="paper", capacity=1000)
+    m = np.ones((8, 16, 3), np.float32)
+    rooms = set()
+    for n in range(1, 300, 3):
+        assert len(p.step(m, n)) == n
+        rooms.add(p._native._cap[2])
+    assert sorted(rooms) == [64, 128, 256, 512]

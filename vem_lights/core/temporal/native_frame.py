@@ -60,7 +60,8 @@ class NativeFrame:
         cw, ch, cn = self._cap
         if w <= cw and h <= ch and n <= cn:
             return
-        cap = (max(w, cw), max(h, ch), max(n, cn))
+        # Light room grows geometrically: an adaptive N creeping up must not reallocate every frame.
+        cap = (max(w, cw), max(h, ch), cn if n <= cn else min(self.capacity, max(n, 2 * cn, 64)))
         if self._ctx is None:
             d = self.design
             b = None if d is None else np.asarray(d.b, dtype=np.float64)
