@@ -112,6 +112,8 @@ def speed():
     out.update(whole_frame_360x90_300_us=a, whole_frame_360x90_300_python_us=b,
                whole_frame_360x90_300_cpu_us=ca, whole_frame_360x90_300_python_cpu_us=cb,
                whole_frame_360x90_300_median_us=MEDIANS[fa], whole_frame_360x90_300_python_median_us=MEDIANS[fb])
+    # Alternation leaves each native step with caches the Python step filled; alone it runs warm.
+    out["whole_frame_360x90_300_alone_us"] = best_us(fa, reps=1000)
     nf = pn._native
     pts = nf._points[:300]
     bufs = (np.empty(300, np.int64), np.empty((300, 3)), np.empty((300, 3)), np.empty(300),
@@ -189,6 +191,7 @@ def write_md(r, path):
              f"| {s['whole_frame_360x90_300_us']:.0f} µs (thread CPU {s['whole_frame_360x90_300_cpu_us']:.0f} µs) | ≤ 100 µs "
              f"| Python glue around the C pieces: {s['whole_frame_360x90_300_python_us']:.0f} µs "
              f"| {s['whole_frame_360x90_300_python_us'] / s['whole_frame_360x90_300_us']:.1f}× |",
+             f"| the same native pipeline step run alone (warm caches) | {s['whole_frame_360x90_300_alone_us']:.0f} µs | ≤ 100 µs | | |",
              f"| the same frame, bare vem_frame_step through the binding | {s['whole_frame_360x90_300_c_call_us']:.0f} µs | | | |",
              ""]
     for seq_name, res in r["stability"].items():
