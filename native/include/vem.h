@@ -318,6 +318,74 @@ vem_result vem_frame_step(vem_frame *frame, float *rgb, uint32_t width, uint32_t
                           vem_frame_out *out, uint64_t *bad_index);
 /* ==== end frame ==== */
 
+/* ==== tracked cells ==== */
+/*
+ * Soft power-weighted cells on a fixed pixel field (the 'tracked' estimator's kernel; numpy
+ * reference: vem_lights/core/sampling/estimator_tracked.py, soft_assign / cell_sums / _relax /
+ * _spread). Each pixel p goes to its two nearest lights a, b (largest dot product, lowest index
+ * on ties) with the share w = clip(½ + d/s, ½, 1) for a and 1 − w for b, d = (p·a − p·b)/|a − b|
+ * (sine of its angle from the bisector), s its angular size (√Ω); a single light, coincident
+ * a and b, or a hard assignment (soft = 0) give w = 1 to a. The nearest-two search is exact (it
+ * equals the brute-force search, ties included): the pixel grid is cut into tiles with bounding
+ * caps, and a light is tested on a tile's pixels only when the triangle inequality (with margins
+ * above the rounding of unit vectors) cannot rule it out.
+ * The field — pixel centre directions, angular sizes and solid angles, any layout — is given
+ * once by the caller, so results match the numpy reference to rounding.
+ * Memory: vem_cells_alloc sizes everything for the field and up to max_lights lights; assign
+ * and step allocate nothing. Thread safety: one thread at a time per context.
+ */
+#define VEM_CELLS_MAX_LIGHTS (1u << 20)
+#define VEM_CELLS_MAX_ITERATIONS 4096u
+/* Largest accepted deviation of |v|² from 1 for pixel and light directions. */
+#define VEM_CELLS_UNIT_TOLERANCE 1e-9
+
+typedef struct vem_cells vem_cells;
+
+/*
+ * Context for a width × height field (pixels row-major, P = width·height; both ≥ 1 and
+ * ≤ VEM_MAX_MAP_SIDE, P < 2³²): pix (P × 3 unit vectors towards the pixel centres), size (P,
+ * angular size, rad, finite > 0), omega (P, solid angle, sr, finite ≥ 0); copied, so the caller
+ * may free them. 1 ≤ max_lights ≤ VEM_CELLS_MAX_LIGHTS. VEM_ERR_SHAPE for bad dimensions,
+ * VEM_ERR_NONFINITE / VEM_ERR_ARGUMENT for a NaN, non-unit or non-positive entry (then
+ * *bad_pixel, may be NULL, is its index). *out = NULL on failure.
+ */
+vem_result vem_cells_alloc(uint32_t width, uint32_t height, const double *pix, const double *size,
+                           const double *omega, uint32_t max_lights, vem_cells **out,
+                           uint64_t *bad_pixel);
+void vem_cells_free(vem_cells *cells);
+/* max_lights given at alloc (0 for NULL). */
+uint32_t vem_cells_capacity(const vem_cells *cells);
+/* Pixel count P of the field (0 for NULL). */
+uint64_t vem_cells_pixels(const vem_cells *cells);
+
+/*
+ * Assignment of every pixel to m lights dirs (m × 3 unit vectors): first, second (P each; the
+ * second equals the first when m = 1 or soft = 0) and weight (P, share of the first).
+ * VEM_ERR_ARGUMENT when m = 0, m > capacity or a direction is not unit (within
+ * VEM_CELLS_UNIT_TOLERANCE), VEM_ERR_NONFINITE for NaN/Inf; then *bad_light (may be NULL) is the
+ * offending light (UINT32_MAX when the count is wrong).
+ */
+vem_result vem_cells_assign(vem_cells *cells, const double *dirs, uint32_t m, int soft,
+                            int32_t *first, int32_t *second, double *weight, uint32_t *bad_light);
+
+/*
+ * One frame: `iterations` power-weighted Lloyd steps from dirs_in (m × 3 unit vectors; each
+ * light moves to the luminous energy centroid of its soft cell, normalised; a light whose cell
+ * has a zero (or overflowing) centroid vector stays), then the final assignment of the relaxed lights. rgb_w:
+ * P × 3 doubles, each pixel's rgb radiance × Ω (W/m²; what compact sources took out already
+ * removed), finite ≥ 0; luminance uses Rec.709 weights. Outputs, caller-owned: dirs_out
+ * (m × 3, may alias dirs_in), rgb_out (m × 3, W/m² per cell), solid_out (m, sr), spread_out
+ * (m, W/m²: cell luminous energy E × (1 − |energy-weighted mean direction|), ≥ 0).
+ * Errors as vem_cells_assign for the lights, iterations > VEM_CELLS_MAX_ITERATIONS is
+ * VEM_ERR_ARGUMENT, and VEM_ERR_NONFINITE / VEM_ERR_NEGATIVE for a bad pixel (*bad_pixel, may
+ * be NULL, its index). On an error no output is written.
+ */
+vem_result vem_cells_step(vem_cells *cells, const double *rgb_w, const double *dirs_in, uint32_t m,
+                          uint32_t iterations, int soft, double *dirs_out, double *rgb_out,
+                          double *solid_out, double *spread_out, uint32_t *bad_light,
+                          uint64_t *bad_pixel);
+/* ==== end tracked cells ==== */
+
 #ifdef __cplusplus
 }
 #endif

@@ -34,6 +34,7 @@ extern PyMethodDef vem_bind_pdf_methods[];
 extern PyMethodDef vem_bind_temporal_methods[];
 extern PyMethodDef vem_bind_cluster_methods[];
 extern PyMethodDef vem_bind_sampler_methods[];
+extern PyMethodDef vem_bind_tracked_methods[];
 extern PyMethodDef vem_bind_frame_methods[];
 
 #endif

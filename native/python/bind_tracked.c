@@ -1,0 +1,200 @@
+/* Binding of the tracked cells (vem_cells_*): a capsule owns one context and its field's shape;
+ * calls take numpy arrays through the buffer protocol, release the GIL and raise VemError naming
+ * the array and element at fault. A context used by two threads at once is refused. */
+#include "bind_common.h"
+
+#define CELLS_CAPSULE "vem_native.cells"
+
+typedef struct { vem_cells *c; uint32_t w, h; int busy; } cells_box;
+
+static void cells_box_free(PyObject *cap)
+{
+    cells_box *b = PyCapsule_GetPointer(cap, CELLS_CAPSULE);
+    if (!b) { PyErr_Clear(); return; }
+    vem_cells_free(b->c);
+    PyMem_Free(b);
+}
+
+/* Take the context out of its capsule and mark it busy; NULL with VemError set. */
+static cells_box *cells_acquire(PyObject *module, PyObject *cap)
+{
+    cells_box *b = PyCapsule_IsValid(cap, CELLS_CAPSULE) ? PyCapsule_GetPointer(cap, CELLS_CAPSULE) : NULL;
+    if (!b) { PyErr_Clear(); vem_bind_error(module, "cells must be a context from cells_new"); return NULL; }
+    if (b->busy) { vem_bind_error(module, "cells context is in use by another thread"); return NULL; }
+    b->busy = 1;
+    return b;
+}
+
+static void release_all(Py_buffer *v, int n)
+{
+    for (int i = 0; i < n; ++i) PyBuffer_Release(&v[i]);
+}
+
+/* cells_new(width, height, pix (P,3), size (P,), omega (P,), max_lights) -> context */
+static PyObject *py_cells_new(PyObject *module, PyObject *args)
+{
+    unsigned long w, h, cap;
+    PyObject *o[3];
+    if (!PyArg_ParseTuple(args, "kkOOOk", &w, &h, &o[0], &o[1], &o[2], &cap)) return NULL;
+    if (w == 0 || h == 0 || w > VEM_MAX_MAP_SIDE || h > VEM_MAX_MAP_SIDE)
+        return vem_bind_raise(module, VEM_ERR_SHAPE, "cells field size must be 1 … 65536 per side");
+    if (cap == 0 || cap > VEM_CELLS_MAX_LIGHTS)
+        return vem_bind_raise(module, VEM_ERR_ARGUMENT, "cells light capacity must be 1 … 1048576");
+    static const char *names[3] = {"pix", "size", "omega"};
+    Py_buffer v[3];
+    int held = 0;
+    for (; held < 3; ++held)
+        if (vem_bind_get_array(module, o[held], &v[held], names[held], 'd', held ? 1 : 2,
+                               held ? 0 : 3, 0) != 0) {
+            release_all(v, held);
+            return NULL;
+        }
+    const Py_ssize_t n = (Py_ssize_t)(w * h);
+    if (v[0].shape[0] != n || v[1].shape[0] != n || v[2].shape[0] != n) {
+        release_all(v, 3);
+        return vem_bind_error(module, "pix, size and omega need width × height = %zd rows, got %zd, %zd, %zd",
+                              n, v[0].shape[0], v[1].shape[0], v[2].shape[0]);
+    }
+    cells_box *b = PyMem_Malloc(sizeof *b);
+    if (!b) { release_all(v, 3); return PyErr_NoMemory(); }
+    b->busy = 0; b->w = (uint32_t)w; b->h = (uint32_t)h;
+    uint64_t bad = 0;
+    vem_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = vem_cells_alloc((uint32_t)w, (uint32_t)h, (const double *)v[0].buf, (const double *)v[1].buf,
+                        (const double *)v[2].buf, (uint32_t)cap, &b->c, &bad);
+    Py_END_ALLOW_THREADS
+    release_all(v, 3);
+    if (r != VEM_OK) {
+        PyMem_Free(b);
+        if (bad != UINT64_MAX)
+            return vem_bind_error(module, "cells field: pixel %llu (row %llu, column %llu) has a %s "
+                                  "(pix must be unit vectors, size finite > 0, omega finite >= 0)",
+                                  (unsigned long long)bad, (unsigned long long)(bad / w),
+                                  (unsigned long long)(bad % w),
+                                  r == VEM_ERR_NONFINITE ? "NaN or Inf entry" : "value out of range");
+        return vem_bind_raise(module, r, NULL);
+    }
+    PyObject *capsule = PyCapsule_New(b, CELLS_CAPSULE, cells_box_free);
+    if (!capsule) { vem_cells_free(b->c); PyMem_Free(b); }
+    return capsule;
+}
+
+/* Error for a light-set failure: count, NaN or non-unit direction. Returns NULL. */
+static PyObject *light_error(PyObject *module, vem_result r, uint32_t bad, Py_ssize_t m, uint32_t cap)
+{
+    if (bad == UINT32_MAX)
+        return vem_bind_error(module, "light count must be 1 … %u (the context's capacity), got %zd", cap, m);
+    if (r == VEM_ERR_NONFINITE)
+        return vem_bind_error(module, "light direction %u is NaN or Inf", bad);
+    return vem_bind_error(module, "light direction %u is not a unit vector", bad);
+}
+
+/* cells_assign(ctx, dirs (m,3), soft, first int32 (P,), second int32 (P,), weight (P,)) -> None */
+static PyObject *py_cells_assign(PyObject *module, PyObject *args)
+{
+    PyObject *cap, *o[4];
+    int soft;
+    if (!PyArg_ParseTuple(args, "OOpOOO", &cap, &o[0], &soft, &o[1], &o[2], &o[3])) return NULL;
+    cells_box *b = cells_acquire(module, cap);
+    if (!b) return NULL;
+    static const char *names[4] = {"dirs", "first", "second", "weight"};
+    static const char fmts[4] = {'d', 'i', 'i', 'd'};
+    Py_buffer v[4];
+    int held = 0;
+    PyObject *result = NULL;
+    for (; held < 4; ++held)
+        if (vem_bind_get_array(module, o[held], &v[held], names[held], fmts[held], held ? 1 : 2,
+                               held ? 0 : 3, held > 0) != 0)
+            goto done;
+    const Py_ssize_t n = (Py_ssize_t)vem_cells_pixels(b->c), m = v[0].shape[0];
+    if (v[1].shape[0] != n || v[2].shape[0] != n || v[3].shape[0] != n) {
+        vem_bind_error(module, "first, second and weight need one entry per pixel (%zd)", n);
+        goto done;
+    }
+    const uint32_t capacity = vem_cells_capacity(b->c);
+    if (m < 1 || m > (Py_ssize_t)capacity) { light_error(module, VEM_ERR_ARGUMENT, UINT32_MAX, m, capacity); goto done; }
+    uint32_t bad = UINT32_MAX;
+    vem_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = vem_cells_assign(b->c, (const double *)v[0].buf, (uint32_t)m, soft, (int32_t *)v[1].buf,
+                         (int32_t *)v[2].buf, (double *)v[3].buf, &bad);
+    Py_END_ALLOW_THREADS
+    if (r != VEM_OK) { light_error(module, r, bad, m, capacity); goto done; }
+    result = Py_NewRef(Py_None);
+done:
+    release_all(v, held);
+    b->busy = 0;
+    return result;
+}
+
+/* cells_step(ctx, rgb_w (P,3) rgb·Ω per pixel, dirs_in (m,3), iterations, soft, dirs_out (m,3),
+ *            rgb_out (m,3), solid_out (m,), spread_out (m,)) -> None */
+static PyObject *py_cells_step(PyObject *module, PyObject *args)
+{
+    PyObject *cap, *o[6];
+    unsigned long iters;
+    int soft;
+    if (!PyArg_ParseTuple(args, "OOOkpOOOO", &cap, &o[0], &o[1], &iters, &soft, &o[2], &o[3],
+                          &o[4], &o[5]))
+        return NULL;
+    cells_box *b = cells_acquire(module, cap);
+    if (!b) return NULL;
+    static const char *names[6] = {"rgb_w", "dirs_in", "dirs_out", "rgb_out", "solid_out", "spread_out"};
+    static const char fmts[6] = {'d', 'd', 'd', 'd', 'd', 'd'};
+    static const int ndims[6] = {2, 2, 2, 2, 1, 1};
+    static const Py_ssize_t lasts[6] = {3, 3, 3, 3, 0, 0};
+    Py_buffer v[6];
+    int held = 0;
+    PyObject *result = NULL;
+    for (; held < 6; ++held)
+        if (vem_bind_get_array(module, o[held], &v[held], names[held], fmts[held], ndims[held],
+                               lasts[held], held >= 2) != 0)
+            goto done;
+    if (v[0].shape[0] != (Py_ssize_t)vem_cells_pixels(b->c)) {
+        vem_bind_error(module, "rgb_w must have one row per pixel of the %u × %u field (%llu), got %zd",
+                       b->w, b->h, (unsigned long long)vem_cells_pixels(b->c), v[0].shape[0]);
+        goto done;
+    }
+    const Py_ssize_t m = v[1].shape[0];
+    if (v[2].shape[0] != m || v[3].shape[0] != m || v[4].shape[0] != m || v[5].shape[0] != m) {
+        vem_bind_error(module, "dirs_out, rgb_out, solid_out and spread_out need one row per light (%zd)", m);
+        goto done;
+    }
+    const uint32_t capacity = vem_cells_capacity(b->c);
+    if (m < 1 || m > (Py_ssize_t)capacity) { light_error(module, VEM_ERR_ARGUMENT, UINT32_MAX, m, capacity); goto done; }
+    if (iters > VEM_CELLS_MAX_ITERATIONS) {
+        vem_bind_error(module, "iterations must be 0 … %u, got %lu", VEM_CELLS_MAX_ITERATIONS, iters);
+        goto done;
+    }
+    uint32_t bad_light = UINT32_MAX;
+    uint64_t bad_pixel = UINT64_MAX;
+    vem_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = vem_cells_step(b->c, (const double *)v[0].buf, (const double *)v[1].buf, (uint32_t)m,
+                       (uint32_t)iters, soft, (double *)v[2].buf, (double *)v[3].buf,
+                       (double *)v[4].buf, (double *)v[5].buf, &bad_light, &bad_pixel);
+    Py_END_ALLOW_THREADS
+    if (r != VEM_OK) {
+        if (bad_pixel != UINT64_MAX) vem_bind_raise_pixel(module, r, b->w, bad_pixel);
+        else light_error(module, r, bad_light, m, capacity);
+        goto done;
+    }
+    result = Py_NewRef(Py_None);
+done:
+    release_all(v, held);
+    b->busy = 0;
+    return result;
+}
+
+PyMethodDef vem_bind_tracked_methods[] = {
+    {"cells_new", py_cells_new, METH_VARARGS,
+     "cells_new(width, height, pix, size, omega, max_lights) -> context of the tracked cells."},
+    {"cells_assign", py_cells_assign, METH_VARARGS,
+     "cells_assign(ctx, dirs, soft, first, second, weight): two nearest lights per pixel and "
+     "the first's share (soft_assign)."},
+    {"cells_step", py_cells_step, METH_VARARGS,
+     "cells_step(ctx, rgb_w, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, spread_out): "
+     "Lloyd steps, then per-cell rgb (W/m²), solid angle (sr) and spread (W/m²)."},
+    {NULL, NULL, 0, NULL},
+};

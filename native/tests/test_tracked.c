@@ -1,0 +1,329 @@
+/* Standalone C tests of the tracked cells (vem_cells_*) against a brute-force reference: random
+ * and adversarial lights (ties, coincident lights, m = 1, empty cells, a black map), bad input. */
+#include "vem.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int failures = 0;
+static int checks = 0;
+
+#define CHECK(cond) do { ++checks; if (!(cond)) { ++failures; \
+    fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); } } while (0)
+
+#define PI 3.14159265358979323846
+
+static uint64_t rng = 0x243F6A8885A308D3ull;
+static double urand(void)
+{
+    rng ^= rng << 13; rng ^= rng >> 7; rng ^= rng << 17;
+    return (double)(rng >> 11) / 9007199254740992.0;
+}
+
+static void normalise(double *v)
+{
+    double n = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    v[0] /= n; v[1] /= n; v[2] /= n;
+}
+
+static void random_unit(double *v)
+{
+    double z = 2 * urand() - 1, p = 2 * PI * urand(), s = sqrt(1 - z * z);
+    v[0] = s * cos(p); v[1] = s * sin(p); v[2] = z;
+    normalise(v);
+}
+
+/* A field: pixel directions, angular sizes, solid angles. */
+typedef struct field { uint32_t w, h; double *pix, *size, *omega; } field;
+
+static field make_field(uint32_t w, uint32_t h, int kind)
+{
+    field f = {w, h, malloc(sizeof(double) * 3 * w * h), malloc(sizeof(double) * w * h),
+               malloc(sizeof(double) * w * h)};
+    for (uint32_t r = 0; r < h; ++r)
+        for (uint32_t c = 0; c < w; ++c) {
+            size_t i = (size_t)r * w + c;
+            double *p = f.pix + 3 * i;
+            if (kind == 2) {                 /* scattered: tiles with wide caps */
+                random_unit(p);
+                f.omega[i] = 4 * PI / (w * h);
+            } else {                         /* lat-long (0) or polar hemisphere (1) rings */
+                vem_map_layout lay = kind ? VEM_MAP_POLAR_HEMI : VEM_MAP_LATLONG;
+                double span = kind ? 0.5 * PI : PI;
+                double t = (r + 0.5) / h * span, ph = 2 * PI * (0.5 - (c + 0.5) / w);
+                p[0] = sin(t) * cos(ph); p[1] = sin(t) * sin(ph); p[2] = cos(t);
+                f.omega[i] = vem_pixel_solid_angle(lay, w, h, r);
+            }
+            f.size[i] = sqrt(f.omega[i]);
+        }
+    return f;
+}
+
+static void free_field(field *f) { free(f->pix); free(f->size); free(f->omega); }
+
+static double dot(const double *p, const double *l) { return p[0] * l[0] + p[1] * l[1] + p[2] * l[2]; }
+
+/* Brute force, as numpy's soft_assign: argmax, then argmax with the first masked out. */
+static void brute_assign(const field *f, const double *L, uint32_t m, int soft, int32_t *first,
+                         int32_t *second, double *wt)
+{
+    for (size_t i = 0; i < (size_t)f->w * f->h; ++i) {
+        const double *p = f->pix + 3 * i;
+        uint32_t a = 0;
+        for (uint32_t j = 1; j < m; ++j) if (dot(p, L + 3 * j) > dot(p, L + 3 * a)) a = j;
+        first[i] = (int32_t)a; second[i] = (int32_t)a; wt[i] = 1.0;
+        if (m == 1 || !soft) continue;
+        int32_t b = -1;
+        for (uint32_t j = 0; j < m; ++j)
+            if (j != a && (b < 0 || dot(p, L + 3 * j) > dot(p, L + 3 * b))) b = (int32_t)j;
+        second[i] = b;
+        const double *A = L + 3 * a, *B = L + 3 * b;
+        double e[3] = {A[0] - B[0], A[1] - B[1], A[2] - B[2]};
+        double sep = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+        if (sep > 0) {
+            double w = 0.5 + ((dot(p, A) - dot(p, B)) / sep) / f->size[i];
+            wt[i] = w < 0.5 ? 0.5 : (w > 1 ? 1 : w);
+        }
+    }
+}
+
+/* Brute-force frame: sums in pixel order (vec 3, rgb 3, Ω, luminance per cell). */
+static void brute_step(const field *f, const double *rgb, const double *din, uint32_t m, uint32_t iters,
+                       int soft, double *dout, double *rgb_out, double *solid, double *spread)
+{
+    size_t n = (size_t)f->w * f->h;
+    int32_t *a = malloc(sizeof(int32_t) * n), *b = malloc(sizeof(int32_t) * n);
+    double *w = malloc(sizeof(double) * n), *acc = malloc(sizeof(double) * 8 * m);
+    memcpy(dout, din, sizeof(double) * 3 * m);
+    for (uint32_t it = 0; it <= iters; ++it) {
+        brute_assign(f, dout, m, soft, a, b, w);
+        memset(acc, 0, sizeof(double) * 8 * m);
+        for (size_t i = 0; i < n; ++i) {
+            double om = f->omega[i], r = rgb[3 * i], g = rgb[3 * i + 1], bl = rgb[3 * i + 2];
+            double lum = r * 0.2126 + g * 0.7152 + bl * 0.0722;
+            double v[8] = {lum * f->pix[3 * i], lum * f->pix[3 * i + 1], lum * f->pix[3 * i + 2], r, g, bl, om, lum};
+            for (int e = 0; e < 8; ++e) {
+                acc[8 * a[i] + e] += v[e] * w[i];
+                acc[8 * b[i] + e] += v[e] * (1 - w[i]);
+            }
+        }
+        for (uint32_t j = 0; j < m; ++j) {
+            double *v = acc + 8 * j, nr = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            if (it < iters) {
+                if (nr > 0) for (int e = 0; e < 3; ++e) dout[3 * j + e] = v[e] / nr;
+            } else {
+                for (int e = 0; e < 3; ++e) rgb_out[3 * j + e] = v[3 + e];
+                solid[j] = v[6];
+                spread[j] = v[7] - nr > 0 ? v[7] - nr : 0;
+            }
+        }
+    }
+    free(a); free(b); free(w); free(acc);
+}
+
+/* rgb·Ω per pixel: black (0), uniform (1) or peaky with holes (2), as removed sources leave. */
+static double *random_map(const field *f, int kind)
+{
+    size_t n = (size_t)f->w * f->h;
+    double *m = malloc(sizeof(double) * 3 * n);
+    for (size_t i = 0; i < 3 * n; ++i) {
+        double u = urand();
+        m[i] = kind == 0 ? 0.0 : (kind == 1 ? u : pow(u, 12) * 1e4) * f->omega[i / 3];
+        if (kind == 2 && urand() < 0.3) m[i] = 0.0;
+    }
+    return m;
+}
+
+static double rel(double x, double y, double scale) { return fabs(x - y) / (scale > 0 ? scale : 1); }
+
+/* Kernel vs brute force on one field, light set and map; exact assignment, sums to rounding. */
+static void compare(const field *f, const double *L, uint32_t m, const double *rgb, uint32_t iters, double tol)
+{
+    size_t n = (size_t)f->w * f->h;
+    vem_cells *c = NULL;
+    CHECK(vem_cells_alloc(f->w, f->h, f->pix, f->size, f->omega, m + 3, &c, NULL) == VEM_OK);
+    if (!c) return;
+    CHECK(vem_cells_capacity(c) == m + 3 && vem_cells_pixels(c) == n);
+    int32_t *a = malloc(sizeof(int32_t) * n), *b = malloc(sizeof(int32_t) * n);
+    int32_t *ra = malloc(sizeof(int32_t) * n), *rb = malloc(sizeof(int32_t) * n);
+    double *w = malloc(sizeof(double) * n), *rw = malloc(sizeof(double) * n);
+    double *o = malloc(sizeof(double) * 12 * m), *ro = malloc(sizeof(double) * 12 * m);
+    for (int soft = 0; soft <= 1; ++soft) {
+        CHECK(vem_cells_assign(c, L, m, soft, a, b, w, NULL) == VEM_OK);
+        brute_assign(f, L, m, soft, ra, rb, rw);
+        size_t bad = 0;
+        for (size_t i = 0; i < n; ++i) bad += a[i] != ra[i] || b[i] != rb[i] || w[i] != rw[i];
+        CHECK(bad == 0);
+        if (bad) fprintf(stderr, "  %zu of %zu pixels differ (m %u, soft %d, %ux%u)\n", bad, n, m, soft, f->w, f->h);
+        CHECK(vem_cells_step(c, rgb, L, m, iters, soft, o, o + 3 * m, o + 6 * m, o + 7 * m, NULL, NULL) == VEM_OK);
+        brute_step(f, rgb, L, m, iters, soft, ro, ro + 3 * m, ro + 6 * m, ro + 7 * m);
+        double tot = 0, tom = 0, worst_d = 0, worst_p = 0;
+        for (uint32_t j = 0; j < m; ++j) { tot += ro[3 * m + 3 * j] + ro[3 * m + 3 * j + 1] + ro[3 * m + 3 * j + 2]; tom += ro[6 * m + j]; }
+        for (uint32_t j = 0; j < 3 * m; ++j) worst_d = fmax(worst_d, fabs(o[j] - ro[j]));
+        for (uint32_t j = 0; j < 3 * m; ++j) worst_p = fmax(worst_p, rel(o[3 * m + j], ro[3 * m + j], tot));
+        for (uint32_t j = 0; j < m; ++j) worst_p = fmax(worst_p, rel(o[6 * m + j], ro[6 * m + j], tom));
+        for (uint32_t j = 0; j < m; ++j) worst_p = fmax(worst_p, rel(o[7 * m + j], ro[7 * m + j], tot));
+        CHECK(worst_d <= tol && worst_p <= tol);
+        if (!(worst_d <= tol && worst_p <= tol))
+            fprintf(stderr, "  step differs: dirs %g, sums %g (m %u, soft %d)\n", worst_d, worst_p, m, soft);
+        for (uint32_t j = 0; j < m; ++j) CHECK(o[7 * m + j] >= 0);
+    }
+    /* dirs_out may alias dirs_in. */
+    double *io = malloc(sizeof(double) * 3 * m);
+    memcpy(io, L, sizeof(double) * 3 * m);
+    CHECK(vem_cells_step(c, rgb, io, m, iters, 1, io, o + 3 * m, o + 6 * m, o + 7 * m, NULL, NULL) == VEM_OK);
+    CHECK(vem_cells_step(c, rgb, L, m, iters, 1, o, o + 3 * m, o + 6 * m, o + 7 * m, NULL, NULL) == VEM_OK);
+    CHECK(memcmp(io, o, sizeof(double) * 3 * m) == 0);
+    free(io);
+    free(a); free(b); free(ra); free(rb); free(w); free(rw); free(o); free(ro);
+    vem_cells_free(c);
+}
+
+static void test_random(void)
+{
+    static const uint32_t ms[] = {1, 2, 3, 17, 64, 300};
+    static const uint32_t dims[][2] = {{64, 32}, {37, 19}, {360, 90}, {5, 3}};
+    for (int kind = 0; kind < 3; ++kind)
+        for (size_t di = 0; di < sizeof dims / sizeof dims[0]; ++di) {
+            field f = make_field(dims[di][0], dims[di][1], kind);
+            double *map = random_map(&f, 2);
+            for (size_t mi = 0; mi < sizeof ms / sizeof ms[0]; ++mi) {
+                uint32_t m = ms[mi];
+                if (kind == 2 && m > 64 && dims[di][0] > 100) continue;   /* slow brute force */
+                double *L = malloc(sizeof(double) * 3 * m);
+                for (uint32_t j = 0; j < m; ++j) random_unit(L + 3 * j);
+                compare(&f, L, m, map, mi % 3, 1e-9);
+                free(L);
+            }
+            free(map); free_field(&f);
+        }
+}
+
+/* Lights sitting on pixel centres and their exact copies: ties in first and in second place. */
+static void test_ties_and_coincident(void)
+{
+    field f = make_field(48, 24, 0);
+    double *map = random_map(&f, 1);
+    uint32_t m = 40;
+    double *L = malloc(sizeof(double) * 3 * m);
+    for (uint32_t j = 0; j < m; ++j) {
+        if (j % 4 == 3) memcpy(L + 3 * j, L + 3 * (j - 1), 3 * sizeof(double));   /* coincident */
+        else memcpy(L + 3 * j, f.pix + 3 * ((j * 97u) % (48 * 24)), 3 * sizeof(double));
+    }
+    compare(&f, L, m, map, 0, 1e-12);
+    compare(&f, L, m, map, 2, 1e-9);
+    /* All lights the same direction: every pixel has weight 1 to light 0. */
+    for (uint32_t j = 0; j < m; ++j) { L[3 * j] = 0; L[3 * j + 1] = 0; L[3 * j + 2] = 1; }
+    compare(&f, L, m, map, 1, 1e-12);
+    free(L); free(map); free_field(&f);
+
+    /* Exactly representable field: the pixels on the diagonal tie between ±x and ±y lights. */
+    field g = make_field(8, 8, 2);
+    const double s = sqrt(0.5);
+    for (uint32_t i = 0; i < 64; ++i) {
+        double *p = g.pix + 3 * i;
+        int k = i % 4;
+        p[0] = (k == 0 || k == 3) ? s : (k == 1 ? 1 : 0);   /* (s,s,0) (1,0,0) (0,s,s) (s,0,s) */
+        p[1] = (k == 0 || k == 2) ? s : 0;
+        p[2] = (k == 2 || k == 3) ? s : 0;
+        if (i >= 32) p[0] = -p[0];
+    }
+    double T[12] = {1, 0, 0, 0, 1, 0, -1, 0, 0, 0, 0, 1};
+    double *gm = random_map(&g, 1);
+    compare(&g, T, 4, gm, 0, 1e-12);
+    compare(&g, T, 4, gm, 3, 1e-9);
+    int32_t a[64], b[64];
+    double w[64];
+    vem_cells *c = NULL;
+    CHECK(vem_cells_alloc(8, 8, g.pix, g.size, g.omega, 4, &c, NULL) == VEM_OK);
+    CHECK(vem_cells_assign(c, T, 4, 1, a, b, w, NULL) == VEM_OK);
+    CHECK(a[0] == 0 && b[0] == 1 && w[0] == 0.5);      /* (s, s, 0): tie, lowest index first */
+    CHECK(a[32] == 1 && b[32] == 2 && w[32] == 0.5);   /* (−s, s, 0) */
+    vem_cells_free(c);
+    free(gm); free_field(&g);
+}
+
+/* Empty cells (lights under a hemisphere field) keep their direction; a black map moves nothing. */
+static void test_empty_and_black(void)
+{
+    field f = make_field(60, 20, 1);
+    uint32_t m = 12;
+    double L[36];
+    for (uint32_t j = 0; j < m; ++j) { random_unit(L + 3 * j); if (j >= 8) L[3 * j + 2] = -fabs(L[3 * j + 2]); }
+    L[3 * 11] = 0; L[3 * 11 + 1] = 0; L[3 * 11 + 2] = -1;    /* the nadir: no pixel anywhere near */
+    double *map = random_map(&f, 1);
+    compare(&f, L, m, map, 3, 1e-9);
+    double o[12 * 12];
+    vem_cells *c = NULL;
+    CHECK(vem_cells_alloc(60, 20, f.pix, f.size, f.omega, m, &c, NULL) == VEM_OK);
+    CHECK(vem_cells_step(c, map, L, m, 2, 1, o, o + 3 * m, o + 6 * m, o + 7 * m, NULL, NULL) == VEM_OK);
+    CHECK(memcmp(o + 33, L + 33, 3 * sizeof(double)) == 0 && o[6 * m + 11] == 0 && o[3 * m + 33] == 0);
+    double *black = random_map(&f, 0);
+    compare(&f, L, m, black, 2, 1e-12);
+    CHECK(vem_cells_step(c, black, L, m, 3, 1, o, o + 3 * m, o + 6 * m, o + 7 * m, NULL, NULL) == VEM_OK);
+    CHECK(memcmp(o, L, sizeof L) == 0);
+    double om = 0, tot = 0;
+    for (uint32_t j = 0; j < m; ++j) { om += o[6 * m + j]; tot += o[3 * m + 3 * j] + o[7 * m + j]; }
+    double want = 0;
+    for (uint32_t i = 0; i < 1200; ++i) want += f.omega[i];
+    CHECK(fabs(om - want) < 1e-12 && tot == 0);
+    vem_cells_free(c);
+    free(black); free(map); free_field(&f);
+}
+
+static void test_bad_input(void)
+{
+    field f = make_field(10, 6, 0);
+    double *map = random_map(&f, 1);
+    vem_cells *c = NULL;
+    uint64_t bp = 0;
+    uint32_t bl = 0;
+    CHECK(vem_cells_alloc(10, 6, f.pix, f.size, f.omega, 0, &c, NULL) == VEM_ERR_ARGUMENT && !c);
+    CHECK(vem_cells_alloc(0, 6, f.pix, f.size, f.omega, 4, &c, NULL) == VEM_ERR_SHAPE && !c);
+    CHECK(vem_cells_alloc(10, 6, NULL, f.size, f.omega, 4, &c, NULL) == VEM_ERR_ARGUMENT && !c);
+    f.pix[3 * 7 + 2] *= 1.01;
+    CHECK(vem_cells_alloc(10, 6, f.pix, f.size, f.omega, 4, &c, &bp) == VEM_ERR_ARGUMENT && bp == 7);
+    f.pix[3 * 7 + 2] /= 1.01;
+    f.size[9] = NAN;
+    CHECK(vem_cells_alloc(10, 6, f.pix, f.size, f.omega, 4, &c, &bp) == VEM_ERR_NONFINITE && bp == 9);
+    f.size[9] = 0;
+    CHECK(vem_cells_alloc(10, 6, f.pix, f.size, f.omega, 4, &c, &bp) == VEM_ERR_ARGUMENT && bp == 9);
+    f.size[9] = sqrt(f.omega[9]);
+    CHECK(vem_cells_alloc(10, 6, f.pix, f.size, f.omega, 4, &c, &bp) == VEM_OK && c);
+    double L[15] = {1, 0, 0, 0, 1, 0, 0, 0, 1, -1, 0, 0, 0, -1, 0}, o[60];
+    int32_t a[60], b[60];
+    double w[60];
+    CHECK(vem_cells_assign(c, L, 0, 1, a, b, w, &bl) == VEM_ERR_ARGUMENT && bl == UINT32_MAX);
+    CHECK(vem_cells_assign(c, L, 5, 1, a, b, w, &bl) == VEM_ERR_ARGUMENT);   /* over capacity */
+    CHECK(vem_cells_step(c, map, L, 0, 1, 1, o, o + 12, o + 24, o + 36, &bl, &bp) == VEM_ERR_ARGUMENT);
+    L[4] = NAN;
+    CHECK(vem_cells_step(c, map, L, 4, 1, 1, o, o + 12, o + 24, o + 36, &bl, &bp) == VEM_ERR_NONFINITE && bl == 1);
+    L[4] = 2;
+    CHECK(vem_cells_assign(c, L, 4, 1, a, b, w, &bl) == VEM_ERR_ARGUMENT && bl == 1);
+    L[4] = 1;
+    CHECK(vem_cells_step(c, map, L, 4, VEM_CELLS_MAX_ITERATIONS + 1, 1, o, o + 12, o + 24, o + 36, &bl, &bp) == VEM_ERR_ARGUMENT);
+    map[3 * 13 + 1] = -1e-30;
+    for (int e = 0; e < 60; ++e) o[e] = 7;
+    CHECK(vem_cells_step(c, map, L, 4, 1, 1, o, o + 12, o + 24, o + 36, &bl, &bp) == VEM_ERR_NEGATIVE && bp == 13);
+    CHECK(o[0] == 7 && o[59] == 7);    /* nothing written on an error */
+    map[3 * 11 + 2] = INFINITY;
+    CHECK(vem_cells_step(c, map, L, 4, 1, 1, o, o + 12, o + 24, o + 36, &bl, &bp) == VEM_ERR_NONFINITE && bp == 11);
+    map[3 * 11 + 2] = NAN;
+    CHECK(vem_cells_step(c, map, L, 4, 0, 0, o, o + 12, o + 24, o + 36, &bl, &bp) == VEM_ERR_NONFINITE && bp == 11);
+    vem_cells_free(c);
+    vem_cells_free(NULL);
+    CHECK(vem_cells_capacity(NULL) == 0 && vem_cells_pixels(NULL) == 0);
+    free(map); free_field(&f);
+}
+
+int main(void)
+{
+    test_random();
+    test_ties_and_coincident();
+    test_empty_and_black();
+    test_bad_input();
+    printf("test_tracked: %d checks, %d failures\n", checks, failures);
+    return failures ? 1 : 0;
+}
