@@ -142,7 +142,7 @@ def _fir_ref(x, b, t):
 def test_source_power_is_fir_filtered_and_its_geometry_delayed():
     des = load_preset("fir_30fps")
     D, b = int(des.delay_frames), np.asarray(des.b)
-    f = SourceFilter(des)
+    f = SourceFilter(des, offsets=False)     # geometry on the pure delay (offsets: next test)
     T = 40
     p = 5.0 * (1 + 0.3 * np.cos(2 * np.pi * 10.0 / 30.0 * np.arange(T)))   # 10 Hz at 30 fps
     # Two pixel lights of one source exchange power (the sun moving across pixels), total p.
@@ -162,6 +162,42 @@ def test_source_power_is_fir_filtered_and_its_geometry_delayed():
                                    (np.array([1.0, 0.5, 0.25]) @ LUMINANCE_REC709), rtol=1e-12)
     filt = np.array([o.strength.sum() for o in outs])
     assert sm.power_flicker_db(p, filt, D, skip=2 * D) >= 20.0
+
+
+def test_source_offsets_are_fir_filtered_around_the_exact_centroid():
+    """Four lights around a source centre gliding along the equator, their pattern jittering
+    at half the frame rate (a sun's split as it crosses pixels): the output centroid is frame
+    c's exactly, the jitter is in the FIR's stop band and is removed, the glide passes."""
+    des = load_preset("paper")
+    D = int(des.delay_frames)
+    f = SourceFilter(des)
+    T = 30
+    ids = [4095, 4094, 4093, 4092]
+
+    def frame(t):
+        c = np.array([np.cos(0.01 * t), np.sin(0.01 * t), 0.0])
+        a = np.array([-np.sin(0.01 * t), np.cos(0.01 * t), 0.0])
+        r = 0.01 * (1.0 + 0.5 * (-1) ** t)                      # pattern radius 0.005 / 0.015
+        z = np.array([0.0, 0.0, 1.0])
+        d = np.array([c + r * a, c - r * a, c + r * z, c - r * z])
+        return c, d / np.linalg.norm(d, axis=1, keepdims=True)
+
+    outs = [f.step(*_src(ids, frame(t)[1], [1.0] * 4, [0] * 4)) for t in range(T)]
+    for t in range(2 * D, T):
+        c, raw = frame(t - D)
+        o = outs[t]
+        assert list(o.ids) == ids
+        cen = o.directions.sum(0)
+        assert sm.angle_deg(cen, c) < 1e-6                        # centroid exact at the delay
+        # Offsets: the 12.5 Hz jitter of the radius is attenuated ≥ 20 dB, so
+        # the pattern's radius is its mean 0.01 within 10 % of the jitter amplitude.
+        rad = np.linalg.norm(o.directions[0] - o.directions[1]) / 2
+        assert abs(rad - 0.01) < 0.1 * 0.005
+    # Without offsets the raw jitter passes unchanged.
+    g = SourceFilter(des, offsets=False)
+    outs = [g.step(*_src(ids, frame(t)[1], [1.0] * 4, [0] * 4)) for t in range(T)]
+    rad = np.linalg.norm(outs[T - 1].directions[0] - outs[T - 1].directions[1]) / 2
+    assert abs(rad - 0.01) > 0.004
 
 
 def test_source_birth_and_death_are_exact_at_the_delay_with_hold_edges():

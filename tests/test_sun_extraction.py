@@ -45,3 +45,57 @@ def test_budget_limits_source_lights():
     lit = add_disc(sky(), (0.6, 0.3, 0.5), 2.0, [30.0] * 3)
     assert len(find_compact_sources(lit, 1)) == 0          # one light must sample everything
     assert len(find_compact_sources(lit, 2)) == 1
+
+
+def test_moment_lights_reproduce_centroid_and_covariance():
+    from vem_lights.core.sampling.sun_extraction import moment_lights, tangent_frame
+    rng = np.random.default_rng(3)
+    c0 = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    a, b = tangent_frame(c0)
+    xy = rng.normal(size=(40, 2)) * [0.02, 0.006] @ np.array([[0.8, 0.6], [-0.6, 0.8]])
+    pix = c0 + xy[:, :1] * a + xy[:, 1:] * b
+    pix /= np.linalg.norm(pix, axis=1, keepdims=True)
+    e = rng.uniform(0.5, 2.0, 40)
+    v = e @ pix
+    c = v / np.linalg.norm(v)
+
+    def moments(d, w):
+        a, b = tangent_frame(c)
+        x = np.stack([d @ a, d @ b], 1) / (d @ c)[:, None]
+        w = w / w.sum()
+        mu = w @ x
+        return mu, (w[:, None] * (x - mu)).T @ (x - mu)
+
+    mu_p, cov_p = moments(pix, e)
+    lights = moment_lights(pix, e, c, 4)
+    mu_l, cov_l = moments(lights, np.ones(4))
+    np.testing.assert_allclose(mu_l, mu_p, atol=1e-12)
+    np.testing.assert_allclose(cov_l, cov_p, rtol=1e-9, atol=1e-15)
+    two = moment_lights(pix, e, c, 2)                      # major axis only
+    mu2, cov2 = moments(two, np.ones(2))
+    lam = np.linalg.eigvalsh(cov_p)
+    assert np.trace(cov2) == pytest.approx(lam[1], rel=1e-9)
+
+
+@pytest.mark.parametrize("split", ["moments", "pixels"])
+def test_source_lights_keep_power_for_both_splits(split):
+    lit = add_disc(sky(), (0.6, 0.3, 0.5), 5.0, [30.0] * 3)
+    src = find_compact_sources(lit, 64, split=split)
+    om = pixel_solid_angles("latlong", lit.shape[1], lit.shape[0])
+    want = (lit.astype(np.float64) * om[:, None, None])[src.mask].sum(0)
+    np.testing.assert_allclose(src.rgb.sum(0), want, rtol=1e-9)
+    assert sorted(src.role.tolist()) == list(range(len(src)))
+    with pytest.raises(ValueError, match="split"):
+        find_compact_sources(lit, 64, split="grid")
+
+
+def test_keep_counts_holds_a_sources_light_count():
+    lit = add_disc(sky(), (0.6, 0.3, 0.5), 0.5, [3000.0] * 3)     # a sub-pixel sun
+    one = find_compact_sources(lit, 64)
+    if len(one) != 1:
+        pytest.skip("the disc spans more than one pixel at this resolution")
+    held = find_compact_sources(lit, 64, keep_counts=(one.directions, np.array([4])))
+    assert len(held) == 4
+    np.testing.assert_allclose(held.directions, np.repeat(one.directions, 4, 0), atol=1e-12)
+    far = find_compact_sources(lit, 64, keep_counts=(-one.directions, np.array([4])))
+    assert len(far) == 1

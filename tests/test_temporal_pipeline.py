@@ -103,7 +103,9 @@ def test_fluorescent_flicker_is_attenuated_20db_by_the_default_pipeline():
     filt = [s.strength.sum() for s in st]
     d = int(p.delay_frames)
     assert sm.power_flicker_db(raw, filt, d, skip=2 * d) >= 20.0
-    # Sources keep their measured geometry: directions of frame t − d exactly.
+    # Sources keep their measured geometry: the map does not move, so the offsets the source
+    # filter smooths are constant and the directions are those of frame t − d (to rounding).
     for t in range(d, len(st)):
         r, o = st[t - d].meta["raw"], st[t]
-        np.testing.assert_array_equal(o.directions[o.ids >= 4000], r.directions[r.ids >= 4000])
+        np.testing.assert_array_equal(o.ids[o.ids >= 4000], r.ids[r.ids >= 4000])
+        np.testing.assert_allclose(o.directions[o.ids >= 4000], r.directions[r.ids >= 4000], atol=1e-12)

@@ -31,7 +31,18 @@ Per source (key = meta['source_group'], tracked by the estimator):
   filtered sum of their raw power.
 - The first frame primes every source with its value (no dimmed first frames).
 - Negative output (FIR undershoot after a drop) is clamped to zero per channel.
-- The restart flag is not used: directions are never averaged.
+- Offsets (``offsets=True``, FIR designs only): each light's direction is the source's energy
+  centroid of frame c (exact, on the delay) plus its own offset from that centroid (3D, then
+  normalised) run through the FIR per light id. Why: a source's split lights (sun_extraction)
+  change their pattern as the sun crosses pixels; the centroid glides, the offsets jitter at
+  up to half the frame rate, which is the FIR's stop band. Filtering whole directions instead
+  lags a sun that hops between pixels of the map (the setting sun: the map's own sun moves
+  1.4° in one frame, a filtered light a fraction of that, 7–28 % shadow error); a one-pixel
+  source has no offsets, so it stays on its pixel. Measured on the 0.7°/frame pan of the
+  sunset map, N = 64: largest step of a source light 1.69° → 1.10°, setting sun unchanged.
+  An offset history starts (primed) when its id appears and is held for ``delay`` frames after
+  the id leaves, like the power. With an IIR design the offsets pass on the delay.
+- The restart flag is not used.
 
 An IIR design works the same way (its delay rounded for the geometry); with 'fade' a source
 retires once its last len(b) inputs are zero and its output is below float32 resolution of its
@@ -57,12 +68,20 @@ class _Track:
         self.geo = []                     # [(frame, ids, directions, rgb, solid_angle)], ascending
 
 
+def _centroid(dirs, lum):
+    """Unit luminance-weighted mean of unit directions (plain mean when all are black)."""
+    w = lum if lum.sum() > 0 else np.ones(len(lum))
+    v = w @ dirs
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else dirs[0]
+
+
 class SourceFilter:
     """step(lights, groups) → filtered Lights. ``design``: a FilterDesign (b, a,
     delay_frames); ``edges``: 'hold' or 'fade' (module docstring); groups (n,) int: the source
     key of each light."""
 
-    def __init__(self, design, edges="hold"):
+    def __init__(self, design, edges="hold", offsets=True):
         if edges not in ("hold", "fade"):
             raise ValueError(f"edges must be 'hold' or 'fade', got {edges!r}")
         self.edges = edges
@@ -70,10 +89,12 @@ class SourceFilter:
         self.a = np.asarray(design.a, np.float64)
         self.L = max(len(self.b), len(self.a))
         self.delay = int(round(design.delay_frames))
+        self.offsets = bool(offsets) and len(self.a) == 1
         self.reset()
 
     def reset(self):
         self._tracks = {}
+        self._offsets = {}        # id -> [(len(b), 3) offsets, slot 0 = newest; frames absent]
         self.t = 0
 
     def step(self, lights, groups):
@@ -93,6 +114,8 @@ class SourceFilter:
                 self._tracks[int(g)] = _Track(self.L, start)
             self._tracks[int(g)].geo.append((t, lights.ids[sel].copy(), lights.directions[sel].copy(),
                                              rgb.copy(), lights.solid_angle[sel].copy()))
+        if self.offsets:
+            self._push_offsets(lights, groups)
         parts = []
         for g in sorted(self._tracks):
             tr = self._tracks[g]
@@ -125,6 +148,11 @@ class SourceFilter:
             del rec[:j]                            # older records are never read again
             _, ids, dirs, rgb, solid = rec[0]
             lum = rgb @ LUMINANCE_REC709
+            if self.offsets and len(ids) > 1:
+                cen = _centroid(dirs, lum)
+                off = np.array([self.b @ self._offsets[i][0] for i in ids.tolist()])
+                dirs = cen[None, :] + off
+                dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
             share = lum / lum.sum() if lum.sum() > 0 else np.full(len(lum), 1.0 / len(lum))
             parts.append((ids, dirs, share[:, None] * np.clip(y, 0.0, None), solid))
         self.t += 1
@@ -135,3 +163,32 @@ class SourceFilter:
         out = Lights(ids.astype(np.int64), dirs, rgb, solid, black=bool(len(ids) == 0 or rgb.sum() <= 0.0))
         out.meta["delay_frames"] = self.delay
         return out
+
+    def _push_offsets(self, lights, groups):
+        """This frame's offset of every source light from its source's centroid into its id's
+        history (primed on a new id); absent ids hold their last offset for ``delay`` frames."""
+        seen = set()
+        lum = lights.rgb @ LUMINANCE_REC709
+        for g in np.unique(groups):
+            sel = np.flatnonzero(groups == g)
+            cen = _centroid(lights.directions[sel], lum[sel])
+            for j in sel:
+                i = int(lights.ids[j])
+                o = lights.directions[j] - cen
+                h = self._offsets.get(i)
+                if h is None or h[1] > 0:
+                    self._offsets[i] = [np.tile(o, (len(self.b), 1)), 0]
+                else:
+                    h[0] = np.roll(h[0], 1, axis=0)
+                    h[0][0] = o
+                seen.add(i)
+        for i in list(self._offsets):
+            if i in seen:
+                continue
+            h = self._offsets[i]
+            h[1] += 1
+            if h[1] > self.delay:
+                del self._offsets[i]
+            else:
+                h[0] = np.roll(h[0], 1, axis=0)
+                h[0][0] = h[0][1]
