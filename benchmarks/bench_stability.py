@@ -32,6 +32,9 @@ VARIANTS = {
     "cell (stateless) + paper FIR": dict(estimator="cell", filter="paper"),
     "tracked raw": dict(filter=None),
     "tracked + paper FIR, per-source FIR (default)": dict(filter="paper"),
+    "tracked + paper FIR, pixel-centre source split (session 1 default)":
+        dict(filter="paper", tracked_options=dict(source_split="pixels")),
+    "tracked + paper FIR, source offsets on the delay": dict(filter="paper", source_offsets=False),
     "tracked + paper FIR, sources delayed": dict(filter="paper", source_filter="delay"),
     "tracked + paper FIR, sources fade in/out": dict(filter="paper", source_filter="fade"),
     "tracked + paper FIR, sources in the cells' filter": dict(filter="paper", source_filter="joint"),

@@ -10,8 +10,8 @@ clusters (paper 4.3). The output of step t describes input frame t − delay
 lights of the current input.
 
 The default estimator is 'tracked' (sampling/estimator_tracked.py): compact sources get their
-own lights (each source's power and colour through the same filter, its lights' geometry on a
-pure delay: source_filter.py), the rest is shared by cells warm-started from last frame's
+own lights (each source's power and colour through the same filter, its centroid on a pure
+delay and its lights' offsets from it through the FIR, source_offsets: source_filter.py), the rest is shared by cells warm-started from last frame's
 lights (they move with the map), with soft boundaries; a change of N relaxes last frame's set first and only then adds
 or drops the newest ids, so N → N + 1 leaves the first N directions bit-identical to the run
 with N unchanged (docs/temporal.md, docs/benchmarks/stability.md). 'paper' (equal power,
@@ -54,7 +54,7 @@ class TemporalPipeline:
                  warp="hds", estimator="tracked", sanitize=False, restart_deg="auto",
                  restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True,
                  tracked_options=None, auto_target=None, n_range=(4, 256), time_budget_s=None,
-                 source_filter="fir", preview_budget=None, native_frame=True):
+                 source_filter="fir", preview_budget=None, native_frame=True, source_offsets=True):
         self.auto = n == "auto"
         self.n = int(n_range[0] if self.auto else n)
         self.layout = layout
@@ -86,7 +86,7 @@ class TemporalPipeline:
         self.source_filter = source_filter
         self._src_line = deque()
         self._src_fir = SourceFilter(load_preset(filter) if isinstance(filter, str) else filter,
-                                     "fade" if source_filter == "fade" else "hold") \
+                                     "fade" if source_filter == "fade" else "hold", source_offsets) \
             if filter and source_filter in ("fir", "fade") else None
         self.sample_args = dict(layout=layout, warp=warp, estimator=estimator, sanitize=sanitize,
                                 use_native=use_native)
