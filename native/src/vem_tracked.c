@@ -27,6 +27,8 @@ typedef struct tile {
     double c[3];      /* unit centre */
     double r;         /* upper bound of the angle from c to any pixel centre of the tile */
     double cos_reach, sin_reach;   /* of R = min(π, 2r + ANGLE_MARGIN) */
+    double cos_r, sin_r;
+    double half_size; /* half the largest angular size of its pixels */
     uint32_t begin;   /* coarse: first fine tile; fine: first pixel (tile order) */
     uint32_t end;
 } tile;
@@ -43,8 +45,10 @@ struct vem_cells {
     double *lx, *ly, *lz;           /* current directions, SoA */
     double *dots;
     uint32_t *clist, *flist;
+    double *cx, *cy, *cz;           /* coarse candidates' directions, gathered */
     double *fx, *fy, *fz;           /* fine candidates' directions, gathered */
     double *acc;                    /* cap × 8 cell sums */
+    double *tsum;                   /* n_fine × 8: the frame's sums over each fine tile */
     double *work;                   /* cap × 3 directions being relaxed */
 };
 
@@ -59,6 +63,8 @@ static int finite3(double x, double y, double z) { return isfinite(x) && isfinit
 static void reach(tile *t)
 {
     const double R = 2.0 * t->r + ANGLE_MARGIN;
+    t->cos_r = cos(t->r);
+    t->sin_r = sin(t->r);
     t->cos_reach = R >= TRACK_PI ? -1.0 : cos(R);
     t->sin_reach = R >= TRACK_PI ? 0.0 : sin(R);
 }
@@ -92,7 +98,7 @@ void vem_cells_free(vem_cells *c)
     free(c->px); free(c->py); free(c->pz); free(c->size); free(c->size2); free(c->omega); free(c->idx);
     free(c->coarse); free(c->fine);
     free(c->lx); free(c->ly); free(c->lz); free(c->dots); free(c->clist); free(c->flist);
-    free(c->fx); free(c->fy); free(c->fz); free(c->acc); free(c->work);
+    free(c->cx); free(c->cy); free(c->cz); free(c->fx); free(c->fy); free(c->fz); free(c->acc); free(c->tsum); free(c->work);
     free(c);
 }
 
@@ -136,15 +142,17 @@ vem_result vem_cells_alloc(uint32_t width, uint32_t height, const double *pix, c
     c->omega = malloc(nd * sizeof(double)); c->idx = malloc(nd * sizeof(uint32_t));
     c->coarse = malloc((size_t)c->n_coarse * sizeof(tile));
     c->fine = malloc((size_t)nfr * nfc * sizeof(tile));   /* bound: coarse edges cut no more */
+    c->tsum = malloc((size_t)nfr * nfc * 8 * sizeof(double));
     c->lx = malloc(nl * sizeof(double)); c->ly = malloc(nl * sizeof(double));
     c->lz = malloc(nl * sizeof(double)); c->dots = malloc(nl * sizeof(double));
     c->clist = malloc(nl * sizeof(uint32_t)); c->flist = malloc(nl * sizeof(uint32_t));
-    c->fx = malloc(nl * sizeof(double)); c->fy = malloc(nl * sizeof(double));
+    c->cx = malloc(nl * sizeof(double)); c->cy = malloc(nl * sizeof(double));
+    c->cz = malloc(nl * sizeof(double)); c->fx = malloc(nl * sizeof(double)); c->fy = malloc(nl * sizeof(double));
     c->fz = malloc(nl * sizeof(double)); c->acc = malloc(nl * 8 * sizeof(double));
     c->work = malloc(nl * 3 * sizeof(double));
     if (!c->px || !c->py || !c->pz || !c->size || !c->size2 || !c->omega || !c->idx || !c->coarse || !c->fine ||
-        !c->lx || !c->ly || !c->lz || !c->dots || !c->clist || !c->flist || !c->fx || !c->fy ||
-        !c->fz || !c->acc || !c->work) {
+        !c->lx || !c->ly || !c->lz || !c->dots || !c->clist || !c->flist || !c->cx || !c->cy || !c->cz || !c->fx || !c->fy ||
+        !c->fz || !c->acc || !c->tsum || !c->work) {
         vem_cells_free(c);
         return VEM_ERR_NOMEM;
     }
@@ -173,6 +181,9 @@ vem_result vem_cells_alloc(uint32_t width, uint32_t height, const double *pix, c
                         }
                     ft->end = k;
                     cap_of(c, ft->begin, ft->end, ft);
+                    ft->half_size = 0;
+                    for (uint32_t q = ft->begin; q < ft->end; ++q)
+                        if (0.5 * c->size[q] > ft->half_size) ft->half_size = 0.5 * c->size[q];
                 }
             ct->end = nf;
             cap_of(c, kc, k, ct);
@@ -203,58 +214,48 @@ static void load_lights(vem_cells *c, const double *d, uint32_t m)
 }
 
 /*
- * Lights of `in` (n of them, ascending; NULL = all 0 … n−1) that may be among the `rank`
- * (1 or 2) nearest at some pixel of tile t, ascending, into out; returns the count.
- * With a_k the angle from the centre to the rank-th nearest of `in`, every pixel has `rank`
- * lights within a_k + r, and a light farther than a_k + 2r from the centre is farther than
- * that from every pixel.
+ * Positions (ascending, into out) of the n lights X, Y, Z (SoA) that may be among the `rank`
+ * (1 or 2) nearest at some pixel of tile t; returns the count. With a_k the angle from the
+ * centre to the rank-th nearest of them, every pixel has `rank` lights within a_k + r, and a
+ * light farther than a_k + 2r from the centre is farther than that from every pixel.
  */
-static uint32_t candidates(vem_cells *c, const tile *t, const uint32_t *in, uint32_t n, int rank,
-                           uint32_t *out)
+static uint32_t candidates(double *dots, const tile *t, const double *X, const double *Y,
+                           const double *Z, uint32_t n, int rank, uint32_t *out)
 {
     const double cx = t->c[0], cy = t->c[1], cz = t->c[2];
-    double *dots = c->dots;
+    for (uint32_t i = 0; i < n; ++i) dots[i] = cx * X[i] + cy * Y[i] + cz * Z[i];
     double b1 = -INFINITY, b2 = -INFINITY;
-    if (in) {
-        for (uint32_t i = 0; i < n; ++i) {
-            const uint32_t j = in[i];
-            dots[i] = cx * c->lx[j] + cy * c->ly[j] + cz * c->lz[j];
-        }
-    } else {
-        for (uint32_t j = 0; j < n; ++j) dots[j] = cx * c->lx[j] + cy * c->ly[j] + cz * c->lz[j];
-    }
-    for (uint32_t i = 0; i < n; ++i) {
-        const double d = dots[i];
-        if (d > b1) { b2 = b1; b1 = d; } else if (d > b2) b2 = d;
+    for (uint32_t i = 0; i < n; ++i) {     /* the two largest values, min/max without branches */
+        const double d = dots[i], lo = d < b1 ? d : b1;
+        b2 = lo > b2 ? lo : b2;
+        b1 = d > b1 ? d : b1;
     }
     /* Bound: cos(a_k + R), R = 2r + margin, from cos a_k = dk and sin a_k (no trig per tile);
      * dk is lowered by DOT_SLACK so a_k bounds the true angle. */
     const double dk = (rank == 1 ? b1 : b2) - DOT_SLACK;
     uint32_t k = 0;
     if (dk <= -t->cos_reach) {          /* a_k + R ≥ π: every light may be near */
-        for (uint32_t i = 0; i < n; ++i) out[k++] = in ? in[i] : i;
+        for (uint32_t i = 0; i < n; ++i) out[k++] = i;
         return k;
     }
     const double cl = dk * t->cos_reach - sqrt(1.0 - dk * dk) * t->sin_reach - DOT_SLACK;
-    if (in) {
-        for (uint32_t i = 0; i < n; ++i) { out[k] = in[i]; k += dots[i] >= cl; }
-    } else {
-        for (uint32_t i = 0; i < n; ++i) { out[k] = i; k += dots[i] >= cl; }
-    }
+    for (uint32_t i = 0; i < n; ++i) { out[k] = i; k += dots[i] >= cl; }
     return k;
 }
 
 /* Share of the first light: clip(½ + d/size, ½, 1), d = (d1 − d2)/|a − b| the sine of the
- * angle to the bisector; 1 for coincident lights. Selects, no branches (they mispredict here). */
+ * angle to the bisector; 1 for coincident lights. Most pixels lie beyond the band: the test
+ * (d1 − d2)² > ¼ |a − b|² size² (a relative margin far above rounding) gives them 1 without the
+ * square root and divisions, whose latency would otherwise stall every pixel. */
 static double share(const vem_cells *c, uint32_t a, uint32_t b, double d1, double d2, uint32_t k)
 {
     const double ex = c->lx[a] - c->lx[b], ey = c->ly[a] - c->ly[b], ez = c->lz[a] - c->lz[b];
-    const double sep = sqrt(ex * ex + ey * ey + ez * ez);
-    const int apart = sep > 0;
-    double w = 0.5 + ((d1 - d2) / (apart ? sep : 1.0)) / c->size[k];
-    w = w < 0.5 ? 0.5 : w;
-    w = w > 1.0 ? 1.0 : w;
-    return apart ? w : 1.0;
+    const double sep2 = ex * ex + ey * ey + ez * ez, t = d1 - d2;
+    if (t * t > 0.2500001 * sep2 * c->size2[k]) return 1.0;
+    const double sep = sqrt(sep2);
+    if (!(sep > 0)) return 1.0;
+    const double w = 0.5 + (t / sep) / c->size[k];
+    return w < 0.5 ? 0.5 : (w > 1.0 ? 1.0 : w);
 }
 
 /* What one pass does with each pixel's assignment. */
@@ -295,6 +296,60 @@ static void emit(vem_cells *c, pass_kind kind, const pass_io *io, uint32_t k, ui
     for (int e = 0; e < 8; ++e) B[e] += v[e] * u;
 }
 
+/*
+ * The light that takes every pixel of fine tile t wholly (first, share 1), or UINT32_MAX when
+ * that is not certain. With a the candidate nearest the centre, each other candidate j must
+ * leave every pixel p beyond the soft band: p·(a − j) ≥ s·h with s = |a − j|, h half a pixel
+ * size (0 for hard cells). Over the cap, min p·n̂ = cos(θ + r), θ the angle from the centre to
+ * n̂ = (a − j)/s; the slack (1e-8 absolute, 1e-9 relative) covers the rounding of the dots, so
+ * the pixel-by-pixel path would compute exactly this light and share 1.
+ */
+static uint32_t interior(const vem_cells *c, const tile *t, const uint32_t *fl, uint32_t nf, int soft)
+{
+    if (!(t->r < 0.5 * TRACK_PI)) return UINT32_MAX;
+    const double cx = t->c[0], cy = t->c[1], cz = t->c[2];
+    uint32_t a = fl[0];
+    double best = -INFINITY;
+    for (uint32_t i = 0; i < nf; ++i) {
+        const double d = cx * c->fx[i] + cy * c->fy[i] + cz * c->fz[i];
+        if (d > best) { best = d; a = fl[i]; }
+    }
+    const double h = soft ? t->half_size : 0.0, cr = t->cos_r, sr = t->sin_r;
+    for (uint32_t i = 0; i < nf; ++i) {
+        const uint32_t j = fl[i];
+        if (j == a) continue;
+        const double nx = c->lx[a] - c->fx[i], ny = c->ly[a] - c->fy[i], nz = c->lz[a] - c->fz[i];
+        const double sep = sqrt(nx * nx + ny * ny + nz * nz);
+        if (!(sep > 0)) return UINT32_MAX;
+        const double cn = (cx * nx + cy * ny + cz * nz) / sep;
+        if (!(cn > 0)) return UINT32_MAX;
+        const double low = cn * cr - sqrt(cn < 1.0 ? 1.0 - cn * cn : 0.0) * sr;
+        if (!(sep * (low - h - 1e-9) >= 1e-8)) return UINT32_MAX;
+    }
+    return a;
+}
+
+/* The frame's per-tile sums of what PASS_FINAL adds per pixel (vec 3, rgb 3, Ω, luminance);
+ * returns nonzero when some value is negative, NaN or Inf (then the sums are not used). */
+static int tile_sums(vem_cells *c, const double *rgb)
+{
+    int bad = 0;
+    for (uint32_t t = 0; t < c->n_fine; ++t) {
+        const tile *ft = &c->fine[t];
+        double v[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+        for (uint32_t k = ft->begin; k < ft->end; ++k) {
+            const double *p = rgb + 3 * (size_t)c->idx[k];
+            bad |= !(p[0] >= 0.0 && p[0] <= DBL_MAX) | !(p[1] >= 0.0 && p[1] <= DBL_MAX) |
+                   !(p[2] >= 0.0 && p[2] <= DBL_MAX);
+            const double lum = p[0] * LUM[0] + p[1] * LUM[1] + p[2] * LUM[2];
+            v[0] += lum * c->px[k]; v[1] += lum * c->py[k]; v[2] += lum * c->pz[k];
+            v[3] += p[0]; v[4] += p[1]; v[5] += p[2]; v[6] += c->omega[k]; v[7] += lum;
+        }
+        memcpy(c->tsum + 8 * (size_t)t, v, sizeof v);
+    }
+    return bad;
+}
+
 /* One assignment of every pixel to the m lights loaded in c->lx/ly/lz. */
 static void run_pass(vem_cells *c, uint32_t m, int soft, pass_kind kind, const pass_io *io)
 {
@@ -307,14 +362,30 @@ static void run_pass(vem_cells *c, uint32_t m, int soft, pass_kind kind, const p
     const int rank = soft ? 2 : 1;
     for (uint32_t t = 0; t < c->n_coarse; ++t) {
         const tile *ct = &c->coarse[t];
-        const uint32_t nc = candidates(c, ct, NULL, m, rank, c->clist);
+        const uint32_t *cl = c->clist;
+        const uint32_t nc = candidates(c->dots, ct, c->lx, c->ly, c->lz, m, rank, c->clist);
+        for (uint32_t i = 0; i < nc; ++i) {
+            c->cx[i] = c->lx[cl[i]]; c->cy[i] = c->ly[cl[i]]; c->cz[i] = c->lz[cl[i]];
+        }
         for (uint32_t f = ct->begin; f < ct->end; ++f) {
             const tile *ft = &c->fine[f];
-            const uint32_t nf = candidates(c, ft, c->clist, nc, rank, c->flist);
-            const uint32_t *fl = c->flist;
+            uint32_t *fl = c->flist;
+            const uint32_t nf = candidates(c->dots, ft, c->cx, c->cy, c->cz, nc, rank, fl);
             const double *fx = c->fx, *fy = c->fy, *fz = c->fz;
             for (uint32_t i = 0; i < nf; ++i) {
-                c->fx[i] = c->lx[fl[i]]; c->fy[i] = c->ly[fl[i]]; c->fz[i] = c->lz[fl[i]];
+                const uint32_t q = fl[i];
+                c->fx[i] = c->cx[q]; c->fy[i] = c->cy[q]; c->fz[i] = c->cz[q];
+                fl[i] = cl[q];
+            }
+            if (kind != PASS_ASSIGN) {         /* a tile inside one cell: add its sums */
+                const uint32_t a = interior(c, ft, fl, nf, soft);
+                if (a != UINT32_MAX) {
+                    const int nv = kind == PASS_RELAX ? 3 : 8;
+                    const double *T = c->tsum + 8 * (size_t)f;
+                    double *A = c->acc + (size_t)nv * a;
+                    for (int e = 0; e < nv; ++e) A[e] += T[e];
+                    continue;
+                }
             }
             for (uint32_t k = ft->begin; k < ft->end; ++k) {
                 const double x = c->px[k], y = c->py[k], z = c->pz[k];
@@ -347,19 +418,15 @@ vem_result vem_cells_assign(vem_cells *c, const double *dirs, uint32_t m, int so
     return VEM_OK;
 }
 
-/* First bad pixel of the map: VEM_OK, or the error with *bad set. */
-static vem_result check_map(const vem_cells *c, const double *rgb, uint64_t *bad)
+/* First bad pixel of the map (row-major): the error, with *bad set. */
+static vem_result first_bad(const vem_cells *c, const double *rgb, uint64_t *bad)
 {
-    const size_t n3 = 3 * (size_t)c->n;
-    int flag = 0;
-    for (size_t i = 0; i < n3; ++i) flag |= !(rgb[i] >= 0.0 && rgb[i] <= DBL_MAX);
-    if (!flag) return VEM_OK;
-    for (size_t i = 0; i < n3; ++i) {
+    for (size_t i = 0; i < 3 * (size_t)c->n; ++i) {
         if (isfinite(rgb[i]) && rgb[i] >= 0.0) continue;
         if (bad) *bad = i / 3;
         return isfinite(rgb[i]) ? VEM_ERR_NEGATIVE : VEM_ERR_NONFINITE;
     }
-    return VEM_OK;
+    return VEM_ERR_NONFINITE;   /* not reached: tile_sums saw one */
 }
 
 vem_result vem_cells_step(vem_cells *c, const double *rgb, const double *dirs_in, uint32_t m,
@@ -373,8 +440,7 @@ vem_result vem_cells_step(vem_cells *c, const double *rgb, const double *dirs_in
     if (!rgb || !dirs_out || !rgb_out || !solid_out || !spread_out ||
         iterations > VEM_CELLS_MAX_ITERATIONS)
         return VEM_ERR_ARGUMENT;
-    r = check_map(c, rgb, bad_pixel);
-    if (r != VEM_OK) return r;
+    if (tile_sums(c, rgb)) return first_bad(c, rgb, bad_pixel);
     double *d = c->work;
     memcpy(d, dirs_in, (size_t)m * 3 * sizeof(double));
     const pass_io io = {rgb, NULL, NULL, NULL};
