@@ -42,6 +42,8 @@ class _Field:
     """Pixel directions, angular sizes and solid angles of one map shape (cached)."""
 
     def __init__(self, layout, w, h):
+        self.w, self.h = w, h
+        self.cells = None      # native_cells.NativeCells of this shape, made on first use
         self.pix = pixel_centre_directions(layout, w, h)
         om = pixel_solid_angles(layout, w, h)
         self.omega = np.repeat(om, w)
@@ -83,8 +85,9 @@ class TrackedCellEstimator:
 
     def __init__(self, layout="latlong", iterations=DEFAULT_TRACKED_ITERATIONS, sources=True,
                  max_sources=DEFAULT_MAX_SOURCES, lights_per_source=DEFAULT_LIGHTS_PER_SOURCE,
-                 source_id_base=DEFAULT_SOURCE_ID_BASE,
-                 warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS):
+                 source_id_base=DEFAULT_SOURCE_ID_BASE, source_split="moments",
+                 warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS,
+                 use_native=True):
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
@@ -92,9 +95,13 @@ class TrackedCellEstimator:
         self.max_sources = int(max_sources)
         self.lights_per_source = int(lights_per_source)
         self.source_id_base = int(source_id_base)
+        self.source_split = str(source_split)   # sun_extraction.SPLITS
         self.warm = bool(warm)
         self.soft = bool(soft)
         self.sanitize = bool(sanitize)
+        # C kernel (native_cells.py) for the Lloyd steps and cell sums when the module loads;
+        # the numpy functions here stay the reference and run with use_native=False.
+        self.use_native = bool(use_native)
         self._field = None
         self.reset()
 
@@ -105,6 +112,8 @@ class TrackedCellEstimator:
         self._grp_keys = np.zeros(0, np.int64)   # tracked keys of last frame's sources
         self._grp_dirs = np.zeros((0, 3))        # and their energy centroids
         self._next_key = 0
+        self._slots = {}                         # moment split: source key -> id slot
+        self._counts = None     # (centroids, light counts) of last frame's sources (moments split)
 
     def _get_field(self, w, h):
         if self._field is None or self._field[0] != (w, h):
@@ -148,6 +157,20 @@ class TrackedCellEstimator:
                 taken.add(int(ids[i]))
         return ids
 
+    def _role_ids(self, keys, roles):
+        """Ids of moment lights: each tracked source holds a slot of ``lights_per_source``
+        reserved ids while it lives, and a light's id is its slot's id for its role (its place
+        in the moment pattern), so the pattern keeps its identities even where its lights
+        coincide (a one-pixel sun) and nearest-direction matching would be arbitrary."""
+        live = set(int(k) for k in keys)
+        self._slots = {k: v for k, v in self._slots.items() if k in live}
+        for k in dict.fromkeys(int(k) for k in keys):     # brightest source first
+            if k not in self._slots:
+                used = set(self._slots.values())
+                self._slots[k] = next(i for i in range(len(used) + 1) if i not in used)
+        slot = np.array([self._slots[int(k)] for k in keys], np.int64)
+        return self.source_id_base - slot * self.lights_per_source - np.asarray(roles, np.int64)
+
     def _track_groups(self, src, n):
         """(S_lights,) key of the source each light belongs to. A source keeps the key of the
         previous frame's source whose energy centroid lies within half a light spacing of its
@@ -186,38 +209,57 @@ class TrackedCellEstimator:
         f = self._get_field(w, h)
         rgb_w = rgb.reshape(-1, 3).astype(np.float64) * f.omega[:, None]     # W/m² per pixel
         src = find_compact_sources(rgb, n, self.layout, self.max_sources,
-                                   self.lights_per_source) if self.sources else None
+                                   self.lights_per_source, self.source_split,
+                                   self._counts) if self.sources else None
         s = len(src) if src is not None else 0
         if s:
             rgb_w[src.mask.ravel()] = 0.0
         sky = (rgb_w / f.omega[:, None]).reshape(h, w, 3).astype(np.float32) if s else rgb
-        lum_w = rgb_w @ LUMINANCE_REC709
         m = n - s
         prev = self._dirs if self.warm else None
         if prev is None or len(prev) == 0:
             dirs = self._cold_start(sky, m)
         else:
             dirs = prev.copy()
-        vals = np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
-        for _ in range(self.iterations):
-            dirs = self._relax(f, dirs, vals)
+        cells = self._native_cells(f)
+        iters = 0              # Lloyd steps left for the native final call
+        if cells is None:
+            lum_w = rgb_w @ LUMINANCE_REC709
+            vals = np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
+            for _ in range(self.iterations):
+                dirs = self._relax(f, dirs, vals)
+        elif len(dirs) != m:   # relax the old set alone; the changed set is measured below
+            dirs = cells.step(rgb_w, dirs, self.iterations, self.soft)[0]
+        else:
+            iters = self.iterations
         # Count change: drop or add only after relaxing, so kept lights do not move.
         if len(dirs) > m:
             dirs = dirs[:m]
         elif len(dirs) < m:
             new = np.arange(len(dirs), m)
             dirs = np.concatenate([dirs, self._warped(sky, new)], axis=0)
-        first, second, wt = self._assign(f, dirs)
-        sums = cell_sums(first, second, wt, vals[:, 3:], m)
+        if cells is None:
+            first, second, wt = self._assign(f, dirs)
+            sums = cell_sums(first, second, wt, vals[:, 3:], m)
+            rgb_out, solid = sums[:, :3], sums[:, 3]
+            spread = self._spread(first, second, wt, vals, m, dirs)
+        else:
+            dirs, rgb_out, solid, spread = cells.step(rgb_w, dirs, iters, self.soft)
         self._dirs = dirs
         ids = np.arange(m, dtype=np.int64)
-        rgb_out, solid = sums[:, :3], sums[:, 3]
         out_dirs = dirs
         group = np.full(m, -1, np.int64)
         if s:
-            sid = self._track_sources(src, n)
+            if self.source_split == "moments":
+                keys = self._track_groups(src, n)
+                sid = self._role_ids(keys, src.role)
+                cnt = np.bincount(src.source)
+                self._counts = (self._grp_dirs, cnt)
+            else:
+                sid = self._track_sources(src, n)
+                keys = None
             self._src_ids, self._src_dirs = sid, src.directions.copy()
-            group = np.concatenate([group, self._track_groups(src, n)])
+            group = np.concatenate([group, keys if keys is not None else self._track_groups(src, n)])
             ids = np.concatenate([ids, sid])
             out_dirs = np.concatenate([dirs, src.directions])
             rgb_out = np.concatenate([rgb_out, src.rgb])
@@ -225,12 +267,25 @@ class TrackedCellEstimator:
         else:
             self._src_ids, self._src_dirs = np.zeros(0, np.int64), np.zeros((0, 3))
             self._grp_keys, self._grp_dirs = np.zeros(0, np.int64), np.zeros((0, 3))
+            self._counts = None
         black = bool(rgb_out.sum() <= 0)
         lights = Lights(ids, out_dirs.copy(), rgb_out, solid, black=black)
         lights.meta.update(sanitized=changed, sources=s, source_radius_rad=(src.radius.copy() if s else np.zeros(0)),
                            total_luminous_irradiance=float((rgb_out @ LUMINANCE_REC709).sum()),
-                           estimator="tracked", source_group=group, spread=self._spread(first, second, wt, vals, m, dirs))
+                           estimator="tracked", source_group=group, spread=spread)
         return lights
+
+    def _native_cells(self, f):
+        """The field's C kernel (native_cells.NativeCells), or None for the numpy path."""
+        if not self.use_native:
+            return None
+        if f.cells is None:
+            from .. import native
+            if not native.available():
+                return None
+            from .native_cells import NativeCells
+            f.cells = NativeCells(f.w, f.h, f.pix, f.size, f.omega)
+        return f.cells
 
     def _assign(self, f, dirs):
         if self.soft:
