@@ -4,8 +4,9 @@ min of repeats, ratios to the numpy references taken in the same run), and stabi
 light stream on the test sequences (issue 4 items 6 and 7).
 
 Writes docs/benchmarks/temporal.json and temporal.md. Usage:
-  python benchmarks/bench_temporal.py [--frames 24] [--quick]
-(--quick: the speed rows only, printed; no stability runs, no files written)
+  python benchmarks/bench_temporal.py [--frames 24] [--quick] [--tracked]
+(--quick: the speed rows only, printed; no stability runs, no files written;
+ --tracked: only the tracked estimator's kernel and frame rows, printed)
 """
 import argparse
 import json
@@ -96,7 +97,7 @@ def speed():
     out["cluster_300_q64_us"] = best_us(lambda: mod.cluster_lights(cl._h, dirs, rgb, sol, eps, 64, lab, fi, cd, cr, cs))
     cref = Clusterer(300, use_native=False)
     out["cluster_300_reference_us"] = best_us(lambda: cref.cluster(lights, 64), reps=3, rounds=2)
-    rgb_map = (np.random.default_rng(2).random((90, 360, 3)) ** 8 * 50).astype(np.float32)
+    rgb_map = frame_map()
     out["sample_360x90_300_paper_us"] = best_us(
         lambda: sample_lights(rgb_map, 300, layout="polar_hemi", estimator="paper"), reps=100)
     # The whole frame: one native call (native_frame.NativeFrame) against the Python glue around
@@ -119,6 +120,66 @@ def speed():
     bufs = (np.empty(300, np.int64), np.empty((300, 3)), np.empty((300, 3)), np.empty(300),
             np.empty(300, np.int32), None, None, None)
     out["whole_frame_360x90_300_c_call_us"] = best_us(lambda: mod.frame_step(nf._ctx, rgb_map, pts, *bufs), reps=2000)
+    out.update(tracked_speed(rgb_map))
+    return out
+
+
+def frame_map():
+    """The 360×90 polar-hemisphere test frame of the speed rows (peaky random radiance)."""
+    return (np.random.default_rng(2).random((90, 360, 3)) ** 8 * 50).astype(np.float32)
+
+
+def _numpy_tracked_step(est, f, rgb_w, dirs):
+    """The numpy reference of what vem_cells_step does in TrackedCellEstimator.step: its
+    Lloyd steps, then the final assignment's cell sums and spread."""
+    from vem_lights.core.envmap import LUMINANCE_REC709
+    from vem_lights.core.sampling.estimator_tracked import cell_sums
+    lum = rgb_w @ LUMINANCE_REC709
+    vals = np.concatenate([lum[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
+    for _ in range(est.iterations):
+        dirs = est._relax(f, dirs, vals)
+    a, b, w = est._assign(f, dirs)
+    sums = cell_sums(a, b, w, vals[:, 3:], len(dirs))
+    return dirs, sums, est._spread(a, b, w, vals, len(dirs), dirs)
+
+
+def tracked_speed(rgb_map):
+    """The tracked estimator's kernel (iterations = 1, soft cells), numpy against C on the same
+    lights, alternated call by call (thread CPU µs, one core), at 256×128 N = 64 (bundled
+    sunset, lat-long) and 360×90 N = 300 (the frame rows' map, polar hemisphere); then the whole
+    tracked frame TemporalPipeline(300).step at 360×90, C kernel against numpy kernel."""
+    from vem_lights.core.sampling.estimator_tracked import TrackedCellEstimator, _Field
+    from vem_lights.core.sampling.native_cells import NativeCells
+    from common import bundled_maps
+    sunset = bundled_maps(4, ("sunset",))[0]["sunset"]
+    out = {}
+    for tag, layout, rgb, m, reps in (("256x128_64", "latlong", sunset, 64, 20),
+                                      ("360x90_300", "polar_hemi", rgb_map, 300, 10)):
+        h, w = rgb.shape[:2]
+        f = _Field(layout, w, h)
+        cells = NativeCells(w, h, f.pix, f.size, f.omega, m)
+        rgb_w = rgb.reshape(-1, 3).astype(np.float64) * f.omega[:, None]
+        d0 = np.random.default_rng(3).normal(size=(m, 3))
+        if layout == "polar_hemi":
+            d0[:, 2] = np.abs(d0[:, 2])
+        d0 /= np.linalg.norm(d0, axis=1, keepdims=True)
+        dirs = cells.step(rgb_w, d0, 32)[0]            # a converged set, as tracking keeps it
+        est = TrackedCellEstimator(layout, use_native=False)
+        ref, got = _numpy_tracked_step(est, f, rgb_w, dirs), cells.step(rgb_w, dirs, 1)
+        err = float(np.abs(ref[0] - got[0]).max())
+        a, b, ca, cb = best_pair_us(lambda: cells.step(rgb_w, dirs, 1),
+                                    lambda: _numpy_tracked_step(est, f, rgb_w, dirs), reps=reps)
+        out[f"tracked_step_{tag}_c_cpu_us"] = ca
+        out[f"tracked_step_{tag}_numpy_cpu_us"] = cb
+        out[f"tracked_step_{tag}_c_wall_us"] = a
+        out[f"tracked_step_{tag}_max_dir_diff"] = err
+    kw = dict(n=300, filter="paper", cluster_q=64, layout="polar_hemi")
+    pn = TemporalPipeline(**kw)
+    pp = TemporalPipeline(tracked_options={"use_native": False}, **kw)
+    pn.step(rgb_map), pp.step(rgb_map)                # cold starts out of the timing
+    a, b, ca, cb = best_pair_us(lambda: pn.step(rgb_map), lambda: pp.step(rgb_map), reps=8)
+    out.update(tracked_frame_360x90_300_c_cpu_us=ca, tracked_frame_360x90_300_numpy_cpu_us=cb,
+               tracked_frame_360x90_300_c_wall_us=a)
     return out
 
 
@@ -193,7 +254,14 @@ def write_md(r, path):
              f"| {s['whole_frame_360x90_300_python_us'] / s['whole_frame_360x90_300_us']:.1f}× |",
              f"| the same native pipeline step run alone (warm caches) | {s['whole_frame_360x90_300_alone_us']:.0f} µs | ≤ 100 µs | | |",
              f"| the same frame, bare vem_frame_step through the binding | {s['whole_frame_360x90_300_c_call_us']:.0f} µs | | | |",
-             ""]
+             ]
+    for tag, what in (("256x128_64", "256×128, N = 64 (sunset)"), ("360x90_300", "360×90 polar, N = 300")):
+        c, p = s[f"tracked_step_{tag}_c_cpu_us"], s[f"tracked_step_{tag}_numpy_cpu_us"]
+        lines.append(f"| tracked cells kernel {what}: 1 Lloyd step + final sums and spread (vem_cells_step) "
+                     f"| {c:.0f} µs thread CPU | | {p:.0f} µs | {p / c:.0f}× |")
+    c, p = s["tracked_frame_360x90_300_c_cpu_us"], s["tracked_frame_360x90_300_numpy_cpu_us"]
+    lines += [f"| whole tracked frame 360×90, N = 300 (TemporalPipeline.step, estimator 'tracked', C kernel) "
+              f"| {c:.0f} µs thread CPU | ≤ 100 µs | numpy kernel: {p:.0f} µs | {p / c:.1f}× |", ""]
     for seq_name, res in r["stability"].items():
         lines += [f"## {seq_name}", "", "| config | irradiance flicker % | set motion / map motion | "
                   "largest step ° | shadow error max % | restarts |", "|---|---|---|---|---|---|"]
@@ -217,7 +285,11 @@ def main():
     ap.add_argument("--frames", type=int, default=24)
     ap.add_argument("--n", type=int, default=64)
     ap.add_argument("--quick", action="store_true", help="the speed rows only, printed; no files written")
+    ap.add_argument("--tracked", action="store_true", help="the tracked-kernel rows only, printed")
     args = ap.parse_args()
+    if args.tracked:
+        print(json.dumps(tracked_speed(frame_map()), indent=1), flush=True)
+        return
     import platform
     r = {"machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores (shared)",
          "frames": args.frames, "n": args.n}
