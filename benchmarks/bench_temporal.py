@@ -167,8 +167,18 @@ def tracked_speed(rgb_map):
         est = TrackedCellEstimator(layout, use_native=False)
         ref, got = _numpy_tracked_step(est, f, rgb_w, dirs), cells.step(rgb_w, dirs, 1)
         err = float(np.abs(ref[0] - got[0]).max())
-        a, b, ca, cb = best_pair_us(lambda: cells.step(rgb_w, dirs, 1),
-                                    lambda: _numpy_tracked_step(est, f, rgb_w, dirs), reps=reps)
+        # Tracking: each step starts from the lights the last one returned (as the estimator
+        # does; the C context then reuses its last assignment for the first Lloyd step).
+        state = {"c": got[0], "p": ref[0]}
+
+        def fc():
+            state["c"] = cells.step(rgb_w, state["c"], 1)[0]
+
+        def fp():
+            state["p"] = _numpy_tracked_step(est, f, rgb_w, state["p"])[0]
+        a, b, ca, cb = best_pair_us(fc, fp, reps=reps)
+        cold = best_pair_us(lambda: cells.step(rgb_w, dirs, 1), lambda: None, reps=reps)[2]
+        out[f"tracked_step_{tag}_c_untracked_cpu_us"] = cold
         out[f"tracked_step_{tag}_c_cpu_us"] = ca
         out[f"tracked_step_{tag}_numpy_cpu_us"] = cb
         out[f"tracked_step_{tag}_c_wall_us"] = a
@@ -257,7 +267,9 @@ def write_md(r, path):
              ]
     for tag, what in (("256x128_64", "256×128, N = 64 (sunset)"), ("360x90_300", "360×90 polar, N = 300")):
         c, p = s[f"tracked_step_{tag}_c_cpu_us"], s[f"tracked_step_{tag}_numpy_cpu_us"]
-        lines.append(f"| tracked cells kernel {what}: 1 Lloyd step + final sums and spread (vem_cells_step) "
+        u = s[f"tracked_step_{tag}_c_untracked_cpu_us"]
+        lines.append(f"| tracked cells kernel {what}: 1 Lloyd step + final sums and spread (vem_cells_step, "
+                     f"from last frame's lights; {u:.0f} µs from other lights) "
                      f"| {c:.0f} µs thread CPU | | {p:.0f} µs | {p / c:.0f}× |")
     c, p = s["tracked_frame_360x90_300_c_cpu_us"], s["tracked_frame_360x90_300_numpy_cpu_us"]
     lines += [f"| whole tracked frame 360×90, N = 300 (TemporalPipeline.step, estimator 'tracked', C kernel) "

@@ -2,7 +2,8 @@
  * Fuzz target of the tracked cells: field shape, pixel and light directions (unit, clumped,
  * coincident, or raw bits: NaN, Inf, non-unit), the rgb·Ω bits, iterations and the soft flag all
  * come from the input. Whenever the kernel accepts the lights, its assignment must equal the
- * brute-force search (abort otherwise), and a step must not crash or leave negative spread.
+ * brute-force search (abort otherwise), and a step (and a tracking step after it, reusing its
+ * assignment) must not crash or leave negative spread.
  */
 #include "vem.h"
 
@@ -76,6 +77,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (vem_cells_step(c, rgb, L, m, iters, soft, out, out + 3 * m, out + 6 * m, out + 7 * m,
                        NULL, NULL) == VEM_OK) {
         for (uint32_t j = 0; j < m; ++j) if (!(out[7 * m + j] >= 0)) abort();
+        /* Tracking: the next step starts from these lights and reuses their assignment. */
+        if (vem_cells_step(c, rgb, out, m, iters + 1, soft, out, out + 3 * m, out + 6 * m,
+                           out + 7 * m, NULL, NULL) == VEM_OK)
+            for (uint32_t j = 0; j < m; ++j) if (!(out[7 * m + j] >= 0)) abort();
     }
 done:
     vem_cells_free(c);

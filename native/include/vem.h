@@ -379,6 +379,9 @@ vem_result vem_cells_assign(vem_cells *cells, const double *dirs, uint32_t m, in
  * Errors as vem_cells_assign for the lights, iterations > VEM_CELLS_MAX_ITERATIONS is
  * VEM_ERR_ARGUMENT, and VEM_ERR_NONFINITE / VEM_ERR_NEGATIVE for a bad pixel (*bad_pixel, may
  * be NULL, its index). On an error no output is written.
+ * Tracking: a step that starts from exactly the lights the previous successful step on this
+ * context returned (same m and soft) reuses that step's final assignment for its first Lloyd
+ * step instead of searching again; the result is bit-identical, at about half the work.
  */
 vem_result vem_cells_step(vem_cells *cells, const double *rgb_w, const double *dirs_in, uint32_t m,
                           uint32_t iterations, int soft, double *dirs_out, double *rgb_out,

@@ -50,6 +50,13 @@ struct vem_cells {
     double *acc;                    /* cap × 8 cell sums */
     double *tsum;                   /* n_fine × 8: the frame's sums over each fine tile */
     double *work;                   /* cap × 3 directions being relaxed */
+    /* The last final assignment, for a next step that starts from its lights (the tracked
+     * case): per fine tile its whole-tile light or UINT32_MAX, per pixel (tile order) first,
+     * second, share; valid for cache_m lights cache_dirs with flag cache_soft. */
+    uint32_t *cache_tile, *cache_a, *cache_b;
+    double *cache_w, *cache_dirs;
+    uint32_t cache_m;
+    int cache_soft;
 };
 
 static int unit_ok(double x, double y, double z)
@@ -99,6 +106,7 @@ void vem_cells_free(vem_cells *c)
     free(c->coarse); free(c->fine);
     free(c->lx); free(c->ly); free(c->lz); free(c->dots); free(c->clist); free(c->flist);
     free(c->cx); free(c->cy); free(c->cz); free(c->fx); free(c->fy); free(c->fz); free(c->acc); free(c->tsum); free(c->work);
+    free(c->cache_tile); free(c->cache_a); free(c->cache_b); free(c->cache_w); free(c->cache_dirs);
     free(c);
 }
 
@@ -150,9 +158,13 @@ vem_result vem_cells_alloc(uint32_t width, uint32_t height, const double *pix, c
     c->cz = malloc(nl * sizeof(double)); c->fx = malloc(nl * sizeof(double)); c->fy = malloc(nl * sizeof(double));
     c->fz = malloc(nl * sizeof(double)); c->acc = malloc(nl * 8 * sizeof(double));
     c->work = malloc(nl * 3 * sizeof(double));
+    c->cache_tile = malloc((size_t)nfr * nfc * sizeof(uint32_t));
+    c->cache_a = malloc(nd * sizeof(uint32_t)); c->cache_b = malloc(nd * sizeof(uint32_t));
+    c->cache_w = malloc(nd * sizeof(double)); c->cache_dirs = malloc(nl * 3 * sizeof(double));
     if (!c->px || !c->py || !c->pz || !c->size || !c->size2 || !c->omega || !c->idx || !c->coarse || !c->fine ||
         !c->lx || !c->ly || !c->lz || !c->dots || !c->clist || !c->flist || !c->cx || !c->cy || !c->cz || !c->fx || !c->fy ||
-        !c->fz || !c->acc || !c->tsum || !c->work) {
+        !c->fz || !c->acc || !c->tsum || !c->work ||
+        !c->cache_tile || !c->cache_a || !c->cache_b || !c->cache_w || !c->cache_dirs) {
         vem_cells_free(c);
         return VEM_ERR_NOMEM;
     }
@@ -219,27 +231,38 @@ static void load_lights(vem_cells *c, const double *d, uint32_t m)
  * centre to the rank-th nearest of them, every pixel has `rank` lights within a_k + r, and a
  * light farther than a_k + 2r from the centre is farther than that from every pixel.
  */
+static inline void top2_add(double d, double *b1, double *b2)
+{
+    const double lo = d < *b1 ? d : *b1;
+    *b2 = lo > *b2 ? lo : *b2;
+    *b1 = d > *b1 ? d : *b1;
+}
+
 static uint32_t candidates(double *dots, const tile *t, const double *X, const double *Y,
                            const double *Z, uint32_t n, int rank, uint32_t *out)
 {
     const double cx = t->c[0], cy = t->c[1], cz = t->c[2];
     for (uint32_t i = 0; i < n; ++i) dots[i] = cx * X[i] + cy * Y[i] + cz * Z[i];
+    /* The two largest values: min/max without branches, in four independent lanes so that the
+     * chain latency overlaps, then merged. */
+    double l1[4] = {-INFINITY, -INFINITY, -INFINITY, -INFINITY};
+    double l2[4] = {-INFINITY, -INFINITY, -INFINITY, -INFINITY};
+    uint32_t i = 0;
+    for (; i + 4 <= n; i += 4)
+        for (int e = 0; e < 4; ++e) top2_add(dots[i + e], &l1[e], &l2[e]);
+    for (; i < n; ++i) top2_add(dots[i], &l1[0], &l2[0]);
     double b1 = -INFINITY, b2 = -INFINITY;
-    for (uint32_t i = 0; i < n; ++i) {     /* the two largest values, min/max without branches */
-        const double d = dots[i], lo = d < b1 ? d : b1;
-        b2 = lo > b2 ? lo : b2;
-        b1 = d > b1 ? d : b1;
-    }
+    for (int e = 0; e < 4; ++e) { top2_add(l1[e], &b1, &b2); top2_add(l2[e], &b1, &b2); }
     /* Bound: cos(a_k + R), R = 2r + margin, from cos a_k = dk and sin a_k (no trig per tile);
      * dk is lowered by DOT_SLACK so a_k bounds the true angle. */
     const double dk = (rank == 1 ? b1 : b2) - DOT_SLACK;
     uint32_t k = 0;
     if (dk <= -t->cos_reach) {          /* a_k + R ≥ π: every light may be near */
-        for (uint32_t i = 0; i < n; ++i) out[k++] = i;
+        for (i = 0; i < n; ++i) out[k++] = i;
         return k;
     }
     const double cl = dk * t->cos_reach - sqrt(1.0 - dk * dk) * t->sin_reach - DOT_SLACK;
-    for (uint32_t i = 0; i < n; ++i) { out[k] = i; k += dots[i] >= cl; }
+    for (i = 0; i < n; ++i) { out[k] = i; k += dots[i] >= cl; }
     return k;
 }
 
@@ -247,7 +270,7 @@ static uint32_t candidates(double *dots, const tile *t, const double *X, const d
  * angle to the bisector; 1 for coincident lights. Most pixels lie beyond the band: the test
  * (d1 − d2)² > ¼ |a − b|² size² (a relative margin far above rounding) gives them 1 without the
  * square root and divisions, whose latency would otherwise stall every pixel. */
-static double share(const vem_cells *c, uint32_t a, uint32_t b, double d1, double d2, uint32_t k)
+static inline double share(const vem_cells *c, uint32_t a, uint32_t b, double d1, double d2, uint32_t k)
 {
     const double ex = c->lx[a] - c->lx[b], ey = c->ly[a] - c->ly[b], ez = c->lz[a] - c->lz[b];
     const double sep2 = ex * ex + ey * ey + ez * ez, t = d1 - d2;
@@ -268,7 +291,7 @@ typedef struct pass_io {
 } pass_io;
 
 /* Add pixel k (tile order) to cells a (share w) and b (1 − w), or record its assignment. */
-static void emit(vem_cells *c, pass_kind kind, const pass_io *io, uint32_t k, uint32_t a,
+static inline void emit(vem_cells *c, pass_kind kind, const pass_io *io, uint32_t k, uint32_t a,
                  uint32_t b, double w)
 {
     const uint32_t i = c->idx[k];
@@ -355,8 +378,13 @@ static void run_pass(vem_cells *c, uint32_t m, int soft, pass_kind kind, const p
 {
     if (kind != PASS_ASSIGN)
         memset(c->acc, 0, (size_t)m * (kind == PASS_RELAX ? 3 : 8) * sizeof(double));
+    const int keep = kind == PASS_FINAL;    /* record the assignment for the next step */
     if (m == 1) {
-        for (uint32_t k = 0; k < (uint32_t)c->n; ++k) emit(c, kind, io, k, 0, 0, 1.0);
+        for (uint32_t k = 0; k < (uint32_t)c->n; ++k) {
+            emit(c, kind, io, k, 0, 0, 1.0);
+            if (keep) { c->cache_a[k] = 0; c->cache_b[k] = 0; c->cache_w[k] = 1.0; }
+        }
+        if (keep) for (uint32_t f = 0; f < c->n_fine; ++f) c->cache_tile[f] = UINT32_MAX;
         return;
     }
     const int rank = soft ? 2 : 1;
@@ -379,6 +407,7 @@ static void run_pass(vem_cells *c, uint32_t m, int soft, pass_kind kind, const p
             }
             if (kind != PASS_ASSIGN) {         /* a tile inside one cell: add its sums */
                 const uint32_t a = interior(c, ft, fl, nf, soft);
+                if (keep) c->cache_tile[f] = a;
                 if (a != UINT32_MAX) {
                     const int nv = kind == PASS_RELAX ? 3 : 8;
                     const double *T = c->tsum + 8 * (size_t)f;
@@ -399,10 +428,31 @@ static void run_pass(vem_cells *c, uint32_t m, int soft, pass_kind kind, const p
                         else { d2 = d; b = fl[i]; }
                     }
                 }
-                if (!soft) { emit(c, kind, io, k, a, a, 1.0); continue; }
-                emit(c, kind, io, k, a, b, share(c, a, b, d1, d2, k));
+                if (!soft) b = a;
+                const double w = soft ? share(c, a, b, d1, d2, k) : 1.0;
+                emit(c, kind, io, k, a, b, w);
+                if (keep) { c->cache_a[k] = a; c->cache_b[k] = b; c->cache_w[k] = w; }
             }
         }
+    }
+}
+
+/* A relaxation pass on the recorded assignment: the same additions in the same order as
+ * run_pass(PASS_RELAX) on the lights it was recorded for, without the search. */
+static void relax_cached(vem_cells *c, uint32_t m, const pass_io *io)
+{
+    memset(c->acc, 0, (size_t)m * 3 * sizeof(double));
+    for (uint32_t f = 0; f < c->n_fine; ++f) {
+        const tile *ft = &c->fine[f];
+        const uint32_t a = c->cache_tile[f];
+        if (a != UINT32_MAX) {
+            const double *T = c->tsum + 8 * (size_t)f;
+            double *A = c->acc + 3 * (size_t)a;
+            for (int e = 0; e < 3; ++e) A[e] += T[e];
+            continue;
+        }
+        for (uint32_t k = ft->begin; k < ft->end; ++k)
+            emit(c, PASS_RELAX, io, k, c->cache_a[k], c->cache_b[k], c->cache_w[k]);
     }
 }
 
@@ -444,9 +494,13 @@ vem_result vem_cells_step(vem_cells *c, const double *rgb, const double *dirs_in
     double *d = c->work;
     memcpy(d, dirs_in, (size_t)m * 3 * sizeof(double));
     const pass_io io = {rgb, NULL, NULL, NULL};
+    /* Tracking starts from the lights the last step ended with: its assignment is reused. */
+    const int cached = c->cache_m == m && c->cache_soft == soft &&
+                       memcmp(dirs_in, c->cache_dirs, (size_t)m * 3 * sizeof(double)) == 0;
     for (uint32_t it = 0; it < iterations; ++it) {
         load_lights(c, d, m);
-        run_pass(c, m, soft, PASS_RELAX, &io);
+        if (it == 0 && cached) relax_cached(c, m, &io);
+        else run_pass(c, m, soft, PASS_RELAX, &io);
         for (uint32_t j = 0; j < m; ++j) {
             const double *v = c->acc + 3 * (size_t)j;
             const double nr = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
@@ -463,6 +517,9 @@ vem_result vem_cells_step(vem_cells *c, const double *rgb, const double *dirs_in
         solid_out[j] = v[6];
         spread_out[j] = s > 0 ? s : 0.0;
     }
+    memcpy(c->cache_dirs, d, (size_t)m * 3 * sizeof(double));
+    c->cache_m = m;
+    c->cache_soft = soft;
     memcpy(dirs_out, d, (size_t)m * 3 * sizeof(double));
     return VEM_OK;
 }

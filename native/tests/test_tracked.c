@@ -318,12 +318,53 @@ static void test_bad_input(void)
     free(map); free_field(&f);
 }
 
+/* A step from the lights the last step returned reuses its assignment: bit-identical to a
+ * fresh context, soft and hard, m = 1 included, and a changed light set is not mistaken. */
+static void test_tracking_reuse(void)
+{
+    field f = make_field(72, 36, 0);
+    double *map = random_map(&f, 2), *map2 = random_map(&f, 1);
+    static const uint32_t ms[] = {1, 5, 40};
+    for (size_t mi = 0; mi < 3; ++mi)
+        for (int soft = 0; soft <= 1; ++soft) {
+            uint32_t m = ms[mi];
+            double *L = malloc(sizeof(double) * 3 * m), *o1 = malloc(sizeof(double) * 12 * m);
+            double *o2 = malloc(sizeof(double) * 12 * m);
+            for (uint32_t j = 0; j < m; ++j) random_unit(L + 3 * j);
+            vem_cells *a = NULL, *b = NULL;
+            CHECK(vem_cells_alloc(72, 36, f.pix, f.size, f.omega, 64, &a, NULL) == VEM_OK);
+            CHECK(vem_cells_alloc(72, 36, f.pix, f.size, f.omega, 64, &b, NULL) == VEM_OK);
+            CHECK(vem_cells_step(a, map, L, m, 1, soft, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_OK);
+            for (int frame = 0; frame < 3; ++frame) {
+                const double *mp = frame == 1 ? map2 : map;
+                memcpy(L, o1, sizeof(double) * 3 * m);           /* tracking: last frame's lights */
+                CHECK(vem_cells_step(a, mp, L, m, 1 + frame % 2, soft, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_OK);
+                vem_cells *fresh = NULL;
+                CHECK(vem_cells_alloc(72, 36, f.pix, f.size, f.omega, 64, &fresh, NULL) == VEM_OK);
+                CHECK(vem_cells_step(fresh, mp, L, m, 1 + frame % 2, soft, o2, o2 + 3 * m, o2 + 6 * m, o2 + 7 * m, NULL, NULL) == VEM_OK);
+                CHECK(memcmp(o1, o2, sizeof(double) * 8 * m) == 0);
+                vem_cells_free(fresh);
+            }
+            /* One light moved by an ulp: no reuse, still the brute-force answer. */
+            memcpy(L, o1, sizeof(double) * 3 * m);
+            L[0] = nextafter(L[0], 2.0);
+            compare(&f, L, m, map, 1, 1e-9);
+            CHECK(vem_cells_step(a, map, L, m, 1, soft, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_OK);
+            CHECK(vem_cells_step(b, map, L, m, 1, soft, o2, o2 + 3 * m, o2 + 6 * m, o2 + 7 * m, NULL, NULL) == VEM_OK);
+            CHECK(memcmp(o1, o2, sizeof(double) * 8 * m) == 0);
+            vem_cells_free(a); vem_cells_free(b);
+            free(L); free(o1); free(o2);
+        }
+    free(map); free(map2); free_field(&f);
+}
+
 int main(void)
 {
     test_random();
     test_ties_and_coincident();
     test_empty_and_black();
     test_bad_input();
+    test_tracking_reuse();
     printf("test_tracked: %d checks, %d failures\n", checks, failures);
     return failures ? 1 : 0;
 }
