@@ -365,6 +365,6 @@ int main(void)
     test_empty_and_black();
     test_bad_input();
     test_tracking_reuse();
-    printf("test_tracked: %d checks, %d failures\n", checks, failures);
+    printf("test_tracked: %d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;
 }
