@@ -141,6 +141,19 @@ def test_estimator_native_matches_numpy_on_a_pan():
     assert nat._field[1].cells is not None and ref._field[1].cells is None
 
 
+@pytest.mark.parametrize("soft", [True, False])
+def test_estimator_native_matches_numpy_on_a_polar_map(soft):
+    """Polar-hemisphere layout, 300 lights, a map that brightens frame by frame (the tracked
+    steps then reuse the last assignment in C), soft and hard cells."""
+    rng = np.random.default_rng(4)
+    base = (rng.random((90, 360, 3)) ** 8 * 50).astype(np.float32)
+    kw = dict(layout="polar_hemi", soft=soft, iterations=2)
+    nat, ref = et.TrackedCellEstimator(**kw), et.TrackedCellEstimator(use_native=False, **kw)
+    for t in range(3):
+        frame = base * np.float32(1 + 0.1 * t)
+        assert_lights_close(nat.step(frame, 300), ref.step(frame, 300))
+
+
 def test_estimator_native_matches_numpy_through_count_changes():
     seq = changing_light_count("sunset", frames=4, schedule=((0, 40),), deg_per_frame=0.7)
     nat, ref = et.TrackedCellEstimator(iterations=2), et.TrackedCellEstimator(iterations=2, use_native=False)
