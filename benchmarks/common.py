@@ -50,7 +50,8 @@ NATIVE_ESTIMATORS = ("cell", "paper")     # what native/src/vem_sampler_lights.c
 def pipeline_implementation(kwargs=None):
     """Label of a TemporalPipeline built with kwargs (its run-time defaults for the rest): one
     native call per frame for the stateless estimators the native module has; otherwise the C
-    FIR bank with the C sampler or a numpy estimator, in Python glue."""
+    FIR bank with the C sampler, the tracked estimator (its cells in C) or a numpy estimator, in
+    Python glue."""
     import inspect
 
     from vem_lights.core.temporal import temporal_pipeline
@@ -59,7 +60,10 @@ def pipeline_implementation(kwargs=None):
     est = params.get("estimator")
     if est in NATIVE_ESTIMATORS and params.get("use_native") and params.get("native_frame", True):
         return "C frame: sampler, restarts, FIR bank, clustering in one native call (vem_frame)"
-    where = "C sampler" if est in NATIVE_ESTIMATORS else f"numpy estimator {est!r}"
+    if est == "tracked" and params.get("use_native", True):
+        where = "estimator 'tracked' (C cells kernel, numpy source extraction)"
+    else:
+        where = "C sampler" if est in NATIVE_ESTIMATORS else f"numpy estimator {est!r}"
     return f"{where} + C FIR bank, Python glue"
 
 
