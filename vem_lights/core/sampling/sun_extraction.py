@@ -37,7 +37,8 @@ Two ways (``split``):
 Measured (8 HDRIs at 256×128, tracked estimator, first frame; pan of the sunset map at
 0.7°/frame): shadow error median 1.51 / 0.51 % at N = 64 / 256 with 'pixels', 1.56 / 0.57 %
 with 'moments'; largest step of a source light on the pan 2.81° with 'pixels', 1.69° with
-'moments' (1.10° with the source filter's offset FIR, temporal/source_filter.py).
+'moments' without held counts and role ids (0.75° with them and the source filter's offset
+FIR, temporal/source_filter.py).
 """
 from dataclasses import dataclass
 

@@ -39,7 +39,8 @@ Per source (key = meta['source_group'], tracked by the estimator):
   lags a sun that hops between pixels of the map (the setting sun: the map's own sun moves
   1.4° in one frame, a filtered light a fraction of that, 7–28 % shadow error); a one-pixel
   source has no offsets, so it stays on its pixel. Measured on the 0.7°/frame pan of the
-  sunset map, N = 64: largest step of a source light 1.69° → 1.10°, setting sun unchanged.
+  sunset map, N = 64: largest step 0.97° → 0.75° (docs/benchmarks/stability.md), setting sun
+  unchanged.
   An offset history starts (primed) when its id appears and is held for ``delay`` frames after
   the id leaves, like the power. With an IIR design the offsets pass on the delay.
 - The restart flag is not used.
