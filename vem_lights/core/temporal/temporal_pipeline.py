@@ -11,7 +11,9 @@ lights of the current input.
 
 The default estimator is 'tracked' (sampling/estimator_tracked.py): compact sources get their
 own lights (each source's power and colour through the same filter, its centroid on a pure
-delay and its lights' offsets from it through the FIR, source_offsets: source_filter.py), the rest is shared by cells warm-started from last frame's
+delay and its lights' offsets from it through the FIR, source_offsets: source_filter.py); the
+cells pass as the delayed frame's partition at the filtered total, directions filtered per id
+(cell_filter='shares': share_filter.py). The rest is shared by cells warm-started from last frame's
 lights (they move with the map), with soft boundaries; a change of N relaxes last frame's set first and only then adds
 or drops the newest ids, so N → N + 1 leaves the first N directions bit-identical to the run
 with N unchanged (docs/temporal.md, docs/benchmarks/stability.md). 'paper' (equal power,
@@ -41,6 +43,7 @@ from .light_count import AutoLightCount, TimeBudget
 from .filter_design import load_preset
 from .light_filter import DEFAULT_CAPACITY, LightFilter
 from .source_filter import SourceFilter
+from .share_filter import CellShareFilter
 
 
 def default_restart_deg(n):
@@ -54,7 +57,8 @@ class TemporalPipeline:
                  warp="hds", estimator="tracked", sanitize=False, restart_deg="auto",
                  restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True,
                  tracked_options=None, auto_target=None, n_range=(4, 256), time_budget_s=None,
-                 source_filter="fir", preview_budget=None, native_frame=True, source_offsets=True):
+                 source_filter="fir", preview_budget=None, native_frame=True, source_offsets=True,
+                 cell_filter="shares"):
         self.auto = n == "auto"
         self.n = int(n_range[0] if self.auto else n)
         self.layout = layout
@@ -91,6 +95,13 @@ class TemporalPipeline:
         self.sample_args = dict(layout=layout, warp=warp, estimator=estimator, sanitize=sanitize,
                                 use_native=use_native)
         self.filter = LightFilter(filter, capacity, use_native) if filter else None
+        # Tracked cells (share_filter.py): 'shares' passes each frame's partition on the delay
+        # and filters its total; 'power' filters every cell's power, direction and colour.
+        if cell_filter not in ("shares", "power"):
+            raise ValueError(f"cell_filter must be 'shares' or 'power', got {cell_filter!r}")
+        self.cell_filter = cell_filter
+        self._cell_shares = CellShareFilter(self.filter.design, capacity, use_native) \
+            if self.filter and self.tracker and cell_filter == "shares" else None
         self.cluster_q = cluster_q
         self.c_f = c_f
         self.clusterer = Clusterer(capacity, use_native) if cluster_q else None
@@ -116,6 +127,8 @@ class TemporalPipeline:
         if self.tracker:
             self.tracker.reset()
         self._src_line.clear()
+        if self._cell_shares:
+            self._cell_shares.reset()
         if self._src_fir:
             self._src_fir.reset()
         if self._native:
@@ -150,7 +163,8 @@ class TemporalPipeline:
         ('fir') or a pure delay ('delay')."""
         src = raw.ids >= self.capacity - self.tracker.max_sources * self.tracker.lights_per_source
         cells = _subset(raw, ~src)
-        out = self.filter.step(cells, restart[~src])
+        out = self._cell_shares.step(cells, restart[~src]) if self._cell_shares else \
+            self.filter.step(cells, restart[~src])
         if self._src_fir:
             s = self._src_fir.step(_subset(raw, src), raw.meta["source_group"][src])
         else:
