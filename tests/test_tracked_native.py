@@ -213,3 +213,51 @@ def test_bad_input_names_what_is_wrong():
         mod.cells_new(16, 8, f.pix, f.size, f.omega, 0)
     with pytest.raises(err, match="cells must be a context"):
         mod.cells_step(object(), rgb_w, dirs, 1, True, dirs.copy(), dirs.copy(), np.empty(3), np.empty(3))
+
+
+@pytest.mark.parametrize("soft", [True, False])
+def test_step_map_equals_step_on_rgb_omega(small_maps, soft):
+    """cells_step_map (float32 map + source mask, rgb·Ω in C) gives the bits of cells_step on
+    numpy's float64(rgb)·Ω with the masked pixels zeroed, frame after frame (tracking), and the
+    masked pixels are not read (a NaN there is ignored)."""
+    f, a = field_and_cells("latlong", 256, 128)
+    _, b = field_and_cells("latlong", 256, 128)
+    da = db = random_dirs(64, 7)
+    for k, name in enumerate(MAPS):
+        rgb = np.ascontiguousarray(small_maps[name], np.float32)
+        mask = rgb @ LUMINANCE_REC709.astype(np.float32) > np.quantile(rgb[..., 1], 0.999)
+        rgb_w = rgb.reshape(-1, 3).astype(np.float64) * f.omega[:, None]
+        assert 0 < mask.sum() < mask.size
+        rgb_w[mask.ravel()] = 0.0
+        holed = rgb.copy()
+        holed[mask] = np.nan
+        ra, rb = a.step_map(holed, mask, da, 1, soft), b.step(rgb_w, db, 1, soft)
+        for x, y in zip(ra, rb):
+            np.testing.assert_array_equal(x, y)
+        da, db = ra[0], rb[0]
+    np.testing.assert_array_equal(a.step_map(small_maps["night"], None, da, 1, soft)[1],
+                                  b.step(small_maps["night"].reshape(-1, 3).astype(np.float64) * f.omega[:, None], db, 1, soft)[1])
+
+
+def test_step_map_bad_input():
+    err = native.error_type()
+    f, cells = field_and_cells("latlong", 16, 8, cap=4)
+    dirs = random_dirs(3, 0)
+    rgb = np.ones((8, 16, 3), np.float32)
+    with pytest.raises(err, match="rgb must be 8 × 16 × 3"):
+        cells.step_map(np.ones((16, 8, 3), np.float32), None, dirs)
+    with pytest.raises(err, match="mask must be 8 × 16"):
+        cells.step_map(rgb, np.zeros((8, 15), bool), dirs)
+    mod = native.load()
+    outs = (dirs.copy(), dirs.copy(), np.empty(3), np.empty(3))
+    with pytest.raises(err, match="rgb must have dtype float32"):
+        mod.cells_step_map(cells._ctx, rgb.astype(np.float64), None, dirs, 1, True, *outs)
+    with pytest.raises(err, match="mask must have dtype bool"):
+        mod.cells_step_map(cells._ctx, rgb, np.zeros((8, 16), np.uint8), dirs, 1, True, *outs)
+    px = rgb.copy()
+    px[3, 5, 1] = -1.0
+    with pytest.raises(err, match=r"row 3, column 5"):
+        cells.step_map(px, None, dirs)
+    m = np.zeros((8, 16), bool)
+    m[3, 5] = True
+    cells.step_map(px, m, dirs)          # the masked pixel is not read

@@ -44,6 +44,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     double *L = malloc(sizeof(double) * 3 * (m + 1)), *out = malloc(sizeof(double) * 8 * (m + 1));
     int32_t *a = malloc(sizeof(int32_t) * n), *b = malloc(sizeof(int32_t) * n);
     double *wt = malloc(sizeof(double) * n);
+    float *fm = malloc(sizeof(float) * 3 * n);
+    double *fr = malloc(sizeof(double) * 3 * n);
+    uint8_t *fmask = malloc(n);
+    double *fo1 = malloc(sizeof(double) * 8 * (m + 1)), *fo2 = malloc(sizeof(double) * 8 * (m + 1));
     vem_cells *c = NULL;
     if (!pix || !sz || !om || !rgb || !L || !out || !a || !b || !wt) goto done;
     for (size_t i = 0; i < n; ++i) {
@@ -82,8 +86,28 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                            out + 7 * m, NULL, NULL) == VEM_OK)
             for (uint32_t j = 0; j < m; ++j) if (!(out[7 * m + j] >= 0)) abort();
     }
+    /* The float map with a mask: bit-identical to the double step on (double)rgb · Ω, masked 0. */
+    if (fm && fr && fmask && fo1 && fo2) {
+        for (size_t i = 0; i < n; ++i) {
+            fmask[i] = (uint8_t)byte_at(data, size, 3 * i + 1) < 30;
+            for (int e = 0; e < 3; ++e) {
+                fm[3 * i + e] = (float)(byte_at(data, size, 5 * i + e + 2) / 7.0);
+                fr[3 * i + e] = fmask[i] ? 0.0 : (double)fm[3 * i + e] * om[i];
+            }
+        }
+        const vem_result r1 = vem_cells_step_map(c, fm, fmask, L, m, iters, soft, fo1, fo1 + 3 * m,
+                                                 fo1 + 6 * m, fo1 + 7 * m, NULL, NULL);
+        vem_cells *c2 = NULL;
+        if (vem_cells_alloc(w, h, pix, sz, om, m ? m : 1, &c2, NULL) == VEM_OK) {
+            const vem_result r2 = vem_cells_step(c2, fr, L, m, iters, soft, fo2, fo2 + 3 * m,
+                                                 fo2 + 6 * m, fo2 + 7 * m, NULL, NULL);
+            if (r1 != r2 || (r1 == VEM_OK && memcmp(fo1, fo2, sizeof(double) * 8 * m) != 0)) abort();
+            vem_cells_free(c2);
+        }
+    }
 done:
     vem_cells_free(c);
     free(pix); free(sz); free(om); free(rgb); free(L); free(out); free(a); free(b); free(wt);
+    free(fm); free(fr); free(fmask); free(fo1); free(fo2);
     return 0;
 }

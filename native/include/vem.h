@@ -387,6 +387,16 @@ vem_result vem_cells_step(vem_cells *cells, const double *rgb_w, const double *d
                           uint32_t iterations, int soft, double *dirs_out, double *rgb_out,
                           double *solid_out, double *spread_out, uint32_t *bad_light,
                           uint64_t *bad_pixel);
+/*
+ * vem_cells_step on the map itself: rgb (P × 3 floats, row-major, radiance W/(m²·sr), finite
+ * ≥ 0) times each pixel's solid angle is what vem_cells_step takes as rgb_w, computed as
+ * (double)rgb · Ω; pixels where mask (P bytes, may be NULL) is nonzero count as black and are
+ * not read (compact sources taken out). Errors, tracking and outputs as vem_cells_step.
+ */
+vem_result vem_cells_step_map(vem_cells *cells, const float *rgb, const uint8_t *mask,
+                              const double *dirs_in, uint32_t m, uint32_t iterations, int soft,
+                              double *dirs_out, double *rgb_out, double *solid_out,
+                              double *spread_out, uint32_t *bad_light, uint64_t *bad_pixel);
 /* ==== end tracked cells ==== */
 
 #ifdef __cplusplus

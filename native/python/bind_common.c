@@ -43,6 +43,7 @@ static const char *fmt_name(char f)
 {
     switch (f) {
     case 'f': return "float32";
+    case '?': return "bool";
     case 'd': return "float64";
     case 'q': return "int64";
     case 'i': return "int32";
@@ -50,7 +51,7 @@ static const char *fmt_name(char f)
     }
 }
 
-static Py_ssize_t fmt_size(char f) { return (f == 'd' || f == 'q') ? 8 : 4; }
+static Py_ssize_t fmt_size(char f) { return (f == 'd' || f == 'q') ? 8 : (f == '?' ? 1 : 4); }
 
 int vem_bind_get_array(PyObject *module, PyObject *obj, Py_buffer *view, const char *name,
                        char itemfmt, int ndim, Py_ssize_t last, int writable)

@@ -187,6 +187,79 @@ done:
     return result;
 }
 
+/* cells_step_map(ctx, rgb float32 (H,W,3) radiance, mask bool (H,W) or None, dirs_in (m,3),
+ *                iterations, soft, dirs_out (m,3), rgb_out (m,3), solid_out (m,), spread_out (m,))
+ * -> None: cells_step with rgb·Ω and the masked pixels' removal done in C. */
+static PyObject *py_cells_step_map(PyObject *module, PyObject *args)
+{
+    PyObject *cap, *omap, *omask, *o[5];
+    unsigned long iters;
+    int soft;
+    if (!PyArg_ParseTuple(args, "OOOOkpOOOO", &cap, &omap, &omask, &o[0], &iters, &soft, &o[1], &o[2],
+                          &o[3], &o[4]))
+        return NULL;
+    cells_box *b = cells_acquire(module, cap);
+    if (!b) return NULL;
+    static const char *names[5] = {"dirs_in", "dirs_out", "rgb_out", "solid_out", "spread_out"};
+    static const int ndims[5] = {2, 2, 2, 1, 1};
+    static const Py_ssize_t lasts[5] = {3, 3, 3, 0, 0};
+    Py_buffer v[7];      /* rgb, mask (when given), then the five above */
+    int held = 0;
+    const int has_mask = omask != Py_None;
+    PyObject *result = NULL;
+    if (vem_bind_get_array(module, omap, &v[held], "rgb", 'f', 3, 3, 0) != 0) goto done;
+    ++held;
+    if (v[0].shape[0] != (Py_ssize_t)b->h || v[0].shape[1] != (Py_ssize_t)b->w) {
+        vem_bind_error(module, "rgb must be %u × %u × 3 (the field), got %zd × %zd × 3", b->h, b->w,
+                       v[0].shape[0], v[0].shape[1]);
+        goto done;
+    }
+    if (has_mask) {
+        if (vem_bind_get_array(module, omask, &v[held], "mask", '?', 2, 0, 0) != 0) goto done;
+        ++held;
+        if (v[1].shape[0] != (Py_ssize_t)b->h || v[1].shape[1] != (Py_ssize_t)b->w) {
+            vem_bind_error(module, "mask must be %u × %u (the field), got %zd × %zd", b->h, b->w,
+                           v[1].shape[0], v[1].shape[1]);
+            goto done;
+        }
+    }
+    const int base = held;
+    for (int k = 0; k < 5; ++k, ++held)
+        if (vem_bind_get_array(module, o[k], &v[held], names[k], 'd', ndims[k], lasts[k], k >= 1) != 0)
+            goto done;
+    const Py_ssize_t m = v[base].shape[0];
+    for (int k = 1; k < 5; ++k)
+        if (v[base + k].shape[0] != m) {
+            vem_bind_error(module, "dirs_out, rgb_out, solid_out and spread_out need one row per light (%zd)", m);
+            goto done;
+        }
+    const uint32_t capacity = vem_cells_capacity(b->c);
+    if (m < 1 || m > (Py_ssize_t)capacity) { light_error(module, VEM_ERR_ARGUMENT, UINT32_MAX, m, capacity); goto done; }
+    if (iters > VEM_CELLS_MAX_ITERATIONS) {
+        vem_bind_error(module, "iterations must be 0 … %u, got %lu", VEM_CELLS_MAX_ITERATIONS, iters);
+        goto done;
+    }
+    uint32_t bad_light = UINT32_MAX;
+    uint64_t bad_pixel = UINT64_MAX;
+    vem_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = vem_cells_step_map(b->c, (const float *)v[0].buf, has_mask ? (const uint8_t *)v[1].buf : NULL,
+                           (const double *)v[base].buf, (uint32_t)m, (uint32_t)iters, soft,
+                           (double *)v[base + 1].buf, (double *)v[base + 2].buf,
+                           (double *)v[base + 3].buf, (double *)v[base + 4].buf, &bad_light, &bad_pixel);
+    Py_END_ALLOW_THREADS
+    if (r != VEM_OK) {
+        if (bad_pixel != UINT64_MAX) vem_bind_raise_pixel(module, r, b->w, bad_pixel);
+        else light_error(module, r, bad_light, m, capacity);
+        goto done;
+    }
+    result = Py_NewRef(Py_None);
+done:
+    release_all(v, held);
+    b->busy = 0;
+    return result;
+}
+
 PyMethodDef vem_bind_tracked_methods[] = {
     {"cells_new", py_cells_new, METH_VARARGS,
      "cells_new(width, height, pix, size, omega, max_lights) -> context of the tracked cells."},
@@ -196,5 +269,9 @@ PyMethodDef vem_bind_tracked_methods[] = {
     {"cells_step", py_cells_step, METH_VARARGS,
      "cells_step(ctx, rgb_w, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, spread_out): "
      "Lloyd steps, then per-cell rgb (W/m²), solid angle (sr) and spread (W/m²)."},
+    {"cells_step_map", py_cells_step_map, METH_VARARGS,
+     "cells_step_map(ctx, rgb, mask, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, "
+     "spread_out): cells_step on the float32 (H, W, 3) radiance map, rgb·Ω and the mask (bool "
+     "(H, W) or None: pixels taken out) applied in C."},
     {NULL, NULL, 0, NULL},
 };

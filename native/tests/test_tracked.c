@@ -358,6 +358,57 @@ static void test_tracking_reuse(void)
     free(map); free(map2); free_field(&f);
 }
 
+/* vem_cells_step_map equals vem_cells_step on (double)rgb · Ω with the masked pixels zeroed,
+ * bit for bit, tracking included; masked pixels are not read; a bad unmasked one is named. */
+static void test_step_map(void)
+{
+    static const uint32_t dims[][3] = {{72, 36, 0}, {90, 22, 1}, {13, 7, 0}};
+    for (size_t di = 0; di < 3; ++di) {
+        field f = make_field(dims[di][0], dims[di][1], (int)dims[di][2]);
+        const size_t n = (size_t)f.w * f.h;
+        float *map = malloc(sizeof(float) * 3 * n);
+        uint8_t *mask = malloc(n);
+        double *rw = malloc(sizeof(double) * 3 * n);
+        for (size_t i = 0; i < n; ++i) {
+            mask[i] = urand() < 0.05;
+            for (int e = 0; e < 3; ++e) {
+                map[3 * i + e] = (float)(pow(urand(), 8) * 50);
+                rw[3 * i + e] = mask[i] ? 0.0 : (double)map[3 * i + e] * f.omega[i];
+            }
+            if (mask[i] && i % 2) map[3 * i] = NAN;      /* never read */
+        }
+        mask[1] = 1; map[3] = NAN; rw[3] = rw[4] = rw[5] = 0.0;
+        for (int soft = 0; soft <= 1; ++soft) {
+            const uint32_t m = 23;
+            double L[3 * 23], o1[8 * 23], o2[8 * 23];
+            for (uint32_t j = 0; j < m; ++j) random_unit(L + 3 * j);
+            vem_cells *a = NULL, *b = NULL;
+            CHECK(vem_cells_alloc(f.w, f.h, f.pix, f.size, f.omega, m, &a, NULL) == VEM_OK);
+            CHECK(vem_cells_alloc(f.w, f.h, f.pix, f.size, f.omega, m, &b, NULL) == VEM_OK);
+            const double *in1 = L, *in2 = L;
+            for (int frame = 0; frame < 3; ++frame) {
+                CHECK(vem_cells_step_map(a, map, mask, in1, m, 1, soft, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_OK);
+                CHECK(vem_cells_step(b, rw, in2, m, 1, soft, o2, o2 + 3 * m, o2 + 6 * m, o2 + 7 * m, NULL, NULL) == VEM_OK);
+                CHECK(memcmp(o1, o2, sizeof o1) == 0);
+                in1 = o1; in2 = o2;
+            }
+            /* Without a mask the NaN is read. */
+            uint64_t bp = 0;
+            CHECK(vem_cells_step_map(a, map, NULL, L, m, 1, soft, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, &bp) == VEM_ERR_NONFINITE && bp == 1);
+            const float keep_v = map[3 * 4 + 2];
+            const uint8_t keep_m = mask[4];
+            map[3 * 4 + 2] = -1.0f;
+            mask[4] = 0;
+            CHECK(vem_cells_step_map(a, map, mask, L, m, 1, soft, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, &bp) == VEM_ERR_NEGATIVE && bp == 4);
+            map[3 * 4 + 2] = keep_v;
+            mask[4] = keep_m;
+            CHECK(vem_cells_step_map(a, NULL, mask, L, m, 1, soft, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, &bp) == VEM_ERR_ARGUMENT);
+            vem_cells_free(a); vem_cells_free(b);
+        }
+        free(map); free(mask); free(rw); free_field(&f);
+    }
+}
+
 int main(void)
 {
     test_random();
@@ -365,6 +416,7 @@ int main(void)
     test_empty_and_black();
     test_bad_input();
     test_tracking_reuse();
+    test_step_map();
     printf("test_tracked: %d passed, %d failed\n", checks - failures, failures);
     return failures ? 1 : 0;
 }

@@ -209,21 +209,30 @@ class TrackedCellEstimator:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
-        rgb_w = rgb.reshape(-1, 3).astype(np.float64) * f.omega[:, None]     # W/m² per pixel
         src = find_compact_sources(rgb, n, self.layout, self.max_sources,
                                    self.lights_per_source, self.source_split,
                                    self._counts) if self.sources else None
         s = len(src) if src is not None else 0
-        if s:
-            rgb_w[src.mask.ravel()] = 0.0
-        sky = (rgb_w / f.omega[:, None]).reshape(h, w, 3).astype(np.float32) if s else rgb
+        mask = src.mask if s else None
+        cells = self._native_cells(f)
+        # W/m² per pixel with the sources taken out: built here for the numpy path only; the C
+        # kernel takes the float32 map and the mask (step_map) and forms rgb·Ω itself.
+        def weighted():
+            out = rgb.reshape(-1, 3).astype(np.float64) * f.omega[:, None]
+            if s:
+                out[mask.ravel()] = 0.0
+            return out
+        rgb_w = weighted() if cells is None else None
+
+        def sky():
+            """The map the cells share (sources removed), for the warp and the cold start."""
+            return (weighted() / f.omega[:, None]).reshape(h, w, 3).astype(np.float32) if s else rgb
         m = n - s
         prev = self._dirs if self.warm else None
         if prev is None or len(prev) == 0:
-            dirs = self._cold_start(sky, m)
+            dirs = self._cold_start(sky(), m)
         else:
             dirs = prev.copy()
-        cells = self._native_cells(f)
         iters = 0              # Lloyd steps left for the native final call
         if cells is None:
             lum_w = rgb_w @ LUMINANCE_REC709
@@ -231,7 +240,7 @@ class TrackedCellEstimator:
             for _ in range(self.iterations):
                 dirs = self._relax(f, dirs, vals)
         elif len(dirs) != m:   # relax the old set alone; the changed set is measured below
-            dirs = cells.step(rgb_w, dirs, self.iterations, self.soft)[0]
+            dirs = cells.step_map(rgb, mask, dirs, self.iterations, self.soft)[0]
         else:
             iters = self.iterations
         # Count change: drop or add only after relaxing, so kept lights do not move.
@@ -239,14 +248,14 @@ class TrackedCellEstimator:
             dirs = dirs[:m]
         elif len(dirs) < m:
             new = np.arange(len(dirs), m)
-            dirs = np.concatenate([dirs, self._warped(sky, new)], axis=0)
+            dirs = np.concatenate([dirs, self._warped(sky(), new)], axis=0)
         if cells is None:
             first, second, wt = self._assign(f, dirs)
             sums = cell_sums(first, second, wt, vals[:, 3:], m)
             rgb_out, solid = sums[:, :3], sums[:, 3]
             spread = self._spread(first, second, wt, vals, m, dirs)
         else:
-            dirs, rgb_out, solid, spread = cells.step(rgb_w, dirs, iters, self.soft)
+            dirs, rgb_out, solid, spread = cells.step_map(rgb, mask, dirs, iters, self.soft)
         self._dirs = dirs
         ids = np.arange(m, dtype=np.int64)
         out_dirs = dirs

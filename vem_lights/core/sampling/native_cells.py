@@ -50,3 +50,15 @@ class NativeCells:
         self._mod.cells_step(self._ctx, np.ascontiguousarray(rgb_w, np.float64), d, int(iterations),
                              bool(soft), out, rgb, solid, spread)
         return out, rgb, solid, spread
+
+    def step_map(self, rgb, mask, dirs, iterations=1, soft=True):
+        """``step`` on the (H, W, 3) float32 radiance map itself: rgb·Ω, and zero where mask
+        ((H, W) bool, or None) is set, are computed in C (no per-pixel float64 array here)."""
+        d = np.ascontiguousarray(dirs, np.float64)
+        self.reserve(len(d))
+        m = len(d)
+        out, rgb_o, solid, spread = np.empty((m, 3)), np.empty((m, 3)), np.empty(m), np.empty(m)
+        msk = None if mask is None else np.ascontiguousarray(mask, np.bool_)
+        self._mod.cells_step_map(self._ctx, np.ascontiguousarray(rgb, np.float32), msk, d,
+                                 int(iterations), bool(soft), out, rgb_o, solid, spread)
+        return out, rgb_o, solid, spread
