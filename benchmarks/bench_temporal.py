@@ -178,6 +178,13 @@ def tracked_speed(rgb_map):
             state["p"] = _numpy_tracked_step(est, f, rgb_w, state["p"])[0]
         a, b, ca, cb = best_pair_us(fc, fp, reps=reps)
         cold = best_pair_us(lambda: cells.step(rgb_w, dirs, 1), lambda: None, reps=reps)[2]
+        # The estimator's call: the float32 map itself (rgb·Ω formed in C), tracking.
+        rgb32 = np.ascontiguousarray(rgb, np.float32)
+        state["m"] = cells.step_map(rgb32, None, state["c"], 1)[0]
+
+        def fm():
+            state["m"] = cells.step_map(rgb32, None, state["m"], 1)[0]
+        out[f"tracked_step_{tag}_c_map_cpu_us"] = best_pair_us(fm, lambda: None, reps=reps)[2]
         out[f"tracked_step_{tag}_c_untracked_cpu_us"] = cold
         out[f"tracked_step_{tag}_c_cpu_us"] = ca
         out[f"tracked_step_{tag}_numpy_cpu_us"] = cb
