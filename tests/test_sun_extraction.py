@@ -99,3 +99,11 @@ def test_keep_counts_holds_a_sources_light_count():
     np.testing.assert_allclose(held.directions, np.repeat(one.directions, 4, 0), atol=1e-12)
     far = find_compact_sources(lit, 64, keep_counts=(-one.directions, np.array([4])))
     assert len(far) == 1
+
+
+def test_pixel_directions_at_equals_the_full_field():
+    from vem_lights.core.sampling.estimators import pixel_centre_directions, pixel_directions_at
+    for layout, w, h in (("latlong", 256, 128), ("polar_hemi", 360, 90), ("latlong", 7, 3)):
+        idx = np.random.default_rng(0).integers(0, w * h, 500)
+        np.testing.assert_array_equal(pixel_directions_at(layout, w, h, idx),
+                                      pixel_centre_directions(layout, w, h)[idx])

@@ -36,6 +36,16 @@ def check_iterations(iterations):
     return int(iterations)
 
 
+def pixel_directions_at(layout, width, height, flat):
+    """Unit directions (K, 3) of the pixel centres at flat indices ``flat`` (row · W + column),
+    the same numbers as pixel_centre_directions(...)[flat] without building the whole field."""
+    r, c = np.divmod(np.asarray(flat, np.int64), int(width))
+    t = (r + 0.5) / height * theta_span(layout)
+    phi = 2.0 * np.pi * (0.5 - (c + 0.5) / width)
+    st = np.sin(t)
+    return np.stack([st * np.cos(phi), st * np.sin(phi), np.cos(t)], axis=-1)
+
+
 def pixel_centre_directions(layout, width, height):
     """Unit direction of every pixel centre, (H·W, 3), computed as the native sampler does."""
     t = (np.arange(height) + 0.5) / height * theta_span(layout)

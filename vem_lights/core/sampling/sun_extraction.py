@@ -46,7 +46,7 @@ import cv2
 import numpy as np
 
 from ..envmap import LUMINANCE_REC709, pixel_solid_angles
-from .estimators import FULL_SOLID_ANGLE, pixel_centre_directions
+from .estimators import FULL_SOLID_ANGLE, pixel_directions_at
 
 DEFAULT_MAX_SOURCES = 4
 DEFAULT_LIGHTS_PER_SOURCE = 4
@@ -132,7 +132,7 @@ def find_compact_sources(rgb, n, layout="latlong", max_sources=DEFAULT_MAX_SOURC
     idx = np.flatnonzero(lab)
     comp = lab.ravel()[idx]
     rows = idx // w
-    pix = pixel_centre_directions(layout, w, h)[idx]
+    pix = pixel_directions_at(layout, w, h, idx)   # only the bright pixels' directions
     e = lum.ravel()[idx] * omega[rows]
     uniq, inv = np.unique(comp, return_inverse=True)
     k = len(uniq)
