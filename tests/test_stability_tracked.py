@@ -249,3 +249,21 @@ def test_source_fade_edges_conserve_the_filtered_total_and_fade():
     # Its direction never moves while it fades.
     for o in outs:
         np.testing.assert_array_equal(o.directions[o.ids == 4090], np.array([[0, 0, 1.0]])[: (o.ids == 4090).sum()])
+
+
+def test_faded_source_keeps_its_last_geometry_after_its_offsets_expire():
+    """'fade' edges read a vanished source's last record for many frames after its lights left;
+    their offset histories are gone by then, and the record's own offsets are used."""
+    des = load_preset("paper")
+    f = SourceFilter(des, edges="fade")
+    ids, dirs = [4095, 4094], [[1, 0.0, 0.2], [1, 0.02, 0.2]]
+    outs = []
+    for t in range(30):
+        if t < 6:
+            outs.append(f.step(*_src(ids, dirs, [3.0, 2.0], [0, 0])))
+        else:
+            outs.append(f.step(*_src([], np.zeros((0, 3)), [], [])))
+    want = np.asarray(dirs, float) / np.linalg.norm(dirs, axis=1, keepdims=True)
+    for o in outs[6 + int(des.delay_frames) + 2:]:
+        if len(o):
+            np.testing.assert_allclose(o.directions, want, atol=1e-12)

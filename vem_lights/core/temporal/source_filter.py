@@ -151,7 +151,10 @@ class SourceFilter:
             lum = rgb @ LUMINANCE_REC709
             if self.offsets and len(ids) > 1:
                 cen = _centroid(dirs, lum)
-                off = np.array([self.b @ self._offsets[i][0] for i in ids.tolist()])
+                # An id without a history (a faded source's last geometry, older than the
+                # delay) keeps the offset of its record.
+                off = np.array([self.b @ self._offsets[i][0] if i in self._offsets else d - cen
+                                for i, d in zip(ids.tolist(), dirs)])
                 dirs = cen[None, :] + off
                 dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
             share = lum / lum.sum() if lum.sum() > 0 else np.full(len(lum), 1.0 / len(lum))
