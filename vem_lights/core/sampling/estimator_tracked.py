@@ -4,12 +4,15 @@ native_cells.py, native/src/vem_tracked.c; the numpy functions here are its orac
 paper, issue 4 items 2 and 3).
 
 Per frame:
-1. Compact sources (sun_extraction): each becomes its own light with its exact power, tracked
-   from frame to frame by direction (a source keeps its id while one lies within half a light
-   spacing of where it was); ids come from a reserved block counting down from
-   ``source_id_base`` so they never collide with sequence ids. Each source as a whole is
-   tracked too (its energy centroid, same rule): meta['source_group'] (n,) holds its key per
-   light (−1 for cells), which the temporal filter uses to filter a source's total power.
+1. Compact sources (sun_extraction): each gets its own lights (up to ``lights_per_source``)
+   with its exact power; ids come from a reserved block counting down from ``source_id_base``
+   so they never collide with sequence ids. Each source as a whole is tracked by its energy
+   centroid (it keeps its key while one lies within half a light spacing of where it was):
+   meta['source_group'] (n,) holds its key per light (−1 for cells), which the temporal filter
+   uses to filter a source's total power. With the default ``source_split='moments'`` a source
+   holds a slot of ids for its life and a light's id is (slot, role in the moment pattern); it
+   keeps the light count it reached (sun_extraction keep_counts). With 'pixels' each light is
+   matched to the nearest light of the last frame within half a spacing.
 2. The rest of the map is shared by the cell lights, ids 0 … m−1 (m = n − sources). Their
    start is last frame's directions of the same ids (first frame: the sampler's cell estimator
    from the warped progressive points), then ``iterations`` power-weighted Lloyd steps. Lights
