@@ -7,7 +7,7 @@
 CC ?= cc
 CFLAGS_COMMON = -std=c99 -Wall -Wextra -Werror -Iinclude -g
 SRC = $(wildcard src/*.c)
-HDR = $(wildcard include/*.h src/*.h)
+HDR = $(wildcard include/*.h src/*.h tests/*.h)
 SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 BUILD = build-c
 FUZZ_RUNS ?= 20000

@@ -6,11 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int failures = 0;
-static int checks = 0;
-
-#define CHECK(cond) do { ++checks; if (!(cond)) { ++failures; \
-    fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); } } while (0)
+#include "check.h"
 
 static uint64_t rng = 0x243F6A8885A308D3ull;
 static double urand(void)
@@ -156,6 +152,5 @@ int main(void)
     test_grid_equals_brute_force();
     test_two_groups();
     test_arguments();
-    printf("test_cluster: %d passed, %d failed\n", checks - failures, failures);
-    return failures ? 1 : 0;
+    return check_summary("test_cluster");
 }

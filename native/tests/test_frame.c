@@ -8,11 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int failures = 0;
-static int checks = 0;
-
-#define CHECK(cond) do { ++checks; if (!(cond)) { ++failures; \
-    fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); } } while (0)
+#include "check.h"
 
 static const double PAPER[9] = {0.06216, 0.01296, -0.13816, 0.28315, 0.65223,
                                 0.28315, -0.13816, 0.01296, 0.06216};
@@ -375,6 +371,5 @@ int main(void)
     test_bad_frame_changes_nothing();
     test_arguments_and_reserve();
     test_black();
-    printf("test_frame: %d passed, %d failed\n", checks - failures, failures);
-    return failures ? 1 : 0;
+    return check_summary("test_frame");
 }

@@ -6,11 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int failures = 0;
-static int checks = 0;
-
-#define CHECK(cond) do { ++checks; if (!(cond)) { ++failures; \
-    fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); } } while (0)
+#include "check.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -92,6 +88,5 @@ int main(void)
     test_pdf_constant_map();
     test_pdf_bad_pixels();
     test_pdf_arguments();
-    printf("%d passed, %d failed\n", checks - failures, failures);
-    return failures ? 1 : 0;
+    return check_summary("test_pdf");
 }

@@ -5,11 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-static int failures = 0;
-static int checks = 0;
-
-#define CHECK(cond) do { ++checks; if (!(cond)) { ++failures; \
-    fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); } } while (0)
+#include "check.h"
 
 static uint64_t rng_state = 0x2545F4914F6CDD1Dull;
 static double rnd(void)
@@ -209,6 +205,5 @@ int main(void)
     test_round_trip();
     test_continuity();
     test_lights();
-    printf("%d passed, %d failed\n", checks - failures, failures);
-    return failures ? 1 : 0;
+    return check_summary("test_sampler");
 }

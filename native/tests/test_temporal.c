@@ -6,11 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int failures = 0;
-static int checks = 0;
-
-#define CHECK(cond) do { ++checks; if (!(cond)) { ++failures; \
-    fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); } } while (0)
+#include "check.h"
 
 /* The paper's 9 taps normalised to unit DC gain. */
 static const double PAPER[9] = {0.06216, 0.01296, -0.13816, 0.28315, 0.65223,
@@ -174,6 +170,5 @@ int main(void)
     test_bad_frames();
     test_restart_splits_segments();
     test_alloc_arguments();
-    printf("test_temporal: %d passed, %d failed\n", checks - failures, failures);
-    return failures ? 1 : 0;
+    return check_summary("test_temporal");
 }

@@ -7,11 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int failures = 0;
-static int checks = 0;
-
-#define CHECK(cond) do { ++checks; if (!(cond)) { ++failures; \
-    fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); } } while (0)
+#include "check.h"
 
 #define PI 3.14159265358979323846
 
@@ -417,6 +413,5 @@ int main(void)
     test_bad_input();
     test_tracking_reuse();
     test_step_map();
-    printf("test_tracked: %d passed, %d failed\n", checks - failures, failures);
-    return failures ? 1 : 0;
+    return check_summary("test_tracked");
 }
