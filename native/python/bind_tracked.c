@@ -128,6 +128,38 @@ done:
     return result;
 }
 
+/* The five light arrays of a step (dirs_in, dirs_out, rgb_out, solid_out, spread_out, in
+ * lights[0..4]) against each other, the context's capacity and the iteration bound; 0 with
+ * *m and *capacity set, or -1 with the error raised. */
+static int check_step_lights(PyObject *module, const cells_box *b, const Py_buffer *lights,
+                             unsigned long iters, Py_ssize_t *m, uint32_t *capacity)
+{
+    *m = lights[0].shape[0];
+    for (int k = 1; k < 5; ++k)
+        if (lights[k].shape[0] != *m) {
+            vem_bind_error(module, "dirs_out, rgb_out, solid_out and spread_out need one row per light (%zd)", *m);
+            return -1;
+        }
+    *capacity = vem_cells_capacity(b->c);
+    if (*m < 1 || *m > (Py_ssize_t)*capacity) {
+        light_error(module, VEM_ERR_ARGUMENT, UINT32_MAX, *m, *capacity);
+        return -1;
+    }
+    if (iters > VEM_CELLS_MAX_ITERATIONS) {
+        vem_bind_error(module, "iterations must be 0 … %u, got %lu", VEM_CELLS_MAX_ITERATIONS, iters);
+        return -1;
+    }
+    return 0;
+}
+
+/* Raises the error of a failed step: the bad pixel when the kernel named one, else the light. */
+static void raise_step_error(PyObject *module, const cells_box *b, vem_result r, uint32_t bad_light,
+                             uint64_t bad_pixel, Py_ssize_t m, uint32_t capacity)
+{
+    if (bad_pixel != UINT64_MAX) vem_bind_raise_pixel(module, r, b->w, bad_pixel);
+    else light_error(module, r, bad_light, m, capacity);
+}
+
 /* cells_step(ctx, rgb_w (P,3) rgb·Ω per pixel, dirs_in (m,3), iterations, soft, dirs_out (m,3),
  *            rgb_out (m,3), solid_out (m,), spread_out (m,)) -> None */
 static PyObject *py_cells_step(PyObject *module, PyObject *args)
@@ -156,17 +188,9 @@ static PyObject *py_cells_step(PyObject *module, PyObject *args)
                        b->w, b->h, (unsigned long long)vem_cells_pixels(b->c), v[0].shape[0]);
         goto done;
     }
-    const Py_ssize_t m = v[1].shape[0];
-    if (v[2].shape[0] != m || v[3].shape[0] != m || v[4].shape[0] != m || v[5].shape[0] != m) {
-        vem_bind_error(module, "dirs_out, rgb_out, solid_out and spread_out need one row per light (%zd)", m);
-        goto done;
-    }
-    const uint32_t capacity = vem_cells_capacity(b->c);
-    if (m < 1 || m > (Py_ssize_t)capacity) { light_error(module, VEM_ERR_ARGUMENT, UINT32_MAX, m, capacity); goto done; }
-    if (iters > VEM_CELLS_MAX_ITERATIONS) {
-        vem_bind_error(module, "iterations must be 0 … %u, got %lu", VEM_CELLS_MAX_ITERATIONS, iters);
-        goto done;
-    }
+    Py_ssize_t m;
+    uint32_t capacity;
+    if (check_step_lights(module, b, &v[1], iters, &m, &capacity) != 0) goto done;
     uint32_t bad_light = UINT32_MAX;
     uint64_t bad_pixel = UINT64_MAX;
     vem_result r;
@@ -176,8 +200,7 @@ static PyObject *py_cells_step(PyObject *module, PyObject *args)
                        (double *)v[4].buf, (double *)v[5].buf, &bad_light, &bad_pixel);
     Py_END_ALLOW_THREADS
     if (r != VEM_OK) {
-        if (bad_pixel != UINT64_MAX) vem_bind_raise_pixel(module, r, b->w, bad_pixel);
-        else light_error(module, r, bad_light, m, capacity);
+        raise_step_error(module, b, r, bad_light, bad_pixel, m, capacity);
         goto done;
     }
     result = Py_NewRef(Py_None);
@@ -227,18 +250,9 @@ static PyObject *py_cells_step_map(PyObject *module, PyObject *args)
     for (int k = 0; k < 5; ++k, ++held)
         if (vem_bind_get_array(module, o[k], &v[held], names[k], 'd', ndims[k], lasts[k], k >= 1) != 0)
             goto done;
-    const Py_ssize_t m = v[base].shape[0];
-    for (int k = 1; k < 5; ++k)
-        if (v[base + k].shape[0] != m) {
-            vem_bind_error(module, "dirs_out, rgb_out, solid_out and spread_out need one row per light (%zd)", m);
-            goto done;
-        }
-    const uint32_t capacity = vem_cells_capacity(b->c);
-    if (m < 1 || m > (Py_ssize_t)capacity) { light_error(module, VEM_ERR_ARGUMENT, UINT32_MAX, m, capacity); goto done; }
-    if (iters > VEM_CELLS_MAX_ITERATIONS) {
-        vem_bind_error(module, "iterations must be 0 … %u, got %lu", VEM_CELLS_MAX_ITERATIONS, iters);
-        goto done;
-    }
+    Py_ssize_t m;
+    uint32_t capacity;
+    if (check_step_lights(module, b, &v[base], iters, &m, &capacity) != 0) goto done;
     uint32_t bad_light = UINT32_MAX;
     uint64_t bad_pixel = UINT64_MAX;
     vem_result r;
@@ -249,8 +263,7 @@ static PyObject *py_cells_step_map(PyObject *module, PyObject *args)
                            (double *)v[base + 3].buf, (double *)v[base + 4].buf, &bad_light, &bad_pixel);
     Py_END_ALLOW_THREADS
     if (r != VEM_OK) {
-        if (bad_pixel != UINT64_MAX) vem_bind_raise_pixel(module, r, b->w, bad_pixel);
-        else light_error(module, r, bad_light, m, capacity);
+        raise_step_error(module, b, r, bad_light, bad_pixel, m, capacity);
         goto done;
     }
     result = Py_NewRef(Py_None);
