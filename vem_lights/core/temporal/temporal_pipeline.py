@@ -81,7 +81,8 @@ class TemporalPipeline:
         self.n_user, self.n_min = self.n, int(lo)
         # Compact-source lights (tracked estimator), source_filter.py: 'fir' (default) filters
         # each source's power and colour with the cells' design within the source's life; its
-        # lights' directions and shares on a pure delay, birth and death exact at the delay;
+        # centroid and its lights' shares on a pure delay, their offsets from the centroid
+        # through the FIR (source_offsets), birth and death exact at the delay;
         # 'fade' fades births and deaths through the filter; 'delay' passes them on a pure delay (flicker passes);
         # 'joint' runs them through the cells' LightFilter (a vanished source's power lands on
         # the cells through the total rescaling).
