@@ -10,4 +10,6 @@ else:
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     from vem_lights.cli import main
 
-sys.exit(main())
+# Guarded: the farm's embedded cluster starts worker processes that import the main module.
+if __name__ == "__main__":
+    sys.exit(main())

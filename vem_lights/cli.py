@@ -1,4 +1,4 @@
-"""Command line: ``python -m vem_lights sample|demo|bake|render …``.
+"""Command line: ``python -m vem_lights sample|demo|bake|render|farm …``.
 
 Exit codes: 0 ok, 1 error, 2 usage, 3 bake done with bad frames (--strict), 130 interrupted.
 Under ``blender -b -P vem_lights/__main__.py -- bake …`` the arguments after ``--`` are used.
@@ -84,6 +84,9 @@ def build_parser():
     from . import cli_blender   # bake, render (they import bpy when run, not when parsed)
 
     cli_blender.add_parsers(sub)
+    from . import cli_farm      # farm render | submit-flamenco (Dask/HTTP imported when run)
+
+    cli_farm.add_parsers(sub)
     return p
 
 

@@ -127,42 +127,23 @@ def parse_frames(spec, scene):
 def cmd_render(args):
     import bpy
 
+    from .blender import render_frames
+
     if not os.path.isfile(args.blend):
         raise ValueError(f"{args.blend}: no such file")
     bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
     scene = bpy.context.scene
-    if scene.camera is None:
-        raise ValueError(f"{args.blend}: scene {scene.name!r} has no camera to render from")
     try:
         frames = parse_frames(args.frames, scene)
     except ValueError:
         raise ValueError(f"--frames {args.frames!r}: expected e.g. 1-10, 1,5,9 or 1-100:10") from None
-    scene.render.engine = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH", "eevee": "BLENDER_EEVEE"}[args.engine]
-    if args.engine == "cycles":
-        scene.cycles.device = "CPU"
-        scene.cycles.samples = args.samples
-        scene.cycles.use_denoising = False
-        scene.cycles.seed = 1
-    if args.res:
-        try:
-            w, h = (int(v) for v in args.res.lower().split("x"))
-        except ValueError:
-            raise ValueError(f"--res {args.res!r}: expected WIDTHxHEIGHT, e.g. 320x240") from None
-        scene.render.resolution_x, scene.render.resolution_y = w, h
-        scene.render.resolution_percentage = 100
-    scene.render.image_settings.file_format = "PNG"
+    render_frames.configure(scene, args.engine, args.samples, args.res, blend=args.blend)
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
     bar = Progress("rendering")
     written = []
     for k, f in enumerate(frames):
-        scene.frame_set(f)
-        path = os.path.join(out, f"frame_{f:05d}.png")
-        scene.render.filepath = path
-        res = bpy.ops.render.render(write_still=True)
-        if "FINISHED" not in res or not os.path.exists(path):
-            raise OSError(f"frame {f}: render failed")
-        written.append(path)
+        written.append(render_frames.render_frame(scene, f, out))
         bar(k + 1, len(frames))
     for p in written:
         print(f"wrote {p}")

@@ -27,6 +27,10 @@ class Settings:
     bake_resume: bool = True
     interpolation: str = "LINEAR"
     frame_start: int = 1
+    farm_address: str = ""            # Dask scheduler (tcp://HOST:8786) or Flamenco manager (http://…)
+    farm_chunk: int = 10              # frames per farm chunk (one .blend load each)
+    farm_samples: int = 16            # Cycles samples of a farm render
+    farm_output: str = "//frames/"    # farm render output folder (blend-relative in the add-on)
 
 
 def from_scene(scene):
