@@ -3,13 +3,13 @@
 issue 8 items 1–2), written to docs/benchmarks/accuracy.{json,md} and accuracy_*.png.
 
 Maps: the eight bundled HDRIs, sanitized, box-filtered to 256×128 (energy kept).
-Errors (vem_lights.core.metrics, relative RMS normalised by the RMS of the exact field):
+Errors (vem_eval.metrics, relative RMS normalised by the RMS of the exact field):
   irradiance — 256 spherical-Fibonacci normals, unshadowed;
   shadow     — plane z = 0 under a sphere (r 1, centre 1.5 up), 64×64 points on [−4, 4]²;
   glossy     — normalised Phong lobe, exponent 32, 256 reflection directions.
 Methods: ours = every warp × estimator the sampler lists (sampling.sampler.WARPS / ESTIMATORS),
 each with the raw Halton points and with the relaxed table (presets/pointsets); baselines =
-vem_lights.core.baselines. Reported: the median over the maps. Seconds per call are recorded
+vem_eval.baselines. Reported: the median over the maps. Seconds per call are recorded
 too (mean over maps, this shared machine; comparable within one run only).
 
     .venv/bin/python benchmarks/bench_accuracy.py            # full: N = 4 … 1024
@@ -27,8 +27,8 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import DOCS, bundled_maps  # noqa: E402
 
-from vem_lights.core import metrics  # noqa: E402
-from vem_lights.core.baselines import BASELINES  # noqa: E402
+from vem_eval import metrics  # noqa: E402
+from vem_eval.baselines import BASELINES  # noqa: E402
 from vem_lights.core.sampling import halton, pointset, sampler  # noqa: E402
 
 METRICS = ("irradiance", "shadow", "glossy")

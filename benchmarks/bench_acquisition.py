@@ -24,7 +24,7 @@ import numpy as np
 from common import DOCS, bundled_maps  # noqa: F401  (sets sys.path)
 
 from vem_lights.core import envmap  # noqa: E402
-from vem_lights.core.acquisition import synthetic  # noqa: E402
+from vem_eval import synthetic  # noqa: E402
 from vem_lights.core.acquisition.camera_models import KannalaBrandtFisheye, LatLongModel  # noqa: E402
 from vem_lights.core.acquisition.file_sequence import FileSequence  # noqa: E402
 from vem_lights.core.acquisition.orientation import Orientation  # noqa: E402

@@ -20,7 +20,7 @@ import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
 from vem_lights.blender import bake, keyframes, lamp_pool  # noqa: E402
-from vem_lights.core import rig_arrays, sun_params  # noqa: E402
+from vem_lights.core.rig import arrays as rig_arrays, sun_params  # noqa: E402
 
 
 def make_arrays(F, L, fps, seed=3):

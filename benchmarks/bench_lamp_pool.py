@@ -49,7 +49,7 @@ def timed(fn, fr, evaluate):
 
 
 def drivers_variant(scene, fr):
-    from vem_lights.core import sun_params as sp
+    from vem_lights.core.rig import sun_params as sp
 
     have = lamp_pool.lamps(scene)
     n = len(have)
@@ -143,7 +143,7 @@ def main():
     out.update(drivers_variant(scene, fr))
     # Baked playback: keyframes on every lamp, then frame_set per frame.
     from vem_lights.blender import keyframes
-    from vem_lights.core import rig_arrays
+    from vem_lights.core.rig import arrays as rig_arrays
 
     arr = rig_arrays.from_frames([(i, i / 25.0, l) for i, l in enumerate(fr)], fps=25.0)
     scene.render.fps, scene.render.fps_base = 25, 1.0

@@ -27,8 +27,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import DOCS, bundled_maps, implementation, machine, min_time, write_json  # noqa: E402
 
 import bench_accuracy  # noqa: E402
-from vem_lights.core import metrics  # noqa: E402
-from vem_lights.core.baselines import BASELINES  # noqa: E402
+from vem_eval import metrics  # noqa: E402
+from vem_eval.baselines import BASELINES  # noqa: E402
 from vem_lights.core.sampling import sampler  # noqa: E402
 from vem_lights.core.temporal import temporal_pipeline  # noqa: E402
 

@@ -20,9 +20,9 @@ import numpy as np
 
 from vem_lights.blender.preview.gpu_renderer import PreviewRenderer, read
 from vem_lights.core import image_io, paths
-from vem_lights.core.preview_reference import scene as sc
-from vem_lights.core.preview_reference.light_sets import build_light_sets, build_tables
-from vem_lights.core.preview_reference.settings import PreviewSettings
+from vem_lights.core.preview import scene as sc
+from vem_lights.core.preview.light_sets import build_light_sets, build_tables
+from vem_lights.core.preview.settings import PreviewSettings
 from vem_lights.core.sampling.sampler import sample_lights
 
 ARGS = None
@@ -86,7 +86,7 @@ def frame_budget_section(r, scene, lights, a):
     frame rate; every light drawn is a bright (H) light, K = 32. Full count measured first
     (median of REPEAT frames, budget off), then FRAMES frames per target."""
     from vem_lights.blender.preview.engine import draw_hdr
-    from vem_lights.core.preview_reference.frame_budget import PreviewFrameStats
+    from vem_lights.core.preview.frame_budget import PreviewFrameStats
 
     n_all = a.budget_lights
     sub = (lights.ids[:n_all], lights.directions[:n_all], lights.rgb[:n_all])

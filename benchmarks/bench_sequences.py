@@ -40,16 +40,15 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import DOCS, implementation, machine, write_json  # noqa: E402
 
-from vem_lights.core import metrics  # noqa: E402
-from vem_lights.core.baselines import BASELINES  # noqa: E402
+from vem_eval import metrics  # noqa: E402
+from vem_eval.baselines import BASELINES  # noqa: E402
 from vem_lights.core.envmap import LUMINANCE_REC709, pixel_solid_angles  # noqa: E402
-from vem_lights.core.metrics.irradiance import irradiance_exact, irradiance_lights  # noqa: E402
-from vem_lights.core.metrics.normals import fibonacci_sphere  # noqa: E402
-from vem_lights.core.metrics.shadow import ShadowScene, shadow_error, shadow_exact  # noqa: E402
+from vem_eval.metrics.irradiance import irradiance_exact, irradiance_lights  # noqa: E402
+from vem_eval.metrics.normals import fibonacci_sphere  # noqa: E402
+from vem_eval.metrics.shadow import ShadowScene, shadow_error, shadow_exact  # noqa: E402
 from vem_lights.core.sampling import sampler  # noqa: E402
-from vem_lights.core.sequences import (camera_pan, camera_shake, changing_light_count,  # noqa: E402
-                                       fluorescent_flicker, light_switched_on, setting_sun)
-from vem_lights.core.temporal import stability_metrics as sm  # noqa: E402
+from vem_eval.sequences import camera_pan, camera_shake, changing_light_count, fluorescent_flicker, light_switched_on, setting_sun
+from vem_eval import stability_metrics as sm  # noqa: E402
 from vem_lights.core.temporal import temporal_pipeline  # noqa: E402
 from vem_lights.core.temporal.filter_design import preset_names  # noqa: E402
 

@@ -17,12 +17,11 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from vem_lights.core.metrics.irradiance import irradiance_exact  # noqa: E402
-from vem_lights.core.metrics.normals import fibonacci_sphere  # noqa: E402
-from vem_lights.core.metrics.shadow import ShadowScene, shadow_error, shadow_exact  # noqa: E402
-from vem_lights.core.sequences import (camera_pan, changing_light_count, fluorescent_flicker,  # noqa: E402
-                                       light_switched_on, setting_sun)
-from vem_lights.core.temporal import stability_metrics as sm  # noqa: E402
+from vem_eval.metrics.irradiance import irradiance_exact  # noqa: E402
+from vem_eval.metrics.normals import fibonacci_sphere  # noqa: E402
+from vem_eval.metrics.shadow import ShadowScene, shadow_error, shadow_exact  # noqa: E402
+from vem_eval.sequences import camera_pan, changing_light_count, fluorescent_flicker, light_switched_on, setting_sun
+from vem_eval import stability_metrics as sm  # noqa: E402
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline  # noqa: E402
 
 VARIANTS = {

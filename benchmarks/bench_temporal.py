@@ -21,12 +21,12 @@ sys.path.insert(0, ROOT)
 
 from vem_lights.core import native  # noqa: E402
 from vem_lights.core.lights import Lights  # noqa: E402
-from vem_lights.core.metrics.irradiance import irradiance_exact  # noqa: E402
-from vem_lights.core.metrics.normals import fibonacci_sphere  # noqa: E402
-from vem_lights.core.metrics.shadow import ShadowScene, shadow_error, shadow_exact  # noqa: E402
+from vem_eval.metrics.irradiance import irradiance_exact  # noqa: E402
+from vem_eval.metrics.normals import fibonacci_sphere  # noqa: E402
+from vem_eval.metrics.shadow import ShadowScene, shadow_error, shadow_exact  # noqa: E402
 from vem_lights.core.sampling.sampler import sample_lights  # noqa: E402
-from vem_lights.core.sequences import camera_pan, fluorescent_flicker, light_switched_on, setting_sun  # noqa: E402
-from vem_lights.core.temporal import stability_metrics as sm  # noqa: E402
+from vem_eval.sequences import camera_pan, fluorescent_flicker, light_switched_on, setting_sun  # noqa: E402
+from vem_eval import stability_metrics as sm  # noqa: E402
 from vem_lights.core.temporal.clustering import Clusterer, cluster_radius  # noqa: E402
 from vem_lights.core.temporal.filter_bank import FilterBank  # noqa: E402
 from vem_lights.core.temporal.filter_bank_reference import FilterBankReference  # noqa: E402

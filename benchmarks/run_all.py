@@ -27,8 +27,9 @@ from common import DOCS, ROOT, bundled_maps, implementation, machine, write_json
 import bench_accuracy  # noqa: E402
 import bench_pareto  # noqa: E402
 import bench_sequences  # noqa: E402
-from vem_lights.core import metrics, paths  # noqa: E402
-from vem_lights.core.baselines import BASELINES  # noqa: E402
+from vem_eval import metrics
+from vem_lights.core import paths  # noqa: E402
+from vem_eval.baselines import BASELINES  # noqa: E402
 from vem_lights.core.sampling import pointset, sampler  # noqa: E402
 
 ACC_RATIO = 0.7        # issue 8 item 5: ours ≤ 0.7 × median cut at every N ≥ 16

@@ -8,4 +8,4 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$ROOT/scripts/bootstrap.sh"
 cd "$ROOT"
-exec "$VEM_PY" -m vem_lights pipeline "$@"
+exec "$VEM_PY" -m vem_eval.demo_job "$@"

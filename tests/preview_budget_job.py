@@ -14,7 +14,7 @@ from preview_gpu_job import build_scene  # noqa: E402
 import vem_lights  # noqa: E402
 from vem_lights.blender.preview import extract  # noqa: E402
 from vem_lights.core import image_io  # noqa: E402
-from vem_lights.core.preview_reference.frame_budget import stats_for, stats_key  # noqa: E402
+from vem_lights.core.preview.frame_budget import stats_for, stats_key  # noqa: E402
 
 
 FACTOR = 2.0    # the budget: 1/FACTOR of the full-count frame time

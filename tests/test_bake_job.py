@@ -3,8 +3,8 @@ and gives the same result as an uninterrupted run."""
 import numpy as np
 import pytest
 
-from vem_lights.core import pipeline
-from vem_lights.core.bake_job import BakeJob
+from vem_lights.core.pipeline import recording as pipeline
+from vem_lights.core.pipeline.bake_job import BakeJob
 from vem_lights.core.errors import SourceError
 
 

@@ -4,8 +4,9 @@ import importlib
 import numpy as np
 import pytest
 
-from vem_lights.core import envmap, metrics
-from vem_lights.core.baselines import BASELINES
+from vem_lights.core import envmap
+from vem_eval import metrics
+from vem_eval.baselines import BASELINES
 from vem_lights.core.errors import MapError
 
 # Methods whose lights carry the exact RGB power of disjoint regions covering the map.
@@ -72,8 +73,8 @@ def test_error_falls_with_n(name, bundled_maps):
 
 def test_median_cut_halves_energy_and_splits_the_longer_angular_side():
     m = np.ones((64, 128, 3), np.float32)
-    mod = importlib.import_module("vem_lights.core.baselines.median_cut")
-    from vem_lights.core.baselines._map import PixelField
+    mod = importlib.import_module("vem_eval.baselines.median_cut")
+    from vem_eval.baselines._map import PixelField
     mc = mod._MedianCut(PixelField(m))
     a, b = mc.split((0, 64, 0, 128))
     assert a[2:] == (0, 64) and b[2:] == (64, 128)            # 2π wide > π tall: cut columns
@@ -85,8 +86,8 @@ def test_median_cut_halves_energy_and_splits_the_longer_angular_side():
 
 
 def test_variance_cut_is_the_brute_force_optimum(small_map):
-    mod = importlib.import_module("vem_lights.core.baselines.variance_minimisation")
-    from vem_lights.core.baselines._map import PixelField
+    mod = importlib.import_module("vem_eval.baselines.variance_minimisation")
+    from vem_eval.baselines._map import PixelField
     f = PixelField(small_map)
     vm = mod._VarianceMin(f)
 
@@ -127,8 +128,8 @@ def test_random_importance_is_seeded(small_map):
 
 
 def test_kollig_keller_lloyd_lowers_the_energy_weighted_spread(small_map):
-    from vem_lights.core.baselines import kollig_keller
-    from vem_lights.core.baselines._map import PixelField
+    from vem_eval.baselines import kollig_keller
+    from vem_eval.baselines._map import PixelField
     f = PixelField(small_map)
     px, e = f.dirs.reshape(-1, 3), f.energy.ravel()
 

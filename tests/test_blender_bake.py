@@ -31,7 +31,7 @@ def sequence(tmp_path_factory, bundled_maps):
 def test_keys_follow_frame_rate_and_delay():
     res = run_blender("""
     from vem_lights.blender import keyframes, lamp_pool
-    from vem_lights.core import rig_arrays, sun_params as sp
+    from vem_lights.core.rig import arrays as rig_arrays, sun_params as sp
     from vem_lights.core.lights import Lights
     sc = bpy.context.scene
     sc.render.fps, sc.render.fps_base = 24, 1.0
@@ -92,7 +92,8 @@ def test_stopped_bake_resumes_from_checkpoint(sequence, tmp_path):
     out = str(tmp_path / "r.blend")
     res = run_blender(f"""
     from vem_lights.blender import bake
-    from vem_lights.blender.settings import Settings, make_pipeline
+    from vem_lights.core.pipeline.build import make_pipeline
+    from vem_lights.core.pipeline.settings import Settings
     s = Settings(source_kind="SEQUENCE", source_path={sequence!r}, light_count=8, bake_blend_path={out!r})
     ck = bake.checkpoint_path(s)
     job = bake.make_job(make_pipeline(s), s, checkpoint=ck)

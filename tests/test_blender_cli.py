@@ -86,7 +86,7 @@ def test_pipeline_main_job_end_to_end(tmp_path):
     """The prepared README main job: synthetic sequence → temporal filter → baked .blend →
     renders and a chart; prints the folder last."""
     out = str(tmp_path / "job")
-    r = run_py(["-m", "vem_lights", "pipeline", "--frames", "12", "--lights", "16", "--render-frames", "2",
+    r = run_py(["-m", "vem_eval.demo_job", "--frames", "12", "--lights", "16", "--render-frames", "2",
                 "--res", "32x24", "--samples", "1", "--out", out])
     assert r.returncode == 0, r.stderr[-3000:]
     assert r.stdout.strip().splitlines()[-1] == f"output folder: {out}"

@@ -7,7 +7,7 @@ def test_pool_grow_shrink_bulk_and_evaluated():
     res = run_blender("""
     from vem_lights.blender import lamp_pool
     from vem_lights.core.lights import Lights
-    from vem_lights.core import sun_params as sp
+    from vem_lights.core.rig import sun_params as sp
     sc = bpy.context.scene
     rng = np.random.default_rng(0)
     def lights(ids):

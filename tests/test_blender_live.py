@@ -8,7 +8,7 @@ def test_live_mode_with_fake_queue_device():
     res = run_blender("""
     import queue, threading, time
     from vem_lights.blender import live, lamp_pool, settings
-    from vem_lights.core import live as core_live
+    from vem_lights.core.pipeline import live_worker as core_live
     from vem_lights.core.errors import SourceError
     from vem_lights.core.lights import Lights
     sc = bpy.context.scene
@@ -104,7 +104,7 @@ def test_live_mode_through_acquisition_live_capture(tmp_path, bundled_maps):
     res = run_blender("""
     import time, threading
     from vem_lights.blender import live, lamp_pool, settings
-    from vem_lights.core import live as core_live
+    from vem_lights.core.pipeline import live_worker as core_live
     from vem_lights.core.acquisition.frame import Frame
     from vem_lights.core.acquisition.live_capture import LiveCapture
     from vem_lights.core.errors import SourceError

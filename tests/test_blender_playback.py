@@ -9,7 +9,7 @@ from blender_helpers import run_blender
 
 
 def _rig(path, energies, fps, delay=0):
-    from vem_lights.core import rig_format
+    from vem_lights.core.rig import format as rig_format
     from vem_lights.core.lights import Lights
 
     frames = [(i, i / fps, Lights(np.array([0]), np.array([[0.0, 0.0, 1.0]]), np.array([[e, e, e]]),

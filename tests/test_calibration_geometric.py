@@ -3,7 +3,7 @@ Kannala–Brandt model (OpenCV's own inverse) and recover its K and D; save it a
 import numpy as np
 import pytest
 
-from vem_lights.core.acquisition import synthetic
+from vem_eval import synthetic
 from vem_lights.core.acquisition.remap_table import RemapTable
 from vem_lights.core.calibration import checkerboard as cb
 from vem_lights.core.calibration.camera_preset import load_preset, save_preset

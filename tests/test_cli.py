@@ -5,7 +5,7 @@ import os
 import numpy as np
 
 from conftest import run_py
-from vem_lights.core import rig_format
+from vem_lights.core.rig import format as rig_format
 
 
 def test_demo_writes_rig_and_png(tmp_path):

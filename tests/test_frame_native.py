@@ -5,7 +5,7 @@ import pytest
 
 from vem_lights.core import native
 from vem_lights.core.errors import MapError
-from vem_lights.core.sequences import camera_pan, setting_sun
+from vem_eval.sequences import camera_pan, setting_sun
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 
 TOL = 1e-9

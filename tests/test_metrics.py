@@ -2,9 +2,10 @@
 import numpy as np
 import pytest
 
-from vem_lights.core import envmap, metrics
+from vem_lights.core import envmap
+from vem_eval import metrics
 from vem_lights.core.lights import Lights
-from vem_lights.core.metrics.pixel_moments import MapQuadrature, vector_solid_angles
+from vem_eval.metrics.pixel_moments import MapQuadrature, vector_solid_angles
 
 
 def _one_light(d, rgb):

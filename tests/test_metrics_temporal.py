@@ -4,7 +4,7 @@ import itertools
 import numpy as np
 import pytest
 
-from vem_lights.core import metrics
+from vem_eval import metrics
 from vem_lights.core.lights import Lights
 
 

@@ -11,12 +11,11 @@ import pytest
 from conftest import ROOT, run_py
 from test_preview_gpu import _check_bound
 from vem_lights.core import envmap, image_io, paths
-from vem_lights.core.preview_reference import render as rr
-from vem_lights.core.preview_reference.frame_budget import (SOURCE_ID_FIRST, PreviewFrameStats,
-                                                            draw_prefix)
-from vem_lights.core.preview_reference.light_sets import LUM, build_light_sets
-from vem_lights.core.preview_reference.scene import PreviewScene
-from vem_lights.core.preview_reference.settings import PreviewSettings
+from vem_eval.preview_oracle import render as rr
+from vem_lights.core.preview.frame_budget import SOURCE_ID_FIRST, PreviewFrameStats, draw_prefix
+from vem_lights.core.preview.light_sets import LUM, build_light_sets
+from vem_lights.core.preview.scene import PreviewScene
+from vem_lights.core.preview.settings import PreviewSettings
 from vem_lights.core.temporal.light_count import HYSTERESIS, FrameBudget, TimeBudget
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 
@@ -190,7 +189,8 @@ def test_pipeline_n_follows_the_preview_limit(sunset):
 
 
 def test_make_temporal_links_the_preview_budget():
-    from vem_lights.blender.settings import Settings, make_temporal
+    from vem_lights.core.pipeline.build import make_temporal
+    from vem_lights.core.pipeline.settings import Settings
 
     lim = _Limit(8)
     tp = make_temporal(Settings(light_count_mode="FIXED"), preview_budget=lim)

@@ -1,4 +1,4 @@
-"""Near-plane clipping of the numpy reference rasteriser (core/preview_reference/raster.py) as GL
+"""Near-plane clipping of the numpy reference rasteriser (core/preview/raster.py) as GL
 clips: a ground plane that runs under and behind a low camera crosses the near plane; its
 visible part is drawn (not dropped), with the parent triangle's perspective-correct
 barycentrics, and the image matches the GPU's (tests/preview_clip_job.py, llvmpipe) within the
@@ -8,11 +8,11 @@ import os
 import numpy as np
 
 from conftest import ROOT, run_py
-from vem_lights.core.preview_reference import render as rr
-from vem_lights.core.preview_reference import scene as sc
-from vem_lights.core.preview_reference.light_sets import build_light_sets
-from vem_lights.core.preview_reference.raster import clip_near, rasterize
-from vem_lights.core.preview_reference.settings import PreviewSettings
+from vem_eval.preview_oracle import render as rr
+from vem_lights.core.preview import scene as sc
+from vem_lights.core.preview.light_sets import build_light_sets
+from vem_eval.preview_oracle.raster import clip_near, rasterize
+from vem_lights.core.preview.settings import PreviewSettings
 
 RES = 64
 

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, run_py
-from vem_lights.core.preview_reference import render as rr
-from vem_lights.core.preview_reference import tonemap as tm
-from vem_lights.core.preview_reference.light_sets import build_light_sets
-from vem_lights.core.preview_reference.scene import PreviewScene
-from vem_lights.core.preview_reference.settings import PreviewSettings
+from vem_eval.preview_oracle import render as rr
+from vem_lights.core.preview import tonemap as tm
+from vem_lights.core.preview.light_sets import build_light_sets
+from vem_lights.core.preview.scene import PreviewScene
+from vem_lights.core.preview.settings import PreviewSettings
 
 
 @pytest.fixture(scope="module")

@@ -12,12 +12,12 @@ import pytest
 
 from conftest import ROOT, run_py
 from test_preview_gpu import _check_bound
-from vem_lights.core.preview_reference import render as rr
-from vem_lights.core.preview_reference import scene as sc
-from vem_lights.core.preview_reference import shader_interface as si
-from vem_lights.core.preview_reference import tonemap as tm
-from vem_lights.core.preview_reference.light_sets import build_light_sets
-from vem_lights.core.preview_reference.settings import PreviewSettings
+from vem_eval.preview_oracle import render as rr
+from vem_lights.core.preview import scene as sc
+from vem_eval.preview_oracle import shader_interface as si
+from vem_lights.core.preview import tonemap as tm
+from vem_lights.core.preview.light_sets import build_light_sets
+from vem_lights.core.preview.settings import PreviewSettings
 
 sys.path.insert(0, ROOT)
 from benchmarks.gpu_harness import gl_renderer, run as harness  # noqa: E402

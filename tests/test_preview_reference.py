@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from vem_lights.core import image_io, paths
-from vem_lights.core.preview_reference import render as rr
-from vem_lights.core.preview_reference import scene as sc
-from vem_lights.core.preview_reference import tonemap as tm
-from vem_lights.core.preview_reference.light_sets import build_light_sets
-from vem_lights.core.preview_reference.settings import PreviewSettings
+from vem_eval.preview_oracle import render as rr
+from vem_lights.core.preview import scene as sc
+from vem_lights.core.preview import tonemap as tm
+from vem_lights.core.preview.light_sets import build_light_sets
+from vem_lights.core.preview.settings import PreviewSettings
 from vem_lights.core.sampling.sampler import sample_lights
 
 

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from vem_lights.core.preview_reference import regions as rg
-from vem_lights.core.preview_reference.light_sets import build_light_sets, build_tables
-from vem_lights.core.preview_reference.settings import PreviewSettings
+from vem_lights.core.preview import regions as rg
+from vem_lights.core.preview.light_sets import build_light_sets, build_tables
+from vem_lights.core.preview.settings import PreviewSettings
 
 
 def _dirs(n, seed):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from vem_lights.core import envmap
-from vem_lights.core.acquisition import synthetic
+from vem_eval import synthetic
 from vem_lights.core.acquisition.camera_models import KannalaBrandtFisheye, LatLongModel
 from vem_lights.core.acquisition.orientation import Orientation
 from vem_lights.core.acquisition.remap_table import RemapTable, output_directions

@@ -5,7 +5,7 @@ import pytest
 
 from vem_lights.core import envmap
 from vem_lights.core.acquisition import camera_models as cm
-from vem_lights.core.acquisition import synthetic
+from vem_eval import synthetic
 from vem_lights.core.acquisition.orientation import Orientation
 from vem_lights.core.acquisition.remap_table import RemapTable, output_directions
 from vem_lights.core.errors import MapError

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from vem_lights.core import frame_map, rig_arrays, sun_params as sp
+from vem_lights.core.rig import timing as frame_map, arrays as rig_arrays, sun_params as sp
 from vem_lights.core.lights import Lights
 
 

@@ -13,7 +13,7 @@ from conftest import ROOT
 
 
 def _arrays(F=6, ids=(0, 3, 7), seed=4):
-    from vem_lights.core import rig_arrays
+    from vem_lights.core.rig import arrays as rig_arrays
     from vem_lights.core.lights import Lights
 
     rng = np.random.default_rng(seed)
@@ -27,7 +27,7 @@ def _arrays(F=6, ids=(0, 3, 7), seed=4):
 
 
 def test_usd_round_trip_without_bpy(tmp_path):
-    from vem_lights.core import rig_io_usd
+    from vem_lights.core.rig import usd as rig_io_usd
 
     arr = _arrays()
     p = str(tmp_path / "rig.usda")
@@ -41,14 +41,14 @@ def test_usd_round_trip_without_bpy(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rig.usda"]
     # The USD module used is Blender's bundled pxr, and the core never imported bpy for it.
     code = (f"import sys; sys.path.insert(0, {ROOT!r}); import numpy as np\n"
-            "from vem_lights.core import rig_io_usd\n"
+            "from vem_lights.core.rig import usd as rig_io_usd\n"
             f"rig_io_usd.read_usd({p!r}); print('bpy' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.strip() == "False", r.stderr
 
 
 def test_usdlux_convention_round_trip_and_values(tmp_path):
-    from vem_lights.core import rig_io_usd
+    from vem_lights.core.rig import usd as rig_io_usd
 
     rig_io_usd._pxr()   # puts Blender's bundled pxr on the path
     from pxr import Usd, UsdLux
@@ -69,7 +69,7 @@ def test_usdlux_convention_round_trip_and_values(tmp_path):
 
 
 def test_usd_errors(tmp_path):
-    from vem_lights.core import rig_io_usd
+    from vem_lights.core.rig import usd as rig_io_usd
 
     with pytest.raises(ValueError, match="no such file"):
         rig_io_usd.read_usd(str(tmp_path / "missing.usda"))
@@ -84,7 +84,7 @@ def test_blender_imports_our_usd_and_exports_what_we_read(tmp_path):
     importer animates transforms with a Transform Cache constraint) and our strength, colour
     and angle (first frame: Blender 5.0.1's importer brings light parameters in static); our
     baked rig through bpy.ops.wm.usd_export reads back with our reader, every frame."""
-    from vem_lights.core import rig_io_usd
+    from vem_lights.core.rig import usd as rig_io_usd
 
     arr = _arrays(F=4)
     ours = str(tmp_path / "ours.usda")
@@ -92,8 +92,8 @@ def test_blender_imports_our_usd_and_exports_what_we_read(tmp_path):
     theirs = str(tmp_path / "blender.usda")
     res = run_blender(f"""
     from vem_lights.blender import rig_io, lamp_pool
-    from vem_lights.blender.settings import Settings
-    from vem_lights.core import sun_params as sp
+    from vem_lights.core.pipeline.settings import Settings
+    from vem_lights.core.rig import sun_params as sp
     sc = bpy.context.scene
     sc.render.fps, sc.render.fps_base = 25, 1.0
     # 1. Blender's importer on our file.

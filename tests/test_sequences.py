@@ -3,10 +3,9 @@ import numpy as np
 import pytest
 
 from vem_lights.core.envmap import LUMINANCE_REC709, pixel_solid_angles
-from vem_lights.core.sequences import (camera_pan, camera_shake, changing_light_count,
-                                       fluorescent_flicker, light_switched_on, setting_sun)
-from vem_lights.core.sequences import map_ops
-from vem_lights.core.sequences.generators import flicker_gain
+from vem_eval.sequences import camera_pan, camera_shake, changing_light_count, fluorescent_flicker, light_switched_on, setting_sun
+from vem_eval.sequences import map_ops
+from vem_eval.sequences.generators import flicker_gain
 
 
 def power(m):

@@ -1,9 +1,10 @@
 """The panel's camera preset and sun extraction reach the pipeline the add-on samples from."""
 import numpy as np
 
-from vem_lights.blender.settings import Settings, make_pipeline, make_source, make_temporal
+from vem_lights.core.pipeline.build import make_pipeline, make_source, make_temporal
+from vem_lights.core.pipeline.settings import Settings
 from vem_lights.core import envmap, image_io, paths
-from vem_lights.core.acquisition import synthetic
+from vem_eval import synthetic
 from vem_lights.core.calibration.camera_preset import load_preset
 
 

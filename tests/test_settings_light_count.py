@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from vem_lights.blender.settings import Settings, make_temporal
+from vem_lights.core.pipeline.build import make_temporal
+from vem_lights.core.pipeline.settings import Settings
 from vem_lights.core import envmap, paths, image_io
 
 

@@ -5,7 +5,7 @@ import pytest
 
 from vem_lights.core.envmap import LUMINANCE_REC709
 from vem_lights.core.lights import Lights
-from vem_lights.core.temporal import stability_metrics as sm
+from vem_eval import stability_metrics as sm
 from vem_lights.core.temporal.filter_design import load_preset
 from vem_lights.core.temporal.share_filter import CellShareFilter
 

@@ -6,8 +6,8 @@ import pytest
 from vem_lights.core.envmap import LUMINANCE_REC709, pixel_solid_angles
 from vem_lights.core.lights import Lights
 from vem_lights.core.sampling.estimator_tracked import TrackedCellEstimator
-from vem_lights.core.sequences import camera_pan, changing_light_count, setting_sun
-from vem_lights.core.temporal import stability_metrics as sm
+from vem_eval.sequences import camera_pan, changing_light_count, setting_sun
+from vem_eval import stability_metrics as sm
 from vem_lights.core.temporal.light_count import AutoLightCount, TimeBudget, relative_spread
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 
@@ -63,7 +63,7 @@ def test_n_change_leaves_kept_lights_bit_identical():
 
 
 def test_auto_count_needs_few_lights_when_a_sun_dominates():
-    from vem_lights.core.sequences.map_ops import add_disc
+    from vem_eval.sequences.map_ops import add_disc
     h, w = 64, 128
     u = np.linspace(0, 1, h)[:, None, None]
     sky = np.broadcast_to((1.0 + 0.5 * np.cos(np.pi * u)).astype(np.float32), (h, w, 3)).copy()

@@ -5,7 +5,7 @@ import pytest
 
 from vem_lights.core.envmap import LUMINANCE_REC709, pixel_solid_angles
 from vem_lights.core.sampling.sun_extraction import find_compact_sources, light_spacing
-from vem_lights.core.sequences.map_ops import add_disc, pixel_dirs
+from vem_eval.sequences.map_ops import add_disc, pixel_dirs
 
 
 def sky(h=64, w=128):

@@ -3,11 +3,11 @@ import numpy as np
 import pytest
 
 from vem_lights.core.lights import Lights
-from vem_lights.core.metrics.irradiance import irradiance_lights
-from vem_lights.core.metrics.normals import fibonacci_sphere
-from vem_lights.core.sequences import changing_light_count, light_switched_on
-from vem_lights.core.sequences.map_ops import rotation_z
-from vem_lights.core.temporal import stability_metrics as sm
+from vem_eval.metrics.irradiance import irradiance_lights
+from vem_eval.metrics.normals import fibonacci_sphere
+from vem_eval.sequences import changing_light_count, light_switched_on
+from vem_eval.sequences.map_ops import rotation_z
+from vem_eval import stability_metrics as sm
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 
 
@@ -103,7 +103,7 @@ def test_clustered_pipeline_bounds_the_count():
 def test_fluorescent_flicker_is_attenuated_20db_by_the_default_pipeline():
     """100 Hz tubes captured at 30 fps alias to 10 Hz, in fir_30fps's stop band. The interior
     map's lamps are compact sources (own lights): their power must go through the filter too."""
-    from vem_lights.core.sequences import fluorescent_flicker
+    from vem_eval.sequences import fluorescent_flicker
     seq = fluorescent_flicker(frames=36, fps=30.0)
     p = TemporalPipeline(32, filter="fir_30fps")
     st = [p.step(f) for f in seq.frames]

@@ -7,7 +7,7 @@ import pytest
 from vem_lights.core import envmap, native
 from vem_lights.core.envmap import LUMINANCE_REC709
 from vem_lights.core.sampling import estimator_tracked as et
-from vem_lights.core.sequences import camera_pan, changing_light_count
+from vem_eval.sequences import camera_pan, changing_light_count
 
 pytestmark = pytest.mark.skipif(not native.available(), reason="native module not built")
 

@@ -1,4 +1,4 @@
-"""``python -m vem_lights …`` — the command-line entry (see ``vem_lights/cli.py``).
+"""``python -m vem_lights …`` — the command-line entry (see ``vem_lights/cli/__init__.py``).
 Also runs as ``blender -b -P vem_lights/__main__.py -- bake …`` (no package context there)."""
 import sys
 

@@ -1,8 +1,8 @@
 """The VEM Preview passes with moderngl on a headless EGL context: no bpy.
 
 Same .glsl files as the engine (vem_lights/blender/preview/shaders/), wrapped with the
-declarations GPUShaderCreateInfo gives them (core/preview_reference/shader_interface.py), same
-uniform block (core/preview_reference/params_block.pack_params, the engine's own packing), same
+declarations GPUShaderCreateInfo gives them (core/preview/shader_interface.py), same
+uniform block (core/preview/params_block.pack_params, the engine's own packing), same
 textures (RGBA32F/R32F, DEPTH_COMPONENT32F atlas compared in the shader) and pass order as
 vem_lights/blender/preview/gpu_renderer.py.
 """
@@ -11,9 +11,9 @@ import os
 
 import numpy as np
 
-from vem_lights.core.preview_reference import shader_interface as si
-from vem_lights.core.preview_reference import shadow as sh
-from vem_lights.core.preview_reference.params_block import pack_params
+from vem_eval.preview_oracle import shader_interface as si
+from vem_lights.core.preview import shadow as sh
+from vem_lights.core.preview.params_block import pack_params
 
 NEAREST = 0x2600   # GL_NEAREST (moderngl.NEAREST)
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

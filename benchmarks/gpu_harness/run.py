@@ -28,11 +28,11 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(HERE)))
 import numpy as np  # noqa: E402
 
 from benchmarks.gpu_harness.gl_renderer import ContextError, GLRenderer  # noqa: E402
-from vem_lights.core.preview_reference import render as rr  # noqa: E402
-from vem_lights.core.preview_reference import scene as sc  # noqa: E402
-from vem_lights.core.preview_reference import tonemap as tm  # noqa: E402
-from vem_lights.core.preview_reference.light_sets import build_light_sets, build_tables  # noqa: E402
-from vem_lights.core.preview_reference.settings import PreviewSettings  # noqa: E402
+from vem_eval.preview_oracle import render as rr  # noqa: E402
+from vem_lights.core.preview import scene as sc  # noqa: E402
+from vem_lights.core.preview import tonemap as tm  # noqa: E402
+from vem_lights.core.preview.light_sets import build_light_sets, build_tables  # noqa: E402
+from vem_lights.core.preview.settings import PreviewSettings  # noqa: E402
 
 HDRI = "sunrise"
 LIGHT_COUNTS = (144, 1024)

@@ -1,11 +1,11 @@
 /* Greedy light clustering in sequence order (paper 4.3) over a spherical grid of our own. */
 #include "vem.h"
+#include "vem_constants.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#define VEM_PI 3.14159265358979323846
 #define GRID_ROWS_MAX 64     /* bands uniform in z (equal area) */
 #define GRID_COLS_MAX 128    /* sectors uniform in azimuth */
 #define MARGIN 1e-9          /* widens cap bounds past rounding of acos/atan2 */
@@ -166,7 +166,7 @@ vem_result vem_cluster_lights(vem_clusterer *cl, uint32_t n, const double *dirs,
     for (uint32_t j = 0; j < n; ++j) {
         const uint32_t c = labels[j];
         const double *d = dirs + 3 * (size_t)j, *p = rgb + 3 * (size_t)j;
-        const double w = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        const double w = VEM_LUM_R * p[0] + VEM_LUM_G * p[1] + VEM_LUM_B * p[2];
         double *a = cl->acc + 7 * (size_t)c;
         for (int e = 0; e < 3; ++e) { a[e] += w * d[e]; a[3 + e] += d[e]; rgb_out[3 * c + e] += p[e]; }
         if (solid) solid_out[c] += solid[j];

@@ -3,6 +3,7 @@
  * vem_lights/core/temporal/temporal_pipeline.py and light_filter.py operation for operation,
  * so that the Python pipeline stays the oracle within rounding. */
 #include "vem.h"
+#include "vem_constants.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -10,8 +11,7 @@
 
 #define FRAME_CHANNELS 8   /* power, direction xyz, colour rgb, solid angle */
 
-static const double LUM[3] = {0.2126, 0.7152, 0.0722};
-static const double PI = 3.14159265358979323846;
+static const double LUM[3] = {VEM_LUM_R, VEM_LUM_G, VEM_LUM_B};
 
 struct vem_frame {
     uint32_t max_w, max_h, max_n, capacity;
@@ -191,8 +191,8 @@ static uint32_t restart_mask(vem_frame *f, const vem_frame_params *p, uint32_t n
     memset(f->restart, 0, sizeof(int32_t) * n);
     if (f->prev_n == 0 || p->restart == VEM_RESTART_OFF) return 0;
     /* Degrees → radians as numpy's degrees/radians do, so the limit rounds the same way. */
-    const double lim = p->restart == VEM_RESTART_AUTO ? sqrt(4.0 * PI / (double)n) * (180.0 / PI) : p->restart_deg;
-    const double cos_lim = cos(lim * (PI / 180.0));
+    const double lim = p->restart == VEM_RESTART_AUTO ? sqrt(4.0 * VEM_PI / (double)n) * (180.0 / VEM_PI) : p->restart_deg;
+    const double cos_lim = cos(lim * (VEM_PI / 180.0));
     const double r = p->restart_power_ratio;
     const uint32_t m = n < f->prev_n ? n : f->prev_n;
     uint32_t count = 0;
@@ -297,7 +297,7 @@ vem_result vem_frame_step(vem_frame *f, float *rgb, uint32_t width, uint32_t hei
         const double area = p->layout == VEM_MAP_POLAR_HEMI ? 2.0 : 4.0;
         const double sq = sqrt(area / (double)p->cluster_q);
         eps = p->cluster_c_f * asin(sq < 1.0 ? sq : 1.0);
-        if (eps > PI) eps = PI;
+        if (eps > VEM_PI) eps = VEM_PI;
         uint32_t *labels = out->labels ? out->labels : f->labels;
         r = vem_cluster_lights(f->clusterer, n, ld, lr, ls, eps, p->cluster_q, labels, f->first,
                                out->dirs, out->rgb, out->solid, &count);

@@ -1,9 +1,9 @@
 /* Pixel weights of an environment map: luminance × exact solid angle. */
 #include "vem.h"
+#include "vem_constants.h"
 
 #include <math.h>
 
-#define VEM_PI 3.14159265358979323846
 
 static const char *const result_text[] = {
     "ok",
@@ -75,7 +75,7 @@ vem_result vem_pixel_pdf(float *rgb, uint32_t width, uint32_t height, vem_map_la
                     ++n_changed;
                 }
             }
-            const double lum = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+            const double lum = VEM_LUM_R * p[0] + VEM_LUM_G * p[1] + VEM_LUM_B * p[2];
             out[i] = lum * omega;
             sum += out[i];
         }

@@ -61,7 +61,7 @@ static void build_geometry(vem_sampler *s)
 {
     const uint32_t w = s->w, h = s->h;
     if (s->geo_valid && s->geo_w == w && s->geo_h == h && s->geo_layout == s->layout) return;
-    const double span = s->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_SPI : VEM_SPI;
+    const double span = s->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_PI : VEM_PI;
     for (uint32_t j = 0; j <= h; ++j) {
         const double sh = sin(0.5 * span * (double)j / (double)h);
         s->ring_edges[j] = s->area_scale * 2.0 * sh * sh;   /* 1 − cos θ = 2 sin²(θ/2) */
@@ -74,7 +74,7 @@ static void build_geometry(vem_sampler *s)
         s->row_omega[j] = vem_pixel_solid_angle(s->layout, w, h, j);
     }
     for (uint32_t i = 0; i < w; ++i) {
-        const double phi = 2.0 * VEM_SPI * (0.5 - ((double)i + 0.5) / (double)w);
+        const double phi = 2.0 * VEM_PI * (0.5 - ((double)i + 0.5) / (double)w);
         s->col_cos[i] = cos(phi);
         s->col_sin[i] = sin(phi);
     }
@@ -117,7 +117,7 @@ static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const
         float *row = rgb + (size_t)j * w * 3;
         const double da = s->ring_edges[j + 1] - s->ring_edges[j];
         const double k = hds ? s->row_omega[j] / da : s->row_omega[j];
-        const float kr = (float)(0.2126 * k), kg = (float)(0.7152 * k), kb = (float)(0.0722 * k);
+        const float kr = (float)(VEM_LUM_R * k), kg = (float)(VEM_LUM_G * k), kb = (float)(VEM_LUM_B * k);
         float *wp = s->wpx + (size_t)j * w;
         /* One vectorisable pass: weights, and the largest bit pattern to catch bad channels. */
         uint32_t worst = 0;
@@ -211,7 +211,7 @@ vem_result vem_sampler_build(vem_sampler *s, float *rgb, uint32_t width, uint32_
     s->nb = (width + VEM_BLOCK - 1) / VEM_BLOCK;
     s->inv_w = 1.0 / (double)width;
     s->area_scale = layout == VEM_MAP_POLAR_HEMI ? 1.0 : 0.5;
-    s->full = layout == VEM_MAP_POLAR_HEMI ? 2.0 * VEM_SPI : 4.0 * VEM_SPI;
+    s->full = layout == VEM_MAP_POLAR_HEMI ? 2.0 * VEM_PI : 4.0 * VEM_PI;
     build_geometry(s);
     double lum_total = 0.0;
     vem_result r = fill_rows(s, rgb, mode, warp == VEM_WARP_HDS, changed, bad_index, &lum_total);

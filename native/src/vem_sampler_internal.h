@@ -3,8 +3,8 @@
 #define VEM_SAMPLER_INTERNAL_H
 
 #include "vem.h"
+#include "vem_constants.h"
 
-#define VEM_SPI 3.14159265358979323846
 
 struct vem_sampler {
     uint32_t max_w, max_h, max_n;

@@ -25,7 +25,7 @@ static void lights_paper(vem_sampler *s, const float *rgb, const double *points,
         const uint32_t pix = s->lpix[k];
         const double p = s->lpdf[k];
         const float *px = rgb + 3 * (size_t)pix;
-        const double lum = 0.2126 * px[0] + 0.7152 * px[1] + 0.0722 * px[2];
+        const double lum = VEM_LUM_R * px[0] + VEM_LUM_G * px[1] + VEM_LUM_B * px[2];
         for (int c = 0; c < 3; ++c)
             rgb_out[3 * k + c] = s->uniform ? 0.0 : (lum > 0.0 ? share * px[c] / lum : share);
         if (s->uniform) solid[k] = s->full / (double)n;
@@ -40,16 +40,16 @@ static void lights_paper(vem_sampler *s, const float *rgb, const double *points,
 static void assign(vem_sampler *s, const double *dirs, uint32_t n)
 {
     const uint32_t w = s->w, h = s->h;
-    const double span = s->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_SPI : VEM_SPI;
+    const double span = s->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_PI : VEM_PI;
     for (uint32_t r0 = 0; r0 < h; r0 += TILE) {
         const uint32_t r1 = r0 + TILE < h ? r0 + TILE : h;
         const double tc = span * 0.5 * (double)(r0 + r1) / (double)h;
         const double dth = span * (double)(r1 - r0) / (double)h;
         for (uint32_t c0 = 0; c0 < w; c0 += TILE) {
             const uint32_t c1 = c0 + TILE < w ? c0 + TILE : w;
-            const double phc = 2.0 * VEM_SPI * (0.5 - 0.5 * (double)(c0 + c1) / (double)w);
-            double dph = 2.0 * VEM_SPI * (double)(c1 - c0) / (double)w;
-            if (dph > VEM_SPI) dph = 2.0 * VEM_SPI;   /* wide tile: the parallel bound still holds */
+            const double phc = 2.0 * VEM_PI * (0.5 - 0.5 * (double)(c0 + c1) / (double)w);
+            double dph = 2.0 * VEM_PI * (double)(c1 - c0) / (double)w;
+            if (dph > VEM_PI) dph = 2.0 * VEM_PI;   /* wide tile: the parallel bound still holds */
             const double cen[3] = {sin(tc) * cos(phc), sin(tc) * sin(phc), cos(tc)};
             /* Meridian leg Δθ/2 plus the parallel leg sin θc · Δφ/2 bound every pixel's angle. */
             const double rho = 0.5 * dth + sin(tc) * 0.5 * dph + 1e-9;
@@ -60,7 +60,7 @@ static void assign(vem_sampler *s, const double *dirs, uint32_t n)
             }
             const double dmin = acos(best > 1.0 ? 1.0 : (best < -1.0 ? -1.0 : best));
             const double lim = dmin + 2.0 * rho;
-            const double cos_lim = lim >= VEM_SPI ? -2.0 : cos(lim) - 1e-12;
+            const double cos_lim = lim >= VEM_PI ? -2.0 : cos(lim) - 1e-12;
             uint32_t m = 0;
             for (uint32_t k = 0; k < n; ++k) {
                 const double dt = cen[0] * dirs[3 * k] + cen[1] * dirs[3 * k + 1] + cen[2] * dirs[3 * k + 2];
@@ -95,7 +95,7 @@ static void accumulate(vem_sampler *s, const float *rgb, uint32_t n)
             const float *px = rgb + 3 * p;
             double *a = s->acc + 8 * (size_t)s->labels[p];
             const double r = px[0] * om, g = px[1] * om, b = px[2] * om;
-            const double lum = 0.2126 * r + 0.7152 * g + 0.0722 * b;
+            const double lum = VEM_LUM_R * r + VEM_LUM_G * g + VEM_LUM_B * b;
             double d[3];
             pixel_direction(s, j, i, d);
             a[0] += lum;

@@ -5,7 +5,7 @@
 #include <float.h>
 #include <math.h>
 
-#define QUARTER (0.25 * VEM_SPI)
+#define QUARTER (0.25 * VEM_PI)
 #define ONE_MINUS_EPS (1.0 - 1e-12)
 
 static double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v); }
@@ -71,8 +71,8 @@ static void square_to_disk(double px, double py, double *area, double *angle)
     if (fabs(a) > fabs(b)) { r = a; phi = QUARTER * (b / a); }
     else if (b != 0.0) { r = b; phi = 2.0 * QUARTER - QUARTER * (a / b); }
     else { r = 0.0; phi = 0.0; }
-    if (r < 0.0) phi += VEM_SPI;
-    double f = phi / (2.0 * VEM_SPI);
+    if (r < 0.0) phi += VEM_PI;
+    double f = phi / (2.0 * VEM_PI);
     f -= floor(f);
     if (f >= 1.0) f = 0.0;
     *area = r * r;
@@ -83,8 +83,8 @@ static void square_to_disk(double px, double py, double *area, double *angle)
 static void disk_to_square(double area, double angle, double *px, double *py)
 {
     const double r = sqrt(clamp01(area));
-    double phi = 2.0 * VEM_SPI * (angle - floor(angle));
-    if (phi >= 7.0 * QUARTER) phi -= 2.0 * VEM_SPI;
+    double phi = 2.0 * VEM_PI * (angle - floor(angle));
+    if (phi >= 7.0 * QUARTER) phi -= 2.0 * VEM_PI;
     double sec = floor((phi + QUARTER) / (2.0 * QUARTER));
     if (sec < 0.0) sec = 0.0;
     if (sec > 3.0) sec = 3.0;
@@ -107,7 +107,7 @@ static void azimuth_cos_sin(const vem_sampler *s, double x, double *c, double *s
 {
     const uint32_t w = s->w;
     if (w < 16) {
-        const double phi = 2.0 * VEM_SPI * (0.5 - x);
+        const double phi = 2.0 * VEM_PI * (0.5 - x);
         *c = cos(phi);
         *sn = sin(phi);
         return;
@@ -117,7 +117,7 @@ static void azimuth_cos_sin(const vem_sampler *s, double x, double *c, double *s
     uint32_t i = xw > 0.0 ? (uint32_t)xw : 0u;
     if (i > w - 1) i = w - 1;
     const double fi = (double)i;
-    const double d = -2.0 * VEM_SPI * (x - (fi + 0.5) * s->inv_w);
+    const double d = -2.0 * VEM_PI * (x - (fi + 0.5) * s->inv_w);
     const double d2 = d * d;
     /* Taylor series to δ¹⁰ / δ¹¹ in Horner form, with reciprocals so no division remains. */
     const double cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) *
@@ -377,7 +377,7 @@ vem_result vem_sampler_warp(const vem_sampler *s, const double *points, size_t n
 /* Map u of a unit direction, in [0, 1). */
 static double direction_u(const double *d)
 {
-    double u = 0.5 - atan2(d[1], d[0]) / (2.0 * VEM_SPI);
+    double u = 0.5 - atan2(d[1], d[0]) / (2.0 * VEM_PI);
     u -= floor(u);
     return u >= 1.0 ? 0.0 : u;
 }
@@ -415,7 +415,7 @@ static void hds_inverse(const vem_sampler *s, const double *d, double *pt)
 static void standard_inverse(const vem_sampler *s, const double *d, double *pt)
 {
     const uint32_t w = s->w, h = s->h;
-    const double span = s->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_SPI : VEM_SPI;
+    const double span = s->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_PI : VEM_PI;
     const double cz = d[2] < -1.0 ? -1.0 : (d[2] > 1.0 ? 1.0 : d[2]);
     const double theta = acos(cz);
     uint32_t j = (uint32_t)(theta / span * (double)h);

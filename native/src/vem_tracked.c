@@ -9,6 +9,7 @@
  * into that order once.
  */
 #include "vem.h"
+#include "vem_constants.h"
 
 #include <float.h>
 #include <math.h>
@@ -25,7 +26,6 @@
  * dot below two others at every pixel, far above DOT_SLACK, so it can never be first or second. */
 #define ANGLE_MARGIN 1e-3
 
-#define TRACK_PI 3.14159265358979323846
 
 /* Hot loops get AVX-512 and AVX2 clones picked at load time (GNU ifunc); the baseline build
  * stays generic x86-64. The clones change no result: ISO C mode keeps FMA contraction off. */
@@ -35,7 +35,7 @@
 #define TRACK_CLONES
 #endif
 
-static const double LUM[3] = {0.2126, 0.7152, 0.0722};
+static const double LUM[3] = {VEM_LUM_R, VEM_LUM_G, VEM_LUM_B};
 
 typedef struct tile {
     double c[3];      /* unit centre */
@@ -84,8 +84,8 @@ static int finite3(double x, double y, double z) { return isfinite(x) && isfinit
 static void reach(tile *t)
 {
     const double R = 2.0 * t->r + ANGLE_MARGIN;
-    t->cos_reach = R >= TRACK_PI ? -1.0 : cos(R);
-    t->sin_reach = R >= TRACK_PI ? 0.0 : sin(R);
+    t->cos_reach = R >= VEM_PI ? -1.0 : cos(R);
+    t->sin_reach = R >= VEM_PI ? 0.0 : sin(R);
 }
 
 /* Bounding cap of the real pixels of fine tiles [f0, f1): normalised mean, then the largest
@@ -99,7 +99,7 @@ static void cap_of(const vem_cells *c, uint32_t f0, uint32_t f1, tile *t)
         }
     double nr = sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
     if (!(nr > 1e-6)) {         /* pixels spread all round: any unit centre with r = π */
-        t->c[0] = 0; t->c[1] = 0; t->c[2] = 1; t->r = TRACK_PI;
+        t->c[0] = 0; t->c[1] = 0; t->c[2] = 1; t->r = VEM_PI;
         reach(t);
         return;
     }
@@ -111,7 +111,7 @@ static void cap_of(const vem_cells *c, uint32_t f0, uint32_t f1, tile *t)
             if (d < lo) lo = d;
         }
     lo -= DOT_SLACK;
-    t->r = lo <= -1.0 ? TRACK_PI : acos(lo);
+    t->r = lo <= -1.0 ? VEM_PI : acos(lo);
     reach(t);
 }
 

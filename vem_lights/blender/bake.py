@@ -1,13 +1,14 @@
 """Baking a recording into the lamp pool: collect (core.bake_job) → keyframe (keyframes.py) →
 save (atomic .blend). The same function serves the modal operator (operators_bake.py) and the
-command line (cli.py); neither reads bpy properties below this line.
+command line (cli/); neither reads bpy properties below this line.
 """
 import os
 import tempfile
 
 import bpy
 
-from ..core.bake_job import BakeJob
+from ..core.atomic import atomic_write
+from ..core.pipeline.bake_job import BakeJob
 from . import keyframes
 from .settings import scene_fps
 
@@ -52,17 +53,8 @@ def save_blend_atomic(path, compress=True):
     """Save a copy of the open file to ``path`` atomically: write a temporary .blend in the same
     folder, then rename over the target (an interrupted save leaves the old file intact)."""
     path = os.path.abspath(path)
-    folder = os.path.dirname(path)
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + os.path.basename(path) + ".", suffix=".blend")
-    os.close(fd)
-    try:
+    with atomic_write(path, suffix=".blend") as tmp:
         res = bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False, compress=compress)
-        if "FINISHED" not in res or not os.path.getsize(tmp):
+        if "FINISHED" not in res or not os.path.exists(tmp) or not os.path.getsize(tmp):
             raise OSError(f"{path}: Blender could not save the file")
-        os.replace(tmp, path)
-    finally:
-        for p in (tmp, tmp + "1"):   # Blender keeps a .blend1 backup of an existing target
-            if os.path.exists(p):
-                os.unlink(p)
     return path

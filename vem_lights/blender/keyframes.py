@@ -13,7 +13,9 @@ a light crossing φ = ±π does not spin round between keys.
 import bpy
 import numpy as np
 
-from ..core import frame_map, sun_params as sp
+from ..core.envmap import LUMINANCE_REC709
+from ..core.lights import cone_angle
+from ..core.rig import timing as frame_map, sun_params as sp
 from . import lamp_pool
 
 ACTION = "VEM Rig"
@@ -61,7 +63,7 @@ def bake_arrays(scene, arr, frame_start=1, time_offset=0.0, compensate_delay=Tru
     """Keyframe every lamp for every frame of core.rig_arrays.RigArrays; returns the action.
 
     progress(done_lamps, total_lamps) is called as lamps are written."""
-    from ..blender.settings import scene_fps
+    from .settings import scene_fps
 
     F, L = arr.rgb.shape[:2]
     if F == 0:
@@ -77,11 +79,10 @@ def bake_arrays(scene, arr, frame_start=1, time_offset=0.0, compensate_delay=Tru
     phi = np.unwrap(euler[..., 2], axis=0)
     energy, color = sp.split_rgb(arr.rgb.reshape(-1, 3), intensity_scale)
     energy, color = energy.reshape(F, L), color.reshape(F, L, 3)
-    angle = np.minimum(np.nan_to_num((2.0 * np.arccos(np.clip(1.0 - arr.solid_angle / (2 * np.pi), -1, 1)))),
-                       sp.MAX_SUN_ANGLE)
+    angle = np.minimum(np.nan_to_num(cone_angle(arr.solid_angle)), sp.MAX_SUN_ANGLE)
     shadow = None
     if shadow_count >= 0:
-        lum = arr.rgb @ np.array([0.2126, 0.7152, 0.0722])
+        lum = arr.rgb @ LUMINANCE_REC709
         shadow = np.stack([sp.shadow_mask(lum[f], shadow_count) for f in range(F)]).astype(np.float32)
 
     act = bpy.data.actions.new(ACTION)

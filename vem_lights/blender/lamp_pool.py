@@ -17,7 +17,7 @@ Values are those of core.sun_params (W/m², radians).
 import bpy
 import numpy as np
 
-from ..core import sun_params as sp
+from ..core.rig import sun_params as sp
 
 COLLECTION = "VEM Lights"
 ID_PROP = "vem_light_id"

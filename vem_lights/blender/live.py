@@ -11,7 +11,7 @@ import time
 
 import bpy
 
-from ..core import live as core_live
+from ..core.pipeline import live_worker as core_live
 from . import lamp_pool
 
 TICK_S = 1.0 / 60.0
@@ -83,7 +83,7 @@ def preview_budget_for(scene):
     p = getattr(scene, "vem_preview", None)
     if scene.render.engine != "VEM_PREVIEW" or p is None or not p.frame_budget:
         return None
-    from ..core.preview_reference.frame_budget import stats_for, stats_key
+    from ..core.preview.frame_budget import stats_for, stats_key
 
     return stats_for(stats_key(scene.name, "viewport"))
 
@@ -93,7 +93,7 @@ def start(scene, open_capture, s, pipeline_step=None):
     global _session
     stop()
     if pipeline_step is None:
-        from .settings import make_temporal
+        from ..core.pipeline.build import make_temporal
 
         # core/temporal's pipeline when a filter preset, adaptive N or a preview budget is set
         temporal = make_temporal(s, preview_budget=preview_budget_for(scene))
@@ -136,7 +136,7 @@ def open_capture_for(s):
     LiveCapture thread around open_source(Path) — a camera index, /dev/video*, a stream URL or
     a video file — and a recording (sequence/image) replayed in real time (PacedSource) as a
     rehearsal device. Without it: the recording replayed by core/live.SequenceCapture."""
-    from ..core import pipeline
+    from ..core.pipeline import recording as pipeline
 
     if not s.source_path:
         raise ValueError("live mode needs a device (index, /dev/video0, URL) or a recording to replay (Path)")

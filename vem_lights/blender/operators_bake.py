@@ -6,7 +6,8 @@ import bpy
 
 from ..core import native
 from . import bake
-from .settings import from_scene, make_pipeline
+from ..core.pipeline.build import make_pipeline
+from .settings import from_scene
 
 
 class VEM_OT_bake(bpy.types.Operator):

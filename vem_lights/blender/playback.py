@@ -17,7 +17,7 @@ import os
 import bpy
 from bpy.app.handlers import persistent
 
-from ..core import frame_map, rig_arrays
+from ..core.rig import timing as frame_map, arrays as rig_arrays
 from . import lamp_pool
 from .settings import scene_fps
 

@@ -3,7 +3,7 @@
 no frame stepping); an unbaked pool exports as one frame. Import bakes the file's frames."""
 import numpy as np
 
-from ..core import rig_arrays, rig_format, rig_io_usd, sun_params as sp
+from ..core.rig import arrays as rig_arrays, format as rig_format, usd as rig_io_usd, sun_params as sp
 from . import keyframes, lamp_pool
 from .settings import scene_fps
 

@@ -1,13 +1,13 @@
 """A PNG of light positions over the (tone-mapped) lat-long map, for checking a rig by eye."""
 import numpy as np
 
-from .envmap import direction_to_uv
+from .envmap import LUMINANCE_REC709, direction_to_uv
 
 
 def tonemap_srgb(rgb, exposure=None):
     """Global Reinhard on luminance, then sRGB encoding; returns uint8 (H, W, 3)."""
     rgb = np.nan_to_num(np.asarray(rgb, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0).clip(0)
-    lum = rgb @ np.array([0.2126, 0.7152, 0.0722])
+    lum = rgb @ LUMINANCE_REC709
     key = np.exp(np.mean(np.log(lum + 1e-6)))
     scale = (0.18 / key) if exposure is None else exposure
     l = lum * scale

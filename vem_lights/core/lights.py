@@ -14,6 +14,13 @@ import numpy as np
 from .envmap import LUMINANCE_REC709
 
 
+def cone_angle(solid_angle):
+    """Angular diameter (radians) of the cone whose solid angle is ``solid_angle`` (sr, any
+    shape): Ω = 2π(1 − cos α), diameter 2α — what a Blender Sun's ``angle`` means."""
+    cos_a = np.clip(1.0 - np.asarray(solid_angle) / (2.0 * np.pi), -1.0, 1.0)
+    return 2.0 * np.arccos(cos_a)
+
+
 @dataclass
 class Lights:
     ids: np.ndarray
@@ -42,10 +49,8 @@ class Lights:
 
     @property
     def angle(self):
-        """Angular diameter (radians) of the cone whose solid angle is the light's region:
-        Ω = 2π(1 − cos α), diameter 2α — what a Blender Sun's ``angle`` means."""
-        cos_a = np.clip(1.0 - self.solid_angle / (2.0 * np.pi), -1.0, 1.0)
-        return 2.0 * np.arccos(cos_a)
+        """Angular diameter (radians) of each light's cone (cone_angle of its solid angle)."""
+        return cone_angle(self.solid_angle)
 
     def irradiance(self, normals):
         """RGB irradiance (W/m²) on surfaces with the given (M, 3) unit normals, unshadowed."""

@@ -12,9 +12,10 @@ import bpy
 import gpu
 import numpy as np
 
-from ...core.preview_reference import tonemap as tm
-from ...core.preview_reference.frame_budget import draw_prefix, stats_for, stats_key
-from ...core.preview_reference.light_sets import build_light_sets, build_tables
+from ...core.envmap import LUMINANCE_REC709
+from ...core.preview import tonemap as tm
+from ...core.preview.frame_budget import draw_prefix, stats_for, stats_key
+from ...core.preview.light_sets import build_light_sets, build_tables
 from . import extract
 from .gpu_renderer import PreviewRenderer, read
 from .properties import to_settings
@@ -46,7 +47,7 @@ def draw_hdr(renderer, pscene, lights, settings, stats=None):
     if stats is not None:
         renderer.finish(tex)
         seconds = time.perf_counter() - t0
-        lum = np.array([0.2126, 0.7152, 0.0722])
+        lum = LUMINANCE_REC709
         stats.record(seconds, len(d_ids), len(ids), len(sets.shadow_dirs),
                      float((np.asarray(d_rgb) @ lum).sum()) if len(d_ids) else 0.0,
                      float((np.asarray(rgb) @ lum).sum()) if len(ids) else 0.0, scale)

@@ -10,7 +10,7 @@ import re
 
 import numpy as np
 
-from ...core.preview_reference.scene import PreviewScene, material_params
+from ...core.preview.scene import PreviewScene, material_params
 from ..lamp_pool import COLLECTION
 
 _VEM_NAME = re.compile(r"^VEM Sun (\d+)")

@@ -9,8 +9,8 @@ import gpu
 import numpy as np
 from gpu_extras.batch import batch_for_shader
 
-from ...core.preview_reference import shadow as sh
-from ...core.preview_reference.params_block import pack_params
+from ...core.preview import shadow as sh
+from ...core.preview.params_block import pack_params
 from . import shaders
 
 

@@ -1,7 +1,7 @@
 """The engine's settings in Render Properties (shown only while VEM Preview is the engine)."""
 import bpy
 
-from ...core.preview_reference.frame_budget import stats_for, stats_key
+from ...core.preview.frame_budget import stats_for, stats_key
 
 
 class VEM_PT_preview(bpy.types.Panel):

@@ -5,7 +5,7 @@ import math
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty
 
-from ...core.preview_reference.settings import PreviewSettings
+from ...core.preview.settings import PreviewSettings
 
 
 class VEM_PG_preview(bpy.types.PropertyGroup):

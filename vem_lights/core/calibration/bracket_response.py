@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..envmap import LUMINANCE_REC709
 from ..errors import MapError
 from .response import TableResponse, luminance_to_radiance
 
@@ -38,7 +39,7 @@ class BracketCalibration:
         patch = np.asarray(merged, np.float64)[y0:y1, x0:x1]
         if patch.size == 0:
             raise MapError(f"reference region {region} is empty")
-        y_rel = float((patch @ np.array([0.2126, 0.7152, 0.0722])).mean())
+        y_rel = float((patch @ LUMINANCE_REC709).mean())
         target = float(luminance_to_radiance(luminance)) if units == "cd/m2" else float(luminance)
         if not y_rel > 0:
             raise MapError(f"reference region {region} is black in the merged image")

@@ -1,0 +1,107 @@
+"""Command line: ``python -m vem_lights sample|demo|bake|render …``.
+
+Exit codes: 0 ok, 1 error, 2 usage, 3 bake done with bad frames (--strict), 130 interrupted.
+Under ``blender -b -P vem_lights/__main__.py -- bake …`` the arguments after ``--`` are used.
+"""
+import argparse
+import os
+import sys
+import time
+
+
+def _cmd_sample(args):
+    from ..core import image_io
+    from ..core.rig import format as rig_format
+    from ..core.sampling.sampler import sample_lights
+
+    rgb = image_io.read_rgb(args.input)
+    lights = sample_lights(rgb, args.lights, layout=args.layout, warp=args.warp,
+                           estimator=args.estimator, sanitize=args.sanitize, iterations=args.iterations)
+    if lights.meta.get("sanitized"):
+        print(f"{args.input}: sanitized {lights.meta['sanitized']} bad channels", file=sys.stderr)
+    rig_format.write_rig(args.json, [(0, 0.0, lights)],
+                         source={"input": os.path.abspath(args.input), "layout": args.layout,
+                                 "warp": args.warp, "estimator": args.estimator,
+                                 "iterations": args.iterations, "lights": args.lights,
+                                 "total_luminous_irradiance": lights.meta["total_luminous_irradiance"]})
+    print(args.json)
+    return 0
+
+
+def _cmd_demo(args):
+    """The README's main job: bundled HDRI → lights → rig JSON + PNG of lights over the map."""
+    import numpy as np
+
+    from ..core import image_io, light_plot, paths
+    from ..core.rig import format as rig_format
+    from ..core.sampling.sampler import sample_lights
+
+    out = os.path.abspath(args.out)
+    os.makedirs(out, exist_ok=True)
+    src = paths.bundled_hdri(args.hdri)
+    rgb = image_io.read_rgb(src)
+    t0 = time.perf_counter()
+    # The bundled HDRIs hold a few tiny negative values (lossy EXR compression): zero and count them.
+    lights = sample_lights(rgb, args.lights, sanitize=True)
+    dt = time.perf_counter() - t0
+    rig_path = os.path.join(out, "lights.json")
+    rig_format.write_rig(rig_path, [(0, 0.0, lights)],
+                         source={"input": src, "layout": "latlong", "lights": args.lights})
+    img = light_plot.draw_lights(light_plot.tonemap_srgb(rgb), lights)
+    png_path = os.path.join(out, "lights.png")
+    light_plot.write_png(png_path, img)
+    total = float(np.sum(lights.strength))
+    print(f"{args.hdri}: {len(lights)} lights, total {total:.4g} W/m^2 luminous irradiance, "
+          f"sampled in {dt * 1e3:.2f} ms; {lights.meta['sanitized']} negative/non-finite channels zeroed")
+    print(f"wrote {rig_path}\nwrote {png_path}")
+    print(f"output folder: {out}")
+    return 0
+
+
+def build_parser():
+    p = argparse.ArgumentParser(prog="python -m vem_lights",
+                                description="Directional light rigs from HDR environment maps.")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("sample", help="lights for one HDR image, written as a rig JSON")
+    s.add_argument("input", help="HDR image (EXR, HDR, float TIFF)")
+    s.add_argument("--lights", type=int, default=64, help="number of lights N (default 64)")
+    s.add_argument("--layout", choices=("latlong", "polar_hemi"), default="latlong")
+    s.add_argument("--warp", choices=("hds", "standard"), default="hds",
+                   help="point warp: hds (Havran et al., continuous; default) or standard (marginal/conditional)")
+    s.add_argument("--estimator", choices=("cell", "paper"), default="cell",
+                   help="power estimator: cell (exact power of compact cells; default) or paper (equal power)")
+    s.add_argument("--iterations", type=int, default=4,
+                   help="Lloyd steps of the cell estimator (0-64, default 4)")
+    s.add_argument("--sanitize", action="store_true", help="zero NaN/Inf/negative pixels instead of failing")
+    s.add_argument("--json", required=True, help="output rig file")
+    s.set_defaults(func=_cmd_sample)
+
+    d = sub.add_parser("demo", help="the main job on a bundled HDRI (README)")
+    d.add_argument("--hdri", default="sunrise", help="bundled HDRI name (default sunrise)")
+    d.add_argument("--lights", type=int, default=64)
+    d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    d.set_defaults(func=_cmd_demo)
+
+    from . import blender_verbs   # bake, render (they import bpy when run, not when parsed)
+
+    blender_verbs.add_parsers(sub)
+    return p
+
+
+def _argv():
+    """sys.argv[1:], or what follows ``--`` when Blender itself runs us (blender -b -P …)."""
+    if "--" in sys.argv:
+        head = sys.argv[: sys.argv.index("--")]
+        if any(a in ("-P", "--python", "-b", "--background") for a in head):
+            return sys.argv[sys.argv.index("--") + 1:]
+    return sys.argv[1:]
+
+
+def main(argv=None):
+    args = build_parser().parse_args(_argv() if argv is None else argv)
+    try:
+        return args.func(args)
+    except (ValueError, OSError, ImportError) as exc:
+        print(f"vem_lights {args.command}: error: {exc}", file=sys.stderr)
+        return 1
