@@ -29,6 +29,7 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
+from vem_eval import pointset_measures  # noqa: E402
 from vem_lights.core.sampling import halton, pointset  # noqa: E402
 
 VERSION = 1
@@ -60,7 +61,7 @@ def relax(count, radius, lookahead, ahead_weight, rings):
     offs = _candidates(rings)
     out = np.empty((count, 2))
     for k in range(count):
-        r = radius * pointset.hex_spacing(k + 1)
+        r = radius * pointset_measures.hex_spacing(k + 1)
         cand = np.mod(raw[k] + r * offs, 1.0)
         score = _torus_min_d2(cand, out[:k])
         ahead = raw[k + 1:k + 1 + lookahead]
@@ -93,8 +94,8 @@ def report(points, sizes=(16, 64, 256, 1024, 4096)):
         if n > len(points):
             break
         for label, p in (("halton", raw[:n]), ("relaxed", points[:n])):
-            s = pointset.spread(p)
-            rows.append({"n": n, "set": label, **s, "l2_star": pointset.l2_star_discrepancy(p)})
+            s = pointset_measures.spread(p)
+            rows.append({"n": n, "set": label, **s, "l2_star": pointset_measures.l2_star_discrepancy(p)})
     return rows
 
 

@@ -25,7 +25,12 @@ def test_bad_frame_is_held_and_reported(maps):
     arr = job.run()
     assert len(arr) == 12 and sorted(arr.errors) == [4, 7]
     assert "truncated EXR" in arr.errors[4] and "frame 7" in arr.errors[7]
-    assert np.allclose(arr.rgb[4], arr.rgb[3]) and np.allclose(arr.rgb[7], arr.rgb[6])
+    # a bad frame holds the map: the temporal pipeline sees the previous good map again, so its
+    # clock runs on and the result is the run where that map was captured twice
+    held = list(maps)
+    held[4], held[7] = maps[3], maps[6]
+    ref = BakeJob(pipeline.MapListPipeline(held, 8, sanitize=False), step_frames=5).run()
+    assert np.array_equal(arr.rgb, ref.rgb) and np.array_equal(arr.directions, ref.directions)
     assert not np.allclose(arr.rgb[5], arr.rgb[4])
 
 

@@ -6,6 +6,7 @@ import os
 import numpy as np
 import pytest
 
+from vem_eval import pointset_measures
 from vem_lights.core.sampling import halton, pointset
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -51,27 +52,27 @@ def test_each_point_stays_near_its_halton_position():
     raw = halton.halton_2d(len(pts))
     d = np.abs(pts - raw)
     d = np.minimum(d, 1 - d)
-    limit = _script().PARAMS["radius"] * pointset.hex_spacing(np.arange(1, len(pts) + 1))
+    limit = _script().PARAMS["radius"] * pointset_measures.hex_spacing(np.arange(1, len(pts) + 1))
     assert np.all(np.hypot(d[:, 0], d[:, 1]) <= limit * (1 + 1e-9))
 
 
 @pytest.mark.parametrize("n", [64, 256, 1024, 4096])
 def test_spread_better_than_raw_halton(n):
-    relaxed = pointset.spread(pointset.first_points(n))
-    raw = pointset.spread(halton.halton_2d(n))
+    relaxed = pointset_measures.spread(pointset.first_points(n))
+    raw = pointset_measures.spread(halton.halton_2d(n))
     assert relaxed["min_distance"] > 1.3 * raw["min_distance"]
     assert relaxed["mean_nn"] > raw["mean_nn"]
 
 
 def test_spread_measures_on_known_sets():
     g = (np.stack(np.meshgrid(np.arange(8), np.arange(8)), -1).reshape(-1, 2) + 0.5) / 8
-    nn = pointset.nearest_neighbour_distances(g)
+    nn = pointset_measures.nearest_neighbour_distances(g)
     np.testing.assert_allclose(nn, 1 / 8)
-    assert pointset.nearest_neighbour_distances(np.array([[0.01, 0.5], [0.99, 0.5]]), toroidal=True)[0] == pytest.approx(0.02)
+    assert pointset_measures.nearest_neighbour_distances(np.array([[0.01, 0.5], [0.99, 0.5]]), toroidal=True)[0] == pytest.approx(0.02)
     # Warnock for one point at the origin: T² = 1/9 − 1/2 + 1
-    assert pointset.l2_star_discrepancy(np.array([[0.0, 0.0]])) == pytest.approx(np.sqrt(1 / 9 - 1 / 2 + 1))
+    assert pointset_measures.l2_star_discrepancy(np.array([[0.0, 0.0]])) == pytest.approx(np.sqrt(1 / 9 - 1 / 2 + 1))
     rng = np.random.default_rng(0)
-    assert pointset.l2_star_discrepancy(halton.halton_2d(256)) < pointset.l2_star_discrepancy(rng.random((256, 2)))
+    assert pointset_measures.l2_star_discrepancy(halton.halton_2d(256)) < pointset_measures.l2_star_discrepancy(rng.random((256, 2)))
 
 
 def test_missing_or_corrupt_table_is_a_clear_error(tmp_path):

@@ -194,8 +194,8 @@ def test_make_temporal_links_the_preview_budget():
 
     lim = _Limit(8)
     tp = make_temporal(Settings(light_count_mode="FIXED"), preview_budget=lim)
-    assert tp is not None and tp.preview_budget is lim
-    assert make_temporal(Settings(light_count_mode="FIXED")) is None
+    assert tp.preview_budget is lim
+    assert make_temporal(Settings(light_count_mode="FIXED")).preview_budget is None
 
 
 # --- the engine on llvmpipe -------------------------------------------------------------------

@@ -44,8 +44,7 @@ def test_mirror_ball_image_through_the_camera_preset(tmp_path):
 
 
 def test_sun_extraction_switches_the_tracked_sources():
-    assert make_temporal(Settings()) is None
-    on = make_temporal(Settings(sun_extraction=True))
-    assert on is not None and on.tracker.sources is True
+    on = make_temporal(Settings())          # the default: source lights on
+    assert on.tracker.sources is True
     off = make_temporal(Settings(fir_preset="fir_25fps", sun_extraction=False))
     assert off.tracker.sources is False

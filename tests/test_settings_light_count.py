@@ -14,8 +14,10 @@ def sunset():
     return envmap.box_downsample(a, 8)   # 128×64: seconds, not minutes
 
 
-def test_fixed_without_filter_needs_no_temporal_stage():
-    assert make_temporal(Settings(light_count_mode="FIXED")) is None
+def test_unfiltered_fixed_still_runs_the_default_estimator():
+    """No filter and a fixed N is still the one product: the tracked estimator, unfiltered."""
+    tp = make_temporal(Settings(light_count_mode="FIXED", fir_preset="NONE"))
+    assert tp.filter is None and tp.tracker is not None and tp.n == Settings().light_count
 
 
 def test_auto_mode_adapts_n_within_the_user_maximum(sunset):

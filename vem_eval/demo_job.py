@@ -27,24 +27,24 @@ def make_sequence(hdri="courtyard", frames=75, fps=25.0, pan_deg_per_frame=0.6, 
     return maps, {"gain": gain, "sun_irradiance": sun.truth["sun_irradiance"]}
 
 
-def run(out, hdri="courtyard", frames=75, lights=64, fir="fir_25fps", render_frames=4, res=(200, 150),
+def run(out, hdri="courtyard", frames=75, lights=64, fir="AUTO", render_frames=4, res=(200, 150),
         samples=16, log=print):
     import bpy
     import numpy as np
 
     from vem_lights.blender import bake, demo_set
-    from vem_lights.core.pipeline.settings import Settings
     from vem_lights.cli.progress import Progress
     from vem_lights.core.pipeline import recording as pipeline
     from vem_lights.core.pipeline.bake_job import BakeJob
-    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+    from vem_lights.core.pipeline.build import make_temporal
+    from vem_lights.core.pipeline.settings import Settings, configured
 
     out = os.path.abspath(out)
     os.makedirs(out, exist_ok=True)
     t0 = time.perf_counter()
     maps, truth = make_sequence(hdri, frames)
     t_seq = time.perf_counter() - t0
-    temporal = TemporalPipeline(lights, filter=fir, sanitize=True) if fir and fir != "NONE" else None
+    temporal = make_temporal(configured(light_count=lights, fir_preset=fir or "NONE"))
     pipe = pipeline.MapListPipeline(maps, lights, fps=25.0, name=f"pan+sunset+flicker:{hdri}", temporal=temporal)
     job = BakeJob(pipe)
     t0 = time.perf_counter()
@@ -83,7 +83,7 @@ def run(out, hdri="courtyard", frames=75, lights=64, fir="fir_25fps", render_fra
 
     chart = os.path.join(out, "power.png")
     _chart(chart, job, truth, pipe.delay_frames)
-    summary = {"hdri": hdri, "frames": frames, "lights": lights, "filter": fir,
+    summary = {"hdri": hdri, "frames": frames, "lights": lights, "filter": temporal.config["filter"],
                "delay_frames": pipe.delay_frames, "blend": blend, "renders": images, "chart": chart,
                "bad_frames": rep["bad_frames"], "seconds": {"sequence": t_seq, "sample_filter": t_sample,
                                                             "bake_and_save": t_bake, "render": t_render}}
@@ -133,7 +133,7 @@ def main(argv=None):
     p.add_argument("--hdri", default="courtyard", help="bundled HDRI the sequence is made from (default courtyard)")
     p.add_argument("--frames", type=int, default=75, help="sequence length at 25 fps (default 75)")
     p.add_argument("--lights", type=int, default=64)
-    p.add_argument("--fir", default="fir_25fps", help="temporal filter preset (default fir_25fps; NONE: off)")
+    p.add_argument("--fir", default="AUTO", help="temporal filter preset (default AUTO: the FIR for 25 fps; NONE: off)")
     p.add_argument("--render-frames", type=int, default=4)
     p.add_argument("--res", default="200x150")
     p.add_argument("--samples", type=int, default=16)

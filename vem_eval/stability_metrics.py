@@ -1,4 +1,4 @@
-"""Temporal stability of a light stream against its map sequence (issue 4 item 5).
+"""Temporal stability of a light stream against its map sequence.
 
 All take a list of Lights (one per step) and, where needed, per-frame exact fields; a filtered
 stream lags its input by ``delay`` frames (meta['delay_frames'], rounded), so step t is

@@ -1,6 +1,6 @@
 """Irradiance on a plane shadowed by a sphere: exact visibility integral over the map vs lights.
 
-Scene (issue 3 item 8): plane z = 0 with normal +Z, a sphere of radius 1 centred 1.5 above it,
+Scene: plane z = 0 with normal +Z, a sphere of radius 1 centred 1.5 above it,
 points on a regular grid over [−4, 4]² (cell centres). At a plane point p
   exact  E(p) = Σ_cells L · max(0, z·Ω⃗) · V(p, ω_cell)
   lights E(p) = Σ_i rgb_i · max(0, d_i·z) · V(p, d_i)

@@ -1,4 +1,4 @@
-"""Stability metrics over a sequence of frames (issue 8 item 1).
+"""Stability metrics over a sequence of frames.
 
 ``irradiance_flicker``  excess frame-to-frame change of the lights' irradiance over the normals
                         beyond the exact change, after compensating a constant filter delay.

@@ -1,4 +1,4 @@
-"""Sequence generators from the bundled HDRIs (issue 4 item 5). Each returns a Sequence whose
+"""Sequence generators from the bundled HDRIs. Each returns a Sequence whose
 frames are (128, 256, 3) float32 lat-long maps by default (``factor`` 4 of the 1024×512
 originals). Operations run at twice the output resolution and the result is box-filtered
 by 2 (energy-exact), so sub-pixel motion blurs a frame by at most half an output pixel.

@@ -95,15 +95,8 @@ def start(scene, open_capture, s, pipeline_step=None):
     if pipeline_step is None:
         from ..core.pipeline.build import make_temporal
 
-        # core/temporal's pipeline when a filter preset, adaptive N or a preview budget is set
-        temporal = make_temporal(s, preview_budget=preview_budget_for(scene))
-        if temporal is not None:
-            pipeline_step = temporal.step
-        else:
-            from ..core.sampling.sampler import sample_lights
-
-            def pipeline_step(rgb, n=s.light_count, layout=s.projection, warp=s.warp):
-                return sample_lights(rgb, n, layout=layout, warp=warp, sanitize=True)
+        # the one pipeline every entry point runs, its N within what the preview can draw
+        pipeline_step = make_temporal(s, preview_budget=preview_budget_for(scene)).step
     lamp_pool.clear_animation(scene)
     worker = core_live.LiveWorker(open_capture, pipeline_step)
     _session = LiveSession(scene.name, worker, s)

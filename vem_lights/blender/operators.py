@@ -19,7 +19,7 @@ class VEM_OT_sample_image(bpy.types.Operator):
 
     def execute(self, context):
         from ..core import image_io
-        from ..core.sampling.sampler import sample_lights
+        from ..core.pipeline.build import sample_image
 
         s = from_scene(context.scene)
         if not native.available():
@@ -27,7 +27,7 @@ class VEM_OT_sample_image(bpy.types.Operator):
             return {"CANCELLED"}
         try:
             rgb = image_io.read_rgb(s.source_path)
-            lights = sample_lights(rgb, s.light_count, layout=s.projection, warp=s.warp, sanitize=True)
+            lights = sample_image(rgb, s)
         except (ValueError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}

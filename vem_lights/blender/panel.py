@@ -52,6 +52,7 @@ class VEM_PT_lights(_Base, bpy.types.Panel):
         col.prop(s, "light_count")
         if s.light_count_mode == "BUDGET":
             col.prop(s, "fps_budget")
+        col.prop(s, "estimator")
         col.prop(s, "warp")
         col.prop(s, "fir_preset")
         col.prop(s, "cluster_budget")

@@ -5,9 +5,13 @@ Operators copy these into a plain settings object (settings.py) and call pure fu
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
+from ..core.pipeline.settings import DEFAULTS as D
+
 
 def _fir_items(self, context):
-    items = [("NONE", "None", "No temporal filter (lights follow every frame)")]
+    # AUTO first: a dynamic enum's default is its first item (Settings.fir_preset).
+    items = [("AUTO", "Auto", "The FIR designed for the source's frame rate (presets/fir/fir_<fps>fps)"),
+             ("NONE", "None", "No temporal filter (lights follow every frame)")]
     try:
         from ..core.temporal.filter_design import preset_names
 
@@ -37,7 +41,7 @@ def _calibration_items(self, context):
 class VEM_PG_settings(bpy.types.PropertyGroup):
     # --- source -------------------------------------------------------------------------
     source_kind: EnumProperty(
-        name="Source", default="IMAGE",
+        name="Source", default=D.source_kind,
         items=[("IMAGE", "Image", "One HDR environment image"),
                ("SEQUENCE", "Sequence", "A recorded HDR sequence: a folder, glob or frame.####.exr pattern"),
                ("RIG", "Rig File", "A rig written earlier (vem-lights-rig JSON)"),
@@ -45,60 +49,66 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
     source_path: StringProperty(
         name="Path", subtype="FILE_PATH",
         description="HDR image, sequence (folder, glob or frame.####.exr) or rig file")
-    source_fps: FloatProperty(name="Source FPS", default=25.0, min=0.1, max=1000.0,
+    source_fps: FloatProperty(name="Source FPS", default=D.source_fps, min=0.1, max=1000.0,
                               description="Frame rate of the recording / probe")
     projection: EnumProperty(
-        name="Projection", default="latlong",
+        name="Projection", default=D.projection,
         items=[("latlong", "Lat-long", "Equirectangular, Blender's Environment Texture mapping"),
                ("polar_hemi", "Polar hemisphere", "The paper's hemisphere map (rows uniform in θ)")])
     calibration: EnumProperty(name="Calibration", items=_calibration_items,
                               description="Camera preset (presets/cameras): lens model, orientation and response that turn camera images into the map")
     # --- lights -------------------------------------------------------------------------
     light_count_mode: EnumProperty(
-        name="Count", default="FIXED",
+        name="Count", default=D.light_count_mode,
         items=[("FIXED", "Fixed", "Always N lights"),
                ("AUTO", "Auto", "As many as the map needs, up to N (adaptive N)"),
                ("BUDGET", "FPS Budget", "As many as keep the frame rate, up to N")])
     light_count: IntProperty(
-        name="Lights", default=64, min=1, max=4096, soft_max=1024,
+        name="Lights", default=D.light_count, min=1, max=4096, soft_max=1024,
         description="Number of sun lamps (N); lamp i is the same light for every N")
-    fps_budget: FloatProperty(name="Target FPS", default=25.0, min=1.0, max=240.0)
+    fps_budget: FloatProperty(name="Target FPS", default=D.fps_budget, min=1.0, max=240.0)
     warp: EnumProperty(
-        name="Warp", default="hds",
+        name="Warp", default=D.warp,
         items=[("hds", "HDS (paper)", "Havran et al.'s warp: concentric disk, interpolated CDFs, equal-area sphere"),
                ("standard", "Standard inversion", "Marginal over rows, conditional per row")],
         description="How points of the fixed sequence are mapped onto the map")
+    estimator: EnumProperty(
+        name="Estimator", default=D.estimator,
+        items=[("tracked", "Tracked cells", "Cells that follow the map from frame to frame, exact power per cell (steadiest)"),
+               ("cell", "Cells (per frame)", "Exact power per cell, each frame solved afresh"),
+               ("paper", "Paper (equal power)", "Havran et al.: equal-power lights of the fixed sequence")],
+        description="How the map is turned into lights")
     fir_preset: EnumProperty(name="Temporal Filter", items=_fir_items,
                              description="Filter on light power, direction and colour over time")
-    cluster_budget: IntProperty(name="Cluster Budget Q", default=0, min=0, max=4096,
+    cluster_budget: IntProperty(name="Cluster Budget Q", default=D.cluster_budget, min=0, max=4096,
                                 description="Merge lights into at most Q clusters (0: off)")
-    sun_extraction: BoolProperty(name="Extract Sun", default=False,
-                                 description="Give a small bright sun its own lamp with a sharp angle")
+    sun_extraction: BoolProperty(name="Source Lights", default=D.sun_extraction,
+                                 description="Compact bright sources (a sun, a lamp) get their own lamps with sharp angles")
     intensity_scale: FloatProperty(
-        name="Intensity", default=1.0, min=0.0, soft_max=10.0,
+        name="Intensity", default=D.intensity_scale, min=0.0, soft_max=10.0,
         description="Multiplier on every lamp's strength (W/m²)")
     rotation_offset: FloatProperty(
-        name="Rotation", default=0.0, subtype="ANGLE",
+        name="Rotation", default=D.rotation_offset, subtype="ANGLE",
         description="Azimuth offset that lines the probe up with the set (about world Z)")
     shadow_count: IntProperty(
-        name="Shadow Lamps", default=-1, min=-1, max=4096,
+        name="Shadow Lamps", default=D.shadow_count, min=-1, max=4096,
         description="Only the K strongest lamps cast shadows (EEVEE's budget); −1: all")
     # --- playback / bake ----------------------------------------------------------------
     playback_linked: BoolProperty(
         name="Drive Lamps on Frame Change", default=False,
         description="A frame-change handler sets the lamps from the rig file (no keyframes)")
     frame_mapping: EnumProperty(
-        name="Mapping", default="nearest",
+        name="Mapping", default=D.frame_mapping,
         items=[("nearest", "Nearest", "The VEM frame nearest in time"),
                ("hold", "Hold", "The last VEM frame at or before the time"),
                ("linear", "Linear", "Blend the two neighbouring VEM frames")])
-    time_offset: FloatProperty(name="Time Offset", default=0.0, unit="TIME_ABSOLUTE",
+    time_offset: FloatProperty(name="Time Offset", default=D.time_offset, unit="TIME_ABSOLUTE",
                                description="Recording time (s) shown at the scene's start frame")
-    compensate_delay: BoolProperty(name="Compensate Filter Delay", default=True,
+    compensate_delay: BoolProperty(name="Compensate Filter Delay", default=D.compensate_delay,
                                    description="Shift the lights back by the temporal filter's delay so they line up with the plate")
     bake_blend_path: StringProperty(name="Save .blend", subtype="FILE_PATH",
                                     description="Save the baked scene here (atomically) when the bake ends; empty: do not save")
-    bake_resume: BoolProperty(name="Resume", default=True,
+    bake_resume: BoolProperty(name="Resume", default=D.bake_resume,
                               description="Continue a stopped bake from its checkpoint")
     # --- live status (written by the live timer, shown in the panel) ---------------------
     live_running: BoolProperty(name="Live", default=False, options={"SKIP_SAVE"})

@@ -11,19 +11,20 @@ import time
 
 def _cmd_sample(args):
     from ..core import image_io
+    from ..core.pipeline.build import sample_image
     from ..core.rig import format as rig_format
-    from ..core.sampling.sampler import sample_lights
+    from .options import light_settings
 
+    s = light_settings(args, source_kind="IMAGE", source_path=os.path.abspath(args.input))
     rgb = image_io.read_rgb(args.input)
-    lights = sample_lights(rgb, args.lights, layout=args.layout, warp=args.warp,
-                           estimator=args.estimator, sanitize=args.sanitize, iterations=args.iterations)
+    lights = sample_image(rgb, s, sanitize=args.sanitize)
     if lights.meta.get("sanitized"):
         print(f"{args.input}: sanitized {lights.meta['sanitized']} bad channels", file=sys.stderr)
     rig_format.write_rig(args.json, [(0, 0.0, lights)],
-                         source={"input": os.path.abspath(args.input), "layout": args.layout,
-                                 "warp": args.warp, "estimator": args.estimator,
-                                 "iterations": args.iterations, "lights": args.lights,
-                                 "total_luminous_irradiance": lights.meta["total_luminous_irradiance"]})
+                         source={"input": s.source_path, "layout": s.projection, "warp": s.warp,
+                                 "estimator": s.estimator, "sources": s.sun_extraction,
+                                 "lights": s.light_count, "configuration": args.config,
+                                 "total_luminous_irradiance": lights.meta.get("total_luminous_irradiance")})
     print(args.json)
     return 0
 
@@ -33,8 +34,9 @@ def _cmd_demo(args):
     import numpy as np
 
     from ..core import image_io, light_plot, paths
+    from ..core.pipeline.build import sample_image
     from ..core.rig import format as rig_format
-    from ..core.sampling.sampler import sample_lights
+    from .options import light_settings
 
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
@@ -42,11 +44,13 @@ def _cmd_demo(args):
     rgb = image_io.read_rgb(src)
     t0 = time.perf_counter()
     # The bundled HDRIs hold a few tiny negative values (lossy EXR compression): zero and count them.
-    lights = sample_lights(rgb, args.lights, sanitize=True)
+    s = light_settings(args, source_kind="IMAGE", source_path=src)
+    lights = sample_image(rgb, s)
     dt = time.perf_counter() - t0
     rig_path = os.path.join(out, "lights.json")
     rig_format.write_rig(rig_path, [(0, 0.0, lights)],
-                         source={"input": src, "layout": "latlong", "lights": args.lights})
+                         source={"input": src, "layout": s.projection, "lights": s.light_count,
+                                 "configuration": args.config})
     img = light_plot.draw_lights(light_plot.tonemap_srgb(rgb), lights)
     png_path = os.path.join(out, "lights.png")
     light_plot.write_png(png_path, img)
@@ -59,27 +63,22 @@ def _cmd_demo(args):
 
 
 def build_parser():
+    from .options import add_light_options
+
     p = argparse.ArgumentParser(prog="python -m vem_lights",
                                 description="Directional light rigs from HDR environment maps.")
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("sample", help="lights for one HDR image, written as a rig JSON")
     s.add_argument("input", help="HDR image (EXR, HDR, float TIFF)")
-    s.add_argument("--lights", type=int, default=64, help="number of lights N (default 64)")
-    s.add_argument("--layout", choices=("latlong", "polar_hemi"), default="latlong")
-    s.add_argument("--warp", choices=("hds", "standard"), default="hds",
-                   help="point warp: hds (Havran et al., continuous; default) or standard (marginal/conditional)")
-    s.add_argument("--estimator", choices=("cell", "paper"), default="cell",
-                   help="power estimator: cell (exact power of compact cells; default) or paper (equal power)")
-    s.add_argument("--iterations", type=int, default=4,
-                   help="Lloyd steps of the cell estimator (0-64, default 4)")
+    add_light_options(s, fps=False)
     s.add_argument("--sanitize", action="store_true", help="zero NaN/Inf/negative pixels instead of failing")
     s.add_argument("--json", required=True, help="output rig file")
     s.set_defaults(func=_cmd_sample)
 
     d = sub.add_parser("demo", help="the main job on a bundled HDRI (README)")
     d.add_argument("--hdri", default="sunrise", help="bundled HDRI name (default sunrise)")
-    d.add_argument("--lights", type=int, default=64)
+    add_light_options(d, fps=False)
     d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     d.set_defaults(func=_cmd_demo)
 

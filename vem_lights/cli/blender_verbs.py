@@ -12,26 +12,15 @@ from .progress import Progress
 
 
 def _settings(args):
-    from ..core.pipeline.settings import Settings
+    from .options import light_settings
 
-    s = Settings()
-    s.source_path = os.path.abspath(args.input)
-    s.source_kind = "RIG" if args.input.lower().endswith(".json") else "SEQUENCE"
-    s.source_fps = args.fps
-    s.projection = args.layout
-    s.light_count = args.lights
-    s.warp = args.warp
-    s.fir_preset = args.fir
-    s.cluster_budget = args.cluster
-    s.intensity_scale = args.intensity
-    s.rotation_offset = args.rotation
-    s.shadow_count = args.shadow_count
-    s.compensate_delay = not args.no_delay_compensation
-    s.time_offset = args.time_offset
-    s.bake_blend_path = os.path.abspath(args.out)
-    s.bake_resume = not args.restart
-    s.interpolation = args.interpolation
-    return s
+    return light_settings(
+        args, source_path=os.path.abspath(args.input),
+        source_kind="RIG" if args.input.lower().endswith(".json") else "SEQUENCE",
+        intensity_scale=args.intensity, rotation_offset=args.rotation, shadow_count=args.shadow_count,
+        compensate_delay=not args.no_delay_compensation, time_offset=args.time_offset,
+        bake_blend_path=os.path.abspath(args.out), bake_resume=not args.restart,
+        interpolation=args.interpolation)
 
 
 def cmd_bake(args):
@@ -145,16 +134,13 @@ def cmd_render(args):
 
 
 def add_parsers(sub):
+    from .options import add_light_options
+
     b = sub.add_parser("bake", help="bake a recording (or rig JSON) into sun-lamp keyframes in a .blend")
     b.add_argument("input", help="sequence (folder, glob, frame.####.exr), single HDR image, or rig .json")
     b.add_argument("--out", required=True, help="output .blend (saved atomically)")
-    b.add_argument("--lights", type=int, default=64, help="number of lights N (default 64)")
-    b.add_argument("--fps", type=float, default=25.0, help="frame rate of the recording (default 25)")
+    add_light_options(b)
     b.add_argument("--scene-fps", type=float, help="scene frame rate (default: the template's, 24 for a new scene)")
-    b.add_argument("--layout", choices=("latlong", "polar_hemi"), default="latlong")
-    b.add_argument("--warp", choices=("hds", "standard"), default="hds", help="point warp (default hds)")
-    b.add_argument("--fir", default="NONE", help="temporal filter preset (presets/fir; default NONE)")
-    b.add_argument("--cluster", type=int, default=0, help="cluster budget Q (paper 4.3; 0: off)")
     b.add_argument("--intensity", type=float, default=1.0, help="strength multiplier")
     b.add_argument("--rotation", type=float, default=0.0, help="azimuth offset about Z, radians")
     b.add_argument("--shadow-count", type=int, default=-1, help="only the K strongest lamps cast shadows")

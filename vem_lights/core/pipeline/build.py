@@ -8,10 +8,7 @@ def make_pipeline(s):
 
     if s.source_kind == "RIG" or s.source_path.lower().endswith(".json"):
         return pipeline.RigPipeline(s.source_path)
-    temporal = make_temporal(s)
-    src = make_source(s)
-    return pipeline.SampledPipeline(src, s.light_count, layout=s.projection, warp=s.warp,
-                                    sanitize=True, temporal=temporal)
+    return pipeline.SampledPipeline(make_source(s), make_temporal(s))
 
 
 def make_source(s):
@@ -36,26 +33,31 @@ def make_source(s):
     return src
 
 
-def make_temporal(s, preview_budget=None):
-    """core/temporal's per-frame pipeline (sample → filter → cluster, adaptive N) for a filter
-    preset, a cluster budget Q, an adaptive light count or a preview budget; None when none of
-    them is asked for. AUTO: the smallest N (≥ 4, ≤ light_count) whose per-frame error estimate
-    meets the target; BUDGET: the largest N (≤ light_count) whose measured sampling time fits
-    1 / fps_budget. preview_budget (the VEM Preview's frame_budget.PreviewFrameStats, live mode):
-    N also stays within the lights the preview's frame budget lets it draw."""
-    fir = None if s.fir_preset in ("", "NONE") else s.fir_preset
+def make_temporal(s, preview_budget=None, sanitize=True):
+    """core/temporal's per-frame pipeline (sample → filter → cluster, adaptive N) for Settings:
+    the estimator, warp and filter preset they name (filter_name: AUTO is the FIR for the
+    source's frame rate), a cluster budget Q, the light-count mode. AUTO: the smallest N (≥ 4,
+    ≤ light_count) whose per-frame error estimate meets the target; BUDGET: the largest N
+    (≤ light_count) whose measured sampling time fits 1 / fps_budget. preview_budget (the VEM
+    Preview's frame_budget.PreviewFrameStats, live mode): N also stays within the lights the
+    preview's frame budget lets it draw. sanitize=False: a non-finite or negative pixel is an
+    error instead of being zeroed (and counted in meta['sanitized']). Every entry point runs
+    what this returns."""
     mode = s.light_count_mode
     if mode not in ("FIXED", "AUTO", "BUDGET"):
         raise ValueError(f"unknown light count mode {mode!r}; expected FIXED, AUTO or BUDGET")
-    if fir is None and not s.cluster_budget and mode == "FIXED" and not s.sun_extraction \
-            and preview_budget is None:
-        return None
     from ..temporal.temporal_pipeline import TemporalPipeline
 
     n_max = int(s.light_count)
-    return TemporalPipeline("auto" if mode == "AUTO" else n_max, filter=fir, layout=s.projection,
-                            warp=s.warp, sanitize=True, cluster_q=s.cluster_budget or None,
-                            n_range=(min(4, n_max), n_max),
+    return TemporalPipeline("auto" if mode == "AUTO" else n_max, filter=s.filter_name(),
+                            layout=s.projection, warp=s.warp, estimator=s.estimator, sanitize=sanitize,
+                            cluster_q=s.cluster_budget or None, n_range=(min(4, n_max), n_max),
                             time_budget_s=1.0 / s.fps_budget if mode == "BUDGET" else None,
                             tracked_options={"sources": bool(s.sun_extraction)},
                             preview_budget=preview_budget)
+
+
+def sample_image(rgb, s, sanitize=True):
+    """Lights of one still map with the settings' estimator: the first frame of the pipeline
+    every other entry point runs (a filter primed with one frame passes it unchanged)."""
+    return make_temporal(s, sanitize=sanitize).step(rgb)

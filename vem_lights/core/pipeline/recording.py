@@ -12,13 +12,12 @@ A *light pipeline* is anything with
 A *sequence source* (recordings) has ``fps``, ``__len__``, ``read(i)`` → (H, W, 3) float32
 radiance (raising errors.SourceError naming the frame on a bad frame) and ``describe()``.
 ``AcquisitionSequence`` adapts core/acquisition's FileSequence/video sources (iterables of
-Frame that skip what they cannot decode) to it. core/temporal's TemporalPipeline plugs in as
-``SampledPipeline(temporal=…)``: an object with ``delay_frames``, ``reset()`` and
-``step(rgb) → Lights`` (it samples and filters), called once per input frame, in order.
+Frame that skip what they cannot decode) to it. ``SampledPipeline(source, temporal)`` runs
+core/temporal's TemporalPipeline (``delay_frames``, ``reset()``, ``step(rgb) → Lights``: it
+samples and filters) once per input frame, in order.
 
-A bad frame never stops a pipeline: the previous good map is fed again (so a temporal filter
-keeps its clock), or the previous lights are held without a filter (black before the first
-good frame); ``meta['error']`` holds the message.
+A bad frame never stops a pipeline: the previous good map is fed again (so the temporal filter
+keeps its clock), black lights before the first good frame; ``meta['error']`` holds the message.
 """
 import os
 
@@ -74,41 +73,29 @@ def expand_sequence(spec):
 
 
 class SampledPipeline:
-    """source frames → sample_lights (→ optional temporal filter) → (index, time, Lights)."""
+    """source frames → a temporal pipeline (core/temporal: sample → filter → cluster, one
+    ``step(rgb)`` per input frame, in order) → (index, time, Lights)."""
 
-    def __init__(self, source, n, layout="latlong", warp="standard", estimator="paper",
-                 sanitize=True, temporal=None):
+    def __init__(self, source, temporal):
         self.source = source
-        self.n = int(n)
-        self.layout, self.warp, self.estimator, self.sanitize = layout, warp, estimator, sanitize
         self.temporal = temporal
+        self.n = int(temporal.n_user)
         self.fps = float(source.fps)
-        self.delay_frames = float(getattr(temporal, "delay_frames", 0.0) or 0.0)
+        self.delay_frames = float(temporal.delay_frames or 0.0)
 
     def __len__(self):
         return len(self.source)
 
     def signature(self):
-        return {"source": self.source.describe(), "lights": self.n, "layout": self.layout,
-                "warp": self.warp, "estimator": self.estimator,
-                "temporal": getattr(self.temporal, "name", None) if self.temporal else None}
-
-    def sample(self, rgb):
-        from ..sampling.sampler import sample_lights
-
-        return sample_lights(rgb, self.n, layout=self.layout, warp=self.warp,
-                             estimator=self.estimator, sanitize=self.sanitize)
+        return {"source": self.source.describe(), "temporal": self.temporal.config}
 
     def _step(self, rgb):
-        return self.temporal.step(rgb) if self.temporal is not None else self.sample(rgb)
+        return self.temporal.step(rgb)
 
     def frames(self, start=0):
         # A temporal filter needs its history: restart it far enough back and drop the warm-up.
-        warm = 0
-        if self.temporal is not None:
-            if hasattr(self.temporal, "reset"):
-                self.temporal.reset()
-            warm = min(start, int(np.ceil(getattr(self.temporal, "history_frames", 4 * self.delay_frames + 1))))
+        self.temporal.reset()
+        warm = min(start, int(np.ceil(getattr(self.temporal, "history_frames", 4 * self.delay_frames + 1))))
         last_rgb, last = None, None
         for i in range(start - warm, len(self.source)):
             err = None
@@ -118,7 +105,7 @@ class SampledPipeline:
                 last_rgb, last = rgb, lights
             except (ValueError, OSError) as exc:   # SourceError/MapError/native errors are ValueErrors
                 err = str(exc) if str(exc).startswith("frame") else f"frame {i}: {exc}"
-                if self.temporal is not None and last_rgb is not None:
+                if last_rgb is not None:
                     lights = self._step(last_rgb)      # hold the map: the filter's clock runs on
                 else:
                     lights = _hold(last, self.n)
@@ -236,9 +223,11 @@ class RigPipeline:
 
 
 class MapListPipeline(SampledPipeline):
-    """In-memory maps (a list of (H, W, 3) arrays) — tests, synthetic sequences."""
+    """In-memory maps (a list of (H, W, 3) arrays; an Exception in the list is a bad frame) —
+    tests, synthetic sequences. Without ``temporal``, the default TemporalPipeline for n
+    lights (``kw`` are its options)."""
 
-    def __init__(self, maps, n, fps=25.0, name="maps", **kw):
+    def __init__(self, maps, n, fps=25.0, name="maps", temporal=None, **kw):
         class _Src:
             def __init__(s):
                 s.fps = float(fps)
@@ -255,4 +244,8 @@ class MapListPipeline(SampledPipeline):
             def describe(s):
                 return {"kind": name, "count": len(maps), "fps": float(fps)}
 
-        super().__init__(_Src(), n, **kw)
+        if temporal is None:
+            from ..temporal.temporal_pipeline import TemporalPipeline
+
+            temporal = TemporalPipeline(n, **kw)
+        super().__init__(_Src(), temporal)

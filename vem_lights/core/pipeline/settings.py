@@ -1,34 +1,83 @@
 """Settings: the one set of defaults every entry point reads.
 
-The panel's Scene properties, the operators, every CLI verb and the Python API take their
-defaults from ``Settings`` and nowhere else; operators and handlers copy the Scene's properties
-into one (glTF-IO style, blender/settings.from_scene) and pass it to functions that never read
-bpy properties themselves.
+The panel's Scene properties, the operators, every CLI verb, live mode and the Python API take
+their defaults from ``Settings`` and nowhere else (``DEFAULTS``); operators and handlers copy the
+Scene's properties into one (glTF-IO style, blender/settings.from_scene) and pass it to functions
+that never read bpy properties themselves; the CLI's option defaults are these fields.
+
+The default is the configuration measured most stable *and* accurate on the stability suite
+(docs/benchmarks/stability.md): tracked cells with compact sources (each bright source its own
+lights), the HDS warp, and the FIR designed for the source's frame rate. Other configurations
+stay selectable by name (``CONFIGURATIONS``, ``configured``), the paper's among them.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
+
+# Frame rates the shipped FIR presets are designed for (presets/fir/fir_<r>fps.json).
+FIR_RATES = (24, 25, 30, 50, 60)
 
 
 @dataclass
 class Settings:
-    source_kind: str = "IMAGE"
+    # --- source ------------------------------------------------------------------------------
+    source_kind: str = "IMAGE"        # IMAGE | SEQUENCE | RIG | LIVE
     source_path: str = ""
-    source_fps: float = 25.0
-    projection: str = "latlong"
+    source_fps: float = 25.0          # frames per second of the recording / probe
+    projection: str = "latlong"       # latlong | polar_hemi
     calibration: str = "NONE"         # camera preset name in presets/cameras/, or NONE
+    # --- lights ------------------------------------------------------------------------------
     light_count: int = 64
     light_count_mode: str = "FIXED"   # FIXED | AUTO (adaptive N, up to light_count) | BUDGET
     fps_budget: float = 25.0          # BUDGET: frames per second the sampling must keep
-    warp: str = "hds"
-    fir_preset: str = "NONE"
-    cluster_budget: int = 0
-    sun_extraction: bool = False      # compact bright sources get their own lights (tracked estimator)
+    estimator: str = "tracked"        # tracked (stateful cells) | cell (stateless) | paper (equal power)
+    warp: str = "hds"                 # hds (Havran et al.) | standard (marginal/conditional)
+    fir_preset: str = "AUTO"          # AUTO: the FIR for source_fps; NONE: off; or a presets/fir name
+    cluster_budget: int = 0           # paper 4.3 clustering to at most Q lights; 0: off
+    sun_extraction: bool = True       # compact bright sources get their own lights (tracked)
+    # --- lamps -------------------------------------------------------------------------------
     intensity_scale: float = 1.0
     rotation_offset: float = 0.0
-    shadow_count: int = -1
-    frame_mapping: str = "nearest"
+    shadow_count: int = -1            # only the K strongest lamps cast shadows; -1: all
+    # --- playback / bake ---------------------------------------------------------------------
+    frame_mapping: str = "nearest"    # nearest | hold | linear
     time_offset: float = 0.0
     compensate_delay: bool = True
     bake_blend_path: str = ""
     bake_resume: bool = True
-    interpolation: str = "LINEAR"
+    interpolation: str = "LINEAR"     # LINEAR | CONSTANT
     frame_start: int = 1
+
+    def filter_name(self):
+        """The temporal filter preset these settings run (None: unfiltered). AUTO picks the FIR
+        designed for the nearest shipped frame rate, so 30 fps footage is not filtered with a
+        25 fps design."""
+        name = self.fir_preset or "NONE"
+        if name == "NONE":
+            return None
+        if name == "AUTO":
+            r = min(FIR_RATES, key=lambda x: abs(x - float(self.source_fps)))
+            return f"fir_{r}fps"
+        return name
+
+
+DEFAULTS = Settings()
+
+# Named configurations: what differs from the defaults. The paper's is Havran et al.'s system
+# (equal-power lights from the fixed sequence, its 9-tap FIR, no source lights).
+CONFIGURATIONS = {
+    "default": {},
+    "paper": {"estimator": "paper", "fir_preset": "paper", "sun_extraction": False},
+    "cell": {"estimator": "cell", "sun_extraction": False},
+    "unfiltered": {"fir_preset": "NONE"},
+}
+
+
+def configured(name="default", **overrides):
+    """Settings of a named configuration with ``overrides`` on top; a clear error for an unknown
+    name or field."""
+    if name not in CONFIGURATIONS:
+        raise ValueError(f"unknown configuration {name!r}; available: {', '.join(CONFIGURATIONS)}")
+    known = {f.name for f in fields(Settings)}
+    bad = sorted(set(overrides) - known)
+    if bad:
+        raise ValueError(f"unknown setting(s) {', '.join(bad)}")
+    return replace(DEFAULTS, **{**CONFIGURATIONS[name], **overrides})

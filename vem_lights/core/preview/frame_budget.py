@@ -1,4 +1,4 @@
-"""The preview's frame timing and frame-rate budget, without bpy (issue 7).
+"""The preview's frame timing and frame-rate budget, without bpy.
 
 ``PreviewFrameStats`` holds what the engine measured of its recent frames (seconds, lights
 drawn of those there are, shadow maps, drawn power) and, with a target frame rate, the

@@ -1,7 +1,7 @@
 """Tracked cells: the cell estimator warm-started from the previous frame, with compact sources
 taken out first (numpy, with the cells' Lloyd steps, sums and spread in C by default:
 native_cells.py, native/src/vem_tracked.c; the numpy functions here are its oracle; beyond the
-paper, issue 4 items 2 and 3).
+paper).
 
 Per frame:
 1. Compact sources (sun_extraction): each gets its own lights (up to ``lights_per_source``)

@@ -1,9 +1,9 @@
 """Compact, very bright sources (the sun, a lamp) found in one frame, each to get its own light.
 
 Why: a light sampled among N cells that also holds a sun carries the sun *and* a share of sky,
-so it sits off the sun and its power moves whenever a sky pixel changes cell (the sunset
-failure of issue 4). A source that one light can stand for exactly — all of its energy, at its
-energy centroid — is taken out of the map first and the rest is sampled.
+so it sits off the sun and its power moves whenever a sky pixel changes cell. A source that
+one light can stand for exactly — all of its energy, at its energy centroid — is taken out of
+the map first and the rest is sampled.
 
 What counts as compact and bright, from N alone (no per-map tuning):
   pixel threshold   radiance (luminance, W/(m²·sr)) ≥ N · P / 4π, P the map's total luminous

@@ -1,4 +1,4 @@
-"""Adaptive light count (issue 4 item 3): 'auto' N from the frame's own error estimate, and a
+"""Adaptive light count: 'auto' N from the frame's own error estimate, and a
 controller that holds a time budget. Both only propose the next frame's N; with the tracked
 estimator a change of N moves no existing light (ids 0 … N−1 stay, the newest go or come).
 

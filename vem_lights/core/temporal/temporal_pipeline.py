@@ -39,6 +39,7 @@ from ..envmap import LUMINANCE_REC709
 from ..sampling.sampler import sample_lights
 from .clustering import Clusterer
 from ..lights import Lights
+from ..pipeline.settings import DEFAULTS
 from .light_count import AutoLightCount, TimeBudget
 from .filter_design import load_preset
 from .light_filter import DEFAULT_CAPACITY, LightFilter
@@ -53,19 +54,27 @@ def default_restart_deg(n):
 
 
 class TemporalPipeline:
-    def __init__(self, n=64, filter="paper", cluster_q=None, c_f=1.85, layout="latlong",
-                 warp="hds", estimator="tracked", sanitize=False, restart_deg="auto",
+    """sample → restarts → filter → cluster, one frame per ``step``. Every default is the one
+    set in core/pipeline/settings.py (DEFAULTS), so ``TemporalPipeline()`` is what the panel's
+    buttons and the CLI run; pipeline/build.make_temporal builds one from a Settings."""
+
+    def __init__(self, n=DEFAULTS.light_count, filter=DEFAULTS.filter_name(), cluster_q=None, c_f=1.85,
+                 layout=DEFAULTS.projection, warp=DEFAULTS.warp, estimator=DEFAULTS.estimator,
+                 sanitize=True, restart_deg="auto",
                  restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True,
                  tracked_options=None, auto_target=None, n_range=(4, 256), time_budget_s=None,
                  source_filter="fir", preview_budget=None, native_frame=True, source_offsets=True,
                  cell_filter="shares"):
+        # What identifies this pipeline's output (a bake's checkpoint refuses another's).
+        self.config = {k: getattr(v, "name", v) for k, v in locals().items()
+                       if k not in ("self", "preview_budget")}
         self.auto = n == "auto"
         self.n = int(n_range[0] if self.auto else n)
         self.layout = layout
         self.tracker = None
         if estimator == "tracked":
             from ..sampling.estimator_tracked import TrackedCellEstimator
-            opts = dict(source_id_base=int(capacity) - 1)
+            opts = dict(source_id_base=int(capacity) - 1, sources=DEFAULTS.sun_extraction)
             opts.update(tracked_options or {})
             self.tracker = TrackedCellEstimator(layout, sanitize=sanitize, **opts)
         elif self.auto:

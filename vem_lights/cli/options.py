@@ -1,0 +1,40 @@
+"""The light options every CLI verb shares, with their defaults read from core/pipeline/settings
+(the one set the panel and the Python API use): ``add_light_options`` then ``light_settings``."""
+import argparse
+
+from ..core.pipeline.settings import CONFIGURATIONS, DEFAULTS, configured
+
+
+def add_light_options(p, fps=True):
+    """--config, --lights, --layout, --warp, --estimator, --fir, --sources/--no-sources,
+    --cluster (and --fps for sequences). Left out, an option is the named configuration's."""
+    d = DEFAULTS
+    p.add_argument("--config", default="default", choices=sorted(CONFIGURATIONS),
+                   help="named configuration the other options start from (default: default; "
+                        "paper: Havran et al.'s equal-power lights and 9-tap FIR)")
+    p.add_argument("--lights", type=int, help=f"number of lights N (default {d.light_count})")
+    p.add_argument("--layout", choices=("latlong", "polar_hemi"), help=f"map projection (default {d.projection})")
+    p.add_argument("--warp", choices=("hds", "standard"),
+                   help=f"point warp: hds (Havran et al.) or standard (marginal/conditional); default {d.warp}")
+    p.add_argument("--estimator", choices=("tracked", "cell", "paper"),
+                   help=f"light estimator: tracked cells (stateful), cell (stateless) or paper (equal power); "
+                        f"default {d.estimator}")
+    p.add_argument("--fir", help=f"temporal filter preset (presets/fir), AUTO for the source's frame rate, "
+                                 f"NONE: off; default {d.fir_preset}")
+    p.add_argument("--sources", action=argparse.BooleanOptionalAction,
+                   help=f"compact bright sources get their own lights (default {'on' if d.sun_extraction else 'off'})")
+    p.add_argument("--cluster", type=int, help="cluster budget Q (paper 4.3; 0: off, the default)")
+    if fps:
+        p.add_argument("--fps", type=float, help=f"frame rate of the recording (default {d.source_fps:g})")
+
+
+def light_settings(args, **fixed):
+    """Settings from the parsed light options: the configuration's values, the options given on
+    the command line on top, then ``fixed`` (what the verb itself decides)."""
+    given = {"light_count": args.lights, "projection": args.layout, "warp": args.warp,
+             "estimator": args.estimator, "fir_preset": args.fir, "sun_extraction": args.sources,
+             "cluster_budget": args.cluster, "source_fps": getattr(args, "fps", None)}
+    s = configured(args.config, **{**{k: v for k, v in given.items() if v is not None}, **fixed})
+    if s.light_count < 1:
+        raise ValueError(f"--lights {s.light_count}: needs at least one light")
+    return s
