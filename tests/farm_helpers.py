@@ -7,7 +7,8 @@ import numpy as np
 
 def make_rig_blend(dirpath, frames=24, lights=6, fps=24):
     from conftest import run_py
-    from vem_lights.core import image_io, paths, rig_format
+    from vem_lights.core import image_io, paths
+    from vem_lights.core.rig import format as rig_format
     from vem_lights.core.envmap import box_downsample
     from vem_lights.core.sampling.sampler import sample_lights
 

@@ -239,7 +239,12 @@ def test_worker_killed_mid_chunk_costs_only_that_chunk(farm, rig, reference, tmp
     redone = [c for c in rep["chunks"] if c["frames"] == list(range(a, b + 1))]
     assert len(redone) == 1 and redone[0]["worker"] == "w2", "the killed chunk ran again on w2"
     assert set(killed["had"]) <= set(redone[0]["skipped"]), "frames w1 finished were kept"
-    others = [c for c in rep["chunks"] if c is not redone[0]]
-    assert all(c["skipped"] == [] for c in others), "no other chunk was rerun"
-    assert sum(len(c["rendered"]) for c in rep["chunks"]) + len(killed["had"]) >= FRAMES
+    assert not set(killed["had"]) & set(redone[0]["rendered"]), "w1's whole frames were not rendered again"
+    # Every other chunk rendered its frames once; one that w1 had finished but whose result
+    # was lost with w1 is recomputed by the scheduler and then renders nothing (all whole).
+    rendered = [f for c in rep["chunks"] for f in c["rendered"]]
+    assert len(rendered) == len(set(rendered)), "no frame rendered twice"
+    for c in rep["chunks"]:
+        if c is not redone[0]:
+            assert c["skipped"] == [] or c["rendered"] == [], c
     _assert_frames_match(out, reference, range(1, FRAMES + 1))

@@ -1,12 +1,12 @@
 """Rendering frames of an opened .blend headless: the render settings every entry point uses
-(``render`` verb, farm workers) and one frame written atomically (a partial name first, then
-a rename, so a frame that has its final name is whole)."""
+(``render`` verb, farm workers) and one frame written atomically (core/atomic: a temporary
+name, then a rename, so a frame that has its final name is whole)."""
 import errno
 import os
 import shutil
-import socket
 
-from ..farm.frames import frame_name, partial_name, png_valid
+from ..core.atomic import atomic_write
+from ..farm.frames import frame_name, png_valid
 
 ENGINES = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH", "eevee": "BLENDER_EEVEE"}
 
@@ -54,47 +54,37 @@ def output_size(scene):
 
 
 def render_frame(scene, frame, out_dir):
-    """Render ``frame`` into out_dir/frame_NNNNN.png through a partial name; returns the path.
-    A full disk is an OSError(ENOSPC) naming the folder and frame; nothing of an earlier frame
-    is touched."""
+    """Render ``frame`` into out_dir/frame_NNNNN.png through a temporary name (atomic_write);
+    returns the path. A full disk is an OSError(ENOSPC) naming the folder and frame; frames
+    written before are untouched."""
     import bpy
 
     final = os.path.join(out_dir, frame_name(frame))
-    tmp = os.path.join(out_dir, partial_name(frame, f"{socket.gethostname()}-{os.getpid()}"))
     scene.frame_set(frame)
-    scene.render.filepath = tmp
     try:
-        res = bpy.ops.render.render(write_still=True)
-    except RuntimeError as exc:   # Blender reports a failed image write as an operator error
-        res, why = {"CANCELLED"}, str(exc).strip()
-    else:
-        why = ""
-    try:
-        ok = "FINISHED" in res and png_valid(tmp, output_size(scene))
-        if ok:
-            fd = os.open(tmp, os.O_RDONLY)
+        with atomic_write(final) as tmp:
+            scene.render.filepath = tmp
             try:
-                os.fsync(fd)
-            finally:
-                os.close(fd)
-            os.replace(tmp, final)
-            return final
-    except OSError as exc:
-        if exc.errno != errno.ENOSPC:
+                res = bpy.ops.render.render(write_still=True)
+                why = ""
+            except RuntimeError as exc:   # Blender reports a failed image write as an operator error
+                res, why = {"CANCELLED"}, str(exc).strip()
+            if "FINISHED" not in res or not png_valid(tmp, output_size(scene)):
+                raise _WriteFailed(why)
+    except (_WriteFailed, OSError) as exc:
+        if isinstance(exc, OSError) and exc.errno not in (errno.ENOSPC, None):
             raise
-    _remove(tmp)
-    free = _free_bytes(out_dir)
-    if free is not None and free < 1 << 20:
-        raise OSError(errno.ENOSPC, f"output folder {out_dir} is full ({free} bytes free): "
-                                    f"frame {frame} could not be written")
-    raise OSError(f"frame {frame}: the render did not produce a whole PNG ({tmp}){': ' + why if why else ''}")
+        free = _free_bytes(out_dir)
+        if free is not None and free < 1 << 20:
+            raise OSError(errno.ENOSPC, f"output folder {out_dir} is full ({free} bytes free): "
+                                        f"frame {frame} could not be written") from None
+        raise OSError(f"frame {frame}: the render did not produce a whole PNG in {out_dir}"
+                      f"{': ' + str(exc) if str(exc) else ''}") from None
+    return final
 
 
-def _remove(path):
-    try:
-        os.remove(path)
-    except OSError:
-        pass
+class _WriteFailed(Exception):
+    pass
 
 
 def _free_bytes(path):

@@ -90,8 +90,6 @@ def render(blend, out, frames="", chunk=10, scheduler="", workers=0, engine="cyc
     """Render ``frames`` (spec string; '' = the scene range) of ``blend`` into ``out``.
     Returns a report: frames asked for, rendered now, skipped (already whole), missing,
     per-chunk timings and errors. ``progress(done, total)`` is called as frames land."""
-    from distributed import as_completed
-
     from . import plugin, tasks
 
     blend, out = os.path.abspath(blend), os.path.abspath(out)
@@ -143,22 +141,7 @@ def render(blend, out, frames="", chunk=10, scheduler="", workers=0, engine="cyc
         run = uuid.uuid4().hex[:8]
         futures = [client.submit(tasks.render_chunk, blend, c, out, opts, pure=False,
                                  key=f"vem-chunk-{c[0]}-{c[-1]}-{run}") for c in chunks]
-        reports, errors = [], {}
-        for fut in as_completed(futures):
-            try:
-                rep = fut.result()
-            except Exception as exc:   # a chunk that failed (or its worker died too often)
-                errors[fut.key] = f"{type(exc).__name__}: {exc}"
-                if isinstance(exc, OSError) and "is full" in str(exc):
-                    for other in futures:
-                        other.cancel()
-                continue
-            reports.append(rep)
-            for f in rep["rendered"]:
-                if f not in done:
-                    done.add(f)
-                    if progress:
-                        progress(len(already) + len(done), total)
+        reports, errors = _collect(futures, done, lambda: progress and progress(len(already) + len(done), total))
         client.unsubscribe_topic(tasks.TOPIC)
         wall = time.perf_counter() - t_start
         n_workers = len(client.scheduler_info()["workers"])
@@ -169,6 +152,38 @@ def render(blend, out, frames="", chunk=10, scheduler="", workers=0, engine="cyc
             "rendered": sorted(done), "missing": missing, "errors": errors,
             "chunks": reports, "wall_s": wall, "workers": n_workers, "size": size,
             "probe": info}
+
+
+def _collect(futures, done, tick):
+    """Wait for every chunk; returns (reports, errors by key). Polls the futures' states rather
+    than as_completed: a chunk whose worker dies after finishing, before its result was read,
+    is recomputed by the scheduler (and finds its frames whole), and polling simply sees it
+    finish again. Each result is released as soon as it is read so no dead worker holds one."""
+    pending = dict((f.key, f) for f in futures)
+    reports, errors = [], {}
+    while pending:
+        for key, fut in list(pending.items()):
+            if fut.status not in ("finished", "error", "cancelled"):
+                continue
+            del pending[key]
+            try:
+                rep = fut.result()
+            except Exception as exc:   # the chunk failed, or its worker died too often
+                errors[key] = "cancelled" if fut.status == "cancelled" else f"{type(exc).__name__}: {exc}"
+                if isinstance(exc, OSError) and "is full" in str(exc):
+                    for other in pending.values():
+                        other.cancel()
+                continue
+            finally:
+                fut.release()
+            reports.append(rep)
+            for f in rep["rendered"]:
+                if f not in done:
+                    done.add(f)
+                    tick()
+        if pending:
+            time.sleep(0.1)
+    return reports, errors
 
 
 def _size(res, info):

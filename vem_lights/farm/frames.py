@@ -57,14 +57,10 @@ def frame_name(frame):
     return f"frame_{frame:05d}.png"
 
 
-def partial_name(frame, tag):
-    """Where a frame is written before it is renamed to frame_name: a hidden name that the
-    final-name check never matches, unique per writer (``tag``: host-pid)."""
-    return f".{frame_name(frame)}.{tag}.partial.png"
-
-
 def is_partial(name):
-    return name.startswith(".frame_") and name.endswith(".partial.png")
+    """A frame's temporary name while it is written (core/atomic.atomic_write): hidden,
+    never matched by the final-name check."""
+    return name.startswith(".frame_") and ".tmp" in name
 
 
 def png_valid(path, size=None):

@@ -50,7 +50,7 @@ function compileJob(job) {
     const outputPattern = path.join(settings.render_output_root, "frame_#####");
     const setup = renderSetupExpr(settings);
 
-    for (const chunk of frameChunker(settings.frames, chunkSize)) {
+    for (const chunk of contiguousChunks(settings.frames, chunkSize)) {
         const task = author.Task(`render-${chunk}`, "blender");
         task.addCommand(author.Command("blender-render", {
             exe: "{blender}",
@@ -68,6 +68,21 @@ function compileJob(job) {
         }));
         job.addTask(task);
     }
+}
+
+// Chunks of at most chunkSize frames that never span a gap, cut as the Dask farm cuts them
+// (farm/frames.py chunk_frames), so a task of either farm is one run of consecutive frames.
+function contiguousChunks(frames, chunkSize) {
+    const single = frameChunker(frames, 1).map((f) => parseInt(f, 10));
+    const chunks = [];
+    let start = 0;
+    for (let i = 1; i <= single.length; i++) {
+        if (i === single.length || single[i] !== single[i - 1] + 1) {
+            chunks.push(...frameChunker(`${single[start]}-${single[i - 1]}`, chunkSize));
+            start = i;
+        }
+    }
+    return chunks;
 }
 
 // The Python run in Blender before rendering: the settings vem_lights.blender.render_frames
