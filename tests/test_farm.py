@@ -248,3 +248,41 @@ def test_worker_killed_mid_chunk_costs_only_that_chunk(farm, rig, reference, tmp
         if c is not redone[0]:
             assert c["skipped"] == [] or c["rendered"] == [], c
     _assert_frames_match(out, reference, range(1, FRAMES + 1))
+
+
+def test_panel_render_on_farm(farm, rig, reference, tmp_path):
+    """The Bake & Playback panel's Render on Farm: refused without online access, then the
+    saved file's range rendered on the scheduler, the same pixels as the one-process render."""
+    from blender_helpers import run_blender
+
+    blend, out = str(tmp_path / "shot.blend"), str(tmp_path / "farm_frames")
+    res = run_blender(f"""
+        out = {{}}
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        bpy.context.preferences.system.use_online_access = True
+        bpy.context.scene.vem_lights.farm_address = {farm.address!r}
+        try:
+            bpy.ops.vem.render_farm()
+        except RuntimeError as exc:
+            out["unsaved"] = str(exc)
+        bpy.ops.wm.open_mainfile(filepath={rig!r})
+        s = bpy.context.scene
+        s.frame_end = 6
+        s.render.resolution_x, s.render.resolution_y, s.render.resolution_percentage = 64, 48, 100
+        v = s.vem_lights
+        v.farm_address, v.farm_output, v.farm_chunk, v.farm_samples = {farm.address!r}, {out!r}, 4, {SAMPLES}
+        bpy.ops.wm.save_as_mainfile(filepath={blend!r})
+        bpy.context.preferences.system.use_online_access = False
+        try:
+            bpy.ops.vem.render_farm()
+        except RuntimeError as exc:
+            out["offline"] = str(exc)
+        bpy.context.preferences.system.use_online_access = True
+        out["online"] = sorted(bpy.ops.vem.render_farm())
+        out["status"] = s.vem_lights.farm_status
+        done(out)
+    """)
+    assert "save the .blend first" in res["unsaved"], res
+    assert "allow online access" in res["offline"], res
+    assert res["online"] == ["FINISHED"] and res["status"].startswith("Farm done"), res
+    _assert_frames_match(out, reference, range(1, 7))

@@ -82,6 +82,18 @@ class VEM_PT_bake(_Base, bpy.types.Panel):
             col.operator("vem.link_playback", text="Unlink Playback", icon="UNLINKED").enable = False
         else:
             col.operator("vem.link_playback", icon="LINKED").enable = True
+        box = col.box()
+        box.prop(s, "farm_address")
+        row = box.row(align=True)
+        row.prop(s, "farm_chunk")
+        row.prop(s, "farm_samples")
+        box.prop(s, "farm_output")
+        box.operator("vem.render_farm", icon="NETWORK_DRIVE")
+        if not bpy.app.online_access:
+            box.label(text="Needs Allow Online Access (Preferences › System)", icon="INFO")
+        if s.farm_status:
+            for line in _wrap(s.farm_status, 40):
+                box.label(text=line)
 
 
 class VEM_PT_live(_Base, bpy.types.Panel):

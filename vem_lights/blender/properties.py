@@ -110,6 +110,17 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
                                     description="Save the baked scene here (atomically) when the bake ends; empty: do not save")
     bake_resume: BoolProperty(name="Resume", default=D.bake_resume,
                               description="Continue a stopped bake from its checkpoint")
+    # --- render on farm (operators_farm.py) ----------------------------------------------
+    farm_address: StringProperty(
+        name="Farm", default=D.farm_address,
+        description="Dask scheduler (tcp://HOST:8786) or Flamenco Manager URL (http://HOST:8080)")
+    farm_output: StringProperty(name="Frames Folder", default=D.farm_output, subtype="DIR_PATH",
+                                description="Where the farm writes frame_NNNNN.png (shared storage)")
+    farm_chunk: IntProperty(name="Chunk", default=D.farm_chunk, min=1, max=10000,
+                            description="Frames per farm task (the .blend is loaded once per chunk)")
+    farm_samples: IntProperty(name="Samples", default=D.farm_samples, min=1, max=65536,
+                              description="Cycles samples per pixel of the farm render")
+    farm_status: StringProperty(name="Farm Status", default="", options={"SKIP_SAVE"})
     # --- live status (written by the live timer, shown in the panel) ---------------------
     live_running: BoolProperty(name="Live", default=False, options={"SKIP_SAVE"})
     live_status: StringProperty(name="Status", default="", options={"SKIP_SAVE"})

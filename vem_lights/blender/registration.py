@@ -2,13 +2,14 @@
 property, handlers, timers and menu entries, so that disabling leaves nothing behind."""
 import bpy
 
-from . import live, operators, operators_bake, operators_rig, panel, playback, properties
+from . import live, operators, operators_bake, operators_farm, operators_rig, panel, playback, properties
 from . import preview
 
 classes = (
     properties.VEM_PG_settings,
     *operators.CLASSES,
     *operators_bake.CLASSES,
+    *operators_farm.CLASSES,
     *operators_rig.CLASSES,
     *panel.CLASSES,
     *preview.classes,
@@ -17,7 +18,7 @@ classes = (
 # Handlers and timers this add-on installs: (list in bpy.app.handlers, function). Filled by
 # the parts that need them; unregister() removes every one of them.
 handlers = [*playback.HANDLERS, *live.HANDLERS]
-timers = [*live.TIMERS]
+timers = [*live.TIMERS, *operators_farm.TIMERS]
 menus = [*operators_rig.MENUS]
 
 
@@ -34,6 +35,7 @@ def register():
 
 def unregister():
     live.stop()   # joins the worker thread and closes the device
+    operators_farm.stop()
     for fn in list(timers):
         if bpy.app.timers.is_registered(fn):
             bpy.app.timers.unregister(fn)
