@@ -27,7 +27,13 @@ rm -rf "$ROOT/native/build" "$ROOT/native/"*.egg-info
 
 # Third-party wheels at the pinned versions (kept in a cache between builds).
 pin() { grep -i "^$1==" "$ROOT/constraints.txt" | head -1; }
-for req in "$(pin OpenEXR)" "$(pin opencv-contrib-python-headless)"; do
+REQS=("$(pin OpenEXR)" "$(pin opencv-contrib-python-headless)")
+# Render on Farm (vem_lights/farm): dask, distributed and their dependencies, at the pins.
+for name in dask distributed click cloudpickle fsspec importlib_metadata Jinja2 lazy-importer locket \
+            packaging partd sortedcontainers tblib toolz zict zipp psutil msgpack PyYAML MarkupSafe tornado; do
+  REQS+=("$(pin "$name")")
+done
+for req in "${REQS[@]}"; do
   "$VEM_PY" -m pip download -q --disable-pip-version-check --no-deps --only-binary=:all: \
     --python-version 3.11 --platform manylinux_2_28_x86_64 --platform manylinux_2_17_x86_64 \
     --platform manylinux2014_x86_64 "$req" -d "$WHEEL_CACHE"

@@ -35,7 +35,7 @@ def test_install_enable_disable_remove(extension_zip):
     assert res["all_classes_registered"] and res["class_count"] >= 10
     assert res["scene_property"] and res["scene_defaults"] == {"light_count": 64}
     # The wheels the manifest names were installed, and the native one is the one that loads.
-    for name in ("vem_native.abi3.so", "cv2", "OpenEXR.cpython-311-x86_64-linux-gnu.so"):
+    for name in ("vem_native.abi3.so", "cv2", "OpenEXR.cpython-311-x86_64-linux-gnu.so", "dask", "distributed"):
         assert name in res["wheels_installed"], res["wheels_installed"]
     assert res["native_from_wheel"] == "0.1.0"
     assert res["sample_op"] == ["FINISHED"] and res["lamps"] == 16 and res["lamps_after_shrink"] == 8

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, run_py
-from farm_helpers import make_rig_blend
+from vem_eval.farm_rig import make_rig_blend
 
 FRAMES, RES, SAMPLES = 24, "64x48", 4
 DASK = os.path.join(os.path.dirname(sys.executable), "dask")

@@ -255,3 +255,25 @@ def test_submit_errors(manager, tmp_path):
     assert r.returncode == 1 and f"--manager {dead}: unreachable" in r.stderr, r.stderr
     r = _submit(tmp_path / "none.blend", manager)
     assert r.returncode == 1 and "none.blend: no such file" in r.stderr
+
+
+def test_panel_submits_to_flamenco(manager, tmp_path):
+    """Render on Farm with a Manager URL: one SubmittedJob for the saved file's scene range."""
+    from blender_helpers import run_blender
+
+    blend = str(tmp_path / "shot.blend")
+    res = run_blender(f"""
+        bpy.ops.wm.read_factory_settings(use_empty=False)
+        bpy.context.preferences.system.use_online_access = True
+        s = bpy.context.scene
+        s.frame_start, s.frame_end = 3, 40
+        v = s.vem_lights
+        v.farm_address, v.farm_output, v.farm_chunk = {manager!r}, "/farm/out", 8
+        bpy.ops.wm.save_as_mainfile(filepath={blend!r})
+        r = sorted(bpy.ops.vem.render_farm())
+        done({{"r": r, "status": v.farm_status}})
+    """)
+    assert res["r"] == ["FINISHED"] and res["status"].startswith("Flamenco job 0f5d2a0e"), res
+    (job,) = _Manager.received
+    assert job["settings"]["frames"] == "3-40" and job["settings"]["chunk_size"] == 8
+    assert job["settings"]["blendfile"] == blend and job["settings"]["render_output_root"] == "/farm/out"
