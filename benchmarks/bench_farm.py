@@ -4,8 +4,10 @@ plus the per-chunk overhead (bpy import once per worker, .blend load once per ch
 per-frame render time, which docs/farm.md's model uses.
 
 Measured: wall time of ``vem_lights.farm.dask_farm.render`` (cluster start included; wall is
-what a farm sells, so not thread CPU time), per-chunk .blend load (wall and thread CPU of the
-bpy thread), per-frame render wall, the load average before and after each run.
+what a farm sells, so not thread CPU time), the CPU time the worker processes got inside their
+chunks (process CPU, render threads included: on a shared machine this says how many cores the
+workers actually had), per-chunk .blend load (wall and thread CPU of the bpy thread), per-frame
+render wall, the load average before and after each run.
 
     .venv/bin/python benchmarks/bench_farm.py [--frames 48] [--res 128x96] [--samples 8]
         [--chunk 6] [--repeats 1] [--json OUT]
@@ -76,7 +78,8 @@ def run(blend, frames, res, samples, chunk, workers, threads):
             "load_after": os.getloadavg()[0],
             "open_s": [c["open_s"] for c in rep["chunks"]], "open_cpu_s": [c["open_cpu_s"] for c in rep["chunks"]],
             "frame_s": [t for c in rep["chunks"] for t in c["frame_s"]],
-            "bpy_import_s": sorted({c["bpy_import_s"] for c in rep["chunks"]})}
+            "bpy_import_s": sorted({c["bpy_import_s"] for c in rep["chunks"]}),
+            "worker_cpu_s": sum(c["cpu_s"] for c in rep["chunks"])}
 
 
 def main(argv=None):
@@ -107,9 +110,13 @@ def main(argv=None):
     print(f"farm benchmark: {a.frames} frames {a.res}, Cycles {a.samples} samples, chunk {a.chunk}; "
           f"CPU {cpu_model()}")
     for (w, t), x in best.items():
-        print(f"  {w} worker(s) × {t} render thread(s): {x['wall_s']:.1f} s wall "
-              f"(load average {x['load_before']:.1f} → {x['load_after']:.1f})")
+        print(f"  {w} worker(s) × {t} render thread(s): {x['wall_s']:.1f} s wall, workers got "
+              f"{x['worker_cpu_s'] / x['wall_s']:.2f} cores on average ({x['worker_cpu_s']:.1f} s CPU in chunks; "
+              f"load average {x['load_before']:.1f} → {x['load_after']:.1f})")
     print(f"  speedup 2 workers / 1 worker (1 thread each): {one['wall_s'] / two['wall_s']:.2f}×")
+    print(f"  CPU per frame (1 worker × 1 thread): {one['worker_cpu_s'] / a.frames:.2f} s; "
+          f"2 workers got {two['worker_cpu_s'] / two['wall_s'] / (one['worker_cpu_s'] / one['wall_s']):.2f}× "
+          f"the CPU share of 1 worker")
     print(f"  speedup 2 workers × 1 thread / 1 worker × 2 threads: {one2['wall_s'] / two['wall_s']:.2f}×")
     print(f"  per worker: bpy import {imp:.2f} s; per chunk: .blend load {open_s * 1e3:.0f} ms wall "
           f"({open_cpu * 1e3:.0f} ms thread CPU); per frame (1 thread): {frame_1t:.2f} s wall")

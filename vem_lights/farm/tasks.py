@@ -47,7 +47,7 @@ def probe(blend):
 def _render_chunk(blend, frames, out_dir, opts, notify):
     from ..blender import render_frames
 
-    t0, c0 = time.perf_counter(), time.thread_time()
+    t0, c0, p0 = time.perf_counter(), time.thread_time(), time.process_time()
     scene = _open(blend)
     render_frames.configure(scene, opts["engine"], opts["samples"], opts.get("res"),
                             threads=opts.get("threads", 0), blend=blend)
@@ -65,7 +65,7 @@ def _render_chunk(blend, frames, out_dir, opts, notify):
         notify(f)
     return {"frames": list(frames), "rendered": [f for f, _ in times], "skipped": sorted(skip),
             "open_s": open_s, "open_cpu_s": open_cpu, "frame_s": [t for _, t in times],
-            "size": size}
+            "size": size, "cpu_s": time.process_time() - p0}   # the worker process's CPU, render threads too
 
 
 def render_chunk(blend, frames, out_dir, opts):
