@@ -46,6 +46,19 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         uint32_t bad;
         (void)vem_filter_bank_step(f, n, ids, in, (t & 1) ? restart : NULL, out, &bad);
         if (t == 7) vem_filter_bank_reset(f);
+        if (t == 9) {
+            /* A saved state with its body overwritten by the input loads and steps safely. */
+            size_t ss = vem_filter_bank_state_size(f);
+            unsigned char *st = malloc(ss);
+            if (st && vem_filter_bank_state_save(f, st, ss) == VEM_OK) {
+                size_t keep = 48, m = size < ss - keep ? size : ss - keep;
+                memcpy(st + keep, data, m);
+                (void)vem_filter_bank_state_load(f, st, ss);
+                st[0] ^= (unsigned char)(size & 1);
+                (void)vem_filter_bank_state_load(f, st, ss);
+            }
+            free(st);
+        }
     }
     vem_filter_bank_free(f);
     return 0;

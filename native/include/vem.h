@@ -117,6 +117,16 @@ uint32_t vem_filter_bank_channels(const vem_filter_bank *bank);
 vem_result vem_filter_bank_step(vem_filter_bank *bank, uint32_t n, const int64_t *ids,
                                 const double *in, const int32_t *restart, double *out,
                                 uint32_t *bad_index);
+/*
+ * The bank's whole state (rings, step count, per-id bookkeeping) as bytes, to checkpoint a run
+ * and continue it bit-identically in a bank allocated with the same coefficients, capacity and
+ * channels. state_size: the byte count (0 for NULL). save/load: VEM_ERR_ARGUMENT for NULLs, a
+ * size other than state_size, or (load) a state of a bank of another shape; a failed load
+ * leaves the bank unchanged.
+ */
+size_t vem_filter_bank_state_size(const vem_filter_bank *bank);
+vem_result vem_filter_bank_state_save(const vem_filter_bank *bank, void *buf, size_t size);
+vem_result vem_filter_bank_state_load(vem_filter_bank *bank, const void *buf, size_t size);
 /* ==== end temporal ==== */
 
 /* ==== clustering ==== */
@@ -305,6 +315,14 @@ vem_result vem_frame_reserve(vem_frame *frame, uint32_t max_width, uint32_t max_
                              uint32_t max_lights);
 /* Forget every light and the previous frame: the next step primes all (a new shot). */
 void vem_frame_reset(vem_frame *frame);
+/*
+ * The context's temporal state (the previous frame's raw lights and both filter banks) as
+ * bytes, as vem_filter_bank_state_*: load into a context of the same capacity and filter
+ * whose max_lights holds the saved previous frame (reserve it first).
+ */
+size_t vem_frame_state_size(const vem_frame *frame);
+vem_result vem_frame_state_save(const vem_frame *frame, void *buf, size_t size);
+vem_result vem_frame_state_load(vem_frame *frame, const void *buf, size_t size);
 /*
  * One frame: rgb (W·H·3 float32 radiance, written only when sanitizing), points (n × 2 in
  * [0, 1]², the first n of the progressive set; light i has id i), 1 ≤ n ≤ max_lights.

@@ -142,6 +142,42 @@ static PyObject *py_frame_reset(PyObject *module, PyObject *cap)
     Py_RETURN_NONE;
 }
 
+/* frame_state(ctx) -> bytes: previous frame and filter banks (vem_frame_state_save). */
+static PyObject *py_frame_state(PyObject *module, PyObject *cap)
+{
+    frame_box *b = box_acquire(module, cap);
+    if (!b) return NULL;
+    const size_t size = vem_frame_state_size(b->f);
+    PyObject *out = PyBytes_FromStringAndSize(NULL, (Py_ssize_t)size);
+    if (out) {
+        vem_result r = vem_frame_state_save(b->f, PyBytes_AsString(out), size);
+        if (r != VEM_OK) { Py_CLEAR(out); vem_bind_raise(module, r, NULL); }
+    }
+    b->busy = 0;
+    return out;
+}
+
+/* frame_set_state(ctx, state): continue from a state frame_state returned. */
+static PyObject *py_frame_set_state(PyObject *module, PyObject *args)
+{
+    PyObject *cap;
+    Py_buffer st;
+    if (!PyArg_ParseTuple(args, "Oy*", &cap, &st)) return NULL;
+    frame_box *b = box_acquire(module, cap);
+    PyObject *result = NULL;
+    if (b) {
+        vem_result r = vem_frame_state_load(b->f, st.buf, (size_t)st.len);
+        b->busy = 0;
+        if (r == VEM_ERR_ARGUMENT)
+            vem_bind_error(module, "frame state of %zd bytes does not belong to this context "
+                           "(other filter or capacity, or more lights than it holds)", st.len);
+        else if (r != VEM_OK) vem_bind_raise(module, r, NULL);
+        else result = Py_NewRef(Py_None);
+    }
+    PyBuffer_Release(&st);
+    return result;
+}
+
 /* frame_step(ctx, rgb, points, ids_out, dirs_out, rgb_out, solid_out, labels_out|None,
  *            raw_dirs|None, raw_rgb|None, raw_solid|None)
  *   -> (count, restarted, delay_frames, total, filtered_total, eps, sanitized, raw_black, black) */
@@ -220,6 +256,9 @@ PyMethodDef vem_bind_frame_methods[] = {
     {"frame_reserve", py_frame_reserve, METH_VARARGS,
      "frame_reserve(ctx, max_width, max_height, max_lights): grow the context, keeping its state."},
     {"frame_reset", py_frame_reset, METH_O, "frame_reset(ctx): forget every light (a new shot)."},
+    {"frame_state", py_frame_state, METH_O, "frame_state(ctx) -> bytes: the temporal state, for a checkpoint."},
+    {"frame_set_state", py_frame_set_state, METH_VARARGS,
+     "frame_set_state(ctx, state): continue from a state frame_state returned."},
     {"frame_step", py_frame_step, METH_VARARGS,
      "frame_step(ctx, rgb, points, ids_out, dirs_out, rgb_out, solid_out, labels_out|None, raw_dirs|None, "
      "raw_rgb|None, raw_solid|None) -> (count, restarted, delay_frames, total, filtered_total, eps, "

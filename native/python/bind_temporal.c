@@ -111,7 +111,45 @@ static PyObject *py_filter_bank_reset(PyObject *module, PyObject *bank_obj)
     return Py_NewRef(Py_None);
 }
 
+/* filter_bank_state(bank) -> bytes of the whole state (vem_filter_bank_state_save) */
+static PyObject *py_filter_bank_state(PyObject *module, PyObject *bank_obj)
+{
+    vem_filter_bank *bank = get_bank(module, bank_obj);
+    if (!bank) return NULL;
+    const size_t size = vem_filter_bank_state_size(bank);
+    PyObject *out = PyBytes_FromStringAndSize(NULL, (Py_ssize_t)size);
+    if (!out) return NULL;
+    vem_result r = vem_filter_bank_state_save(bank, PyBytes_AsString(out), size);
+    if (r != VEM_OK) { Py_DECREF(out); return vem_bind_raise(module, r, NULL); }
+    return out;
+}
+
+/* filter_bank_set_state(bank, state) -> None; refuses a state of a bank of another shape */
+static PyObject *py_filter_bank_set_state(PyObject *module, PyObject *args)
+{
+    PyObject *bank_obj;
+    Py_buffer st;
+    if (!PyArg_ParseTuple(args, "Oy*", &bank_obj, &st)) return NULL;
+    vem_filter_bank *bank = get_bank(module, bank_obj);
+    PyObject *result = NULL;
+    if (bank) {
+        vem_result r = vem_filter_bank_state_load(bank, st.buf, (size_t)st.len);
+        if (r == VEM_ERR_ARGUMENT)
+            vem_bind_error(module, "filter state of %zd bytes does not belong to this bank "
+                           "(other coefficients, capacity or channels; it needs %zu)",
+                           st.len, vem_filter_bank_state_size(bank));
+        else if (r != VEM_OK) vem_bind_raise(module, r, NULL);
+        else result = Py_NewRef(Py_None);
+    }
+    PyBuffer_Release(&st);
+    return result;
+}
+
 PyMethodDef vem_bind_temporal_methods[] = {
+    {"filter_bank_state", py_filter_bank_state, METH_O,
+     "filter_bank_state(bank) -> bytes: the whole filter state, for a checkpoint."},
+    {"filter_bank_set_state", py_filter_bank_set_state, METH_VARARGS,
+     "filter_bank_set_state(bank, state): continue from a state filter_bank_state returned."},
     {"filter_bank_alloc", py_filter_bank_alloc, METH_VARARGS,
      "filter_bank_alloc(b, a, capacity, channels) -> handle of a per-id IIR/FIR filter bank."},
     {"filter_bank_step", py_filter_bank_step, METH_VARARGS,

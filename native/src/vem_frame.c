@@ -320,3 +320,68 @@ vem_result vem_frame_step(vem_frame *f, float *rgb, uint32_t width, uint32_t hei
     out->black = black;
     return VEM_OK;
 }
+
+/* Saved state: header, the previous frame's raw lights, then each bank's own saved state. */
+#define FRAME_STATE_MAGIC 0x53524656u   /* "VFRS" */
+#define FRAME_STATE_VERSION 1u
+
+typedef struct {
+    uint32_t magic, version, capacity, prev_n;
+    uint64_t bank_size, total_size;
+} frame_state_header;
+
+size_t vem_frame_state_size(const vem_frame *f)
+{
+    if (!f) return 0;
+    return sizeof(frame_state_header) + sizeof(double) * 4 * (size_t)f->prev_n +
+           vem_filter_bank_state_size(f->bank) + vem_filter_bank_state_size(f->total_bank);
+}
+
+vem_result vem_frame_state_save(const vem_frame *f, void *buf, size_t size)
+{
+    if (!f || !buf || size != vem_frame_state_size(f)) return VEM_ERR_ARGUMENT;
+    frame_state_header h = {FRAME_STATE_MAGIC, FRAME_STATE_VERSION, f->capacity, f->prev_n,
+                            vem_filter_bank_state_size(f->bank), vem_filter_bank_state_size(f->total_bank)};
+    unsigned char *p = buf;
+    memcpy(p, &h, sizeof h); p += sizeof h;
+    memcpy(p, f->prev_dirs, sizeof(double) * 3 * f->prev_n); p += sizeof(double) * 3 * f->prev_n;
+    memcpy(p, f->prev_lum, sizeof(double) * f->prev_n); p += sizeof(double) * f->prev_n;
+    vem_result r = VEM_OK;
+    if (f->bank) r = vem_filter_bank_state_save(f->bank, p, h.bank_size);
+    p += h.bank_size;
+    if (r == VEM_OK && f->total_bank) r = vem_filter_bank_state_save(f->total_bank, p, h.total_size);
+    return r;
+}
+
+vem_result vem_frame_state_load(vem_frame *f, const void *buf, size_t size)
+{
+    if (!f || !buf || size < sizeof(frame_state_header)) return VEM_ERR_ARGUMENT;
+    frame_state_header h;
+    const unsigned char *p = buf;
+    memcpy(&h, p, sizeof h); p += sizeof h;
+    if (h.magic != FRAME_STATE_MAGIC || h.version != FRAME_STATE_VERSION || h.capacity != f->capacity ||
+        h.prev_n > f->max_n || h.bank_size != vem_filter_bank_state_size(f->bank) ||
+        h.total_size != vem_filter_bank_state_size(f->total_bank))
+        return VEM_ERR_ARGUMENT;
+    const size_t lights = sizeof(double) * 4 * (size_t)h.prev_n;
+    if (size != sizeof h + lights + h.bank_size + h.total_size) return VEM_ERR_ARGUMENT;
+    const unsigned char *banks = p + lights;
+    /* The banks check their own headers: load them first so a refused state changes nothing. */
+    unsigned char *undo = NULL;
+    if (f->bank) {
+        undo = malloc(h.bank_size);
+        if (!undo) return VEM_ERR_NOMEM;
+        vem_filter_bank_state_save(f->bank, undo, h.bank_size);
+        if (vem_filter_bank_state_load(f->bank, banks, h.bank_size) != VEM_OK) { free(undo); return VEM_ERR_ARGUMENT; }
+        if (vem_filter_bank_state_load(f->total_bank, banks + h.bank_size, h.total_size) != VEM_OK) {
+            vem_filter_bank_state_load(f->bank, undo, h.bank_size);
+            free(undo);
+            return VEM_ERR_ARGUMENT;
+        }
+        free(undo);
+    }
+    memcpy(f->prev_dirs, p, sizeof(double) * 3 * h.prev_n);
+    memcpy(f->prev_lum, p + sizeof(double) * 3 * h.prev_n, sizeof(double) * h.prev_n);
+    f->prev_n = h.prev_n;
+    return VEM_OK;
+}

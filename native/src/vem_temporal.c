@@ -51,8 +51,9 @@ vem_result vem_filter_bank_alloc(const double *b, uint32_t nb, const double *a, 
     for (uint32_t k = 0; k < nb; ++k) f->b[k] = b[k] / a[0];
     for (uint32_t k = 0; k < na; ++k) f->a[k] = a[k] / a[0];
     const size_t ring = (size_t)capacity * f->L * channels;   /* ≤ 2^20·64·16, no overflow */
-    f->x = malloc(sizeof(double) * ring);
-    f->y = na > 1 ? malloc(sizeof(double) * ring) : NULL;
+    /* Zeroed, so that a saved state never holds bytes no step wrote. */
+    f->x = calloc(ring, sizeof(double));
+    f->y = na > 1 ? calloc(ring, sizeof(double)) : NULL;
     f->last = calloc(capacity, sizeof(uint64_t));
     f->seen = calloc(capacity, sizeof(uint64_t));
     f->seg = calloc(capacity, sizeof(uint64_t));
@@ -207,5 +208,64 @@ vem_result vem_filter_bank_step(vem_filter_bank *bank, uint32_t n, const int64_t
     if (C == 8) filter_frame(bank, bank->x, bank->y, bank->last, bank->seg, n, ids, in, restart, out, slot, 8);
     else filter_frame(bank, bank->x, bank->y, bank->last, bank->seg, n, ids, in, restart, out, slot, C);
     ++bank->t;
+    return VEM_OK;
+}
+
+/* Saved state: a header naming the bank's shape, then the rings and the per-id bookkeeping
+ * exactly as the bank holds them, so a loaded bank continues bit-identically. */
+#define BANK_STATE_MAGIC 0x53424656u   /* "VFBS" */
+#define BANK_STATE_VERSION 1u
+
+typedef struct {
+    uint32_t magic, version, L, nb, na, capacity, channels, pad;
+    uint64_t t, epoch;
+} bank_state_header;
+
+static size_t ring_items(const vem_filter_bank *bank)
+{
+    return (size_t)bank->capacity * bank->L * bank->channels;
+}
+
+size_t vem_filter_bank_state_size(const vem_filter_bank *bank)
+{
+    if (!bank) return 0;
+    const size_t rings = ring_items(bank) * (bank->y ? 2 : 1);
+    return sizeof(bank_state_header) + sizeof(double) * rings + sizeof(uint64_t) * 3 * bank->capacity;
+}
+
+vem_result vem_filter_bank_state_save(const vem_filter_bank *bank, void *buf, size_t size)
+{
+    if (!bank || !buf || size != vem_filter_bank_state_size(bank)) return VEM_ERR_ARGUMENT;
+    bank_state_header h = {BANK_STATE_MAGIC, BANK_STATE_VERSION, bank->L, bank->nb, bank->na,
+                           bank->capacity, bank->channels, 0, bank->t, bank->epoch};
+    unsigned char *p = buf;
+    const size_t ring = sizeof(double) * ring_items(bank), ids = sizeof(uint64_t) * bank->capacity;
+    memcpy(p, &h, sizeof h); p += sizeof h;
+    memcpy(p, bank->x, ring); p += ring;
+    if (bank->y) { memcpy(p, bank->y, ring); p += ring; }
+    memcpy(p, bank->last, ids); p += ids;
+    memcpy(p, bank->seg, ids); p += ids;
+    memcpy(p, bank->seen, ids);
+    return VEM_OK;
+}
+
+vem_result vem_filter_bank_state_load(vem_filter_bank *bank, const void *buf, size_t size)
+{
+    if (!bank || !buf || size != vem_filter_bank_state_size(bank)) return VEM_ERR_ARGUMENT;
+    bank_state_header h;
+    const unsigned char *p = buf;
+    memcpy(&h, p, sizeof h); p += sizeof h;
+    if (h.magic != BANK_STATE_MAGIC || h.version != BANK_STATE_VERSION || h.L != bank->L ||
+        h.nb != bank->nb || h.na != bank->na || h.capacity != bank->capacity ||
+        h.channels != bank->channels)
+        return VEM_ERR_ARGUMENT;
+    const size_t ring = sizeof(double) * ring_items(bank), ids = sizeof(uint64_t) * bank->capacity;
+    memcpy(bank->x, p, ring); p += ring;
+    if (bank->y) { memcpy(bank->y, p, ring); p += ring; }
+    memcpy(bank->last, p, ids); p += ids;
+    memcpy(bank->seg, p, ids); p += ids;
+    memcpy(bank->seen, p, ids);
+    bank->t = h.t;
+    bank->epoch = h.epoch;
     return VEM_OK;
 }

@@ -160,6 +160,62 @@ static void test_alloc_arguments(void)
     CHECK(vem_filter_bank_length(NULL) == 0);
 }
 
+
+/* A bank loaded from a saved state continues bit-identically to the one it was saved from,
+ * across priming, absences and FIR/IIR restarts; a state of another shape is refused. */
+static void test_state_round_trip(void)
+{
+    const double b3[3] = {0.2, 0.4, 0.2}, a3[3] = {1.0, -0.5, 0.3};
+    for (int iir = 0; iir < 2; ++iir) {
+        vem_filter_bank *f = NULL, *g = NULL, *other = NULL;
+        const double *b = iir ? b3 : taps, *a = iir ? a3 : &ONE;
+        const uint32_t nb = iir ? 3 : 9, na = iir ? 3 : 1;
+        CHECK(vem_filter_bank_alloc(b, nb, a, na, 8, 2, &f) == VEM_OK);
+        CHECK(vem_filter_bank_alloc(b, nb, a, na, 8, 2, &g) == VEM_OK);
+        CHECK(vem_filter_bank_alloc(b, nb, a, na, 9, 2, &other) == VEM_OK);
+        unsigned seed = 7;
+        double in[16], out_f[16], out_g[16];
+        int64_t ids[8];
+        int32_t rs[8];
+        unsigned char *state = NULL;
+        size_t size = vem_filter_bank_state_size(f);
+        CHECK(size > 0 && size == vem_filter_bank_state_size(g));
+        CHECK(vem_filter_bank_state_size(other) != size);
+        for (int t = 0; t < 40; ++t) {
+            uint32_t n = 0;
+            for (int64_t id = 0; id < 8; ++id) {
+                seed = seed * 1103515245u + 12345u;
+                if ((seed >> 16) % 4 == 0) continue;      /* absent this frame */
+                ids[n] = id;
+                rs[n] = (seed >> 8) % 7 == 0;
+                in[2 * n] = (double)((seed >> 4) % 1000) / 7.0;
+                in[2 * n + 1] = -(double)((seed >> 12) % 1000) / 3.0;
+                ++n;
+            }
+            CHECK(vem_filter_bank_step(f, n, ids, in, rs, out_f, NULL) == VEM_OK);
+            if (t == 17) {
+                state = malloc(size);
+                CHECK(state && vem_filter_bank_state_save(f, state, size) == VEM_OK);
+                CHECK(vem_filter_bank_state_save(f, state, size - 1) == VEM_ERR_ARGUMENT);
+                CHECK(vem_filter_bank_state_load(g, state, size - 1) == VEM_ERR_ARGUMENT);
+                CHECK(vem_filter_bank_state_load(g, state, size) == VEM_OK);
+            } else if (t > 17) {
+                CHECK(vem_filter_bank_step(g, n, ids, in, rs, out_g, NULL) == VEM_OK);
+                CHECK(memcmp(out_f, out_g, sizeof(double) * 2 * n) == 0);
+            }
+        }
+        /* A corrupted header is refused and leaves the bank as it was. */
+        state[0] ^= 1;
+        CHECK(vem_filter_bank_state_load(g, state, size) == VEM_ERR_ARGUMENT);
+        CHECK(vem_filter_bank_state_load(NULL, state, size) == VEM_ERR_ARGUMENT);
+        CHECK(vem_filter_bank_state_size(NULL) == 0);
+        free(state);
+        vem_filter_bank_free(f);
+        vem_filter_bank_free(g);
+        vem_filter_bank_free(other);
+    }
+}
+
 int main(void)
 {
     init_taps();
@@ -170,5 +226,6 @@ int main(void)
     test_bad_frames();
     test_restart_splits_segments();
     test_alloc_arguments();
+    test_state_round_trip();
     return check_summary("test_temporal");
 }
