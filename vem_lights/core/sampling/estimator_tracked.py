@@ -47,12 +47,24 @@ class _Field:
     """Pixel directions, angular sizes and solid angles of one map shape (cached)."""
 
     def __init__(self, layout, w, h):
-        self.w, self.h = w, h
+        self.layout, self.w, self.h = layout, w, h
         self.cells = None      # native_cells.NativeCells of this shape, made on first use
         self.pix = pixel_centre_directions(layout, w, h)
         om = pixel_solid_angles(layout, w, h)
         self.omega = np.repeat(om, w)
         self.size = np.sqrt(self.omega)
+
+    def __getstate__(self):
+        # Everything here follows from the shape; a fresh C kernel gives the same numbers (its
+        # reuse of the last assignment is bit-identical to a fresh start), so only its room is kept.
+        return {"layout": self.layout, "w": self.w, "h": self.h,
+                "cells_room": None if self.cells is None else self.cells._cap}
+
+    def __setstate__(self, st):
+        self.__init__(st["layout"], st["w"], st["h"])
+        if st["cells_room"] is not None:
+            from .native_cells import NativeCells
+            self.cells = NativeCells(self.w, self.h, self.pix, self.size, self.omega, st["cells_room"])
 
 
 def soft_assign(pix, size, dirs):

@@ -37,6 +37,13 @@ class Clusterer:
             self._h = self._mod.clusterer_alloc(self.capacity)
         self._lock = threading.Lock()
 
+    def __getstate__(self):
+        # A workspace only: nothing of one frame's clustering carries into the next.
+        return {"capacity": self.capacity, "use_native": self.use_native}
+
+    def __setstate__(self, st):
+        self.__init__(st["capacity"], st["use_native"])
+
     def cluster(self, lights, q, c_f=1.85, domain="hemisphere", eps=None):
         """Clusters of ``lights`` (at most q). eps (radians) overrides c_f·asin(√(A/q))."""
         eps = cluster_radius(q, c_f, domain) if eps is None else float(eps)

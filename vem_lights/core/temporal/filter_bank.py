@@ -24,6 +24,16 @@ class FilterBank:
                                               self.capacity, self.channels)
         self._lock = threading.Lock()
 
+    def __getstate__(self):
+        """Design, shape and the C bank's whole state (snapshot.py: bake checkpoints)."""
+        with self._lock:
+            return {"design": self.design, "capacity": self.capacity, "channels": self.channels,
+                    "state": self._mod.filter_bank_state(self._h)}
+
+    def __setstate__(self, st):
+        self.__init__(st["design"], st["capacity"], st["channels"])
+        self._mod.filter_bank_set_state(self._h, st["state"])
+
     def reset(self):
         """Forget every id; the next step primes all."""
         with self._lock:

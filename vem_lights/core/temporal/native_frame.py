@@ -51,6 +51,23 @@ class NativeFrame:
         self._cap = (0, 0, 0)
         self._points = np.empty((0, 2))
 
+    def __getstate__(self):
+        """Configuration, sizes and the C context's temporal state (snapshot.py)."""
+        st = {k: v for k, v in self.__dict__.items() if k not in ("_mod", "_ctx")}
+        st["ctx_state"] = None if self._ctx is None else self._mod.frame_state(self._ctx)
+        return st
+
+    def __setstate__(self, st):
+        st = dict(st)
+        ctx_state = st.pop("ctx_state")
+        self.__dict__.update(st)
+        self._mod = native.load()
+        self._ctx = None
+        cap, self._cap = self._cap, (0, 0, 0)
+        if ctx_state is not None:
+            self._reserve(*cap)
+            self._mod.frame_set_state(self._ctx, ctx_state)
+
     def reset(self):
         """Forget every light and the previous frame (a new shot)."""
         if self._ctx is not None:
