@@ -5,8 +5,12 @@ A bad file never stops the sequence: it is skipped, counted in ``skips`` with a 
 naming the file and the cause, and the next frame follows.  Causes: unreadable, truncated or
 corrupt data, wrong channels, a size different from the sequence's, too many NaN/Inf/negative
 pixels.  Missing numbers are counted as gaps; timestamps follow the frame numbers, so the
-timing stays right across a gap.  Decoding runs ``prefetch`` frames ahead in worker threads
-(the decoders release the GIL), which is where a 2-core machine gets its second core's work.
+timing stays right across a gap.  ``frames(start)`` yields every position from the first
+number to the last, a skipped one as a Frame with ``skip`` set (frame.py), and starts at any
+position without decoding the ones before it; ``len()`` counts positions, ``frame_count``
+files.  Decoding runs ``prefetch`` frames ahead in worker threads (the decoders release the
+GIL), which is where a 2-core machine gets its second core's work; ``transform`` (a remap
+table) runs there too.
 """
 import os
 from collections import deque
@@ -15,7 +19,7 @@ from concurrent.futures import ThreadPoolExecutor
 from ..errors import SourceError
 from . import numbering
 from .exr_reader import header_fps, read_exr
-from .frame import Frame, SkipLog
+from .frame import Frame, SkipLog, skipped
 from .oiio_reader import read_oiio
 from .pixel_check import check_pixels
 
@@ -52,6 +56,7 @@ class FileSequence:
         self.files = numbering.find_sequence(self.spec, exts)
         self.numbers = [n for n, _ in self.files]
         self.first = self.numbers[0]
+        self._path_of = dict(self.files)
         self.gaps = numbering.gaps(self.numbers)
         self.part, self.layer, self.size = part, layer, tuple(size) if size else None
         self.pixel_policy, self.max_bad_fraction = pixel_policy, max_bad_fraction
@@ -87,7 +92,8 @@ class FileSequence:
         return DEFAULT_FPS, "default"
 
     def __len__(self):
-        return len(self.files)
+        """Positions from the first number to the last, gaps included."""
+        return self.numbers[-1] - self.first + 1
 
     @property
     def frame_count(self):
@@ -133,38 +139,74 @@ class FileSequence:
                 return None, ("transform", f"frame {number} ({path}): {e}")
         return Frame(number, self.timestamp(number), rgb, meta), None
 
-    def _results(self):
-        if self.prefetch <= 0:
-            for number, path in self.files:
-                yield self._decode(number, path)
-            return
-        with ThreadPoolExecutor(max_workers=self.prefetch, thread_name_prefix="vem-seq") as pool:
-            pending = deque()
-            it = iter(self.files)
-            for number, path in it:
-                pending.append(pool.submit(self._decode, number, path))
-                if len(pending) > self.prefetch:
-                    yield pending.popleft().result()
-            while pending:
-                yield pending.popleft().result()
+    def _decode_position(self, k):
+        number = self.first + k
+        path = self._path_of.get(number)
+        if path is None:
+            return None, ("gap", f"frame {number} missing ({self._name_of(number)})")
+        return self._decode(number, path)
 
-    def __iter__(self):
-        for frame, problem in self._results():
+    def _name_of(self, number):
+        """The file name a missing number would have (its nearest neighbour's pattern)."""
+        near = os.path.basename(min(self.files, key=lambda f: abs(f[0] - number))[1])
+        m = numbering.trailing_number(near)
+        if m is None:
+            return near
+        pre, digits, post = m
+        return pre + str(number).rjust(len(digits), "0") + post
+
+    def _results(self, start, prefetch):
+        positions = range(int(start), len(self))
+        if prefetch <= 0:
+            for k in positions:
+                yield k, self._decode_position(k)
+            return
+        with ThreadPoolExecutor(max_workers=prefetch, thread_name_prefix="vem-seq") as pool:
+            pending = deque()
+            for k in positions:
+                pending.append((k, pool.submit(self._decode_position, k)))
+                if len(pending) > prefetch:
+                    j, fut = pending.popleft()
+                    yield j, fut.result()
+            while pending:
+                j, fut = pending.popleft()
+                yield j, fut.result()
+
+    def frames(self, start=0, prefetch=None):
+        """Every position from ``start`` on: delivered frames, and skipped ones with ``skip``
+        set (reason, message) at their own index and timestamp."""
+        if not 0 <= int(start) <= len(self):
+            raise SourceError(f"{self.spec}: no position {start} (the sequence has {len(self)})")
+        prefetch = self.prefetch if prefetch is None else prefetch
+        for k, (frame, problem) in self._results(start, prefetch):
+            number = self.first + k
+            if problem is None:
+                w, h = frame.meta["source_size"]
+                if self.size is None:
+                    self.size = (w, h)
+                elif (w, h) != tuple(self.size):
+                    problem = ("size_change", f"frame {number} ({frame.meta['path']}): {w}×{h}, but the "
+                               f"sequence is {self.size[0]}×{self.size[1]}; skipped")
             if problem is not None:
-                self.skips.add(*problem)
-                continue
-            w, h = frame.meta["source_size"]
-            if self.size is None:
-                self.size = (w, h)
-            elif (w, h) != tuple(self.size):
-                self.skips.add("size_change", f"frame {frame.index} ({frame.meta['path']}): "
-                               f"{w}×{h}, but the sequence is {self.size[0]}×{self.size[1]}; skipped")
+                if problem[0] != "gap":   # gaps are counted once, when the sequence is opened
+                    self.skips.add(*problem)
+                yield skipped(number, self.timestamp(number), *problem,
+                              meta={"path": self._path_of.get(number)})
                 continue
             if "repaired_pixels" in frame.meta:
                 self.skips.add("repaired_pixels", f"frame {frame.index}: repaired "
-                               f"{frame.meta['repaired_pixels']}")
+                               f"{_counts_text(frame.meta['repaired_pixels'])}")
             self.delivered += 1
             yield frame
+
+    def frame(self, k):
+        """The frame at position k alone (random access), skipped or not."""
+        if not 0 <= int(k) < len(self):
+            raise SourceError(f"{self.spec}: no position {k} (the sequence has {len(self)})")
+        return next(self.frames(k, prefetch=0))
+
+    def __iter__(self):
+        return (f for f in self.frames() if f.skip is None)
 
     def close(self):
         pass
@@ -178,3 +220,9 @@ class FileSequence:
     def describe(self):
         return (f"{self.kind} sequence {self.spec}: {len(self.files)} files, frames "
                 f"{self.first}–{self.numbers[-1]}, {self.fps:g} fps ({self.fps_source})")
+
+
+def _counts_text(counts):
+    """{'nan': 1, 'negative': 3} → '1 NaN, 3 negative pixels'."""
+    names = {"nan": "NaN", "posinf": "+Inf", "neginf": "-Inf", "negative": "negative"}
+    return ", ".join(f"{v} {names.get(k, k)}" for k, v in counts.items()) + " pixels"

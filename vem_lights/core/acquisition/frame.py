@@ -1,4 +1,11 @@
-"""What every frame source yields, and the per-source tally of frames it had to skip."""
+"""What every frame source yields, and the per-source tally of frames it had to skip.
+
+A source's ``frames(start=0)`` yields one Frame per position of the recording, from position
+``start`` on: a frame it could not deliver (a missing number, an unreadable file, too many bad
+pixels, a size change) comes as a Frame without pixels whose ``skip`` says why, at its own
+index and timestamp, so consumers keep time across it and report it without parsing logs.
+Iterating a source yields only the delivered frames.
+"""
 from collections import Counter, deque
 from dataclasses import dataclass, field
 
@@ -17,12 +24,25 @@ class Frame:
                calibrated, the source's own linear units otherwise (meta['units'] says which).
     meta       where it came from and what was done to it (path, part, channels, repaired
                pixel counts, …).
+    skip       None for a delivered frame; else (reason, message): the SkipLog reason
+               ('gap', 'unreadable', 'bad_pixels', …) and a message naming the file or frame.
+               rgb is then None.
     """
 
     index: int
     timestamp: float
     rgb: np.ndarray
     meta: dict = field(default_factory=dict)
+    skip: tuple = None
+
+    @property
+    def ok(self):
+        return self.skip is None
+
+
+def skipped(index, timestamp, reason, message, meta=None):
+    """The Frame for a position the source could not deliver."""
+    return Frame(int(index), float(timestamp), None, dict(meta or {}), (reason, message))
 
 
 class SkipLog:

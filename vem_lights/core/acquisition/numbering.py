@@ -1,4 +1,5 @@
-"""Numbered file sequences: 'shot.####.exr', 'shot.%04d.exr', a folder, or one numbered file.
+"""Numbered file sequences: 'shot.####.exr', 'shot.%04d.exr', a glob ('seq/*.exr'), a folder,
+or one numbered file.
 
 Blender writes frame numbers as '#' runs (padding = run length; wider numbers still match);
 printf patterns ('%04d', '%d') are what ffmpeg and OpenCV use.  A folder holds one sequence
@@ -13,6 +14,7 @@ from ..errors import SourceError
 _HASHES = re.compile(r"#+")
 _PRINTF = re.compile(r"%0?(\d*)d")
 _TRAILING = re.compile(r"^(.*?)(\d+)(\D*)$")
+_GLOB = re.compile(r"[*?\[]")
 
 
 def _pattern_regex(base):
@@ -32,18 +34,9 @@ def find_sequence(spec, extensions=(".exr",)):
     (its siblings with the same prefix and suffix are the sequence)."""
     spec = os.fspath(spec)
     if os.path.isdir(spec):
-        groups = {}
-        for p in sorted(glob.glob(os.path.join(spec, "*"))):
-            m = _TRAILING.match(os.path.splitext(os.path.basename(p))[0])
-            if m and os.path.splitext(p)[1].lower() in extensions and os.path.isfile(p):
-                key = (m.group(1), m.group(3), os.path.splitext(p)[1])
-                groups.setdefault(key, []).append((int(m.group(2)), p))
-        if not groups:
-            raise SourceError(f"{spec}: no numbered {'/'.join(extensions)} files in this folder")
-        if len(groups) > 1:
-            names = ", ".join(f"{a}#{b}{c}" for a, b, c in sorted(groups))
-            raise SourceError(f"{spec}: holds {len(groups)} sequences ({names}); give a pattern")
-        return sorted(next(iter(groups.values())))
+        return _one_sequence(spec, sorted(glob.glob(os.path.join(spec, "*"))), extensions, "in this folder")
+    if _GLOB.search(os.path.basename(spec)):
+        return _one_sequence(spec, sorted(glob.glob(spec)), extensions, "match the pattern")
     folder, base = os.path.split(spec)
     folder = folder or "."
     rx = _pattern_regex(base)
@@ -65,6 +58,29 @@ def find_sequence(spec, extensions=(".exr",)):
         dup = sorted({n for n in numbers if numbers.count(n) > 1})
         raise SourceError(f"{spec}: frame numbers {dup[:5]} appear twice (differently padded names)")
     return out
+
+
+def trailing_number(name):
+    """(prefix, digits, suffix with extension) of a file name whose stem ends in a number."""
+    stem, ext = os.path.splitext(name)
+    m = _TRAILING.match(stem)
+    return None if m is None else (m.group(1), m.group(2), m.group(3) + ext)
+
+
+def _one_sequence(spec, paths, extensions, where):
+    """The single numbered sequence among ``paths`` (sorted (number, path)), or a SourceError."""
+    groups = {}
+    for p in paths:
+        m = _TRAILING.match(os.path.splitext(os.path.basename(p))[0])
+        if m and os.path.splitext(p)[1].lower() in extensions and os.path.isfile(p):
+            key = (m.group(1), m.group(3), os.path.splitext(p)[1])
+            groups.setdefault(key, []).append((int(m.group(2)), p))
+    if not groups:
+        raise SourceError(f"{spec}: no numbered {'/'.join(extensions)} files {where}")
+    if len(groups) > 1:
+        names = ", ".join(f"{a}#{b}{c}" for a, b, c in sorted(groups))
+        raise SourceError(f"{spec}: holds {len(groups)} sequences ({names}); give a pattern")
+    return sorted(next(iter(groups.values())))
 
 
 def gaps(numbers):
