@@ -66,16 +66,21 @@ def test_resume_refuses_another_bakes_checkpoint(maps, tmp_path):
         other.resume()
 
 
-def test_expand_sequence_patterns(tmp_path):
+def test_sequence_patterns_hash_folder_and_glob(tmp_path):
+    from vem_lights.core.acquisition.numbering import find_sequence
+
     for i in (3, 1, 2):
         (tmp_path / f"shot.{i:04d}.exr").write_bytes(b"x")
     (tmp_path / "notes.txt").write_text("x")
-    by_hash = pipeline.expand_sequence(str(tmp_path / "shot.####.exr"))
-    assert [p[-13:] for p in by_hash] == ["shot.0001.exr", "shot.0002.exr", "shot.0003.exr"]
-    assert pipeline.expand_sequence(str(tmp_path)) == by_hash
-    assert pipeline.expand_sequence(str(tmp_path / "shot.*.exr")) == by_hash
-    with pytest.raises(SourceError, match="no frames"):
-        pipeline.expand_sequence(str(tmp_path / "none.####.exr"))
+    by_hash = find_sequence(str(tmp_path / "shot.####.exr"))
+    assert [p[-13:] for _, p in by_hash] == ["shot.0001.exr", "shot.0002.exr", "shot.0003.exr"]
+    assert find_sequence(str(tmp_path)) == by_hash
+    assert find_sequence(str(tmp_path / "shot.*.exr")) == by_hash
+    assert find_sequence(str(tmp_path / "*.exr")) == by_hash
+    with pytest.raises(SourceError, match="no files match"):
+        find_sequence(str(tmp_path / "none.####.exr"))
+    with pytest.raises(SourceError, match="no numbered .exr files match"):
+        find_sequence(str(tmp_path / "none.*.exr"))
 
 
 def test_temporal_pipeline_plugs_in_with_its_delay(maps):

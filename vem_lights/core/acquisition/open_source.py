@@ -87,7 +87,7 @@ def open_source(spec, **kw):
     ext = os.path.splitext(s)[1].lower()
     if is_live_device(s) or ext in VIDEO_EXTS:
         return VideoSource(s, **{k: v for k, v in kw.items() if k in video_kw})
-    kw.pop("allow_network", None)
+    kw.pop("allow_network", None), kw.pop("response", None)   # photometry applies to video codes
     if os.path.isdir(s) or "#" in s or re.search(r"%0?\d*d", s) or re.search(r"[*?\[]", os.path.basename(s)):
         return FileSequence(s, **kw)
     if ext in IMAGE_EXTS or ext in (".png", ".jpg", ".jpeg"):

@@ -1,6 +1,9 @@
 """Sources and light pipelines made from a Settings (settings.py): the one place where an
 entry point's options become core objects."""
 
+# The sampler's map size for a calibrated camera's remapped frames, per layout.
+MAP_SIZES = {"latlong": (512, 256), "polar_hemi": (360, 90)}
+
 
 def make_pipeline(s):
     """The light pipeline for a recording/rig source (recording.py), from Settings."""
@@ -10,30 +13,35 @@ def make_pipeline(s):
         return pipeline.RigPipeline(s.source_path)
     temporal = make_temporal(s)
     src = make_source(s)
+    if getattr(src, "frame_count", 1) is None:
+        raise ValueError(f"{s.source_path}: a live source (camera or stream) cannot be baked; "
+                         "record it, or use Live mode")
     return pipeline.SampledPipeline(src, s.light_count, layout=s.projection, warp=s.warp,
                                     sanitize=True, temporal=temporal)
 
 
-def make_source(s):
-    """A sequence source for the settings: core/acquisition's sources (EXR parts/layers,
-    numbered sequences with gaps, video files, pixel repair) when present, else plain files;
-    camera images go through the chosen calibration preset into the sampler's map."""
-    from . import recording as pipeline
+def make_source(s, allow_network=False):
+    """The frame source for the settings (core/acquisition's open_source: EXR parts/layers,
+    numbered sequences with gaps, globs, stills, video files, pixel repair); camera images go
+    through the chosen calibration preset's remap table, in the source's decode thread, into
+    the sampler's map. allow_network: whether a stream URL may be opened (online access)."""
+    from ..acquisition.open_source import open_source
 
-    try:
-        from ..acquisition.open_source import open_source
-    except ImportError:
-        open_source = None
-    if open_source is not None and s.source_kind != "IMAGE":   # one still image: a plain file
-        src = pipeline.AcquisitionSequence(open_source(s.source_path, fps=s.source_fps), s.source_fps)
-    else:
-        files = [s.source_path] if s.source_kind == "IMAGE" else pipeline.expand_sequence(s.source_path)
-        src = pipeline.ImageSequenceSource(files, s.source_fps, s.projection)
+    if not s.source_path:
+        raise ValueError("no source path set: give a sequence, image, video or rig file")
+    kw = {"fps": s.source_fps, "allow_network": allow_network}
     if s.calibration not in ("", "NONE"):
+        from ..acquisition.remap_table import RemapTable
         from ..calibration.camera_preset import load_preset
 
-        src = pipeline.CalibratedSequence(src, load_preset(s.calibration), s.projection)
-    return src
+        preset = load_preset(s.calibration)
+        w, h = MAP_SIZES[s.projection]
+        table = RemapTable(preset.model, s.projection, w, h, orientation=preset.orientation,
+                           mask=preset.mask())
+        kw["transform"] = table.apply
+        if preset.response is not None:
+            kw["response"] = preset.response
+    return open_source(s.source_path, **kw)
 
 
 def make_temporal(s, preview_budget=None):

@@ -7,91 +7,93 @@ A *light pipeline* is anything with
                    step k holds the lights of capture step k − delay_frames
     __len__()      number of frames (recordings; live pipelines have none)
     signature()    a JSON-able dict that identifies the result (used to resume a bake)
-    frames(start)  iterator of (index, time_s, Lights) from output step ``start`` on
+    frames(start)  iterator of (position, time_s, Lights) from output step ``start`` on
+    state() / restore_state(st)   (optional) the whole temporal state after the last frame
+                   yielded, so a resumed bake continues bit-identically (temporal/snapshot.py)
 
-A *sequence source* (recordings) has ``fps``, ``__len__``, ``read(i)`` → (H, W, 3) float32
-radiance (raising errors.SourceError naming the frame on a bad frame) and ``describe()``.
-``AcquisitionSequence`` adapts core/acquisition's FileSequence/video sources (iterables of
-Frame that skip what they cannot decode) to it. core/temporal's TemporalPipeline plugs in as
-``SampledPipeline(temporal=…)``: an object with ``delay_frames``, ``reset()`` and
+The source is one of core/acquisition's (open_source: file sequences, stills, video files;
+``MapSource`` for in-memory maps): ``frames(start)`` yields one acquisition Frame per position,
+a frame it could not deliver as a Frame with ``skip`` = (reason, message) at its own time. So
+a missing number or a bad file keeps its place in time. core/temporal's TemporalPipeline plugs
+in as ``SampledPipeline(temporal=…)``: an object with ``delay_frames``, ``reset()`` and
 ``step(rgb) → Lights`` (it samples and filters), called once per input frame, in order.
 
 A bad frame never stops a pipeline: the previous good map is fed again (so a temporal filter
 keeps its clock), or the previous lights are held without a filter (black before the first
-good frame); ``meta['error']`` holds the message.
+good frame); ``meta['error']`` holds the message. ``meta['note']`` says what was done to a frame
+that was used (pixels repaired) or what it is (all black).
 """
 import os
 
 import numpy as np
 
+from ..acquisition.frame import Frame, skipped
 from ..errors import SourceError
 from ..lights import Lights
 
+DEFAULT_FPS = 25.0
 
-class ImageSequenceSource:
-    """A recording as a list of HDR image files (EXR/HDR/TIFF), one per frame, at ``fps``."""
 
-    def __init__(self, paths, fps=25.0, layout="latlong"):
-        self.paths = [os.path.abspath(p) for p in paths]
-        if not self.paths:
-            raise SourceError("the image sequence is empty")
-        self.fps = float(fps)
-        self.layout = layout
+def describe(source):
+    d = source.describe() if hasattr(source, "describe") else repr(source)
+    return d
+
+
+class MapSource:
+    """In-memory maps (a list of (H, W, 3) arrays) as a frame source — tests, synthetic
+    sequences. An Exception in the list stands for a frame the source could not deliver."""
+
+    def __init__(self, maps, fps=DEFAULT_FPS, name="maps"):
+        self.maps, self.fps, self.name = maps, float(fps), name
 
     def __len__(self):
-        return len(self.paths)
+        return len(self.maps)
 
-    def read(self, i):
-        from .. import image_io
-
-        try:
-            return image_io.read_rgb(self.paths[i])
-        except SourceError as exc:
-            raise SourceError(f"frame {i}: {exc}") from exc
+    def frames(self, start=0):
+        for k in range(int(start), len(self.maps)):
+            m = self.maps[k]
+            if isinstance(m, Exception):
+                msg = str(m) if str(m).startswith("frame") else f"frame {k}: {m}"
+                yield skipped(k, k / self.fps, "unreadable", msg)
+            else:
+                yield Frame(k, k / self.fps, m, {})
 
     def describe(self):
-        return {"kind": "images", "first": self.paths[0], "count": len(self.paths), "fps": self.fps}
+        return {"kind": self.name, "count": len(self.maps), "fps": self.fps}
 
 
-def expand_sequence(spec):
-    """File list for an input spec: a folder (its EXR/HDR files, sorted), a glob pattern, a
-    printf pattern with '#' runs (frame.####.exr) or a single file."""
-    import glob
-    import re
-
-    if os.path.isdir(spec):
-        files = sorted(os.path.join(spec, f) for f in os.listdir(spec)
-                       if f.lower().endswith((".exr", ".hdr", ".tif", ".tiff")))
-    elif "#" in spec:
-        files = sorted(glob.glob(re.sub(r"#+", lambda m: "[0-9]" * len(m.group(0)), spec)))
-    elif any(c in spec for c in "*?["):
-        files = sorted(glob.glob(spec))
-    else:
-        files = [spec] if os.path.exists(spec) else []
-    if not files:
-        raise SourceError(f"{spec}: no frames found")
-    return files
+def _pixel_note(frame):
+    counts = frame.meta.get("repaired_pixels")
+    if not counts:
+        return None
+    what = ", ".join(f"{v} {k}" for k, v in counts.items())
+    return f"repaired {what} pixels"
 
 
 class SampledPipeline:
-    """source frames → sample_lights (→ optional temporal filter) → (index, time, Lights)."""
+    """source frames → sample_lights (→ optional temporal filter) → (position, time, Lights)."""
 
     def __init__(self, source, n, layout="latlong", warp="standard", estimator="paper",
-                 sanitize=True, temporal=None):
+                 sanitize=True, temporal=None, fps=None):
         self.source = source
         self.n = int(n)
         self.layout, self.warp, self.estimator, self.sanitize = layout, warp, estimator, sanitize
         self.temporal = temporal
-        self.fps = float(source.fps)
+        self.fps = float(fps or getattr(source, "fps", None) or DEFAULT_FPS)
         self.delay_frames = float(getattr(temporal, "delay_frames", 0.0) or 0.0)
+        self._last_rgb = None      # the last good map (fed again for a bad frame under a filter)
+        self._last = None          # the last lights (held for a bad frame without a filter)
+        self._next = 0             # the position the next frame has
+        self._restored = False
 
     def __len__(self):
         return len(self.source)
 
     def signature(self):
-        return {"source": self.source.describe(), "lights": self.n, "layout": self.layout,
+        return {"source": describe(self.source), "lights": self.n, "layout": self.layout,
                 "warp": self.warp, "estimator": self.estimator,
-                "temporal": getattr(self.temporal, "name", None) if self.temporal else None}
+                "temporal": getattr(self.temporal, "name", None) if self.temporal else None,
+                "temporal_class": type(self.temporal).__name__ if self.temporal else None}
 
     def sample(self, rgb):
         from ..sampling.sampler import sample_lights
@@ -102,31 +104,57 @@ class SampledPipeline:
     def _step(self, rgb):
         return self.temporal.step(rgb) if self.temporal is not None else self.sample(rgb)
 
+    def state(self):
+        """Everything the frames after the last yielded one depend on (snapshot.capture input)."""
+        return {"temporal": self.temporal, "last_rgb": self._last_rgb, "last": self._last,
+                "next": self._next}
+
+    def restore_state(self, st):
+        """Continue from a state() of a pipeline with the same signature."""
+        self.temporal = st["temporal"]
+        self._last_rgb, self._last, self._next = st["last_rgb"], st["last"], int(st["next"])
+        self._restored = True
+
     def frames(self, start=0):
-        # A temporal filter needs its history: restart it far enough back and drop the warm-up.
+        start = int(start)
         warm = 0
-        if self.temporal is not None:
+        if self._restored and start == self._next:
+            pass                                   # the restored state is exactly here
+        elif self.temporal is not None:
+            # A fresh start inside the recording: the filter primes on the frames before it.
             if hasattr(self.temporal, "reset"):
                 self.temporal.reset()
+            self._last_rgb, self._last = None, None
             warm = min(start, int(np.ceil(getattr(self.temporal, "history_frames", 4 * self.delay_frames + 1))))
-        last_rgb, last = None, None
-        for i in range(start - warm, len(self.source)):
-            err = None
-            try:
-                rgb = self.source.read(i)
-                lights = self._step(rgb)
-                last_rgb, last = rgb, lights
-            except (ValueError, OSError) as exc:   # SourceError/MapError/native errors are ValueErrors
-                err = str(exc) if str(exc).startswith("frame") else f"frame {i}: {exc}"
-                if self.temporal is not None and last_rgb is not None:
-                    lights = self._step(last_rgb)      # hold the map: the filter's clock runs on
-                else:
-                    lights = _hold(last, self.n)
-            if i < start:
-                continue
+        self._restored = False
+        k = start - warm
+        for frame in self.source.frames(k):
+            err = note = None
+            if frame.skip is not None:
+                err = frame.skip[1]
+            else:
+                try:
+                    lights = self._step(frame.rgb)
+                    self._last_rgb, self._last = frame.rgb, lights
+                    note = _pixel_note(frame)
+                    if lights.black:
+                        note = "all black" if note is None else f"{note}; all black"
+                except (ValueError, OSError) as exc:   # MapError/native errors are ValueErrors
+                    err = str(exc) if str(exc).startswith("frame") else f"frame {frame.index}: {exc}"
             if err is not None:
-                lights.meta["error"] = err
-            yield i, i / self.fps, lights
+                if self.temporal is not None and self._last_rgb is not None:
+                    lights = self._step(self._last_rgb)      # hold the map: the filter's clock runs on
+                    self._last = lights
+                else:
+                    lights = _hold(self._last, self.n)
+            self._next = k + 1
+            if k >= start:
+                if err is not None:
+                    lights.meta["error"] = err
+                if note is not None:
+                    lights.meta["note"] = f"frame {frame.index}: {note}"
+                yield k, float(frame.timestamp), lights
+            k += 1
 
 
 def _hold(last, n):
@@ -137,79 +165,6 @@ def _hold(last, n):
     d = np.zeros((n, 3))
     d[:, 2] = 1.0
     return Lights(np.arange(n, dtype=np.int64), d, np.zeros((n, 3)), np.full(n, 4 * np.pi / n), True, {})
-
-
-class AcquisitionSequence:
-    """core/acquisition's recorded sources (FileSequence, video) as a sequence source: frames
-    are decoded in order (with its prefetching) and cached one ahead, so ``read(i)`` in
-    increasing i costs one decode each; a frame the source skipped (unreadable, bad pixels,
-    size change, a missing number) raises SourceError naming it and its reason."""
-
-    def __init__(self, src, fps=None):
-        self.src = src
-        self.fps = float(fps or getattr(src, "fps", 25.0))
-        self.numbers = list(getattr(src, "numbers", range(len(src))))
-        self._pos = {n: k for k, n in enumerate(self.numbers)}
-        self._it = None
-        self._next = None
-        self._at = -1
-
-    def __len__(self):
-        return len(self.numbers)
-
-    def _advance(self):
-        try:
-            self._next = next(self._it)
-        except StopIteration:
-            self._next = None
-
-    def read(self, i):
-        if self._it is None or i <= self._at:
-            self._it = iter(self.src)
-            self._advance()
-        self._at = i
-        want = self.numbers[i]
-        while self._next is not None and self._pos.get(self._next.index, -1) < i:
-            self._advance()
-        if self._next is not None and self._next.index == want:
-            frame, self._next = self._next, None
-            self._advance()
-            return frame.rgb
-        events = list(getattr(getattr(self.src, "skips", None), "events", []))
-        why = next((e for e in reversed(events) if f"frame {want}" in str(e)), "skipped by the source")
-        raise SourceError(f"frame {i}: {why}" if not str(why).startswith("frame") else str(why))
-
-    def describe(self):
-        d = self.src.describe() if hasattr(self.src, "describe") else repr(self.src)
-        return {"kind": "acquisition", "source": d, "count": len(self), "fps": self.fps}
-
-
-class CalibratedSequence:
-    """A sequence of camera images (fisheye, mirror ball, …) turned into the sampler's maps
-    through a camera preset (presets/cameras/, core/calibration): the preset's remap table is
-    built once, then every frame is resampled in radiance (its photometric part converts camera
-    codes for video sources; float EXR/HDR frames are taken as linear radiance)."""
-
-    MAP_SIZES = {"latlong": (512, 256), "polar_hemi": (360, 90)}
-
-    def __init__(self, seq, preset, layout="latlong"):
-        from ..acquisition.remap_table import RemapTable
-
-        self.seq, self.preset, self.layout = seq, preset, layout
-        self.fps = seq.fps
-        w, h = self.MAP_SIZES[layout]
-        self.table = RemapTable(preset.model, layout, w, h, orientation=preset.orientation,
-                                mask=preset.mask())
-
-    def __len__(self):
-        return len(self.seq)
-
-    def read(self, i):
-        return self.table.apply(self.seq.read(i), f"frame {i}")
-
-    def describe(self):
-        d = self.seq.describe() if hasattr(self.seq, "describe") else repr(self.seq)
-        return {"kind": "calibrated", "camera": self.preset.name, "layout": self.layout, "source": d}
 
 
 class RigPipeline:
@@ -223,6 +178,7 @@ class RigPipeline:
         self.fps = float(doc.get("fps", 25.0))
         self.delay_frames = float(doc.get("delay_frames", 0) or 0)
         self.source = doc.get("source") or {}
+        self.first_frame = doc.get("first_frame")
 
     def __len__(self):
         return len(self._frames)
@@ -239,20 +195,5 @@ class MapListPipeline(SampledPipeline):
     """In-memory maps (a list of (H, W, 3) arrays) — tests, synthetic sequences."""
 
     def __init__(self, maps, n, fps=25.0, name="maps", **kw):
-        class _Src:
-            def __init__(s):
-                s.fps = float(fps)
+        super().__init__(MapSource(maps, fps, name), n, **kw)
 
-            def __len__(s):
-                return len(maps)
-
-            def read(s, i):
-                m = maps[i]
-                if isinstance(m, Exception):
-                    raise m
-                return m
-
-            def describe(s):
-                return {"kind": name, "count": len(maps), "fps": float(fps)}
-
-        super().__init__(_Src(), n, **kw)

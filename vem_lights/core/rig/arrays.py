@@ -105,25 +105,33 @@ def from_rig_file(path):
     return from_frames(frames, doc.get("fps", 25.0), doc.get("delay_frames", 0), source=src)
 
 
-def save_npz(path, arr):
-    """Write RigArrays to an .npz atomically (the bake checkpoint)."""
+def save_npz(path, arr, extra=None):
+    """Write RigArrays (and ``extra`` named arrays) to a compressed .npz atomically (the bake
+    checkpoint)."""
     import json
 
     from ..atomic import atomic_write
 
     with atomic_write(path, suffix=".npz") as tmp:
-        np.savez(tmp, ids=arr.ids, directions=arr.directions, rgb=arr.rgb, solid_angle=arr.solid_angle,
+        np.savez_compressed(tmp, **(extra or {}), ids=arr.ids, directions=arr.directions, rgb=arr.rgb, solid_angle=arr.solid_angle,
                  present=arr.present, index=arr.index, time=arr.time, black=arr.black,
                  meta=np.array(json.dumps({"fps": arr.fps, "delay_frames": arr.delay_frames,
                                            "errors": {str(k): v for k, v in arr.errors.items()},
                                            "source": arr.source})))
 
 
-def load_npz(path):
+_NPZ_FIELDS = ("ids", "directions", "rgb", "solid_angle", "present", "index", "time", "black", "meta")
+
+
+def load_npz(path, extra=False):
+    """RigArrays of an .npz save_npz wrote; with extra=True, (RigArrays, {name: other array})."""
     import json
 
     with np.load(path, allow_pickle=False) as z:
         meta = json.loads(str(z["meta"]))
-        return RigArrays(z["ids"], z["directions"], z["rgb"], z["solid_angle"], z["present"], z["index"],
-                         z["time"], z["black"], meta["fps"], meta["delay_frames"],
-                         {int(k): v for k, v in meta["errors"].items()}, meta.get("source", {}))
+        arr = RigArrays(z["ids"], z["directions"], z["rgb"], z["solid_angle"], z["present"], z["index"],
+                        z["time"], z["black"], meta["fps"], meta["delay_frames"],
+                        {int(k): v for k, v in meta["errors"].items()}, meta.get("source", {}))
+        if not extra:
+            return arr
+        return arr, {k: z[k] for k in z.files if k not in _NPZ_FIELDS}
