@@ -6,16 +6,30 @@ from blender_helpers import run_blender
 
 def test_live_mode_with_fake_queue_device():
     res = run_blender("""
-    import queue, threading, time
+    import os, queue, tempfile, threading, time
     from vem_lights.blender import live, lamp_pool, settings
-    from vem_lights.core.pipeline import live_worker as core_live
+    from vem_lights.core.acquisition.frame import Frame
     from vem_lights.core.errors import SourceError
     from vem_lights.core.lights import Lights
     sc = bpy.context.scene
     q = queue.Queue()
     opened, closed = [], []
     fail_open = {"n": 0}
-    class FakeDevice(core_live.QueueCapture):
+    class FakeDevice:
+        # A device fed through a queue: a number is a frame, an exception the device going away.
+        def __iter__(self):
+            i = 0
+            while True:
+                try:
+                    item = q.get(timeout=0.05)
+                except queue.Empty:
+                    yield None          # no frame yet: lets the capture thread see a stop
+                    continue
+                if isinstance(item, BaseException):
+                    raise SourceError(f"capture device lost: {item}")
+                v, t = item
+                yield Frame(i, 0.04 * i, v, {"host_time": t})
+                i += 1
         def close(self):
             closed.append(threading.current_thread().name)
     def open_capture():
@@ -23,7 +37,7 @@ def test_live_mode_with_fake_queue_device():
             fail_open["n"] -= 1
             raise SourceError("probe unplugged")
         opened.append(1)
-        return FakeDevice(q)
+        return FakeDevice()
     # The "map" is a scalar; the pipeline step turns it into one light of that power.
     def step(rgb):
         if rgb < 0:
@@ -38,9 +52,8 @@ def test_live_mode_with_fake_queue_device():
         return orig(*a, **k)
     lamp_pool.apply_lights = spy
     s = settings.from_scene(sc)
-    live.start(sc, open_capture, s, pipeline_step=step)
-    worker = live._session.worker
-    worker.reconnect_s = 0.05
+    live.start(sc, s, pipeline_step=step, opener=open_capture, reconnect_delay=0.05)
+    worker = live._session.capture
     def pump(seconds):   # what Blender's event loop does with the registered timer
         t_end = time.monotonic() + seconds
         while time.monotonic() < t_end:
@@ -78,35 +91,45 @@ def test_live_mode_with_fake_queue_device():
     out["stopped"] = [live.running(), th.is_alive(), bpy.app.timers.is_registered(live._timer),
                       sc.vem_lights.live_running, sc.vem_lights.live_status]
     out["closed"] = len(closed)
+    # A .blend saved while live runs opens with live off and baking allowed.
+    live.start(sc, s, pipeline_step=step, opener=open_capture)
+    out["running_flag"] = sc.vem_lights.live_running
+    path = os.path.join(tempfile.mkdtemp(), "live.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+    live.stop()
+    bpy.ops.wm.open_mainfile(filepath=path)
+    sc = bpy.context.scene
+    out["reopened"] = [sc.vem_lights.live_running, sc.vem_lights.live_status,
+                       bpy.ops.vem.bake.poll()]
     # Unregister while running stops it too.
-    live.start(sc, open_capture, s, pipeline_step=step)
-    th2 = live._session.worker._thread
+    live.start(sc, s, pipeline_step=step, opener=open_capture)
+    th2 = live._session.capture._thread
     vem_lights.unregister()
-    out["after_unregister"] = [th2.is_alive(), any(t.name == "vem-live-worker" and t.is_alive() for t in threading.enumerate())]
+    out["after_unregister"] = [th2.is_alive(), any(t.name == "vem-probe" and t.is_alive() for t in threading.enumerate())]
     done(out)
     """)
     assert res["energy_after_3"] == [3.0, 3.0]
     assert res["status1"] == "running"
     assert res["energy_after_bad"] == [5.0, 5.0] and res["bad_frames"] == 1
     assert 40.0 <= res["latency_ms"] < 1000.0
-    assert res["status_lost"].startswith("lost") and \
+    assert res["status_lost"].startswith("reconnecting") and \
         ("USB disconnect" in res["status_lost"] or "probe unplugged" in res["status_lost"])
     assert res["energy_while_lost"] == [5.0, 5.0], "lamps keep their last values while the device is gone"
     assert res["status_back"] == "running" and res["energy_back"] == [7.0, 7.0] and res["opened"] == 2
     assert res["fps"] > 0 and res["main_thread_only"]
     assert res["stopped"] == [False, False, False, False, "stopped"] and res["closed"] >= 2
+    assert res["running_flag"] is True and res["reopened"] == [False, "", True]
     assert res["after_unregister"] == [False, False]
 
 
-def test_live_mode_through_acquisition_live_capture(tmp_path, bundled_maps):
-    """core/acquisition's LiveCapture (its thread, drop-oldest queue, reconnect) behind the
-    worker: a source that dies after 3 frames shows 'lost', reconnects and lights again."""
+def test_live_mode_reconnects_a_source_that_dies(tmp_path, bundled_maps):
+    """The one capture thread behind the timer: a source that dies after 3 frames shows
+    'reconnecting', reconnects and lights again; a stream URL is refused while online access
+    is off, before anything connects."""
     res = run_blender("""
     import time, threading
     from vem_lights.blender import live, lamp_pool, settings
-    from vem_lights.core.pipeline import live_worker as core_live
     from vem_lights.core.acquisition.frame import Frame
-    from vem_lights.core.acquisition.live_capture import LiveCapture
     from vem_lights.core.errors import SourceError
     sc = bpy.context.scene
     m = np.ones((16, 32, 3), np.float32)
@@ -122,7 +145,7 @@ def test_live_mode_through_acquisition_live_capture(tmp_path, bundled_maps):
         def close(self):
             pass
     s = settings.from_scene(sc); s.light_count = 4
-    live.start(sc, lambda: core_live.LiveCaptureAdapter(LiveCapture(Dev, reconnect_delay=0.1, name="probe")), s)
+    live.start(sc, s, opener=Dev, reconnect_delay=0.1)
     seen, statuses = [], set()
     t_end = time.monotonic() + 2.0
     while time.monotonic() < t_end:
@@ -133,10 +156,20 @@ def test_live_mode_through_acquisition_live_capture(tmp_path, bundled_maps):
             seen.append(round(float(p.energy.sum()), 3))
         time.sleep(0.01)
     live.stop()
+    s.source_path = "rtsp://127.0.0.1:8554/probe"
+    refused = ""
+    try:
+        live.start(sc, s)
+    except SourceError as e:
+        refused = str(e)
     done({"statuses": sorted(statuses), "levels": sorted(set(seen)), "conn": conn["n"],
-          "threads": [t.name for t in threading.enumerate() if t.name.startswith("vem-")]})
+          "threads": [t.name for t in threading.enumerate() if t.name.startswith("vem-")],
+          "online": bpy.app.online_access, "refused": refused, "running": live.running()})
     """)
-    assert "running" in res["statuses"] and "lost" in res["statuses"]
+    assert "running" in res["statuses"] and "reconnecting" in res["statuses"]
     assert res["conn"] >= 2, "the capture reconnected"
     assert len(res["levels"]) >= 3, "lamps followed the frames across the reconnect"
-    assert res["threads"] == [], "no capture or worker thread left after stop"
+    assert res["threads"] == [], "no capture thread left after stop"
+    assert res["online"] is False
+    assert "online access is off" in res["refused"] and "rtsp://127.0.0.1:8554/probe" in res["refused"]
+    assert res["running"] is False

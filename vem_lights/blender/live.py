@@ -1,17 +1,21 @@
-"""Live mode: a Blender timer drains the live worker (core/live.py) and sets the lamp pool.
+"""Live mode: a Blender timer reads the live capture's queue (core/pipeline/live_worker.py) and
+sets the lamp pool.
 
-Only the main thread touches bpy: the worker thread captures and samples, the timer
-(``bpy.app.timers``, ~60 Hz) takes the newest lights, writes the lamps and the panel's
-fps/latency/status. With VEM Preview's Frame Budget on, the sampled N follows the lights the
-viewport preview can draw at its target fps (preview_budget_for). Stopping (operator,
-unregister, file load) stops the worker and closes the device on every path; a lost device
-shows as status ``lost`` while the worker reconnects, and the lamps keep their last values.
+Only the main thread touches bpy: the capture thread captures, remaps and samples, the timer
+(``bpy.app.timers``, ~60 Hz) takes the newest lights straight from its queue, writes the lamps
+and the panel's fps/latency/status. With VEM Preview's Frame Budget on, the sampled N follows
+the lights the viewport preview can draw at its target fps (preview_budget_for). Stopping
+(operator, unregister, file load) stops the thread and closes the device on every path; a lost
+device shows as status ``reconnecting: why`` while it reconnects, and the lamps keep their last
+values. A recording used as the probe plays at its own timestamps (looped with Loop Recording).
+A stream URL connects only with Blender's online access allowed. Nothing of a session is saved
+in the .blend: ``live_running`` reads the session, the status fields are reset on load.
 """
 import time
 
 import bpy
 
-from ..core.pipeline import live_worker as core_live
+from ..core.pipeline import live_worker
 from . import lamp_pool
 
 TICK_S = 1.0 / 60.0
@@ -19,9 +23,9 @@ _session = None
 
 
 class LiveSession:
-    def __init__(self, scene_name, worker, s):
+    def __init__(self, scene_name, capture, s):
         self.scene_name = scene_name
-        self.worker = worker
+        self.capture = capture
         self.s = s
         self.shown = 0
         self.t_start = time.monotonic()
@@ -33,21 +37,18 @@ class LiveSession:
         scene = bpy.data.scenes.get(self.scene_name)
         if scene is None:
             return False
-        item = self.worker.latest()
+        frame = self.capture.get_latest(0)
         p = scene.vem_lights
         now = time.monotonic()
-        if item is not None:
-            index, t_cap, lights, _ = item
-            lamp_pool.apply_lights(scene, lights, self.s.intensity_scale, self.s.rotation_offset,
+        if frame is not None:
+            lamp_pool.apply_lights(scene, frame.meta["result"], self.s.intensity_scale, self.s.rotation_offset,
                                    self.s.shadow_count)
             self.shown += 1
-            self.latency_ms = (time.monotonic() - t_cap) * 1e3
+            self.latency_ms = (time.monotonic() - frame.meta["host_time"]) * 1e3
             self.fps_window.append(now)
         self.fps_window = [t for t in self.fps_window if now - t <= 1.0]
         fps = len(self.fps_window) / min(1.0, max(now - self.t_start, 1e-3))
-        status = self.worker.state
-        if self.worker.error:
-            status += f": {self.worker.error}"
+        status = self.capture.status()
         # Only write what changed: every write redraws the panel.
         if abs(p.live_fps - fps) > 0.05:
             p.live_fps = fps
@@ -77,6 +78,10 @@ def running():
     return _session is not None
 
 
+def running_on(scene_name):
+    return _session is not None and _session.scene_name == scene_name
+
+
 def preview_budget_for(scene):
     """The viewport preview's frame stats when the scene renders with VEM Preview and its Frame
     Budget is on (the sampled N then follows what the preview can draw), else None."""
@@ -88,27 +93,19 @@ def preview_budget_for(scene):
     return stats_for(stats_key(scene.name, "viewport"))
 
 
-def start(scene, open_capture, s, pipeline_step=None):
-    """Start live mode on ``scene`` with a capture factory (core/live.py protocol)."""
+def start(scene, s, pipeline_step=None, opener=None, recording=None, reconnect_delay=0.25):
+    """Start live mode on ``scene`` for the Settings' Path (or ``opener``: a callable returning
+    a frame source; ``recording``: play it at its timestamps). Raises ValueError/SourceError
+    (a missing Path, a stream without online access) before anything starts."""
     global _session
     stop()
     if pipeline_step is None:
-        from ..core.pipeline.build import make_temporal
-
-        # core/temporal's pipeline when a filter preset, adaptive N or a preview budget is set
-        temporal = make_temporal(s, preview_budget=preview_budget_for(scene))
-        if temporal is not None:
-            pipeline_step = temporal.step
-        else:
-            from ..core.sampling.sampler import sample_lights
-
-            def pipeline_step(rgb, n=s.light_count, layout=s.projection, warp=s.warp):
-                return sample_lights(rgb, n, layout=layout, warp=warp, sanitize=True)
+        pipeline_step = live_worker.make_step(s, preview_budget=preview_budget_for(scene))
+    capture = live_worker.open_live(s, pipeline_step, allow_network=bool(bpy.app.online_access),
+                                    opener=opener, recording=recording, reconnect_delay=reconnect_delay)
     lamp_pool.clear_animation(scene)
-    worker = core_live.LiveWorker(open_capture, pipeline_step)
-    _session = LiveSession(scene.name, worker, s)
-    worker.start()
-    scene.vem_lights.live_running = True
+    _session = LiveSession(scene.name, capture, s)
+    capture.start()
     scene.vem_lights.live_status = "starting"
     if not bpy.app.timers.is_registered(_timer):
         bpy.app.timers.register(_timer, first_interval=TICK_S)
@@ -116,51 +113,18 @@ def start(scene, open_capture, s, pipeline_step=None):
 
 
 def stop():
-    """Stop the session (worker joined, device closed, timer gone). Safe to call any time."""
+    """Stop the session (thread joined, device closed, timer gone). Safe to call any time."""
     global _session
     sess, _session = _session, None
     if bpy.app.timers.is_registered(_timer):
         bpy.app.timers.unregister(_timer)
     if sess is None:
         return False
-    sess.worker.stop()
+    sess.capture.stop()
     scene = bpy.data.scenes.get(sess.scene_name)
     if scene is not None and hasattr(scene, "vem_lights"):
-        scene.vem_lights.live_running = False
         scene.vem_lights.live_status = "stopped"
     return True
-
-
-def open_capture_for(s):
-    """The capture factory for the settings' live source. With core/acquisition: its
-    LiveCapture thread around open_source(Path) — a camera index, /dev/video*, a stream URL or
-    a video file — and a recording (sequence/image) replayed in real time (PacedSource) as a
-    rehearsal device. Without it: the recording replayed by core/live.SequenceCapture."""
-    from ..core.pipeline import recording as pipeline
-
-    if not s.source_path:
-        raise ValueError("live mode needs a device (index, /dev/video0, URL) or a recording to replay (Path)")
-    try:
-        from ..core.acquisition.live_capture import LiveCapture
-        from ..core.acquisition.open_source import VIDEO_EXTS, open_source
-        from ..core.acquisition.paced_source import PacedSource
-    except ImportError:
-        LiveCapture = None
-    spec = s.source_path
-    if LiveCapture is not None:
-        import os
-
-        is_device = spec.isdigit() or spec.startswith("/dev/") or "://" in spec or \
-            os.path.splitext(spec)[1].lower() in VIDEO_EXTS
-
-        def opener():
-            if is_device:
-                return open_source(int(spec) if spec.isdigit() else spec)
-            return PacedSource(open_source(spec, fps=s.source_fps))
-        return lambda: core_live.LiveCaptureAdapter(LiveCapture(opener, name="probe"))
-    files = pipeline.expand_sequence(spec)
-    src = pipeline.ImageSequenceSource(files, s.source_fps, s.projection)
-    return lambda: core_live.SequenceCapture(src)
 
 
 @bpy.app.handlers.persistent
@@ -168,5 +132,14 @@ def _on_load_pre(*_args):
     stop()
 
 
-HANDLERS = ((bpy.app.handlers.load_pre, _on_load_pre),)
+@bpy.app.handlers.persistent
+def _on_load_post(*_args):
+    # A file saved while live ran holds the last status; none of it is true in this session.
+    for scene in bpy.data.scenes:
+        p = getattr(scene, "vem_lights", None)
+        if p is not None:
+            p.live_status, p.live_fps, p.live_latency_ms = "", 0.0, 0.0
+
+
+HANDLERS = ((bpy.app.handlers.load_pre, _on_load_pre), (bpy.app.handlers.load_post, _on_load_post))
 TIMERS = (_timer,)

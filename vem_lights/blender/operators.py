@@ -85,11 +85,10 @@ class VEM_OT_live_start(bpy.types.Operator):
             self.report({"ERROR"}, native.status()[1])
             return {"CANCELLED"}
         try:
-            opener = live.open_capture_for(s)
+            live.start(context.scene, s)
         except (ValueError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        live.start(context.scene, opener, s)
         return {"FINISHED"}
 
 

@@ -94,11 +94,12 @@ class VEM_PT_live(_Base, bpy.types.Panel):
             col.operator("vem.live_stop", icon="PAUSE")
             col.label(text=f"{s.live_fps:.1f} fps   latency {s.live_latency_ms:.0f} ms")
             box = col.box()
-            box.alert = s.live_status.startswith("lost")
+            box.alert = s.live_status.startswith(("reconnecting", "ended"))
             for line in _wrap(s.live_status or "starting", 40):
                 box.label(text=line)
         else:
             col.operator("vem.live_start", icon="PLAY")
+            col.prop(s, "live_loop")
             if s.live_status:
                 col.label(text=s.live_status)
 

@@ -5,6 +5,8 @@ Operators copy these into a plain settings object (settings.py) and call pure fu
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
+from ..core.pipeline.settings import Settings
+
 
 def _fir_items(self, context):
     items = [("NONE", "None", "No temporal filter (lights follow every frame)")]
@@ -32,6 +34,15 @@ def _calibration_items(self, context):
         pass
     _calibration_items.cache = items
     return items
+
+
+_DEFAULTS = Settings()
+
+
+def _live_running(self):
+    from . import live
+
+    return live.running_on(self.id_data.name)
 
 
 class VEM_PG_settings(bpy.types.PropertyGroup):
@@ -100,10 +111,15 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
                                     description="Save the baked scene here (atomically) when the bake ends; empty: do not save")
     bake_resume: BoolProperty(name="Resume", default=True,
                               description="Continue a stopped bake from its checkpoint")
+    live_loop: BoolProperty(name="Loop Recording", default=_DEFAULTS.live_loop,
+                            description="A recording used as the live probe starts again when it ends")
     # --- live status (written by the live timer, shown in the panel) ---------------------
-    live_running: BoolProperty(name="Live", default=False, options={"SKIP_SAVE"})
-    live_status: StringProperty(name="Status", default="", options={"SKIP_SAVE"})
-    live_fps: FloatProperty(name="FPS", default=0.0, options={"SKIP_SAVE"})
-    live_latency_ms: FloatProperty(name="Latency (ms)", default=0.0, options={"SKIP_SAVE"})
+    # Run-time state: live_running is read from the live session (never stored in the .blend);
+    # the other three are reset when a file loads (live.py's load_post handler).
+    live_running: BoolProperty(name="Live", get=_live_running,
+                               description="Live mode is running on this scene")
+    live_status: StringProperty(name="Status", default="")
+    live_fps: FloatProperty(name="FPS", default=0.0)
+    live_latency_ms: FloatProperty(name="Latency (ms)", default=0.0)
     # --- last result ---------------------------------------------------------------------
     last_report: StringProperty(name="Last", default="", options={"SKIP_SAVE"})

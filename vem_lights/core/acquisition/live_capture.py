@@ -15,6 +15,9 @@ processing made late by more than a frame are dropped and counted, so the stream
 and, with ``loop=True``, starts again when it ends without a reconnect; without loop its end
 is the state 'ended'.
 
+A source may yield None when no frame came within its own timeout (a heartbeat), so stop()
+never waits on a stalled device longer than that.
+
 Timestamps: frame.timestamp = (host time the connection — or the loop's pass — began, since
 start()) + the source's own timestamp, so they keep increasing across reconnects and loops; the
 source's value is in meta['source_timestamp'], the host clock when the frame left the source
@@ -141,12 +144,15 @@ class LiveCapture:
         offset = self.clock() - self._t_start
         last_ts = 0.0
         period = 1.0 / (getattr(src, "fps", None) or 25.0)
+        due = None                       # clock time at which this pass's timestamp 0 is due
         while True:
-            frames = PacedSource(src, clock=self.clock, max_late_s=period, on_late=self._count_late) \
-                if self.pace else src
+            frames = PacedSource(src, clock=self.clock, max_late_s=period, on_late=self._count_late,
+                                 start_at=due) if self.pace else src
             for frame in frames:
                 if self._stop.is_set():
                     return "stopped"
+                if frame is None:        # a source's heartbeat: no frame yet, but alive
+                    continue
                 last_ts = frame.timestamp
                 self._deliver(frame, offset)
             if self._stop.is_set():
@@ -155,6 +161,7 @@ class LiveCapture:
                 return "ended"
             self.loops += 1
             offset += last_ts + period   # the next pass follows the last frame by one period
+            due = (self._t_start + offset) if self.pace else None
 
     def _count_late(self, frame):
         self.late += 1

@@ -16,10 +16,12 @@ class PacedSource:
     """Wrap a frame source (iterable of Frame with close()) and release frames in real time."""
 
     def __init__(self, inner, watch_path=None, speed=1.0, clock=time.monotonic, sleep=time.sleep,
-                 max_late_s=None, on_late=None):
+                 max_late_s=None, on_late=None, start_at=None):
+        """start_at: the clock time at which timestamp 0 is due (default: the first frame is
+        released at once); a looping player sets it so a new pass follows the last one on time."""
         self.inner, self.watch_path, self.speed = inner, watch_path, float(speed)
         self.clock, self.sleep = clock, sleep
-        self.max_late_s, self.on_late = max_late_s, on_late
+        self.max_late_s, self.on_late, self.start_at = max_late_s, on_late, start_at
         self.skips = getattr(inner, "skips", None)
         self.fps = getattr(inner, "fps", None)
 
@@ -28,10 +30,13 @@ class PacedSource:
             raise SourceError(f"{self.watch_path}: device lost (disappeared before frame {index})")
 
     def __iter__(self):
-        t0 = None
+        t0 = self.start_at
         self._check(0)
         frames = self.inner.frames() if hasattr(self.inner, "frames") else self.inner
         for frame in frames:
+            if frame is None:
+                yield None
+                continue
             self._check(frame.index)
             if t0 is None:
                 t0 = self.clock() - frame.timestamp / self.speed
@@ -42,6 +47,7 @@ class PacedSource:
                 if self.on_late is not None:
                     self.on_late(frame)
                 continue
+            frame.meta["host_time"] = self.clock()   # a replayed frame is "captured" when released
             yield frame
 
     def close(self):

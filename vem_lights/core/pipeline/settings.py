@@ -32,3 +32,4 @@ class Settings:
     bake_resume: bool = True
     interpolation: str = "LINEAR"
     frame_start: int = 1
+    live_loop: bool = True            # a recording used as the live probe starts again at its end
