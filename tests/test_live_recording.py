@@ -83,3 +83,12 @@ def test_stream_needs_online_access():
     opener, recording = live_worker.live_source(Settings(source_path="rtsp://192.0.2.1/probe"),
                                                 allow_network=True)
     assert recording is False
+
+
+def test_manifest_declares_the_stream_connection(root):
+    import os
+    import tomllib
+
+    with open(os.path.join(root, "blender_manifest.toml"), "rb") as f:
+        perms = tomllib.load(f)["permissions"]
+    assert "stream" in perms["network"] and "online access" in perms["network"]

@@ -8,21 +8,38 @@ import tempfile
 import bpy
 
 from ..core.atomic import atomic_write
-from ..core.pipeline.bake_job import BakeJob
+from ..core.pipeline.bake_job import BakeJob, bake_checkpoint_path, check_writable
 from . import keyframes
 from .settings import scene_fps
 
 
+def user_cache():
+    """The add-on's own writable folder for checkpoints (Blender's per-extension user folder;
+    a per-user temporary folder when running as a plain bpy module without the extension)."""
+    package = __package__.rsplit(".blender", 1)[0]
+    try:
+        return bpy.utils.extension_path_user(package, path="bake-checkpoints", create=True)
+    except (ValueError, OSError, AttributeError):
+        import getpass
+
+        folder = os.path.join(tempfile.gettempdir(), f"vem-lights-{getpass.getuser()}", "bake-checkpoints")
+        os.makedirs(folder, exist_ok=True)
+        return folder
+
+
 def checkpoint_path(s, blend_path=None):
-    """Where a bake keeps its checkpoint: next to the output .blend, else next to the source."""
-    base = blend_path or s.bake_blend_path or s.source_path
-    folder = os.path.dirname(os.path.abspath(base)) if base else tempfile.gettempdir()
-    stem = os.path.splitext(os.path.basename(base or "vem"))[0]
-    return os.path.join(folder, f".{stem}.vem-bake.npz")
+    """Where a bake keeps its checkpoint: beside the output .blend, else in the add-on's user
+    cache — never beside the footage, which is only ever read."""
+    return bake_checkpoint_path(blend_path or s.bake_blend_path, s.source_path, user_cache())
 
 
 def make_job(pipeline, s, checkpoint=None, start=0, count=None):
+    """The bake job, resumed (or its old checkpoint discarded); an unwritable checkpoint or
+    output folder raises OSError here, before the first frame is sampled."""
     job = BakeJob(pipeline, checkpoint=checkpoint, start=start, count=count)
+    job.preflight()
+    if s.bake_blend_path:
+        check_writable(os.path.dirname(os.path.abspath(s.bake_blend_path)), "baked .blend")
     if s.bake_resume and checkpoint:
         job.resume()
     elif checkpoint:
@@ -39,7 +56,7 @@ def finish(scene, job, s, frame_start=None, progress=None):
                                 rotation_offset=s.rotation_offset, shadow_count=s.shadow_count,
                                 interpolation=s.interpolation, progress=progress)
     rep = {"frames": len(arr), "lights": int(len(arr.ids)), "bad_frames": sorted(arr.errors),
-           "errors": arr.errors, "action": act.name, "scene_fps": scene_fps(scene),
+           "errors": arr.errors, "notes": dict(job.notes), "action": act.name, "scene_fps": scene_fps(scene),
            "vem_fps": arr.fps, "delay_frames": arr.delay_frames,
            "frame_range": (scene.frame_start, scene.frame_end), "resumed_from": job.resumed_from}
     if s.bake_blend_path:

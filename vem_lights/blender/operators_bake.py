@@ -112,6 +112,9 @@ class VEM_OT_bake(bpy.types.Operator):
         if rep.get("blend"):
             msg += f", saved {rep['blend']}"
         context.scene.vem_lights.last_report = msg
+        notes = rep.get("notes") or {}
+        if notes:
+            msg += f"; {len(notes)} frames with notes (first: {notes[min(notes)]})"
         if rep["bad_frames"]:
             first = rep["errors"][rep["bad_frames"][0]]
             self.report({"WARNING"}, f"{msg}; {len(rep['bad_frames'])} bad frames held (first: {first})")

@@ -5,7 +5,7 @@ Operators copy these into a plain settings object (settings.py) and call pure fu
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from ..core.pipeline.settings import Settings
+from ..core.pipeline.settings import LIMITS, Settings
 
 
 def _fir_items(self, context):
@@ -56,7 +56,7 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
     source_path: StringProperty(
         name="Path", subtype="FILE_PATH",
         description="HDR image, sequence (folder, glob or frame.####.exr) or rig file")
-    source_fps: FloatProperty(name="Source FPS", default=25.0, min=0.1, max=1000.0,
+    source_fps: FloatProperty(name="Source FPS", default=25.0, min=LIMITS["source_fps"][0], max=LIMITS["source_fps"][1],
                               description="Frame rate of the recording / probe")
     projection: EnumProperty(
         name="Projection", default="latlong",
@@ -71,7 +71,7 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
                ("AUTO", "Auto", "As many as the map needs, up to N (adaptive N)"),
                ("BUDGET", "FPS Budget", "As many as keep the frame rate, up to N")])
     light_count: IntProperty(
-        name="Lights", default=64, min=1, max=4096, soft_max=1024,
+        name="Lights", default=64, min=LIMITS["light_count"][0], max=LIMITS["light_count"][1], soft_max=1024,
         description="Number of sun lamps (N); lamp i is the same light for every N")
     fps_budget: FloatProperty(name="Target FPS", default=25.0, min=1.0, max=240.0)
     warp: EnumProperty(
@@ -81,7 +81,8 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
         description="How points of the fixed sequence are mapped onto the map")
     fir_preset: EnumProperty(name="Temporal Filter", items=_fir_items,
                              description="Filter on light power, direction and colour over time")
-    cluster_budget: IntProperty(name="Cluster Budget Q", default=0, min=0, max=4096,
+    cluster_budget: IntProperty(name="Cluster Budget Q", default=0, min=LIMITS["cluster_budget"][0],
+                                max=LIMITS["cluster_budget"][1],
                                 description="Merge lights into at most Q clusters (0: off)")
     sun_extraction: BoolProperty(name="Extract Sun", default=False,
                                  description="Give a small bright sun its own lamp with a sharp angle")
@@ -92,7 +93,7 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
         name="Rotation", default=0.0, subtype="ANGLE",
         description="Azimuth offset that lines the probe up with the set (about world Z)")
     shadow_count: IntProperty(
-        name="Shadow Lamps", default=-1, min=-1, max=4096,
+        name="Shadow Lamps", default=-1, min=LIMITS["shadow_count"][0], max=LIMITS["shadow_count"][1],
         description="Only the K strongest lamps cast shadows (EEVEE's budget); −1: all")
     # --- playback / bake ----------------------------------------------------------------
     playback_linked: BoolProperty(

@@ -62,10 +62,12 @@ def build_parser():
     p = argparse.ArgumentParser(prog="python -m vem_lights",
                                 description="Directional light rigs from HDR environment maps.")
     sub = p.add_subparsers(dest="command", required=True)
+    from . import blender_verbs   # bake, render (they import bpy when run, not when parsed)
 
     s = sub.add_parser("sample", help="lights for one HDR image, written as a rig JSON")
     s.add_argument("input", help="HDR image (EXR, HDR, float TIFF)")
-    s.add_argument("--lights", type=int, default=64, help="number of lights N (default 64)")
+    s.add_argument("--lights", type=blender_verbs.limited("light_count"), default=64,
+                   help="number of lights N (default 64, 1 … 4096)")
     s.add_argument("--layout", choices=("latlong", "polar_hemi"), default="latlong")
     s.add_argument("--warp", choices=("hds", "standard"), default="hds",
                    help="point warp: hds (Havran et al., continuous; default) or standard (marginal/conditional)")
@@ -79,11 +81,9 @@ def build_parser():
 
     d = sub.add_parser("demo", help="the main job on a bundled HDRI (README)")
     d.add_argument("--hdri", default="sunrise", help="bundled HDRI name (default sunrise)")
-    d.add_argument("--lights", type=int, default=64)
+    d.add_argument("--lights", type=blender_verbs.limited("light_count"), default=64)
     d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     d.set_defaults(func=_cmd_demo)
-
-    from . import blender_verbs   # bake, render (they import bpy when run, not when parsed)
 
     blender_verbs.add_parsers(sub)
     return p

@@ -11,6 +11,22 @@ import sys
 from .progress import Progress
 
 
+def limited(name, kind=int):
+    """An argparse type for a Settings option within its LIMITS (the panel's): a value outside
+    is a usage error (exit 2) before anything is opened or written."""
+    import argparse
+
+    from ..core.pipeline.settings import check_limit
+
+    def parse(text):
+        try:
+            return check_limit(name, kind(text))
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc).replace(f"{name} ", "", 1)) from None
+    parse.__name__ = kind.__name__
+    return parse
+
+
 def _settings(args):
     from ..core.pipeline.settings import Settings
 
@@ -62,10 +78,22 @@ def cmd_bake(args):
                         start=args.start, count=args.frames)
     if job.resumed_from:
         print(f"resuming from checkpoint: {job.resumed_from} of {job.total} frames already done", file=sys.stderr)
-    bar = Progress("sampling" if s.source_kind != "RIG" else "reading")
+    bar = Progress("sampling" if s.source_kind != "RIG" else "reading", start=job.resumed_from)
+    # Ctrl-C stops after the frame being sampled, so the checkpoint holds a consistent filter
+    # state (a second Ctrl-C interrupts at once; the last periodic checkpoint then stands).
+    import signal
+
+    def _cancel(*_a):
+        job.cancel()
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    old = signal.signal(signal.SIGINT, _cancel)
     try:
         job.run(progress=bar)
     except KeyboardInterrupt:
+        job.cancel()
+    finally:
+        signal.signal(signal.SIGINT, old)
+    if job.cancelled:
         print(f"\ninterrupted at frame {job.done} of {job.total}; checkpoint kept, run the same command to resume",
               file=sys.stderr)
         return 130
@@ -74,6 +102,10 @@ def cmd_bake(args):
         print(f"warning: {rep['errors'][i]} (held the previous frame)", file=sys.stderr)
     if len(rep["bad_frames"]) > 10:
         print(f"warning: … and {len(rep['bad_frames']) - 10} more bad frames", file=sys.stderr)
+    for i in sorted(rep["notes"])[:10]:
+        print(f"note: {rep['notes'][i]}", file=sys.stderr)
+    if len(rep["notes"]) > 10:
+        print(f"note: … and {len(rep['notes']) - 10} more frames with notes", file=sys.stderr)
     print(f"baked {rep['frames']} frames × {rep['lights']} lights, scene frames "
           f"{rep['frame_range'][0]}–{rep['frame_range'][1]} at {rep['scene_fps']:g} fps "
           f"(VEM {rep['vem_fps']:g} fps, delay {rep['delay_frames']:g} frames compensated: {s.compensate_delay})")
@@ -148,16 +180,18 @@ def add_parsers(sub):
     b = sub.add_parser("bake", help="bake a recording (or rig JSON) into sun-lamp keyframes in a .blend")
     b.add_argument("input", help="sequence (folder, glob, frame.####.exr), single HDR image, or rig .json")
     b.add_argument("--out", required=True, help="output .blend (saved atomically)")
-    b.add_argument("--lights", type=int, default=64, help="number of lights N (default 64)")
-    b.add_argument("--fps", type=float, default=25.0, help="frame rate of the recording (default 25)")
+    b.add_argument("--lights", type=limited("light_count"), default=64, help="number of lights N (default 64, 1 … 4096)")
+    b.add_argument("--fps", type=limited("source_fps", float), default=25.0,
+                   help="frame rate of an image sequence (default 25; a video file's own rate wins)")
     b.add_argument("--scene-fps", type=float, help="scene frame rate (default: the template's, 24 for a new scene)")
     b.add_argument("--layout", choices=("latlong", "polar_hemi"), default="latlong")
     b.add_argument("--warp", choices=("hds", "standard"), default="hds", help="point warp (default hds)")
     b.add_argument("--fir", default="NONE", help="temporal filter preset (presets/fir; default NONE)")
-    b.add_argument("--cluster", type=int, default=0, help="cluster budget Q (paper 4.3; 0: off)")
+    b.add_argument("--cluster", type=limited("cluster_budget"), default=0, help="cluster budget Q (paper 4.3; 0: off)")
     b.add_argument("--intensity", type=float, default=1.0, help="strength multiplier")
     b.add_argument("--rotation", type=float, default=0.0, help="azimuth offset about Z, radians")
-    b.add_argument("--shadow-count", type=int, default=-1, help="only the K strongest lamps cast shadows")
+    b.add_argument("--shadow-count", type=limited("shadow_count"), default=-1,
+                   help="only the K strongest lamps cast shadows")
     b.add_argument("--time-offset", type=float, default=0.0, help="recording time (s) at the scene's first frame")
     b.add_argument("--no-delay-compensation", action="store_true")
     b.add_argument("--interpolation", choices=("LINEAR", "CONSTANT"), default="LINEAR")

@@ -29,6 +29,20 @@ from ..temporal import snapshot
 _STATE = "state__"
 
 
+def bake_checkpoint_path(output, source, cache_dir):
+    """Where a bake keeps its checkpoint: beside its output file when it has one, else in
+    ``cache_dir`` under a name unique to the source. Never beside the footage: it is only read."""
+    import hashlib
+
+    if output:
+        folder, stem = os.path.dirname(os.path.abspath(output)), os.path.splitext(os.path.basename(output))[0]
+    else:
+        src = os.path.abspath(source or "vem")
+        folder = cache_dir
+        stem = f"{os.path.splitext(os.path.basename(src))[0]}-{hashlib.sha1(src.encode()).hexdigest()[:10]}"
+    return os.path.join(folder, f".{stem.replace('#', '_')}.vem-bake.npz")
+
+
 def check_writable(folder, what):
     """An OSError naming ``folder`` and ``what`` needs it, unless a file can be created there."""
     folder = os.path.abspath(folder or ".")

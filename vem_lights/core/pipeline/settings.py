@@ -7,6 +7,23 @@ bpy properties themselves.
 """
 from dataclasses import dataclass
 
+# Bounds every entry point enforces (the panel's min/max, the CLI's argument checks): beyond
+# them a bake runs for hours or a rig no longer fits the filter's id range.
+LIMITS = {
+    "light_count": (1, 4096),
+    "cluster_budget": (0, 4096),
+    "shadow_count": (-1, 4096),
+    "source_fps": (0.1, 1000.0),
+}
+
+
+def check_limit(name, value, flag=None):
+    """``value`` if it lies within LIMITS[name]; else ValueError naming the option and the range."""
+    lo, hi = LIMITS[name]
+    if not lo <= value <= hi:
+        raise ValueError(f"{flag or name} {value}: must be {lo} … {hi}")
+    return value
+
 
 @dataclass
 class Settings:
