@@ -75,10 +75,11 @@ def scene_arrays(scene):
 
 def export_json(scene, path):
     arr, x, fps = scene_arrays(scene)
-    # Frames in the file are the scene's keys; times in seconds of the scene's clock.
+    # Frames in the file are the scene's keys: times in seconds of the scene's clock from
+    # first_frame (the scene frame of the first key), fps the rate the keys were made at.
     frames = [(int(i), float((x[i] - x[0]) / fps), arr.lights(i)) for i in range(len(arr))]
-    rig_format.write_rig(path, frames, fps=fps if len(arr) > 1 else arr.fps, delay_frames=0,
-                         source={"blender_scene": scene.name, "first_frame": float(x[0]),
+    rig_format.write_rig(path, frames, fps=arr.fps, delay_frames=0, first_frame=float(x[0]), scene_fps=fps,
+                         source={"blender_scene": scene.name,
                                  "note": "exported from Blender: intensity scale, rotation offset and delay compensation applied"})
     return len(arr)
 
@@ -100,7 +101,16 @@ def import_file(scene, path, s):
                               interpolation=s.interpolation)
         _retime(scene, x)
         return len(arr)
+    doc, frames = rig_format.read_rig(path)
     arr = rig_arrays.from_rig_file(path)
+    if "first_frame" in doc:
+        # Exported from a scene: every key goes back to its own time (first_frame + time·fps).
+        x = float(doc["first_frame"]) + arr.time * scene_fps(scene)
+        keyframes.bake_arrays(scene, arr, frame_start=float(x[0]), time_offset=0.0, compensate_delay=False,
+                              intensity_scale=s.intensity_scale, rotation_offset=s.rotation_offset,
+                              shadow_count=s.shadow_count, interpolation=s.interpolation)
+        _retime(scene, x)
+        return len(arr)
     keyframes.bake_arrays(scene, arr, frame_start=scene.frame_start, time_offset=s.time_offset,
                           compensate_delay=s.compensate_delay, intensity_scale=s.intensity_scale,
                           rotation_offset=s.rotation_offset, shadow_count=s.shadow_count,
@@ -122,4 +132,5 @@ def _retime(scene, x):
                 co[0::2] = x[:n]
                 for attr in ("co", "handle_left", "handle_right"):
                     fc.keyframe_points.foreach_set(attr, co)
-    scene.frame_start, scene.frame_end = int(np.floor(x[0])), int(np.ceil(x[-1]))
+    # Keys come back as float32: a key at 1 may read 0.9999999, which is still frame 1.
+    scene.frame_start, scene.frame_end = int(np.floor(x[0] + 1e-4)), int(np.ceil(x[-1] - 1e-4))

@@ -10,6 +10,7 @@
                              "solid_angle": sr}, ...]}, ...]}
 """
 import json
+import os
 
 import numpy as np
 
@@ -42,22 +43,35 @@ def frame_from_dict(entry):
     return int(entry["index"]), float(entry["time"]), Lights(ids, dirs, rgb, solid, bool(entry.get("black", False)))
 
 
-def write_rig(path, frames, fps=25.0, delay_frames=0, source=None):
-    """Write frames [(index, time, Lights), ...] atomically (temp file, then rename)."""
+def write_rig(path, frames, fps=25.0, delay_frames=0, source=None, first_frame=None, scene_fps=None):
+    """Write frames [(index, time, Lights), ...] atomically (temp file, then rename).
+    first_frame / scene_fps (an export from a scene): the scene frame that shows time 0, and
+    the scene's rate, so an import puts every key back at its own time."""
     doc = {"format": FORMAT_NAME, "version": FORMAT_VERSION, "units": UNITS,
-           "source": source or {}, "fps": float(fps), "delay_frames": int(delay_frames),
+           "source": source or {}, "fps": float(fps), "delay_frames": float(delay_frames),
            "frames": [frame_to_dict(i, t, l) for i, t, l in frames]}
+    if first_frame is not None:
+        doc["first_frame"] = float(first_frame)
+    if scene_fps is not None:
+        doc["scene_fps"] = float(scene_fps)
     with atomic_write(path) as tmp, open(tmp, "w") as f:
         json.dump(doc, f, indent=1)
 
 
 def read_rig(path):
-    """Read a rig file; returns (doc without frames, [(index, time, Lights), ...])."""
-    with open(path) as f:
-        doc = json.load(f)
-    if doc.get("format") != FORMAT_NAME:
-        raise ValueError(f"{path}: not a {FORMAT_NAME} file (format={doc.get('format')!r})")
-    if doc.get("version") != FORMAT_VERSION:
-        raise ValueError(f"{path}: rig format version {doc.get('version')} is not supported (want {FORMAT_VERSION})")
+    """Read a rig file; returns (doc without frames, [(index, time, Lights), ...]). The whole
+    document is validated first (validate.py): one ValueError naming the file and the field."""
+    from .validate import MAX_ENTRIES, RigError, validate_rig
+
+    if not os.path.isfile(path):
+        raise RigError(f"{path}: no such file")
+    if os.path.getsize(path) > 400 * MAX_ENTRIES:
+        raise RigError(f"{path}: {os.path.getsize(path)} bytes, larger than any rig within the limits")
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = json.load(f)
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise RigError(f"{path}: not a JSON rig file ({exc})") from None
+    validate_rig(doc, path)
     frames = [frame_from_dict(e) for e in doc.pop("frames")]
     return doc, frames
