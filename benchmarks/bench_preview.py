@@ -19,7 +19,8 @@ import bpy
 import numpy as np
 
 from vem_lights.blender.preview.gpu_renderer import PreviewRenderer, read
-from vem_lights.core import image_io, paths
+from vem_lights.core import paths
+from vem_lights.core.acquisition.open_source import read_image
 from vem_lights.core.preview import scene as sc
 from vem_lights.core.preview.light_sets import build_light_sets, build_tables
 from vem_lights.core.preview.settings import PreviewSettings
@@ -42,7 +43,7 @@ def frame_time(r, scene, lights, cfg, repeat):
 def run():
     a = ARGS
     scene = sc.test_scene(a.res, a.res, roughness=0.3)
-    lights = sample_lights(image_io.read_rgb(paths.bundled_hdri("sunrise")), 1024, sanitize=True)
+    lights = sample_lights(read_image(paths.bundled_hdri("sunrise")), 1024, sanitize=True)
     r = PreviewRenderer()
     r.set_scene(scene)
     base = PreviewSettings(shadow_resolution=a.shadow_res, shadow_count=0, high_count=72)

@@ -17,7 +17,8 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from vem_lights.core import envmap, image_io, native, paths  # noqa: E402
+from vem_lights.core import envmap, native, paths  # noqa: E402
+from vem_lights.core.acquisition.open_source import read_image  # noqa: E402
 from vem_lights.core.pixel_pdf import pixel_pdf_reference  # noqa: E402
 from vem_lights.core.sampling import estimators, halton  # noqa: E402
 from vem_lights.core.sampling.warp import WarpReference  # noqa: E402
@@ -56,7 +57,7 @@ def c_only():
 
 
 def maps():
-    full = image_io.read_rgb(paths.bundled_hdri("sunrise"))
+    full = read_image(paths.bundled_hdri("sunrise"))
     full[~np.isfinite(full) | (full < 0)] = 0
     # 360×90 polar hemisphere: the upper half of the map resampled to 360 azimuth × 90 rings.
     top = full[:256]

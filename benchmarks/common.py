@@ -8,7 +8,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
-from vem_lights.core import envmap, image_io, paths  # noqa: E402
+from vem_lights.core import envmap, paths  # noqa: E402
+from vem_lights.core.acquisition.open_source import read_image  # noqa: E402
 
 DOCS = os.path.join(ROOT, "docs", "benchmarks")
 
@@ -19,7 +20,7 @@ def bundled_maps(factor=4, names=paths.BUNDLED_HDRI_NAMES):
     Returns (maps, sanitized) with sanitized[name] = channels zeroed."""
     maps, sanitized = {}, {}
     for name in names:
-        a = image_io.read_rgb(paths.bundled_hdri(name))
+        a = read_image(paths.bundled_hdri(name))
         bad = ~np.isfinite(a) | (a < 0)
         sanitized[name] = int(bad.sum())
         a[bad] = 0.0

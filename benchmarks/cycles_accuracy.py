@@ -30,7 +30,8 @@ import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
 from vem_lights.blender import lamp_pool  # noqa: E402
-from vem_lights.core import image_io, paths  # noqa: E402
+from vem_lights.core import paths  # noqa: E402
+from vem_lights.core.acquisition.open_source import read_image  # noqa: E402
 from vem_lights.core.sampling.sampler import sample_lights  # noqa: E402
 
 LUM = np.array([0.2126, 0.7152, 0.0722])
@@ -170,7 +171,7 @@ def run(hdris, counts, res, samples, out_json=None, png_dir=None):
                "bounces": sc.cycles.max_bounces, "hdris": {}}
     for name in hdris:
         path = paths.bundled_hdri(name)
-        rgb = image_io.read_rgb(path)
+        rgb = read_image(path)
         t0 = time.perf_counter()
         set_world(sc, path)
         lamp_pool.clear(sc)

@@ -19,11 +19,12 @@ def bundled_maps():
     """name -> (H, W, 3) float32 map of every bundled HDRI, bad channels zeroed."""
     import numpy as np
 
-    from vem_lights.core import image_io, paths
+    from vem_lights.core import paths
+    from vem_lights.core.acquisition.open_source import read_image
 
     out = {}
     for name in paths.BUNDLED_HDRI_NAMES:
-        a = image_io.read_rgb(paths.bundled_hdri(name))
+        a = read_image(paths.bundled_hdri(name))
         a[~np.isfinite(a) | (a < 0)] = 0.0
         out[name] = a
     return out

@@ -13,7 +13,7 @@ from preview_gpu_job import build_scene  # noqa: E402
 
 import vem_lights  # noqa: E402
 from vem_lights.blender.preview import extract  # noqa: E402
-from vem_lights.core import image_io  # noqa: E402
+from vem_lights.core.acquisition.open_source import read_image  # noqa: E402
 from vem_lights.core.preview.frame_budget import stats_for, stats_key  # noqa: E402
 
 
@@ -24,7 +24,7 @@ RES = 64
 def render(sc, out, name):
     sc.render.filepath = f"{out}_{name}.exr"
     bpy.ops.render.render(write_still=True)
-    return image_io.read_rgb(sc.render.filepath)[::-1]
+    return read_image(sc.render.filepath)[::-1]
 
 
 def main(out, res):

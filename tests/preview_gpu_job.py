@@ -11,7 +11,8 @@ import numpy as np
 import vem_lights
 from vem_lights.blender import lamp_pool
 from vem_lights.blender.preview import extract
-from vem_lights.core import image_io, paths
+from vem_lights.core import paths
+from vem_lights.core.acquisition.open_source import read_image
 from vem_lights.core.sampling.sampler import sample_lights
 
 RES = 128
@@ -35,7 +36,7 @@ def build_scene():
     sc.camera = cam
     cam.location = (5.5, -4.5, 4.0)
     cam.rotation_euler = (mathutils.Vector((0, 0, 0.6)) - cam.location).to_track_quat("-Z", "Y").to_euler()
-    lights = sample_lights(image_io.read_rgb(paths.bundled_hdri("sunrise")), 144, sanitize=True)
+    lights = sample_lights(read_image(paths.bundled_hdri("sunrise")), 144, sanitize=True)
     lamp_pool.apply_lights(sc, lights)
     extra = bpy.data.objects.new("Extra Sun", bpy.data.lights.new("Extra Sun", type="SUN"))
     extra.data.energy = 3.0
@@ -56,7 +57,7 @@ def render(sc, name, out):
     t = time.perf_counter()
     bpy.ops.render.render(write_still=True)
     dt = time.perf_counter() - t
-    img = image_io.read_rgb(sc.render.filepath)[::-1]        # file top row first -> GL bottom first
+    img = read_image(sc.render.filepath)[::-1]        # file top row first -> GL bottom first
     return img, dt
 
 

@@ -39,9 +39,9 @@ def test_bake_then_render(seq, tmp_path):
                 "--samples", "2"])
     assert r.returncode == 0, r.stderr
     assert sorted(os.listdir(out)) == ["frame_00001.png", "frame_00003.png", "frame_00004.png"]
-    from vem_lights.core.image_io import read_rgb
+    from vem_lights.core.acquisition.open_source import read_image
 
-    img = read_rgb(os.path.join(out, "frame_00003.png"))
+    img = read_image(os.path.join(out, "frame_00003.png"))
     assert img.shape == (24, 32, 3) and img.mean() > 0.02, "the rig lights the set"
 
 

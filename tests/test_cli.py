@@ -30,14 +30,29 @@ def test_sample_errors_name_the_file(tmp_path):
     assert not (tmp_path / "o.json").exists()
 
 
-def test_sample_refuses_negative_pixels_unless_sanitized(tmp_path):
+def test_sample_repairs_tiny_negatives_and_refuses_only_the_unrepairable(tmp_path):
+    """One pixel policy everywhere: every bundled HDRI samples (a few tiny negatives from its
+    compression are repaired and counted); a map with more bad pixels than 1 % is refused naming
+    the file, the first bad pixel and --sanitize."""
     from vem_lights.core import paths
 
-    src = paths.bundled_hdri("sunset")  # holds 4 slightly negative channels
     out = tmp_path / "rig.json"
-    r = run_py(["-m", "vem_lights", "sample", src, "--lights", "8", "--json", str(out)])
-    assert r.returncode == 1 and "negative pixel" in r.stderr
-    r = run_py(["-m", "vem_lights", "sample", src, "--lights", "8", "--sanitize", "--json", str(out)])
-    assert r.returncode == 0, r.stderr
-    assert "sanitized 4 bad channels" in r.stderr
-    assert len(json.load(open(out))["frames"][0]["lights"]) == 8
+    for name in paths.BUNDLED_HDRI_NAMES:
+        r = run_py(["-m", "vem_lights", "sample", paths.bundled_hdri(name), "--lights", "8", "--json", str(out)])
+        assert r.returncode == 0, (name, r.stderr)
+        assert len(json.load(open(out))["frames"][0]["lights"]) == 8
+    r = run_py(["-m", "vem_lights", "sample", paths.bundled_hdri("sunset"), "--lights", "8", "--json", str(out)])
+    assert "repaired 4 negative pixels" in r.stderr and "sunset" in r.stderr
+    import OpenEXR
+
+    bad = np.ones((32, 64, 3), np.float32)
+    bad[3:10, 5:20] = -1.0                                     # 105 of 2048 pixels: 5 %
+    p = str(tmp_path / "neg.exr")
+    OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
+                 {"RGB": bad}).write(p)
+    r = run_py(["-m", "vem_lights", "sample", p, "--lights", "8", "--json", str(tmp_path / "n.json")])
+    assert r.returncode == 1 and "neg.exr" in r.stderr and "row 3, column 5" in r.stderr
+    assert "--sanitize" in r.stderr and not (tmp_path / "n.json").exists()
+    assert "Traceback" not in r.stderr
+    r = run_py(["-m", "vem_lights", "sample", p, "--lights", "8", "--sanitize", "--json", str(tmp_path / "n.json")])
+    assert r.returncode == 0 and "repaired 105 negative pixels" in r.stderr

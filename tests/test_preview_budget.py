@@ -10,7 +10,8 @@ import pytest
 
 from conftest import ROOT, run_py
 from test_preview_gpu import _check_bound
-from vem_lights.core import envmap, image_io, paths
+from vem_lights.core import envmap, paths
+from vem_lights.core.acquisition.open_source import read_image
 from vem_eval.preview_oracle import render as rr
 from vem_lights.core.preview.frame_budget import SOURCE_ID_FIRST, PreviewFrameStats, draw_prefix
 from vem_lights.core.preview.light_sets import LUM, build_light_sets
@@ -161,7 +162,7 @@ class _Limit:
 
 @pytest.fixture(scope="module")
 def sunset():
-    a = image_io.read_rgb(paths.bundled_hdri("sunset"))
+    a = read_image(paths.bundled_hdri("sunset"))
     a[~np.isfinite(a) | (a < 0)] = 0
     return envmap.box_downsample(a, 8)   # 128×64
 

@@ -5,7 +5,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from vem_lights.core import image_io, paths
+from vem_lights.core import paths
+from vem_lights.core.acquisition.open_source import read_image
 from vem_eval.preview_oracle import render as rr
 from vem_lights.core.preview import scene as sc
 from vem_lights.core.preview import tonemap as tm
@@ -16,7 +17,7 @@ from vem_lights.core.sampling.sampler import sample_lights
 
 @pytest.fixture(scope="module")
 def sunrise():
-    return sample_lights(image_io.read_rgb(paths.bundled_hdri("sunrise")), 288, sanitize=True)
+    return sample_lights(read_image(paths.bundled_hdri("sunrise")), 288, sanitize=True)
 
 
 def _sets(lights, cfg):

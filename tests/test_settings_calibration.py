@@ -3,7 +3,8 @@ import numpy as np
 
 from vem_lights.core.pipeline.build import make_pipeline, make_source, make_temporal
 from vem_lights.core.pipeline.settings import Settings
-from vem_lights.core import envmap, image_io, paths
+from vem_lights.core import envmap, paths
+from vem_lights.core.acquisition.open_source import read_image
 from vem_eval import synthetic
 from vem_lights.core.calibration.camera_preset import load_preset
 
@@ -18,7 +19,7 @@ def _write_exr(path, rgb):
 
 
 def test_mirror_ball_image_through_the_camera_preset(tmp_path):
-    world = image_io.read_rgb(paths.bundled_hdri("sunset"))
+    world = read_image(paths.bundled_hdri("sunset"))
     world[~np.isfinite(world) | (world < 0)] = 0
     preset = load_preset("mirror_ball_1024")
     rays, ok = synthetic.rays_mirror_ball(1024, 1024, 511.5, 511.5, 500.0)

@@ -4,12 +4,13 @@ import pytest
 
 from vem_lights.core.pipeline.build import make_temporal
 from vem_lights.core.pipeline.settings import Settings
-from vem_lights.core import envmap, paths, image_io
+from vem_lights.core import envmap, paths
+from vem_lights.core.acquisition.open_source import read_image
 
 
 @pytest.fixture(scope="module")
 def sunset():
-    a = image_io.read_rgb(paths.bundled_hdri("sunset"))
+    a = read_image(paths.bundled_hdri("sunset"))
     a[~np.isfinite(a) | (a < 0)] = 0
     return envmap.box_downsample(a, 8)   # 128×64: seconds, not minutes
 

@@ -45,9 +45,10 @@ def cache_path(n):
 
 def sample(n):
     """(ids, directions, rgb) from sample_lights on the bundled HDRI (needs bpy's data files)."""
-    from vem_lights.core import image_io, paths
+    from vem_lights.core import paths
+    from vem_lights.core.acquisition.open_source import read_image
     from vem_lights.core.sampling.sampler import sample_lights
-    lights = sample_lights(image_io.read_rgb(paths.bundled_hdri(HDRI)), n, sanitize=True)
+    lights = sample_lights(read_image(paths.bundled_hdri(HDRI)), n, sanitize=True)
     return np.asarray(lights.ids), np.asarray(lights.directions), np.asarray(lights.rgb)
 
 

@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vem_lights.core import image_io, paths
+from vem_lights.core import paths
+from vem_lights.core.acquisition.open_source import read_image
 from vem_lights.core.envmap import box_downsample
 
 
@@ -41,7 +42,7 @@ def load_base_map(name, factor=1):
     box-filtered by ``factor`` (energy-exact, envmap.box_downsample). float32 (H, W, 3),
     cached and read-only (operations return new arrays)."""
     if factor == 1:
-        a = image_io.read_rgb(paths.bundled_hdri(name))
+        a = read_image(paths.bundled_hdri(name))
         a[~np.isfinite(a) | (a < 0)] = 0.0
     else:
         a = box_downsample(load_base_map(name, 1), factor)

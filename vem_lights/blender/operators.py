@@ -18,7 +18,7 @@ class VEM_OT_sample_image(bpy.types.Operator):
         return context.scene is not None
 
     def execute(self, context):
-        from ..core import image_io
+        from ..core.acquisition.open_source import read_image
         from ..core.sampling.sampler import sample_lights
 
         s = from_scene(context.scene)
@@ -26,7 +26,7 @@ class VEM_OT_sample_image(bpy.types.Operator):
             self.report({"ERROR"}, native.status()[1])
             return {"CANCELLED"}
         try:
-            rgb = image_io.read_rgb(s.source_path)
+            rgb = read_image(s.source_path)
             lights = sample_lights(rgb, s.light_count, layout=s.projection, warp=s.warp, sanitize=True)
         except (ValueError, OSError) as exc:
             self.report({"ERROR"}, str(exc))

@@ -10,15 +10,18 @@ import time
 
 
 def _cmd_sample(args):
-    from ..core import image_io
+    from ..core.acquisition.open_source import read_image_report
     from ..core.rig import format as rig_format
     from ..core.sampling.sampler import sample_lights
 
-    rgb = image_io.read_rgb(args.input)
+    # The one pixel policy of every source: a few bad pixels (the tiny negatives of lossy EXR
+    # compression) are repaired and counted; more are refused unless --sanitize.
+    rgb, counts = read_image_report(args.input, sanitize=args.sanitize)
+    if counts:
+        print(f"{args.input}: repaired {', '.join(f'{v} {k}' for k, v in counts.items())} pixels "
+              "(set to 0; +Inf to the largest finite value)", file=sys.stderr)
     lights = sample_lights(rgb, args.lights, layout=args.layout, warp=args.warp,
-                           estimator=args.estimator, sanitize=args.sanitize, iterations=args.iterations)
-    if lights.meta.get("sanitized"):
-        print(f"{args.input}: sanitized {lights.meta['sanitized']} bad channels", file=sys.stderr)
+                           estimator=args.estimator, sanitize=True, iterations=args.iterations)
     rig_format.write_rig(args.json, [(0, 0.0, lights)],
                          source={"input": os.path.abspath(args.input), "layout": args.layout,
                                  "warp": args.warp, "estimator": args.estimator,
@@ -32,16 +35,17 @@ def _cmd_demo(args):
     """The README's main job: bundled HDRI → lights → rig JSON + PNG of lights over the map."""
     import numpy as np
 
-    from ..core import image_io, light_plot, paths
+    from ..core import light_plot, paths
+    from ..core.acquisition.open_source import read_image_report
     from ..core.rig import format as rig_format
     from ..core.sampling.sampler import sample_lights
 
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
     src = paths.bundled_hdri(args.hdri)
-    rgb = image_io.read_rgb(src)
-    t0 = time.perf_counter()
     # The bundled HDRIs hold a few tiny negative values (lossy EXR compression): zero and count them.
+    rgb, counts = read_image_report(src)
+    t0 = time.perf_counter()
     lights = sample_lights(rgb, args.lights, sanitize=True)
     dt = time.perf_counter() - t0
     rig_path = os.path.join(out, "lights.json")
@@ -52,7 +56,7 @@ def _cmd_demo(args):
     light_plot.write_png(png_path, img)
     total = float(np.sum(lights.strength))
     print(f"{args.hdri}: {len(lights)} lights, total {total:.4g} W/m^2 luminous irradiance, "
-          f"sampled in {dt * 1e3:.2f} ms; {lights.meta['sanitized']} negative/non-finite channels zeroed")
+          f"sampled in {dt * 1e3:.2f} ms; {sum(counts.values())} negative/non-finite pixels repaired")
     print(f"wrote {rig_path}\nwrote {png_path}")
     print(f"output folder: {out}")
     return 0
@@ -75,7 +79,8 @@ def build_parser():
                    help="power estimator: cell (exact power of compact cells; default) or paper (equal power)")
     s.add_argument("--iterations", type=int, default=4,
                    help="Lloyd steps of the cell estimator (0-64, default 4)")
-    s.add_argument("--sanitize", action="store_true", help="zero NaN/Inf/negative pixels instead of failing")
+    s.add_argument("--sanitize", action="store_true",
+                   help="repair any number of NaN/Inf/negative pixels (without it, more than 1%% are refused)")
     s.add_argument("--json", required=True, help="output rig file")
     s.set_defaults(func=_cmd_sample)
 

@@ -67,6 +67,25 @@ class StillImage:
         pass
 
 
+def read_image_report(path, sanitize=False, max_bad_fraction=0.01):
+    """(rgb, counts): one HDR image as (H, W, 3) float32 linear RGB, through the one pixel policy
+    of every source: up to ``max_bad_fraction`` bad pixels (NaN, ±Inf, negative — lossy EXR
+    compression leaves tiny negatives) are repaired and counted in ``counts``; more are refused
+    with a SourceError naming the file and the first bad pixel; ``sanitize`` repairs any number."""
+    try:
+        frame = StillImage(path, max_bad_fraction=1.0 if sanitize else max_bad_fraction).frame(0)
+    except SourceError as exc:
+        if "pixels are bad" in str(exc) and not sanitize:
+            raise SourceError(f"{exc}; sanitize (CLI: --sanitize) repairs them all") from None
+        raise
+    return frame.rgb, frame.meta.get("repaired_pixels", {})
+
+
+def read_image(path):
+    """One HDR image as (H, W, 3) float32 linear RGB, bad pixels repaired (read_image_report)."""
+    return read_image_report(path)[0]
+
+
 def is_live_device(spec):
     """A camera index, a /dev/ node or a URL: a source that has no end and no length."""
     s = str(spec)

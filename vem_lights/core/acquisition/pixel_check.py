@@ -32,10 +32,12 @@ def check_pixels(rgb, name, policy="repair", max_fraction=0.01):
     bad = int((nan | posinf | neginf | negative).sum())
     what = ", ".join(f"{v} {k}" for k, v in counts.items())
     npx = rgb.shape[0] * rgb.shape[1]
+    r, c = (int(v) for v in np.argwhere(nan | posinf | neginf | negative)[0])
+    first = f"first at row {r}, column {c}: {rgb[r, c].tolist()}"
     if policy == "raise":
-        raise SourceError(f"{name}: {bad} bad pixels ({what})")
+        raise SourceError(f"{name}: {bad} bad pixels ({what}; {first})")
     if bad > max_fraction * npx:
-        raise SourceError(f"{name}: {bad} of {npx} pixels are bad ({what}), more than "
+        raise SourceError(f"{name}: {bad} of {npx} pixels are bad ({what}; {first}), more than "
                           f"{max_fraction:.1%}; frame refused")
     top = float(rgb[finite].max()) if finite.any() else 0.0
     rgb[np.isposinf(rgb)] = max(top, 0.0)

@@ -123,7 +123,12 @@ def read_usd(path, convention=None):
 
     if not os.path.isfile(path):
         raise ValueError(f"{path}: no such file")
-    stage = Usd.Stage.Open(path)
+    if os.path.getsize(path) == 0:
+        raise ValueError(f"{path}: empty file, not a USD stage")
+    try:
+        stage = Usd.Stage.Open(path)
+    except Exception:   # pxr raises Tf.ErrorException carrying a C++ source trace, not a reason
+        raise ValueError(f"{path}: not a readable USD file (the USD parser refused it)") from None
     if stage is None:
         raise ValueError(f"{path}: not a USD stage")
     lights = [p for p in stage.Traverse() if p.IsA(UsdLux.DistantLight)]
