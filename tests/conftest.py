@@ -38,3 +38,8 @@ def run_py(args, env=None, timeout=600, cwd=ROOT):
         e.update(env)
     return subprocess.run([sys.executable] + list(args), capture_output=True, text=True,
                           env=e, timeout=timeout, cwd=cwd)
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "fault: the fault-injection suite (docs/fault-injection.md); "
+                                       "run alone with `bash scripts/test.sh -m fault`")

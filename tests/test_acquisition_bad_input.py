@@ -12,6 +12,8 @@ from vem_lights.core.acquisition.pixel_check import check_pixels
 from vem_lights.core.acquisition.video_source import VideoSource
 from vem_lights.core.errors import SourceError
 
+pytestmark = pytest.mark.fault
+
 
 @pytest.fixture(scope="module")
 def frame(bundled_maps):

@@ -13,6 +13,8 @@ from vem_lights.core.acquisition.live_capture import LiveCapture
 from vem_lights.core.acquisition.paced_source import PacedSource
 from vem_lights.core.acquisition.video_source import VideoSource
 
+pytestmark = pytest.mark.fault
+
 FPS, N = 30.0, 15
 
 

@@ -2,6 +2,9 @@
 main thread, fps/latency/status are shown, the device going away and coming back is
 survived, and stop (and unregister) leave no thread, timer or open device behind."""
 from blender_helpers import run_blender
+import pytest
+
+pytestmark = pytest.mark.fault
 
 
 def test_live_mode_with_fake_queue_device():

@@ -11,6 +11,8 @@ from vem_lights.core.errors import SourceError
 from vem_lights.core.pipeline import live_worker
 from vem_lights.core.pipeline.settings import Settings
 
+pytestmark = pytest.mark.fault
+
 FPS, N = 25.0, 10
 
 

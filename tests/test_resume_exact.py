@@ -20,6 +20,8 @@ from vem_lights.core.temporal import snapshot
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 from vem_eval.sequences.map_ops import add_disc, rotate_azimuth
 
+pytestmark = pytest.mark.fault
+
 FIELDS = ("ids", "directions", "rgb", "solid_angle", "present", "index", "time", "black")
 
 

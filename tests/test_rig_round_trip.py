@@ -5,6 +5,8 @@ import pytest
 
 from blender_helpers import run_blender
 
+pytestmark = pytest.mark.fault
+
 CASES = [(24.0, 25.0, 1), (25.0, 25.0, 0), (30.0, 24.0, 101), (23.976, 30.0, -5), (50.0, 12.5, 7)]
 
 

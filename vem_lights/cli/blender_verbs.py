@@ -134,8 +134,11 @@ def parse_frames(spec, scene):
 def cmd_render(args):
     import bpy
 
+    from ..core.pipeline.bake_job import check_writable
+
     if not os.path.isfile(args.blend):
         raise ValueError(f"{args.blend}: no such file")
+    check_writable(os.path.abspath(args.out), "rendered frames")
     bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
     scene = bpy.context.scene
     if scene.camera is None:

@@ -100,7 +100,14 @@ class VideoSource:
     def _open(self):
         import cv2
 
-        cap = cv2.VideoCapture(self.target, self._api) if self._api is not None else cv2.VideoCapture(self.target)
+        # OpenCV prints a warning per failed open; our SourceError says it once, in our words
+        # (a reconnect loop would otherwise print one every retry).
+        old = cv2.getLogLevel()
+        cv2.setLogLevel(2 if self.kind == "file" else 0)     # 2: errors only; 0: silent
+        try:
+            cap = cv2.VideoCapture(self.target, self._api) if self._api is not None else cv2.VideoCapture(self.target)
+        finally:
+            cv2.setLogLevel(old)
         for k, v in (self._props or {}).items():
             cap.set(k, v)
         return cap
