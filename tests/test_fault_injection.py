@@ -10,6 +10,7 @@ import pytest
 
 from conftest import ROOT, run_py
 from vem_lights.core.errors import SourceError
+from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 
 pytestmark = pytest.mark.fault
 
@@ -43,7 +44,7 @@ def test_missing_number_keeps_its_place_in_time(tmp_path, small):
     from vem_lights.core.pipeline.bake_job import BakeJob
 
     spec = make_seq(tmp_path, small, [n for n in range(1, 25) if n != 5])
-    arr = BakeJob(recording.SampledPipeline(open_source(spec, fps=25), 8)).run()
+    arr = BakeJob(recording.SampledPipeline(open_source(spec, fps=25), TemporalPipeline(8))).run()
     assert len(arr) == 24 and np.allclose(np.diff(arr.time), 1 / 25)
     assert list(arr.errors) == [4] and "frame 5 missing (shot.0005.exr)" in arr.errors[4]
     assert np.array_equal(arr.rgb[4], arr.rgb[3]), "held like a bad frame"
@@ -72,7 +73,7 @@ def test_black_and_repaired_frames_are_reported(tmp_path, small):
     few[1, 1] = np.nan
     few[2, 2, 0] = -1.0
     write_exr(tmp_path / "shot.0003.exr", few)
-    job = BakeJob(recording.SampledPipeline(open_source(spec, fps=25), 8))
+    job = BakeJob(recording.SampledPipeline(open_source(spec, fps=25), TemporalPipeline(8)))
     arr = job.run()
     assert not arr.errors
     assert job.notes[1] == "frame 2: all black"
@@ -95,7 +96,7 @@ def test_unwritable_checkpoint_or_output_fails_before_the_first_frame(tmp_path, 
             sampled.append(1)
             return super()._step(rgb)
 
-    job = BakeJob(Watch(open_source(spec), 8), checkpoint=str(blocker / "sub" / "ck.npz"))
+    job = BakeJob(Watch(open_source(spec), TemporalPipeline(8)), checkpoint=str(blocker / "sub" / "ck.npz"))
     with pytest.raises(OSError, match=r"a_file/sub: not writable .*bake checkpoint"):
         job.preflight()
     assert not sampled

@@ -145,7 +145,7 @@ from vem_lights.core.pipeline import recording
 from vem_lights.core.pipeline.bake_job import BakeJob
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 tp = TemporalPipeline(16, filter="fir_25fps", tracked_options={"sources": True}, sanitize=True)
-p = recording.SampledPipeline(open_source(sys.argv[2], fps=25), 16, temporal=tp)
+p = recording.SampledPipeline(open_source(sys.argv[2], fps=25), tp)
 job = BakeJob(p, checkpoint=sys.argv[3], step_frames=1, checkpoint_every_s=-1)
 if job.resume():
     print("resumed", job.resumed_from, flush=True)
@@ -180,7 +180,7 @@ def test_kill_9_then_resume_is_bit_identical(bundled_maps, tmp_path, root, kill_
 
     def fresh():
         tp = CONFIGS["tracked-fixed-n"]()
-        return recording.SampledPipeline(open_source(spec, fps=25), 16, temporal=tp)
+        return recording.SampledPipeline(open_source(spec, fps=25), tp)
 
     full = BakeJob(fresh()).run()
     child = subprocess.Popen([sys.executable, "-c", CHILD, root, spec, ck, str(kill_at)],

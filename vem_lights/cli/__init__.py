@@ -11,22 +11,23 @@ import time
 
 def _cmd_sample(args):
     from ..core.acquisition.open_source import read_image_report
+    from ..core.pipeline.build import sample_image
     from ..core.rig import format as rig_format
-    from ..core.sampling.sampler import sample_lights
+    from .options import light_settings
 
+    s = light_settings(args, source_kind="IMAGE", source_path=os.path.abspath(args.input))
     # The one pixel policy of every source: a few bad pixels (the tiny negatives of lossy EXR
     # compression) are repaired and counted; more are refused unless --sanitize.
     rgb, counts = read_image_report(args.input, sanitize=args.sanitize)
     if counts:
         print(f"{args.input}: repaired {', '.join(f'{v} {k}' for k, v in counts.items())} pixels "
               "(set to 0; +Inf to the largest finite value)", file=sys.stderr)
-    lights = sample_lights(rgb, args.lights, layout=args.layout, warp=args.warp,
-                           estimator=args.estimator, sanitize=True, iterations=args.iterations)
+    lights = sample_image(rgb, s)
     rig_format.write_rig(args.json, [(0, 0.0, lights)],
-                         source={"input": os.path.abspath(args.input), "layout": args.layout,
-                                 "warp": args.warp, "estimator": args.estimator,
-                                 "iterations": args.iterations, "lights": args.lights,
-                                 "total_luminous_irradiance": lights.meta["total_luminous_irradiance"]})
+                         source={"input": s.source_path, "layout": s.projection, "warp": s.warp,
+                                 "estimator": s.estimator, "sources": s.sun_extraction,
+                                 "lights": s.light_count, "configuration": args.config,
+                                 "total_luminous_irradiance": lights.meta.get("total_luminous_irradiance")})
     print(args.json)
     return 0
 
@@ -37,20 +38,23 @@ def _cmd_demo(args):
 
     from ..core import light_plot, paths
     from ..core.acquisition.open_source import read_image_report
+    from ..core.pipeline.build import sample_image
     from ..core.rig import format as rig_format
-    from ..core.sampling.sampler import sample_lights
+    from .options import light_settings
 
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
     src = paths.bundled_hdri(args.hdri)
     # The bundled HDRIs hold a few tiny negative values (lossy EXR compression): zero and count them.
+    s = light_settings(args, source_kind="IMAGE", source_path=src)
     rgb, counts = read_image_report(src)
     t0 = time.perf_counter()
-    lights = sample_lights(rgb, args.lights, sanitize=True)
+    lights = sample_image(rgb, s)
     dt = time.perf_counter() - t0
     rig_path = os.path.join(out, "lights.json")
     rig_format.write_rig(rig_path, [(0, 0.0, lights)],
-                         source={"input": src, "layout": "latlong", "lights": args.lights})
+                         source={"input": src, "layout": s.projection, "lights": s.light_count,
+                                 "configuration": args.config})
     img = light_plot.draw_lights(light_plot.tonemap_srgb(rgb), lights)
     png_path = os.path.join(out, "lights.png")
     light_plot.write_png(png_path, img)
@@ -63,6 +67,8 @@ def _cmd_demo(args):
 
 
 def build_parser():
+    from .options import add_light_options
+
     p = argparse.ArgumentParser(prog="python -m vem_lights",
                                 description="Directional light rigs from HDR environment maps.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -70,15 +76,7 @@ def build_parser():
 
     s = sub.add_parser("sample", help="lights for one HDR image, written as a rig JSON")
     s.add_argument("input", help="HDR image (EXR, HDR, float TIFF)")
-    s.add_argument("--lights", type=blender_verbs.limited("light_count"), default=64,
-                   help="number of lights N (default 64, 1 … 4096)")
-    s.add_argument("--layout", choices=("latlong", "polar_hemi"), default="latlong")
-    s.add_argument("--warp", choices=("hds", "standard"), default="hds",
-                   help="point warp: hds (Havran et al., continuous; default) or standard (marginal/conditional)")
-    s.add_argument("--estimator", choices=("cell", "paper"), default="cell",
-                   help="power estimator: cell (exact power of compact cells; default) or paper (equal power)")
-    s.add_argument("--iterations", type=int, default=4,
-                   help="Lloyd steps of the cell estimator (0-64, default 4)")
+    add_light_options(s, fps=False)
     s.add_argument("--sanitize", action="store_true",
                    help="repair any number of NaN/Inf/negative pixels (without it, more than 1%% are refused)")
     s.add_argument("--json", required=True, help="output rig file")
@@ -86,7 +84,7 @@ def build_parser():
 
     d = sub.add_parser("demo", help="the main job on a bundled HDRI (README)")
     d.add_argument("--hdri", default="sunrise", help="bundled HDRI name (default sunrise)")
-    d.add_argument("--lights", type=blender_verbs.limited("light_count"), default=64)
+    add_light_options(d, fps=False)
     d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     d.set_defaults(func=_cmd_demo)
 

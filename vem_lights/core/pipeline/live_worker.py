@@ -32,18 +32,11 @@ def live_source(s, allow_network=False):
 
 
 def make_step(s, preview_budget=None):
-    """rgb → Lights for live frames: core/temporal's pipeline when a filter, adaptive N or a
-    preview budget is set, else the plain sampler."""
+    """rgb → Lights for live frames: the one pipeline every entry point runs (build.make_temporal),
+    its N within what the preview can draw."""
     from .build import make_temporal
 
-    temporal = make_temporal(s, preview_budget=preview_budget)
-    if temporal is not None:
-        return temporal.step
-    from ..sampling.sampler import sample_lights
-
-    def step(rgb, n=s.light_count, layout=s.projection, warp=s.warp):
-        return sample_lights(rgb, n, layout=layout, warp=warp, sanitize=True)
-    return step
+    return make_temporal(s, preview_budget=preview_budget).step
 
 
 def open_live(s, step, allow_network=False, opener=None, recording=None, queue_size=2,

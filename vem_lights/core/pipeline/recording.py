@@ -14,13 +14,12 @@ A *light pipeline* is anything with
 The source is one of core/acquisition's (open_source: file sequences, stills, video files;
 ``MapSource`` for in-memory maps): ``frames(start)`` yields one acquisition Frame per position,
 a frame it could not deliver as a Frame with ``skip`` = (reason, message) at its own time. So
-a missing number or a bad file keeps its place in time. core/temporal's TemporalPipeline plugs
-in as ``SampledPipeline(temporal=…)``: an object with ``delay_frames``, ``reset()`` and
-``step(rgb) → Lights`` (it samples and filters), called once per input frame, in order.
+a missing number or a bad file keeps its place in time. ``SampledPipeline(source, temporal)``
+runs core/temporal's TemporalPipeline (``delay_frames``, ``reset()``, ``step(rgb) → Lights``: it
+samples and filters) once per input frame, in order.
 
-A bad frame never stops a pipeline: the previous good map is fed again (so a temporal filter
-keeps its clock), or the previous lights are held without a filter (black before the first
-good frame); ``meta['error']`` holds the message. ``meta['note']`` says what was done to a frame
+A bad frame never stops a pipeline: the previous good map is fed again (so the temporal filter
+keeps its clock), black lights before the first good frame; ``meta['error']`` holds the message. ``meta['note']`` says what was done to a frame
 that was used (pixels repaired) or what it is (all black).
 """
 import os
@@ -71,16 +70,15 @@ def _pixel_note(frame):
 
 
 class SampledPipeline:
-    """source frames → sample_lights (→ optional temporal filter) → (position, time, Lights)."""
+    """source frames → a temporal pipeline (core/temporal: sample → filter → cluster, one
+    ``step(rgb)`` per input frame, in order) → (position, time, Lights)."""
 
-    def __init__(self, source, n, layout="latlong", warp="standard", estimator="paper",
-                 sanitize=True, temporal=None, fps=None):
+    def __init__(self, source, temporal, fps=None):
         self.source = source
-        self.n = int(n)
-        self.layout, self.warp, self.estimator, self.sanitize = layout, warp, estimator, sanitize
         self.temporal = temporal
+        self.n = int(temporal.n_user)
         self.fps = float(fps or getattr(source, "fps", None) or DEFAULT_FPS)
-        self.delay_frames = float(getattr(temporal, "delay_frames", 0.0) or 0.0)
+        self.delay_frames = float(temporal.delay_frames or 0.0)
         self._last_rgb = None      # the last good map (fed again for a bad frame under a filter)
         self._last = None          # the last lights (held for a bad frame without a filter)
         self._next = 0             # the position the next frame has
@@ -90,19 +88,10 @@ class SampledPipeline:
         return len(self.source)
 
     def signature(self):
-        return {"source": describe(self.source), "lights": self.n, "layout": self.layout,
-                "warp": self.warp, "estimator": self.estimator,
-                "temporal": getattr(self.temporal, "name", None) if self.temporal else None,
-                "temporal_class": type(self.temporal).__name__ if self.temporal else None}
-
-    def sample(self, rgb):
-        from ..sampling.sampler import sample_lights
-
-        return sample_lights(rgb, self.n, layout=self.layout, warp=self.warp,
-                             estimator=self.estimator, sanitize=self.sanitize)
+        return {"source": describe(self.source), "temporal": self.temporal.config}
 
     def _step(self, rgb):
-        return self.temporal.step(rgb) if self.temporal is not None else self.sample(rgb)
+        return self.temporal.step(rgb)
 
     def state(self):
         """Everything the frames after the last yielded one depend on (snapshot.capture input)."""
@@ -118,12 +107,9 @@ class SampledPipeline:
     def frames(self, start=0):
         start = int(start)
         warm = 0
-        if self._restored and start == self._next:
-            pass                                   # the restored state is exactly here
-        elif self.temporal is not None:
+        if not (self._restored and start == self._next):   # else the restored state is exactly here
             # A fresh start inside the recording: the filter primes on the frames before it.
-            if hasattr(self.temporal, "reset"):
-                self.temporal.reset()
+            self.temporal.reset()
             self._last_rgb, self._last = None, None
             warm = min(start, int(np.ceil(getattr(self.temporal, "history_frames", 4 * self.delay_frames + 1))))
         self._restored = False
@@ -142,7 +128,7 @@ class SampledPipeline:
                 except (ValueError, OSError) as exc:   # MapError/native errors are ValueErrors
                     err = str(exc) if str(exc).startswith("frame") else f"frame {frame.index}: {exc}"
             if err is not None:
-                if self.temporal is not None and self._last_rgb is not None:
+                if self._last_rgb is not None:
                     lights = self._step(self._last_rgb)      # hold the map: the filter's clock runs on
                     self._last = lights
                 else:
@@ -192,8 +178,14 @@ class RigPipeline:
 
 
 class MapListPipeline(SampledPipeline):
-    """In-memory maps (a list of (H, W, 3) arrays) — tests, synthetic sequences."""
+    """In-memory maps (a list of (H, W, 3) arrays; an Exception in the list is a bad frame) —
+    tests, synthetic sequences. Without ``temporal``, the default TemporalPipeline for n
+    lights (``kw`` are its options)."""
 
-    def __init__(self, maps, n, fps=25.0, name="maps", **kw):
-        super().__init__(MapSource(maps, fps, name), n, **kw)
+    def __init__(self, maps, n, fps=25.0, name="maps", temporal=None, **kw):
+        if temporal is None:
+            from ..temporal.temporal_pipeline import TemporalPipeline
+
+            temporal = TemporalPipeline(n, **kw)
+        super().__init__(MapSource(maps, fps, name), temporal)
 
