@@ -47,7 +47,12 @@ def test_missing_number_keeps_its_place_in_time(tmp_path, small):
     arr = BakeJob(recording.SampledPipeline(open_source(spec, fps=25), TemporalPipeline(8))).run()
     assert len(arr) == 24 and np.allclose(np.diff(arr.time), 1 / 25)
     assert list(arr.errors) == [4] and "frame 5 missing (shot.0005.exr)" in arr.errors[4]
-    assert np.array_equal(arr.rgb[4], arr.rgb[3]), "held like a bad frame"
+    # Held like a bad frame: the same bake as with frame 4's map in frame 5's place.
+    import shutil
+
+    shutil.copy(tmp_path / "shot.0004.exr", tmp_path / "shot.0005.exr")
+    held = BakeJob(recording.SampledPipeline(open_source(spec, fps=25), TemporalPipeline(8))).run()
+    assert np.array_equal(arr.rgb, held.rgb) and np.array_equal(arr.directions, held.directions)
 
 
 def test_all_frames_failed_is_a_failed_bake(tmp_path, small):

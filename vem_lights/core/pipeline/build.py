@@ -11,7 +11,7 @@ def make_pipeline(s):
 
     if s.source_kind == "RIG" or s.source_path.lower().endswith(".json"):
         return pipeline.RigPipeline(s.source_path)
-src = make_source(s)
+    src = make_source(s)
     if getattr(src, "frame_count", 1) is None:
         raise ValueError(f"{s.source_path}: a live source (camera or stream) cannot be baked; "
                          "record it, or use Live mode")

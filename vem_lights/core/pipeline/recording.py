@@ -123,7 +123,7 @@ class SampledPipeline:
                     lights = self._step(frame.rgb)
                     self._last_rgb, self._last = frame.rgb, lights
                     note = _pixel_note(frame)
-                    if lights.black:
+                    if not np.any(frame.rgb):   # the map itself (a filter's output still glows)
                         note = "all black" if note is None else f"{note}; all black"
                 except (ValueError, OSError) as exc:   # MapError/native errors are ValueErrors
                     err = str(exc) if str(exc).startswith("frame") else f"frame {frame.index}: {exc}"
