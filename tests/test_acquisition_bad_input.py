@@ -82,7 +82,7 @@ def test_every_kind_of_bad_frame_is_counted_and_the_sequence_goes_on(tmp_path, f
 def test_strict_pixel_policy_refuses_any_bad_pixel(frame):
     bad = frame.copy()
     bad[0, 0, 0] = -1e-3
-    with pytest.raises(SourceError, match=r"frame 12: 1 bad pixels \(1 negative\)"):
+    with pytest.raises(SourceError, match=r"frame 12: 1 bad pixels \(1 negative; first at row 0, column 0: "):
         check_pixels(bad, "frame 12", policy="raise")
     rgb, counts = check_pixels(frame.copy(), "ok")
     assert counts == {}

@@ -28,7 +28,7 @@ def test_mirror_ball_image_through_the_camera_preset(tmp_path):
     _write_exr(path, probe)
 
     s = Settings(source_kind="IMAGE", source_path=path, calibration="mirror_ball_1024")
-    frame = make_source(s).read(0)
+    frame = make_source(s).frame(0).rgb
     assert frame.shape == (256, 512, 3)
     # The sun lands where it is in the world map (brightest pixel, within two map pixels).
     dirs = envmap.pixel_directions("latlong", 512, 256)
