@@ -40,5 +40,15 @@ if [ "$(cat "$VENV/.native-stamp" 2>/dev/null)" != "$NATIVE_HASH" ]; then
   rm -rf "$ROOT/native/build" "$ROOT/native/"*.egg-info
   echo "$NATIVE_HASH" > "$VENV/.native-stamp"
 fi
+# The project itself, importable from any folder with this environment's python (a path entry
+# for the checkout, so edits need no reinstall), and the `vem-lights` command beside it.
+SITE="$("$PY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
+if [ "$(cat "$SITE/vem_lights_checkout.pth" 2>/dev/null)" != "$ROOT" ]; then
+  echo "$ROOT" > "$SITE/vem_lights_checkout.pth"
+fi
+if [ ! -x "$VENV/bin/vem-lights" ] || ! grep -q "$ROOT" "$VENV/bin/vem-lights"; then
+  printf '#!%s\n# %s\nimport sys\nfrom vem_lights.cli import main\nsys.exit(main())\n' "$PY" "$ROOT" > "$VENV/bin/vem-lights"
+  chmod +x "$VENV/bin/vem-lights"
+fi
 flock -u 9
 export VEM_PY="$PY"

@@ -43,6 +43,14 @@ def test_bake_then_render(seq, tmp_path):
 
     img = read_image(os.path.join(out, "frame_00003.png"))
     assert img.shape == (24, 32, 3) and img.mean() > 0.02, "the rig lights the set"
+    # The add-on's own engine, enabled by the verb itself.
+    r = run_py(["-m", "vem_lights", "render", blend, "--out", out, "--frames", "2", "--res", "32x24",
+                "--engine", "vem_preview"])
+    assert r.returncode == 0 and os.path.exists(os.path.join(out, "frame_00002.png")), r.stderr
+    # An output folder that cannot be made: one error naming it, no traceback.
+    (tmp_path / "f").write_text("x")
+    r = run_py(["-m", "vem_lights", "render", blend, "--out", str(tmp_path / "f" / "frames"), "--frames", "1"])
+    assert r.returncode == 1 and "f/frames: not writable" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_bad_frames_strict_and_errors(seq, tmp_path):

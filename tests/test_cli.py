@@ -56,3 +56,17 @@ def test_sample_repairs_tiny_negatives_and_refuses_only_the_unrepairable(tmp_pat
     assert "Traceback" not in r.stderr
     r = run_py(["-m", "vem_lights", "sample", p, "--lights", "8", "--sanitize", "--json", str(tmp_path / "n.json")])
     assert r.returncode == 0 and "repaired 105 negative pixels" in r.stderr
+
+
+def test_command_runs_from_any_folder(tmp_path):
+    """The set-up makes the project importable from the environment: no PYTHONPATH, another cwd."""
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    r = subprocess.run([sys.executable, "-m", "vem_lights", "--help"], cwd=tmp_path, env=env,
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and "sample" in r.stdout, r.stderr
+    exe = os.path.join(os.path.dirname(sys.executable), "vem-lights")
+    r = subprocess.run([exe, "sample", "--help"], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert r.returncode == 0 and "--lights" in r.stdout, r.stderr

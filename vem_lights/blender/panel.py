@@ -72,6 +72,7 @@ class VEM_PT_bake(_Base, bpy.types.Panel):
         col.prop(s, "frame_mapping")
         col.prop(s, "time_offset")
         col.prop(s, "compensate_delay")
+        col.prop(s, "interpolation")
         col.prop(s, "bake_blend_path")
         col.prop(s, "bake_resume")
         col.operator("vem.bake", icon="REC")

@@ -117,6 +117,11 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
                                    description="Shift the lights back by the temporal filter's delay so they line up with the plate")
     bake_blend_path: StringProperty(name="Save .blend", subtype="FILE_PATH",
                                     description="Save the baked scene here (atomically) when the bake ends; empty: do not save")
+    interpolation: EnumProperty(
+        name="Interpolation", default=D.interpolation,
+        items=[("LINEAR", "Linear", "Keys blend linearly between VEM frames"),
+               ("CONSTANT", "Constant", "Each VEM frame holds until the next")],
+        description="Interpolation of the baked keys")
     bake_resume: BoolProperty(name="Resume", default=D.bake_resume,
                               description="Continue a stopped bake from its checkpoint")
     live_loop: BoolProperty(name="Loop Recording", default=D.live_loop,

@@ -120,7 +120,12 @@ def cmd_render(args):
         frames = parse_frames(args.frames, scene)
     except ValueError:
         raise ValueError(f"--frames {args.frames!r}: expected e.g. 1-10, 1,5,9 or 1-100:10") from None
-    scene.render.engine = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH", "eevee": "BLENDER_EEVEE"}[args.engine]
+    if args.engine == "vem_preview" and not hasattr(bpy.types, "VEM_RE_preview"):
+        from .. import register
+
+        register()                     # the engine is the add-on's: enable it in this process
+    scene.render.engine = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH", "eevee": "BLENDER_EEVEE",
+                           "vem_preview": "VEM_PREVIEW"}[args.engine]
     if args.engine == "cycles":
         scene.cycles.device = "CPU"
         scene.cycles.samples = args.samples
@@ -180,7 +185,8 @@ def add_parsers(sub):
     r.add_argument("blend", help="the .blend to render (e.g. from bake)")
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--frames", default="", help="1-10, 1,5,9 or 1-100:10 (default: the scene range)")
-    r.add_argument("--engine", choices=("cycles", "workbench", "eevee"), default="cycles")
+    r.add_argument("--engine", choices=("cycles", "workbench", "eevee", "vem_preview"), default="cycles",
+                   help="render engine (vem_preview: the add-on's realtime GLSL preview)")
     r.add_argument("--samples", type=int, default=16, help="Cycles samples (default 16)")
     r.add_argument("--res", help="WIDTHxHEIGHT (default: the file's)")
     r.set_defaults(func=cmd_render)
