@@ -60,6 +60,9 @@ class VEM_PT_lights(_Base, bpy.types.Panel):
         col.prop(s, "intensity_scale")
         col.prop(s, "rotation_offset")
         col.prop(s, "shadow_count")
+        if s.shadow_count < 0 and context.scene.render.engine.startswith("BLENDER_EEVEE"):
+            col.prop(s, "eevee_shadow_count")
+            col.label(text=f"EEVEE: the {s.eevee_shadow_count} strongest cast shadows (Cycles: all)", icon="INFO")
 
 
 class VEM_PT_bake(_Base, bpy.types.Panel):

@@ -101,7 +101,12 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
         description="Azimuth offset that lines the probe up with the set (about world Z)")
     shadow_count: IntProperty(
         name="Shadow Lamps", default=D.shadow_count, min=LIMITS["shadow_count"][0], max=LIMITS["shadow_count"][1],
-        description="Only the K strongest lamps cast shadows (EEVEE's budget); −1: all")
+        description="Only the K strongest lamps cast shadows; −1: all (under EEVEE: the EEVEE Shadow Lamps strongest)")
+    eevee_shadow_count: IntProperty(
+        name="EEVEE Shadow Lamps", default=D.eevee_shadow_count, min=LIMITS["eevee_shadow_count"][0],
+        max=LIMITS["eevee_shadow_count"][1],
+        description="With Shadow Lamps −1 and EEVEE: only this many strongest lamps cast shadows "
+                    "(EEVEE's shadow buffer fills and slows down with dozens of shadowed suns)")
     # --- playback / bake ----------------------------------------------------------------
     playback_linked: BoolProperty(
         name="Drive Lamps on Frame Change", default=False,

@@ -12,6 +12,9 @@ def from_scene(scene):
             setattr(s, name, getattr(p, name))
     s.source_path = bpy.path.abspath(s.source_path) if s.source_path else ""
     s.bake_blend_path = bpy.path.abspath(s.bake_blend_path) if s.bake_blend_path else ""
+    # The panel's operators write lamps for the scene's engine: under EEVEE, "all" shadows means
+    # the strongest few (Settings.shadow_lamps).
+    s.shadow_count = s.shadow_lamps(scene.render.engine)
     return s
 
 

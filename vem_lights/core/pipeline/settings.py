@@ -21,6 +21,7 @@ LIMITS = {
     "light_count": (1, 4096),
     "cluster_budget": (0, 4096),
     "shadow_count": (-1, 4096),
+    "eevee_shadow_count": (0, 4096),
     "source_fps": (0.1, 1000.0),
 }
 
@@ -53,7 +54,9 @@ class Settings:
     # --- lamps -------------------------------------------------------------------------------
     intensity_scale: float = 1.0
     rotation_offset: float = 0.0
-    shadow_count: int = -1            # only the K strongest lamps cast shadows; -1: all
+    shadow_count: int = -1            # only the K strongest lamps cast shadows; -1: all (EEVEE: below)
+    eevee_shadow_count: int = 8       # with shadow_count -1 under EEVEE: the K strongest (its shadow
+                                      # buffer fills with dozens of shadowed suns; benchmarks/bench_eevee_shadows.py)
     # --- playback / bake ---------------------------------------------------------------------
     frame_mapping: str = "nearest"    # nearest | hold | linear
     time_offset: float = 0.0
@@ -63,6 +66,13 @@ class Settings:
     interpolation: str = "LINEAR"     # LINEAR | CONSTANT
     frame_start: int = 1
     live_loop: bool = True            # a recording used as the live probe starts again at its end
+
+    def shadow_lamps(self, engine):
+        """The shadow budget in effect for a render engine: Shadow Lamps when set (≥ 0); −1 is
+        every lamp, except under EEVEE, where it is the eevee_shadow_count strongest."""
+        if self.shadow_count < 0 and str(engine).startswith("BLENDER_EEVEE"):
+            return int(self.eevee_shadow_count)
+        return int(self.shadow_count)
 
     def filter_name(self):
         """The temporal filter preset these settings run (None: unfiltered). AUTO picks the FIR
