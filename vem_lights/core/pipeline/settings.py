@@ -55,7 +55,7 @@ class Settings:
     intensity_scale: float = 1.0
     rotation_offset: float = 0.0
     shadow_count: int = -1            # only the K strongest lamps cast shadows; -1: all (EEVEE: below)
-    eevee_shadow_count: int = 8       # with shadow_count -1 under EEVEE: the K strongest (its shadow
+    eevee_shadow_count: int = 16      # with shadow_count -1 under EEVEE: the K strongest (its shadow
                                       # buffer fills with dozens of shadowed suns; benchmarks/bench_eevee_shadows.py)
     # --- playback / bake ---------------------------------------------------------------------
     frame_mapping: str = "nearest"    # nearest | hold | linear
