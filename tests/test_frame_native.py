@@ -92,7 +92,8 @@ def test_sanitize_and_bad_frames(sequences):
     keep = frames[2].copy()
     run_pair(frames, [32] * 6, sanitize=True, estimator="cell")
     assert np.array_equal(frames[2], keep, equal_nan=True)   # the caller's map is not written
-    a, b = TemporalPipeline(estimator="paper"), TemporalPipeline(estimator="paper", native_frame=False)
+    a = TemporalPipeline(estimator="paper", sanitize=False)
+    b = TemporalPipeline(estimator="paper", sanitize=False, native_frame=False)
     for t, f in enumerate(frames):
         if t in (2, 3):
             with pytest.raises(MapError) as ea:
