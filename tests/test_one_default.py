@@ -105,7 +105,6 @@ def test_blender_entry_points_agree(sequence, reference, tmp_path):
     res = run_blender(f"""
     import queue, time
     from vem_lights.blender import keyframes, lamp_pool, live, settings
-    from vem_lights.core.pipeline import live_worker as core_live
     from vem_lights.core.pipeline.settings import DEFAULTS
     from vem_lights.core.rig import sun_params as sp
 
@@ -153,7 +152,22 @@ def test_blender_entry_points_agree(sequence, reference, tmp_path):
         applied.append({{"ids": lights.ids.tolist(), "dir": lights.directions.tolist(), "rgb": lights.rgb.tolist()}})
         return orig(scene, lights, *a, **k)
     lamp_pool.apply_lights = spy
-    live.start(sc, lambda: core_live.QueueCapture(q), settings.from_scene(sc))
+    from vem_lights.core.acquisition.frame import Frame
+    class QueueDevice:
+        # frames put on a queue; None while none came (so the capture thread can stop)
+        def __iter__(self):
+            i = 0
+            while True:
+                try:
+                    m, t = q.get(timeout=0.05)
+                except queue.Empty:
+                    yield None
+                    continue
+                yield Frame(i, i / 25.0, m, {{"host_time": t}})
+                i += 1
+        def close(self):
+            pass
+    live.start(sc, settings.from_scene(sc), opener=QueueDevice)
     for m in maps:
         n0 = len(applied)
         q.put((m, time.monotonic()))

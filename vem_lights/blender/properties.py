@@ -6,6 +6,7 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from ..core.pipeline.settings import DEFAULTS as D
+from ..core.pipeline.settings import LIMITS
 
 
 def _fir_items(self, context):
@@ -38,6 +39,12 @@ def _calibration_items(self, context):
     return items
 
 
+def _live_running(self):
+    from . import live
+
+    return live.running_on(self.id_data.name)
+
+
 class VEM_PG_settings(bpy.types.PropertyGroup):
     # --- source -------------------------------------------------------------------------
     source_kind: EnumProperty(
@@ -49,7 +56,8 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
     source_path: StringProperty(
         name="Path", subtype="FILE_PATH",
         description="HDR image, sequence (folder, glob or frame.####.exr) or rig file")
-    source_fps: FloatProperty(name="Source FPS", default=D.source_fps, min=0.1, max=1000.0,
+    source_fps: FloatProperty(name="Source FPS", default=D.source_fps, min=LIMITS["source_fps"][0],
+                              max=LIMITS["source_fps"][1],
                               description="Frame rate of the recording / probe")
     projection: EnumProperty(
         name="Projection", default=D.projection,
@@ -64,7 +72,7 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
                ("AUTO", "Auto", "As many as the map needs, up to N (adaptive N)"),
                ("BUDGET", "FPS Budget", "As many as keep the frame rate, up to N")])
     light_count: IntProperty(
-        name="Lights", default=D.light_count, min=1, max=4096, soft_max=1024,
+        name="Lights", default=D.light_count, min=LIMITS["light_count"][0], max=LIMITS["light_count"][1], soft_max=1024,
         description="Number of sun lamps (N); lamp i is the same light for every N")
     fps_budget: FloatProperty(name="Target FPS", default=D.fps_budget, min=1.0, max=240.0)
     warp: EnumProperty(
@@ -80,7 +88,8 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
         description="How the map is turned into lights")
     fir_preset: EnumProperty(name="Temporal Filter", items=_fir_items,
                              description="Filter on light power, direction and colour over time")
-    cluster_budget: IntProperty(name="Cluster Budget Q", default=D.cluster_budget, min=0, max=4096,
+    cluster_budget: IntProperty(name="Cluster Budget Q", default=D.cluster_budget, min=LIMITS["cluster_budget"][0],
+                                max=LIMITS["cluster_budget"][1],
                                 description="Merge lights into at most Q clusters (0: off)")
     sun_extraction: BoolProperty(name="Source Lights", default=D.sun_extraction,
                                  description="Compact bright sources (a sun, a lamp) get their own lamps with sharp angles")
@@ -91,8 +100,13 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
         name="Rotation", default=D.rotation_offset, subtype="ANGLE",
         description="Azimuth offset that lines the probe up with the set (about world Z)")
     shadow_count: IntProperty(
-        name="Shadow Lamps", default=D.shadow_count, min=-1, max=4096,
-        description="Only the K strongest lamps cast shadows (EEVEE's budget); −1: all")
+        name="Shadow Lamps", default=D.shadow_count, min=LIMITS["shadow_count"][0], max=LIMITS["shadow_count"][1],
+        description="Only the K strongest lamps cast shadows; −1: all (under EEVEE: the EEVEE Shadow Lamps strongest)")
+    eevee_shadow_count: IntProperty(
+        name="EEVEE Shadow Lamps", default=D.eevee_shadow_count, min=LIMITS["eevee_shadow_count"][0],
+        max=LIMITS["eevee_shadow_count"][1],
+        description="With Shadow Lamps −1 and EEVEE: only this many strongest lamps cast shadows "
+                    "(EEVEE's shadow buffer fills and slows down with dozens of shadowed suns)")
     # --- playback / bake ----------------------------------------------------------------
     playback_linked: BoolProperty(
         name="Drive Lamps on Frame Change", default=False,
@@ -108,8 +122,15 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
                                    description="Shift the lights back by the temporal filter's delay so they line up with the plate")
     bake_blend_path: StringProperty(name="Save .blend", subtype="FILE_PATH",
                                     description="Save the baked scene here (atomically) when the bake ends; empty: do not save")
+    interpolation: EnumProperty(
+        name="Interpolation", default=D.interpolation,
+        items=[("LINEAR", "Linear", "Keys blend linearly between VEM frames"),
+               ("CONSTANT", "Constant", "Each VEM frame holds until the next")],
+        description="Interpolation of the baked keys")
     bake_resume: BoolProperty(name="Resume", default=D.bake_resume,
                               description="Continue a stopped bake from its checkpoint")
+    live_loop: BoolProperty(name="Loop Recording", default=D.live_loop,
+                            description="A recording used as the live probe starts again when it ends")
     # --- render on farm (operators_farm.py) ----------------------------------------------
     farm_address: StringProperty(
         name="Farm", default=D.farm_address,
@@ -122,9 +143,12 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
                               description="Cycles samples per pixel of the farm render")
     farm_status: StringProperty(name="Farm Status", default="", options={"SKIP_SAVE"})
     # --- live status (written by the live timer, shown in the panel) ---------------------
-    live_running: BoolProperty(name="Live", default=False, options={"SKIP_SAVE"})
-    live_status: StringProperty(name="Status", default="", options={"SKIP_SAVE"})
-    live_fps: FloatProperty(name="FPS", default=0.0, options={"SKIP_SAVE"})
-    live_latency_ms: FloatProperty(name="Latency (ms)", default=0.0, options={"SKIP_SAVE"})
+    # Run-time state: live_running is read from the live session (never stored in the .blend);
+    # the other three are reset when a file loads (live.py's load_post handler).
+    live_running: BoolProperty(name="Live", get=_live_running,
+                               description="Live mode is running on this scene")
+    live_status: StringProperty(name="Status", default="")
+    live_fps: FloatProperty(name="FPS", default=0.0)
+    live_latency_ms: FloatProperty(name="Latency (ms)", default=0.0)
     # --- last result ---------------------------------------------------------------------
     last_report: StringProperty(name="Last", default="", options={"SKIP_SAVE"})

@@ -8,7 +8,8 @@ import shutil
 from ..core.atomic import atomic_write
 from ..farm.frames import frame_name, png_valid
 
-ENGINES = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH", "eevee": "BLENDER_EEVEE"}
+ENGINES = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH", "eevee": "BLENDER_EEVEE",
+           "vem_preview": "VEM_PREVIEW"}
 
 
 def parse_res(res):

@@ -51,10 +51,22 @@ def cmd_bake(args):
                         start=args.start, count=args.frames)
     if job.resumed_from:
         print(f"resuming from checkpoint: {job.resumed_from} of {job.total} frames already done", file=sys.stderr)
-    bar = Progress("sampling" if s.source_kind != "RIG" else "reading")
+    bar = Progress("sampling" if s.source_kind != "RIG" else "reading", start=job.resumed_from)
+    # Ctrl-C stops after the frame being sampled, so the checkpoint holds a consistent filter
+    # state (a second Ctrl-C interrupts at once; the last periodic checkpoint then stands).
+    import signal
+
+    def _cancel(*_a):
+        job.cancel()
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    old = signal.signal(signal.SIGINT, _cancel)
     try:
         job.run(progress=bar)
     except KeyboardInterrupt:
+        job.cancel()
+    finally:
+        signal.signal(signal.SIGINT, old)
+    if job.cancelled:
         print(f"\ninterrupted at frame {job.done} of {job.total}; checkpoint kept, run the same command to resume",
               file=sys.stderr)
         return 130
@@ -63,6 +75,10 @@ def cmd_bake(args):
         print(f"warning: {rep['errors'][i]} (held the previous frame)", file=sys.stderr)
     if len(rep["bad_frames"]) > 10:
         print(f"warning: … and {len(rep['bad_frames']) - 10} more bad frames", file=sys.stderr)
+    for i in sorted(rep["notes"])[:10]:
+        print(f"note: {rep['notes'][i]}", file=sys.stderr)
+    if len(rep["notes"]) > 10:
+        print(f"note: … and {len(rep['notes']) - 10} more frames with notes", file=sys.stderr)
     print(f"baked {rep['frames']} frames × {rep['lights']} lights, scene frames "
           f"{rep['frame_range'][0]}–{rep['frame_range'][1]} at {rep['scene_fps']:g} fps "
           f"(VEM {rep['vem_fps']:g} fps, delay {rep['delay_frames']:g} frames compensated: {s.compensate_delay})")
@@ -92,15 +108,21 @@ def cmd_render(args):
     import bpy
 
     from ..blender import render_frames
+    from ..core.pipeline.bake_job import check_writable
 
     if not os.path.isfile(args.blend):
         raise ValueError(f"{args.blend}: no such file")
+    check_writable(os.path.abspath(args.out), "rendered frames")
     bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
     scene = bpy.context.scene
     try:
         frames = parse_frames(args.frames, scene)
     except ValueError:
         raise ValueError(f"--frames {args.frames!r}: expected e.g. 1-10, 1,5,9 or 1-100:10") from None
+    if args.engine == "vem_preview" and not hasattr(bpy.types, "VEM_RE_preview"):
+        from .. import register
+
+        register()                     # the engine is the add-on's: enable it in this process
     render_frames.configure(scene, args.engine, args.samples, args.res, blend=args.blend)
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
@@ -115,7 +137,7 @@ def cmd_render(args):
 
 
 def add_parsers(sub):
-    from .options import add_light_options
+    from .options import add_light_options, limited
 
     b = sub.add_parser("bake", help="bake a recording (or rig JSON) into sun-lamp keyframes in a .blend")
     b.add_argument("input", help="sequence (folder, glob, frame.####.exr), single HDR image, or rig .json")
@@ -124,7 +146,8 @@ def add_parsers(sub):
     b.add_argument("--scene-fps", type=float, help="scene frame rate (default: the template's, 24 for a new scene)")
     b.add_argument("--intensity", type=float, default=1.0, help="strength multiplier")
     b.add_argument("--rotation", type=float, default=0.0, help="azimuth offset about Z, radians")
-    b.add_argument("--shadow-count", type=int, default=-1, help="only the K strongest lamps cast shadows")
+    b.add_argument("--shadow-count", type=limited("shadow_count"), default=-1,
+                   help="only the K strongest lamps cast shadows")
     b.add_argument("--time-offset", type=float, default=0.0, help="recording time (s) at the scene's first frame")
     b.add_argument("--no-delay-compensation", action="store_true")
     b.add_argument("--interpolation", choices=("LINEAR", "CONSTANT"), default="LINEAR")
@@ -141,7 +164,8 @@ def add_parsers(sub):
     r.add_argument("blend", help="the .blend to render (e.g. from bake)")
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--frames", default="", help="1-10, 1,5,9 or 1-100:10 (default: the scene range)")
-    r.add_argument("--engine", choices=("cycles", "workbench", "eevee"), default="cycles")
+    r.add_argument("--engine", choices=("cycles", "workbench", "eevee", "vem_preview"), default="cycles",
+                   help="render engine (vem_preview: the add-on's realtime GLSL preview)")
     r.add_argument("--samples", type=int, default=16, help="Cycles samples (default 16)")
     r.add_argument("--res", help="WIDTHxHEIGHT (default: the file's)")
     r.set_defaults(func=cmd_render)
