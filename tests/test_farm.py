@@ -95,9 +95,12 @@ def farm(tmp_path_factory):
 
 
 def _pixels(path):
-    from vem_lights.core.image_io import read_rgb
+    """The PNG's 8-bit values as written (no conversion)."""
+    import OpenImageIO as oiio
 
-    return read_rgb(path)
+    buf = oiio.ImageBuf(path)
+    assert not buf.has_error, f"{path}: {buf.geterror()}"
+    return buf.get_pixels(oiio.UINT8)
 
 
 def _farm_cli(rig, out, *extra, timeout=300):

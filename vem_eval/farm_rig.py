@@ -11,13 +11,13 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def make_rig_blend(dirpath, frames=24, lights=6, fps=24):
-    from vem_lights.core import image_io, paths
+    from vem_lights.core import paths
+    from vem_lights.core.acquisition.open_source import read_image
     from vem_lights.core.envmap import box_downsample
     from vem_lights.core.rig import format as rig_format
     from vem_lights.core.sampling.sampler import sample_lights
 
-    base = image_io.read_rgb(paths.bundled_hdri("courtyard"))
-    base[~np.isfinite(base) | (base < 0)] = 0.0
+    base = read_image(paths.bundled_hdri("courtyard"))
     base = box_downsample(base, 16)
     step = max(1, base.shape[1] // frames)
     seq = [(i, i / fps, sample_lights(np.ascontiguousarray(np.roll(base, step * i, axis=1)), lights))

@@ -31,9 +31,9 @@ def cmd_farm_render(args):
           f"{len(rep['missing'])} missing, on {rep['workers']} workers in {rep['wall_s']:.1f} s")
     print(f"output folder: {rep['out']}")
     if rep["missing"]:
-        from ..farm.dask_farm import _ranges
+        from ..farm.frames import format_ranges
 
-        print(f"vem_lights farm render: frames not rendered: {_ranges(rep['missing'])}", file=sys.stderr)
+        print(f"vem_lights farm render: frames not rendered: {format_ranges(rep['missing'])}", file=sys.stderr)
         if any("is full" in e for e in rep["errors"].values()):
             return 1
         return 3

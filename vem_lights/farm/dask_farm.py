@@ -106,7 +106,7 @@ def render(blend, out, frames="", chunk=10, scheduler="", workers=0, engine="cyc
     opts = {"engine": engine, "samples": samples, "res": res, "threads": render_threads}
     t_start = time.perf_counter()
     with _Cluster(scheduler, workers, connect_timeout) as client:
-        client.register_plugin(plugin.BpyWorkerPlugin(render_threads), name=plugin.NAME)
+        client.register_plugin(plugin.BpyWorkerPlugin(render_threads, quiet=not scheduler), name=plugin.NAME)
         try:
             info = client.submit(tasks.probe, blend, pure=False).result()
         except ValueError as exc:
@@ -117,7 +117,7 @@ def render(blend, out, frames="", chunk=10, scheduler="", workers=0, engine="cyc
         outside = [f for f in wanted if f < lo or f > hi]
         if outside:
             raise FarmError(f"--frames {frames}: frame{'s' if len(outside) > 1 else ''} "
-                            f"{_ranges(outside)} outside scene {info['scene']!r} of {blend} "
+                            f"{fr.format_ranges(outside)} outside scene {info['scene']!r} of {blend} "
                             f"(frames {lo}-{hi})")
         if info["camera"] is None:
             raise FarmError(f"{blend}: scene {info['scene']!r} has no camera to render from")
@@ -191,14 +191,3 @@ def _size(res, info):
     from ..blender.render_frames import parse_res
 
     return parse_res(res) or tuple(info["size"])
-
-
-def _ranges(frames):
-    out, i = [], 0
-    while i < len(frames):
-        j = i
-        while j + 1 < len(frames) and frames[j + 1] == frames[j] + 1:
-            j += 1
-        out.append(str(frames[i]) if i == j else f"{frames[i]}-{frames[j]}")
-        i = j + 1
-    return ",".join(out)

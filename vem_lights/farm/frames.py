@@ -53,6 +53,18 @@ def chunk_frames(frames, size):
     return chunks
 
 
+def format_ranges(frames):
+    """Sorted frames → '1-4,7,9-12' (for messages)."""
+    out, i = [], 0
+    while i < len(frames):
+        j = i
+        while j + 1 < len(frames) and frames[j + 1] == frames[j] + 1:
+            j += 1
+        out.append(str(frames[i]) if i == j else f"{frames[i]}-{frames[j]}")
+        i = j + 1
+    return ",".join(out)
+
+
 def frame_name(frame):
     return f"frame_{frame:05d}.png"
 

@@ -31,9 +31,16 @@ def bpy_executor():
 _imported = {}
 
 
-def _import_bpy():
-    """Import bpy (once per process; what it cost is kept for the reports)."""
-    if not _imported:
+def _import_bpy(quiet=False):
+    """Import bpy (once per process; what it cost is kept for the reports). ``quiet``: send
+    this process's stdout, where Blender logs every frame it saves, to /dev/null (the
+    embedded cluster's workers share the terminal with the progress bar)."""
+    if quiet and "quiet" not in _imported:
+        fd = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(fd, 1)
+        os.close(fd)
+        _imported["quiet"] = True
+    if "pid" not in _imported:
         t0, c0 = time.perf_counter(), time.thread_time()
         import bpy
 
@@ -48,8 +55,9 @@ class BpyWorkerPlugin(WorkerPlugin):
 
     name = NAME
 
-    def __init__(self, render_threads=0):
+    def __init__(self, render_threads=0, quiet=False):
         self.render_threads = int(render_threads)
+        self.quiet = bool(quiet)
         self.executor = None
         self.info = {}
 
@@ -57,7 +65,7 @@ class BpyWorkerPlugin(WorkerPlugin):
         # Every client registers the plugin again; the bpy thread stays the same (Blender
         # takes the thread that imported it as its main thread).
         self.executor = bpy_executor()
-        self.info = await asyncio.wrap_future(self.executor.submit(_import_bpy))
+        self.info = await asyncio.wrap_future(self.executor.submit(_import_bpy, self.quiet))
         self.info["worker"] = worker.name
 
     def run(self, fn, *args):
