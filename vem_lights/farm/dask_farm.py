@@ -123,8 +123,8 @@ def render(blend, out, frames="", chunk=10, scheduler="", workers=0, engine="cyc
             raise FarmError(f"{blend}: scene {info['scene']!r} has no camera to render from")
         size = _size(res, info)
         already = fr.done_frames(out, wanted, size)
-        todo = [f for f in wanted if f not in set(already)]
-        chunks = fr.chunk_frames(todo, chunk)
+        todo = set(wanted) - set(already)
+        chunks = fr.chunk_frames(sorted(todo), chunk)
         done = set()
         total = len(wanted)
         if progress:
