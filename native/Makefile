@@ -5,7 +5,7 @@
 #   make fuzz       bounded fuzz run of each target under ASan + UBSan (libFuzzer when clang
 #                   is present, else fuzz/driver.c, a deterministic random driver, with gcc)
 CC ?= cc
-CFLAGS_COMMON = -std=c99 -Wall -Wextra -Werror -Iinclude -g
+CFLAGS_COMMON = -std=c99 -Wall -Wextra -Werror -Iinclude -g -DVEM_STATIC
 SRC = $(wildcard src/*.c)
 HDR = $(wildcard include/*.h src/*.h tests/*.h)
 SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer

@@ -9,14 +9,15 @@ SOURCES = sorted(glob.glob(os.path.join("src", "*.c"))) + sorted(glob.glob(os.pa
 
 setup(
     name="vem_native",
-    version="0.1.0",
+    version="0.2.0",
     description="Native core of vem-lights: environment-map sampling and temporal filtering.",
     ext_modules=[
         Extension(
             "vem_native",
             sources=SOURCES,
             include_dirs=["include", "python"],
-            define_macros=[("Py_LIMITED_API", "0x030B0000")],
+            # VEM_STATIC: the core is linked into the module, its symbols stay hidden.
+            define_macros=[("Py_LIMITED_API", "0x030B0000"), ("VEM_STATIC", "1")],
             py_limited_api=True,
             extra_compile_args=["-std=c99", "-O3", "-Wall", "-Wextra", "-Werror",
                                 "-fno-strict-aliasing", "-fvisibility=hidden"],

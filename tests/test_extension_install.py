@@ -37,7 +37,7 @@ def test_install_enable_disable_remove(extension_zip):
     # The wheels the manifest names were installed, and the native one is the one that loads.
     for name in ("vem_native.abi3.so", "cv2", "OpenEXR.cpython-311-x86_64-linux-gnu.so"):
         assert name in res["wheels_installed"], res["wheels_installed"]
-    assert res["native_from_wheel"] == "0.1.0"
+    assert res["native_from_wheel"] == "0.2.0"
     assert res["sample_op"] == ["FINISHED"] and res["lamps"] == 16 and res["lamps_after_shrink"] == 8
     assert res["orphan_lights"] == 0
     assert res["disabled"] and res["classes_left"] == [] and not res["scene_property_left"]

@@ -41,7 +41,7 @@ int main(int argc, char **argv)
             rgb[i] = (float)pow(u, 12.0) * 1000.0f;   /* heavy-tailed, like an HDR sky */
         }
         vem_sampler *s = NULL;
-        if (vem_sampler_alloc(w, h, n, &s) != VEM_OK) return 1;
+        if (vem_sampler_alloc(&(vem_sampler_options){sizeof(vem_sampler_options), w, h, n}, &s) != VEM_OK) return 1;
         for (int warp = 0; warp < 2; ++warp) {
             const int inner = w < 500 ? 200 : 10;
             double best_build = 1e9, best_warp = 1e9;
@@ -53,7 +53,7 @@ int main(int argc, char **argv)
                 double dt = (now() - t) / inner;
                 if (dt < best_build) best_build = dt;
                 t = now();
-                for (int k = 0; k < 5; ++k) vem_sampler_warp(s, pts, n, dirs, pix);
+                for (int k = 0; k < 5; ++k) vem_sampler_warp(s, pts, n, dirs, pix, NULL);
                 dt = (now() - t) / 5;
                 if (dt < best_warp) best_warp = dt;
             }

@@ -25,16 +25,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     uint32_t *lab = malloc(sizeof(uint32_t) * ((size_t)n + 1));
     uint32_t *first = malloc(sizeof(uint32_t) * ((size_t)n + 1));
     vem_clusterer *cl = NULL;
-    if (v && cd && crgb && cs && lab && first && vem_clusterer_alloc(n ? n : 1, &cl) == VEM_OK) {
+    if (v && cd && crgb && cs && lab && first && vem_clusterer_alloc(&(vem_clusterer_options){sizeof(vem_clusterer_options), n ? n : 1}, &cl) == VEM_OK) {
         for (size_t i = 0; i < 7 * (size_t)n; ++i) {
             uint8_t b = size ? data[i % size] : 0;
             /* Small signed values mostly, raw bit patterns sometimes. */
             v[i] = ((int)b - 128) / 64.0;
             if (size >= 8 && b == 0xff) memcpy(&v[i], data + (i * 8) % (size - 7), 8);
         }
-        uint32_t k;
+        size_t k;
         (void)vem_cluster_lights(cl, n, v, v + 3 * (size_t)n, (q & 1) ? v + 6 * (size_t)n : NULL,
-                                 eps, q, lab, first, cd, crgb, cs, &k);
+                                 eps, q, lab, first, cd, crgb, cs, &k, NULL);
     }
     vem_clusterer_free(cl);
     free(v); free(cd); free(crgb); free(cs); free(lab); free(first);

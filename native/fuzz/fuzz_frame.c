@@ -45,9 +45,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     uint32_t n0 = (uint32_t)data[5] % (cap < MAXN ? cap : MAXN) + 1;
     data += 6; size -= 6;
     vem_frame *f = NULL;
-    vem_result r = filt == 1 ? vem_frame_alloc(w0, h0, n0, cap, PAPER, 9, &one, 1, 4.0, &f)
-                 : filt == 2 ? vem_frame_alloc(w0, h0, n0, cap, iir_b, 1, iir_a, 2, 1.0, &f)
-                 : vem_frame_alloc(w0, h0, n0, cap, NULL, 0, NULL, 0, 0.0, &f);
+    vem_result r = filt == 1 ? vem_frame_alloc(&(vem_frame_options){sizeof(vem_frame_options), w0, h0, n0, cap, PAPER, 9, &one, 1, 4.0}, &f)
+                 : filt == 2 ? vem_frame_alloc(&(vem_frame_options){sizeof(vem_frame_options), w0, h0, n0, cap, iir_b, 1, iir_a, 2, 1.0}, &f)
+                 : vem_frame_alloc(&(vem_frame_options){sizeof(vem_frame_options), w0, h0, n0, cap, NULL, 0, NULL, 0, 0.0}, &f);
     if (r != VEM_OK) return 0;
     static float rgb[MAXW * MAXH * 3];
     static double pts[2 * MAXN], dirs[3 * MAXN], col[3 * MAXN], sol[MAXN], rd[3 * MAXN], rr[3 * MAXN], rs[MAXN];
@@ -59,7 +59,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         uint32_t w = (uint32_t)c[0] % MAXW + 1, h = (uint32_t)c[1] % MAXH + 1, n = (uint32_t)c[2] % MAXN + 1;
         if (c[3] & 1) (void)vem_frame_reserve(f, w, h, n);   /* may refuse n above the capacity */
         if (c[3] & 2) vem_frame_reset(f);
-        vem_frame_params p = {(vem_map_layout)(c[4] % 2), (vem_warp)(c[4] / 2 % 3), (vem_estimator)(c[5] % 2),
+        vem_frame_params p = {sizeof(vem_frame_params), (vem_map_layout)(c[4] % 2), (vem_warp)(c[4] / 2 % 3), (vem_estimator)(c[5] % 2),
                               (vem_sanitize)(c[5] / 2 % 2), (uint32_t)c[5] / 4 % 6,
                               (vem_restart_mode)(c[6] % 4), (double)(c[6] / 4) - 8.0,
                               c[7] & 1 ? INFINITY : 1.0 + (double)(c[7] % 16) / 4.0,
@@ -79,10 +79,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         vem_frame_out o = {ids, dirs, col, sol, labels, rd, rr, rs, 0, 0, 0.0, 0.0, 0.0, 0.0, 0, 0, 0};
         if (c[3] & 4) o.raw_dirs = o.raw_rgb = o.raw_solid = NULL;
-        uint64_t bad = UINT64_MAX;
+        size_t bad = 0;
         r = vem_frame_step(f, rgb, w, h, &p, pts, n, &o, &bad);
+        /* The bad-index convention: VEM_NO_INDEX unless one pixel is at fault. */
+        if (r == VEM_OK && bad != VEM_NO_INDEX) abort();
         if (r == VEM_OK) check_out(&o, n, p.cluster_q > 0);
-        else if ((r == VEM_ERR_NEGATIVE) && bad >= (uint64_t)w * h) abort();
+        else if ((r == VEM_ERR_NEGATIVE) && bad >= (size_t)w * h) abort();
     }
     vem_frame_free(f);
     return 0;

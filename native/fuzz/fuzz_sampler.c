@@ -28,7 +28,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     uint32_t n = (uint32_t)data[6] % 24 + 1, iters = data[7] % 4;
     data += 8; size -= 8;
     vem_sampler *s = NULL;
-    if (vem_sampler_alloc(w, h, n, &s) != VEM_OK) return 0;
+    if (vem_sampler_alloc(&(vem_sampler_options){sizeof(vem_sampler_options), w, h, n}, &s) != VEM_OK) return 0;
     size_t np = (size_t)w * h;
     float *rgb = malloc(sizeof(float) * np * 3);
     double *pts = malloc(sizeof(double) * 2 * n), *dirs = malloc(sizeof(double) * 3 * n);
@@ -45,9 +45,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     for (uint32_t k = 0; k < 2 * n; ++k) pts[k] = size >= 4 ? unit_from(data + (4 * (k + 7)) % (size - 3)) : 0.5;
     if (vem_sampler_build(s, rgb, w, h, layout, warp, mode, NULL, NULL, NULL) == VEM_OK) {
-        if (vem_sampler_warp(s, pts, n, dirs, pix) == VEM_OK) {
+        if (vem_sampler_warp(s, pts, n, dirs, pix, NULL) == VEM_OK) {
             for (uint32_t k = 0; k < n; ++k) if (pix[k] >= np) abort();
-            (void)vem_sampler_invert(s, dirs, n, back);
+            (void)vem_sampler_invert(s, dirs, n, back, NULL);
         }
         int black;
         (void)vem_sampler_lights(s, rgb, est, pts, n, iters, dirs, out, sol, &black);

@@ -30,7 +30,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     for (uint32_t k = 0; k < nb; ++k) b[k] = take_double(&data, &size);
     for (uint32_t k = 0; k < na; ++k) a[k] = take_double(&data, &size);
     vem_filter_bank *f = NULL;
-    if (vem_filter_bank_alloc(b, nb, a, na, capacity, channels, &f) != VEM_OK) return 0;
+    if (vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), b, nb, a, na, capacity, channels}, &f) != VEM_OK) return 0;
     int64_t ids[48];
     int32_t restart[48];
     double in[48 * VEM_FILTER_MAX_CHANNELS], out[48 * VEM_FILTER_MAX_CHANNELS];
@@ -43,7 +43,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             if (size >= 2) { data += 2; size -= 2; }
         }
         for (uint32_t i = 0; i < n * channels; ++i) in[i] = take_double(&data, &size);
-        uint32_t bad;
+        size_t bad;
         (void)vem_filter_bank_step(f, n, ids, in, (t & 1) ? restart : NULL, out, &bad);
         if (t == 7) vem_filter_bank_reset(f);
     }

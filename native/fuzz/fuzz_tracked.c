@@ -63,7 +63,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             memcpy(L + 3 * j + j % 3, data + (j * 8) % (size - 7), 8);
     }
     if (raw && size >= 8) memcpy(rgb + (data[0] % (3 * n)), data + size - 8, 8);
-    if (vem_cells_alloc(w, h, pix, sz, om, m ? m : 1, &c, NULL) != VEM_OK) goto done;
+    if (vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), w, h, pix, sz, om, m ? m : 1}, &c, NULL) != VEM_OK) goto done;
     if (vem_cells_assign(c, L, m, soft, a, b, wt, NULL) == VEM_OK) {
         /* Brute force: argmax, then argmax without the first (lowest index on ties). */
         for (size_t i = 0; i < n; ++i) {
@@ -98,7 +98,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         const vem_result r1 = vem_cells_step_map(c, fm, fmask, L, m, iters, soft, fo1, fo1 + 3 * m,
                                                  fo1 + 6 * m, fo1 + 7 * m, NULL, NULL);
         vem_cells *c2 = NULL;
-        if (vem_cells_alloc(w, h, pix, sz, om, m ? m : 1, &c2, NULL) == VEM_OK) {
+        if (vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), w, h, pix, sz, om, m ? m : 1}, &c2, NULL) == VEM_OK) {
             const vem_result r2 = vem_cells_step(c2, fr, L, m, iters, soft, fo2, fo2 + 3 * m,
                                                  fo2 + 6 * m, fo2 + 7 * m, NULL, NULL);
             if (r1 != r2 || (r1 == VEM_OK && memcmp(fo1, fo2, sizeof(double) * 8 * m) != 0)) abort();

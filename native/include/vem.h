@@ -15,6 +15,23 @@
  * alloc/free pairs; freeing NULL is a no-op. The library has no global state.
  * Thread safety: functions without a handle are reentrant; a handle may be used by
  * one thread at a time, distinct handles concurrently.
+ *
+ * API conventions (the same for every routine):
+ *   - Every count, size and index passed by value or returned is a size_t. Arrays keep the
+ *     element type their documentation names (uint32_t labels, int64_t ids, …): that is the
+ *     storage format the caller allocates, bounded by the VEM_*_MAX_* limits.
+ *   - A routine that can reject one element of an input array takes `size_t *bad_index`
+ *     (may be NULL) and always writes it: on an error about one element, that element's
+ *     index in the array its documentation names for that error; otherwise (success, a NULL
+ *     pointer, a wrong count, …) VEM_NO_INDEX.
+ *   - Every context is created from an options struct whose first field, struct_size, the
+ *     caller sets to sizeof that struct (as libdeflate's options do): the library checks it
+ *     and rejects a struct it does not know with VEM_ERR_ARGUMENT, so a caller built against
+ *     another layout fails cleanly instead of reading the wrong fields. vem_frame_params,
+ *     passed per step, carries the same field.
+ *   - VEM_API marks every exported routine: default visibility in a shared library built
+ *     with -fvisibility=hidden (VEM_BUILD_SHARED), __declspec(dllexport/dllimport) on Windows,
+ *     nothing for a static build (VEM_STATIC, as the CPython extension links it).
  */
 #ifndef VEM_H
 #define VEM_H
@@ -26,7 +43,27 @@
 extern "C" {
 #endif
 
-#define VEM_VERSION_STRING "0.1.0"
+/* Library version: MAJOR changes break source or binary compatibility, MINOR adds. */
+#define VEM_VERSION_MAJOR 0
+#define VEM_VERSION_MINOR 2
+#define VEM_VERSION_STRING "0.2.0"
+
+#if defined(VEM_STATIC)
+#  define VEM_API
+#elif defined(_WIN32)
+#  if defined(VEM_BUILD_SHARED)
+#    define VEM_API __declspec(dllexport)
+#  else
+#    define VEM_API __declspec(dllimport)
+#  endif
+#elif defined(__GNUC__) || defined(__clang__)
+#  define VEM_API __attribute__((visibility("default")))
+#else
+#  define VEM_API
+#endif
+
+/* *bad_index when an error is not about one element. */
+#define VEM_NO_INDEX ((size_t)-1)
 
 /* Result codes. Zero is success; every other value names one kind of failure. */
 typedef enum vem_result {
@@ -52,13 +89,17 @@ typedef enum vem_sanitize {
 #define VEM_MAX_MAP_SIDE 65536u
 
 /* Human-readable text for a result code (static storage, never NULL). */
-const char *vem_result_string(vem_result r);
+VEM_API const char *vem_result_string(vem_result r);
 
 /* Library version, VEM_VERSION_STRING. */
-const char *vem_version(void);
+VEM_API const char *vem_version(void);
+/* VEM_VERSION_MAJOR · 65536 + VEM_VERSION_MINOR of the library actually loaded (a binding
+ * checks it against the header it was written for). */
+VEM_API size_t vem_version_number(void);
 
-/* Exact solid angle (sr) of one pixel of row `row` in a map of `height` rows, `width` columns. */
-double vem_pixel_solid_angle(vem_map_layout layout, uint32_t width, uint32_t height, uint32_t row);
+/* Exact solid angle (sr) of one pixel of row `row` in a map of `height` rows, `width` columns;
+ * 0 for a row outside the map or an unusable size (0 or above VEM_MAX_MAP_SIDE). */
+VEM_API double vem_pixel_solid_angle(vem_map_layout layout, size_t width, size_t height, size_t row);
 
 /*
  * Per-pixel sampling weight: luminance (W/(m²·sr)) × exact pixel solid angle (sr), i.e. the
@@ -68,12 +109,11 @@ double vem_pixel_solid_angle(vem_map_layout layout, uint32_t width, uint32_t hei
  *   pdf_out  W·H doubles (caller-owned), unnormalised.
  *   total    out: sum of pdf_out (W/m²), may be NULL.
  *   changed  out: number of channels changed by sanitizing (0 otherwise), may be NULL.
- *   bad_index out: on VEM_ERR_NONFINITE / VEM_ERR_NEGATIVE, the first bad pixel's index
- *            (row·W + column), may be NULL.
+ *   bad_index on VEM_ERR_NONFINITE / VEM_ERR_NEGATIVE, the first bad pixel (row·W + column).
  */
-vem_result vem_pixel_pdf(float *rgb, uint32_t width, uint32_t height, vem_map_layout layout,
-                         vem_sanitize mode, double *pdf_out, double *total,
-                         uint64_t *changed, uint64_t *bad_index);
+VEM_API vem_result vem_pixel_pdf(float *rgb, size_t width, size_t height, vem_map_layout layout,
+                                 vem_sanitize mode, double *pdf_out, double *total,
+                                 size_t *changed, size_t *bad_index);
 
 /* ==== temporal ==== */
 /*
@@ -99,24 +139,34 @@ typedef struct vem_filter_bank vem_filter_bank;
 
 /* b: nb coefficients, a: na (a[0] != 0, all divided by a[0]); 1 ≤ nb, na ≤ VEM_FILTER_MAX_COEFFS;
  * 1 ≤ capacity ≤ VEM_FILTER_MAX_CAPACITY ids; 1 ≤ channels ≤ VEM_FILTER_MAX_CHANNELS. */
-vem_result vem_filter_bank_alloc(const double *b, uint32_t nb, const double *a, uint32_t na,
-                                 uint32_t capacity, uint32_t channels, vem_filter_bank **out);
-void vem_filter_bank_free(vem_filter_bank *bank);
+typedef struct vem_filter_bank_options {
+    size_t struct_size;          /* sizeof(vem_filter_bank_options) */
+    const double *b;
+    size_t nb;
+    const double *a;
+    size_t na;
+    size_t capacity;
+    size_t channels;
+} vem_filter_bank_options;
+
+VEM_API vem_result vem_filter_bank_alloc(const vem_filter_bank_options *options,
+                                         vem_filter_bank **out);
+VEM_API void vem_filter_bank_free(vem_filter_bank *bank);
 /* Forget every id: the next step primes all of them. */
-void vem_filter_bank_reset(vem_filter_bank *bank);
+VEM_API void vem_filter_bank_reset(vem_filter_bank *bank);
 /* Ring length max(nb, na) (0 for NULL). */
-uint32_t vem_filter_bank_length(const vem_filter_bank *bank);
+VEM_API size_t vem_filter_bank_length(const vem_filter_bank *bank);
 /* Channels per id given at alloc (0 for NULL). */
-uint32_t vem_filter_bank_channels(const vem_filter_bank *bank);
+VEM_API size_t vem_filter_bank_channels(const vem_filter_bank *bank);
 /*
  * One frame: n distinct ids, in (n × channels, row-major), restart (n, may be NULL; nonzero
  * primes that id afresh) → out (n × channels, caller-owned, may not alias in).
  * VEM_ERR_ARGUMENT for an id out of range or repeated, VEM_ERR_NONFINITE for a NaN/Inf input;
- * then *bad_index (may be NULL) is the offending j and the bank's state is unchanged.
+ * then *bad_index is the offending j and the bank's state is unchanged.
  */
-vem_result vem_filter_bank_step(vem_filter_bank *bank, uint32_t n, const int64_t *ids,
-                                const double *in, const int32_t *restart, double *out,
-                                uint32_t *bad_index);
+VEM_API vem_result vem_filter_bank_step(vem_filter_bank *bank, size_t n, const int64_t *ids,
+                                        const double *in, const int32_t *restart, double *out,
+                                        size_t *bad_index);
 /* ==== end temporal ==== */
 
 /* ==== clustering ==== */
@@ -136,20 +186,26 @@ vem_result vem_filter_bank_step(vem_filter_bank *bank, uint32_t n, const int64_t
 typedef struct vem_clusterer vem_clusterer;
 
 /* Workspace for up to `capacity` lights per call (1 ≤ capacity ≤ VEM_CLUSTER_MAX_LIGHTS). */
-vem_result vem_clusterer_alloc(uint32_t capacity, vem_clusterer **out);
-void vem_clusterer_free(vem_clusterer *clusterer);
+typedef struct vem_clusterer_options {
+    size_t struct_size;          /* sizeof(vem_clusterer_options) */
+    size_t capacity;
+} vem_clusterer_options;
+
+VEM_API vem_result vem_clusterer_alloc(const vem_clusterer_options *options, vem_clusterer **out);
+VEM_API void vem_clusterer_free(vem_clusterer *clusterer);
 /*
  * dirs (n × 3 unit vectors), rgb (n × 3, W/m²), solid (n, sr; may be NULL: sums are 0),
  * ε in [0, π] radians, max_clusters ≥ 1. Outputs, caller-owned: labels (n: cluster of each
  * light), and per cluster, room for min(n, max_clusters): first (index of the opening light),
  * dir_out (× 3), rgb_out (× 3), solid_out; *n_clusters = the count. VEM_ERR_NONFINITE for a
- * NaN/Inf input, VEM_ERR_ARGUMENT for NULLs, n > capacity or ε out of range.
+ * NaN/Inf input (*bad_index: the light), VEM_ERR_ARGUMENT for NULLs, n > capacity or ε out of
+ * range.
  */
-vem_result vem_cluster_lights(vem_clusterer *clusterer, uint32_t n, const double *dirs,
-                              const double *rgb, const double *solid, double eps,
-                              uint32_t max_clusters, uint32_t *labels, uint32_t *first,
-                              double *dir_out, double *rgb_out, double *solid_out,
-                              uint32_t *n_clusters);
+VEM_API vem_result vem_cluster_lights(vem_clusterer *clusterer, size_t n, const double *dirs,
+                                      const double *rgb, const double *solid, double eps,
+                                      size_t max_clusters, uint32_t *labels, uint32_t *first,
+                                      double *dir_out, double *rgb_out, double *solid_out,
+                                      size_t *n_clusters, size_t *bad_index);
 /* ==== end clustering ==== */
 
 /* ==== sampler ==== */
@@ -187,9 +243,15 @@ typedef struct vem_sampler vem_sampler;
 
 /* Context for maps up to max_width × max_height (≤ VEM_MAX_MAP_SIDE) and up to max_lights
  * (≤ VEM_SAMPLER_MAX_LIGHTS) lights. *out = NULL on failure. */
-vem_result vem_sampler_alloc(uint32_t max_width, uint32_t max_height, uint32_t max_lights,
-                             vem_sampler **out);
-void vem_sampler_free(vem_sampler *sampler);
+typedef struct vem_sampler_options {
+    size_t struct_size;          /* sizeof(vem_sampler_options) */
+    size_t max_width;
+    size_t max_height;
+    size_t max_lights;
+} vem_sampler_options;
+
+VEM_API vem_result vem_sampler_alloc(const vem_sampler_options *options, vem_sampler **out);
+VEM_API void vem_sampler_free(vem_sampler *sampler);
 
 /*
  * CDF tables of one frame. rgb (W·H·3 float32 radiance, W/(m²·sr)) is validated and weighed
@@ -198,19 +260,20 @@ void vem_sampler_free(vem_sampler *sampler);
  * may be NULL. VEM_ERR_SHAPE when W or H exceeds the context's maximum (or is 0).
  * A failed build leaves the context without a frame (warp/invert then give VEM_ERR_ARGUMENT).
  */
-vem_result vem_sampler_build(vem_sampler *sampler, float *rgb, uint32_t width, uint32_t height,
-                             vem_map_layout layout, vem_warp warp, vem_sanitize mode,
-                             double *total, uint64_t *changed, uint64_t *bad_index);
+VEM_API vem_result vem_sampler_build(vem_sampler *sampler, float *rgb, size_t width, size_t height,
+                                     vem_map_layout layout, vem_warp warp, vem_sanitize mode,
+                                     double *total, size_t *changed, size_t *bad_index);
 
 /* points (n × 2, in [0, 1]; clamped) → dirs (n × 3); pixel (n, row·W + column of the pixel
- * each lands in; may be NULL). VEM_ERR_NONFINITE for a NaN point. */
-vem_result vem_sampler_warp(const vem_sampler *sampler, const double *points, size_t n,
-                            double *dirs, uint32_t *pixel);
+ * each lands in; may be NULL). VEM_ERR_NONFINITE for a NaN point (*bad_index: the point). */
+VEM_API vem_result vem_sampler_warp(const vem_sampler *sampler, const double *points, size_t n,
+                                    double *dirs, uint32_t *pixel, size_t *bad_index);
 
 /* dirs (n × 3, any non-zero length) → points (n × 2) that vem_sampler_warp maps onto them.
- * VEM_ERR_ARGUMENT for a zero-length direction, VEM_ERR_NONFINITE for NaN/Inf. */
-vem_result vem_sampler_invert(const vem_sampler *sampler, const double *dirs, size_t n,
-                              double *points);
+ * VEM_ERR_ARGUMENT for a zero-length direction, VEM_ERR_NONFINITE for NaN/Inf (*bad_index:
+ * the direction). */
+VEM_API vem_result vem_sampler_invert(const vem_sampler *sampler, const double *dirs, size_t n,
+                                      double *points, size_t *bad_index);
 
 /*
  * Lights for the first n ≤ max_lights points of the sequence, from the frame last built (rgb
@@ -223,9 +286,9 @@ vem_result vem_sampler_invert(const vem_sampler *sampler, const double *dirs, si
  * luminous energy centroid (unchanged when the cell has no light) and carries its exact RGB
  * power Σ rgb·Ω and solid angle Σ Ω.
  */
-vem_result vem_sampler_lights(vem_sampler *sampler, const float *rgb, vem_estimator estimator,
-                              const double *points, size_t n, uint32_t iterations,
-                              double *dirs, double *rgb_out, double *solid, int *black);
+VEM_API vem_result vem_sampler_lights(vem_sampler *sampler, const float *rgb, vem_estimator estimator,
+                                      const double *points, size_t n, size_t iterations,
+                                      double *dirs, double *rgb_out, double *solid, int *black);
 /* ==== end sampler ==== */
 
 /* ==== frame ==== */
@@ -259,15 +322,16 @@ typedef enum vem_restart_mode {
 } vem_restart_mode;
 
 typedef struct vem_frame_params {
+    size_t struct_size;           /* sizeof(vem_frame_params) */
     vem_map_layout layout;
     vem_warp warp;
     vem_estimator estimator;
     vem_sanitize sanitize;        /* as vem_sampler_build: bad channels zeroed in place */
-    uint32_t iterations;          /* Lloyd steps of VEM_ESTIMATOR_CELL (≤ VEM_SAMPLER_MAX_ITERATIONS) */
+    size_t iterations;            /* Lloyd steps of VEM_ESTIMATOR_CELL (≤ VEM_SAMPLER_MAX_ITERATIONS) */
     vem_restart_mode restart;
     double restart_deg;           /* VEM_RESTART_ANGLE: limit in degrees (finite) */
     double restart_power_ratio;   /* r above (not NaN; +Inf: power never restarts) */
-    uint32_t cluster_q;           /* 0: no clustering, else at most Q clusters */
+    size_t cluster_q;             /* 0: no clustering, else at most Q clusters */
     double cluster_c_f;           /* c_f > 0 (finite) when cluster_q > 0 */
 } vem_frame_params;
 
@@ -280,13 +344,13 @@ typedef struct vem_frame_out {
     double *solid;         /* count, sr */
     uint32_t *labels;      /* n: cluster of each filtered light (written when clustering) */
     double *raw_dirs, *raw_rgb, *raw_solid;   /* n raw lights of this input (ids 0 … n−1) */
-    uint32_t count;        /* lights written: n, or the cluster count */
-    uint32_t restarted;    /* lights restarted at this step */
+    size_t count;          /* lights written: n, or the cluster count */
+    size_t restarted;      /* lights restarted at this step */
     double delay_frames;   /* delay of the output behind the input, frames (0 unfiltered) */
     double total;          /* the map's luminous irradiance, W/m² */
     double filtered_total; /* filtered total power, W/m² (total when unfiltered) */
     double eps;            /* clustering radius used, rad (0 when not clustering) */
-    uint64_t sanitized;    /* channels zeroed by sanitizing */
+    size_t sanitized;      /* channels zeroed by sanitizing */
     int raw_black;         /* the input frame is all black */
     int black;             /* the output carries no light */
 } vem_frame_out;
@@ -295,27 +359,38 @@ typedef struct vem_frame_out {
  * light ids below capacity (≤ VEM_FILTER_MAX_CAPACITY). b, a: the filter (as
  * vem_filter_bank_alloc, unit DC gain), or nb = 0 for no filtering (b, a ignored);
  * delay_frames ≥ 0 its delay. *out = NULL on failure. */
-vem_result vem_frame_alloc(uint32_t max_width, uint32_t max_height, uint32_t max_lights,
-                           uint32_t capacity, const double *b, uint32_t nb, const double *a,
-                           uint32_t na, double delay_frames, vem_frame **out);
-void vem_frame_free(vem_frame *frame);
+typedef struct vem_frame_options {
+    size_t struct_size;          /* sizeof(vem_frame_options) */
+    size_t max_width;
+    size_t max_height;
+    size_t max_lights;
+    size_t capacity;
+    const double *b;
+    size_t nb;
+    const double *a;
+    size_t na;
+    double delay_frames;
+} vem_frame_options;
+
+VEM_API vem_result vem_frame_alloc(const vem_frame_options *options, vem_frame **out);
+VEM_API void vem_frame_free(vem_frame *frame);
 /* Grow the map and light maxima (never shrinks), keeping the filter state and the previous
  * frame. On failure the context is unchanged. */
-vem_result vem_frame_reserve(vem_frame *frame, uint32_t max_width, uint32_t max_height,
-                             uint32_t max_lights);
+VEM_API vem_result vem_frame_reserve(vem_frame *frame, size_t max_width, size_t max_height,
+                                     size_t max_lights);
 /* Forget every light and the previous frame: the next step primes all (a new shot). */
-void vem_frame_reset(vem_frame *frame);
+VEM_API void vem_frame_reset(vem_frame *frame);
 /*
  * One frame: rgb (W·H·3 float32 radiance, written only when sanitizing), points (n × 2 in
  * [0, 1]², the first n of the progressive set; light i has id i), 1 ≤ n ≤ max_lights.
  * VEM_ERR_SHAPE for a map larger than the context or empty; VEM_ERR_NONFINITE /
- * VEM_ERR_NEGATIVE for a bad pixel (then *bad_index = row·W + column; may be NULL), and
- * VEM_ERR_NONFINITE with *bad_index untouched for a NaN point; VEM_ERR_ARGUMENT for NULLs or
- * params out of range. A failed step leaves the filter state and the previous frame unchanged.
+ * VEM_ERR_NEGATIVE for a bad pixel (then *bad_index = row·W + column), and VEM_ERR_NONFINITE
+ * with *bad_index = VEM_NO_INDEX for a NaN point; VEM_ERR_ARGUMENT for NULLs or params out of
+ * range. A failed step leaves the filter state and the previous frame unchanged.
  */
-vem_result vem_frame_step(vem_frame *frame, float *rgb, uint32_t width, uint32_t height,
-                          const vem_frame_params *params, const double *points, uint32_t n,
-                          vem_frame_out *out, uint64_t *bad_index);
+VEM_API vem_result vem_frame_step(vem_frame *frame, float *rgb, size_t width, size_t height,
+                                  const vem_frame_params *params, const double *points, size_t n,
+                                  vem_frame_out *out, size_t *bad_index);
 /* ==== end frame ==== */
 
 /* ==== tracked cells ==== */
@@ -347,26 +422,36 @@ typedef struct vem_cells vem_cells;
  * angular size, rad, finite > 0), omega (P, solid angle, sr, finite ≥ 0); copied, so the caller
  * may free them. 1 ≤ max_lights ≤ VEM_CELLS_MAX_LIGHTS. VEM_ERR_SHAPE for bad dimensions,
  * VEM_ERR_NONFINITE / VEM_ERR_ARGUMENT for a NaN, non-unit or non-positive entry (then
- * *bad_pixel, may be NULL, is its index). *out = NULL on failure.
+ * *bad_index is its pixel). *out = NULL on failure.
  */
-vem_result vem_cells_alloc(uint32_t width, uint32_t height, const double *pix, const double *size,
-                           const double *omega, uint32_t max_lights, vem_cells **out,
-                           uint64_t *bad_pixel);
-void vem_cells_free(vem_cells *cells);
+typedef struct vem_cells_options {
+    size_t struct_size;          /* sizeof(vem_cells_options) */
+    size_t width;
+    size_t height;
+    const double *pix;
+    const double *size;
+    const double *omega;
+    size_t max_lights;
+} vem_cells_options;
+
+VEM_API vem_result vem_cells_alloc(const vem_cells_options *options, vem_cells **out,
+                                   size_t *bad_index);
+VEM_API void vem_cells_free(vem_cells *cells);
 /* max_lights given at alloc (0 for NULL). */
-uint32_t vem_cells_capacity(const vem_cells *cells);
+VEM_API size_t vem_cells_capacity(const vem_cells *cells);
 /* Pixel count P of the field (0 for NULL). */
-uint64_t vem_cells_pixels(const vem_cells *cells);
+VEM_API size_t vem_cells_pixels(const vem_cells *cells);
 
 /*
  * Assignment of every pixel to m lights dirs (m × 3 unit vectors): first, second (P each; the
  * second equals the first when m = 1 or soft = 0) and weight (P, share of the first).
  * VEM_ERR_ARGUMENT when m = 0, m > capacity or a direction is not unit (within
- * VEM_CELLS_UNIT_TOLERANCE), VEM_ERR_NONFINITE for NaN/Inf; then *bad_light (may be NULL) is the
- * offending light (UINT32_MAX when the count is wrong).
+ * VEM_CELLS_UNIT_TOLERANCE), VEM_ERR_NONFINITE for NaN/Inf; then *bad_light is the offending
+ * light (VEM_NO_INDEX when the count is wrong).
  */
-vem_result vem_cells_assign(vem_cells *cells, const double *dirs, uint32_t m, int soft,
-                            int32_t *first, int32_t *second, double *weight, uint32_t *bad_light);
+VEM_API vem_result vem_cells_assign(vem_cells *cells, const double *dirs, size_t m, int soft,
+                                    int32_t *first, int32_t *second, double *weight,
+                                    size_t *bad_light);
 
 /*
  * One frame: `iterations` power-weighted Lloyd steps from dirs_in (m × 3 unit vectors; each
@@ -377,26 +462,27 @@ vem_result vem_cells_assign(vem_cells *cells, const double *dirs, uint32_t m, in
  * (m × 3, may alias dirs_in), rgb_out (m × 3, W/m² per cell), solid_out (m, sr), spread_out
  * (m, W/m²: cell luminous energy E × (1 − |energy-weighted mean direction|), ≥ 0).
  * Errors as vem_cells_assign for the lights, iterations > VEM_CELLS_MAX_ITERATIONS is
- * VEM_ERR_ARGUMENT, and VEM_ERR_NONFINITE / VEM_ERR_NEGATIVE for a bad pixel (*bad_pixel, may
- * be NULL, its index). On an error no output is written.
+ * VEM_ERR_ARGUMENT, and VEM_ERR_NONFINITE / VEM_ERR_NEGATIVE for a bad pixel (*bad_pixel its
+ * index; then *bad_light is VEM_NO_INDEX, and for a bad light *bad_pixel is). Both follow the
+ * bad-index convention above. On an error no output is written.
  * Tracking: a step that starts from exactly the lights the previous successful step on this
  * context returned (same m and soft) reuses that step's final assignment for its first Lloyd
  * step instead of searching again; the result is bit-identical, at about half the work.
  */
-vem_result vem_cells_step(vem_cells *cells, const double *rgb_w, const double *dirs_in, uint32_t m,
-                          uint32_t iterations, int soft, double *dirs_out, double *rgb_out,
-                          double *solid_out, double *spread_out, uint32_t *bad_light,
-                          uint64_t *bad_pixel);
+VEM_API vem_result vem_cells_step(vem_cells *cells, const double *rgb_w, const double *dirs_in,
+                                  size_t m, size_t iterations, int soft, double *dirs_out,
+                                  double *rgb_out, double *solid_out, double *spread_out,
+                                  size_t *bad_light, size_t *bad_pixel);
 /*
  * vem_cells_step on the map itself: rgb (P × 3 floats, row-major, radiance W/(m²·sr), finite
  * ≥ 0) times each pixel's solid angle is what vem_cells_step takes as rgb_w, computed as
  * (double)rgb · Ω; pixels where mask (P bytes, may be NULL) is nonzero count as black and are
  * not read (compact sources taken out). Errors, tracking and outputs as vem_cells_step.
  */
-vem_result vem_cells_step_map(vem_cells *cells, const float *rgb, const uint8_t *mask,
-                              const double *dirs_in, uint32_t m, uint32_t iterations, int soft,
-                              double *dirs_out, double *rgb_out, double *solid_out,
-                              double *spread_out, uint32_t *bad_light, uint64_t *bad_pixel);
+VEM_API vem_result vem_cells_step_map(vem_cells *cells, const float *rgb, const uint8_t *mask,
+                                      const double *dirs_in, size_t m, size_t iterations, int soft,
+                                      double *dirs_out, double *rgb_out, double *solid_out,
+                                      double *spread_out, size_t *bad_light, size_t *bad_pixel);
 /* ==== end tracked cells ==== */
 
 #ifdef __cplusplus

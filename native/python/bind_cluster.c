@@ -18,7 +18,7 @@ static PyObject *py_clusterer_alloc(PyObject *module, PyObject *args)
     if (capacity < 1 || capacity > VEM_CLUSTER_MAX_LIGHTS)
         return vem_bind_error(module, "clusterer capacity must be 1..%u lights", VEM_CLUSTER_MAX_LIGHTS);
     vem_clusterer *c = NULL;
-    vem_result r = vem_clusterer_alloc((uint32_t)capacity, &c);
+    vem_result r = vem_clusterer_alloc(&(vem_clusterer_options){sizeof(vem_clusterer_options), capacity}, &c);
     if (r != VEM_OK) return vem_bind_raise(module, r, NULL);
     PyObject *h = PyCapsule_New(c, CLUSTER_CAPSULE, clusterer_destructor);
     if (!h) vem_clusterer_free(c);
@@ -61,13 +61,13 @@ static PyObject *py_cluster_lights(PyObject *module, PyObject *args)
         goto done;
     }
     if (n > (Py_ssize_t)VEM_CLUSTER_MAX_LIGHTS) { vem_bind_error(module, "too many lights"); goto done; }
-    uint32_t k = 0;
+    size_t k = 0;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
     r = vem_cluster_lights(cl, (uint32_t)n, (const double *)v[0].buf, (const double *)v[1].buf,
                            have_solid ? (const double *)v[2].buf : NULL, eps, (uint32_t)q,
                            (uint32_t *)v[3].buf, (uint32_t *)v[4].buf, (double *)v[5].buf,
-                           (double *)v[6].buf, (double *)v[7].buf, &k);
+                           (double *)v[6].buf, (double *)v[7].buf, &k, NULL);
     Py_END_ALLOW_THREADS
     if (r == VEM_ERR_ARGUMENT) {
         vem_bind_error(module, "clustering needs n <= the clusterer's capacity, q >= 1 and "
@@ -76,7 +76,7 @@ static PyObject *py_cluster_lights(PyObject *module, PyObject *args)
     }
     if (r == VEM_ERR_NONFINITE) { vem_bind_error(module, "a light direction, rgb or solid angle is NaN or Inf"); goto done; }
     if (r != VEM_OK) { vem_bind_raise(module, r, NULL); goto done; }
-    result = PyLong_FromUnsignedLong(k);
+    result = PyLong_FromSize_t(k);
 done:
     for (int i = 0; i < held; ++i)
         if (i != 2 || have_solid) PyBuffer_Release(&v[i]);

@@ -59,14 +59,15 @@ static PyObject *py_frame_alloc(PyObject *module, PyObject *args)
     box->busy = 0;
     box->f = NULL;
     /* Defaults until frame_configure: the paper's estimator, automatic restarts, no clustering. */
-    vem_frame_params p0 = {VEM_MAP_LATLONG, VEM_WARP_HDS, VEM_ESTIMATOR_PAPER, VEM_SANITIZE_NONE, 4,
+    vem_frame_params p0 = {sizeof(vem_frame_params), VEM_MAP_LATLONG, VEM_WARP_HDS, VEM_ESTIMATOR_PAPER, VEM_SANITIZE_NONE, 4,
                            VEM_RESTART_AUTO, 0.0, 4.0, 0, 1.85};
     box->p = p0;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
-    r = vem_frame_alloc((uint32_t)w, (uint32_t)h, (uint32_t)n, (uint32_t)cap, filtered ? bb.buf : NULL,
-                        filtered ? (uint32_t)bb.shape[0] : 0, filtered ? ab.buf : NULL,
-                        filtered ? (uint32_t)ab.shape[0] : 0, delay, &box->f);
+    const vem_frame_options opt = {sizeof opt, w, h, n, cap, filtered ? bb.buf : NULL,
+                                   filtered ? (size_t)bb.shape[0] : 0, filtered ? ab.buf : NULL,
+                                   filtered ? (size_t)ab.shape[0] : 0, delay};
+    r = vem_frame_alloc(&opt, &box->f);
     Py_END_ALLOW_THREADS
     if (r != VEM_OK) {
         PyMem_Free(box);
@@ -104,7 +105,7 @@ static PyObject *py_frame_configure(PyObject *module, PyObject *args)
     if (q > 0 && !(isfinite(c_f) && c_f > 0.0)) return vem_bind_error(module, "cluster c_f must be finite and > 0, got %g", c_f);
     frame_box *b = box_acquire(module, cap);
     if (!b) return NULL;
-    vem_frame_params p = {layout, (vem_warp)warp_l, (vem_estimator)est_l,
+    vem_frame_params p = {sizeof(vem_frame_params), layout, (vem_warp)warp_l, (vem_estimator)est_l,
                           sanitize ? VEM_SANITIZE_ZERO : VEM_SANITIZE_NONE, (uint32_t)iters,
                           (vem_restart_mode)mode_l, deg, ratio, (uint32_t)q, c_f};
     b->p = p;
@@ -183,12 +184,12 @@ static PyObject *py_frame_step(PyObject *module, PyObject *args)
                          have[6] ? buf[6].buf : NULL, have[7] ? buf[7].buf : NULL,
                          have[8] ? buf[8].buf : NULL, have[9] ? buf[9].buf : NULL,
                          0, 0, 0.0, 0.0, 0.0, 0.0, 0, 0, 0};
-    uint64_t bad = UINT64_MAX;   /* written only for a bad pixel */
+    size_t bad = VEM_NO_INDEX;   /* a pixel's index only for a bad pixel */
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
     r = vem_frame_step(b->f, buf[0].buf, w, h, &b->p, buf[1].buf, (uint32_t)n, &out, &bad);
     Py_END_ALLOW_THREADS
-    if ((r == VEM_ERR_NEGATIVE || r == VEM_ERR_NONFINITE) && bad != UINT64_MAX) {
+    if ((r == VEM_ERR_NEGATIVE || r == VEM_ERR_NONFINITE) && bad != VEM_NO_INDEX) {
         vem_bind_raise_pixel(module, r, w, bad);
     } else if (r == VEM_ERR_SHAPE) {
         char msg[160];
@@ -201,9 +202,9 @@ static PyObject *py_frame_step(PyObject *module, PyObject *args)
     } else if (r != VEM_OK) {
         vem_bind_raise(module, r, NULL);
     } else {
-        result = Py_BuildValue("(IIddddKii)", out.count, out.restarted, out.delay_frames, out.total,
-                               out.filtered_total, out.eps, (unsigned long long)out.sanitized,
-                               out.raw_black, out.black);
+        result = Py_BuildValue("(nnddddnii)", (Py_ssize_t)out.count, (Py_ssize_t)out.restarted,
+                               out.delay_frames, out.total, out.filtered_total, out.eps,
+                               (Py_ssize_t)out.sanitized, out.raw_black, out.black);
     }
 done:
     for (int i = 9; i >= 0; --i) if (have[i]) PyBuffer_Release(&buf[i]);

@@ -29,7 +29,7 @@ static PyObject *py_pixel_pdf(PyObject *module, PyObject *args)
     }
     uint32_t h = (uint32_t)rgb.shape[0], w = (uint32_t)rgb.shape[1];
     double total = 0.0;
-    uint64_t changed = 0, bad = 0;
+    size_t changed = 0, bad = 0;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
     r = vem_pixel_pdf((float *)rgb.buf, w, h, layout,

@@ -39,7 +39,7 @@ static PyObject *py_sampler_new(PyObject *module, PyObject *args)
     b->busy = 0;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
-    r = vem_sampler_alloc((uint32_t)w, (uint32_t)h, (uint32_t)n, &b->s);
+    r = vem_sampler_alloc(&(vem_sampler_options){sizeof(vem_sampler_options), w, h, n}, &b->s);
     Py_END_ALLOW_THREADS
     if (r != VEM_OK) { PyMem_Free(b); return vem_bind_raise(module, r, NULL); }
     PyObject *cap = PyCapsule_New(b, CAPSULE_NAME, box_free);
@@ -69,7 +69,7 @@ static PyObject *py_sampler_build(PyObject *module, PyObject *args)
     }
     uint32_t h = (uint32_t)rgb.shape[0], w = (uint32_t)rgb.shape[1];
     double total = 0.0;
-    uint64_t changed = 0, bad = 0;
+    size_t changed = 0, bad = 0;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
     r = vem_sampler_build(b->s, (float *)rgb.buf, w, h, layout, (vem_warp)warp_l,
@@ -116,7 +116,7 @@ static PyObject *py_sampler_warp(PyObject *module, PyObject *args)
     }
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
-    r = vem_sampler_warp(b->s, pts.buf, (size_t)pts.shape[0], dirs.buf, have_pix ? pix.buf : NULL);
+    r = vem_sampler_warp(b->s, pts.buf, (size_t)pts.shape[0], dirs.buf, have_pix ? pix.buf : NULL, NULL);
     Py_END_ALLOW_THREADS
     if (r == VEM_ERR_NONFINITE) vem_bind_raise(module, r, "points hold NaN");
     else if (r == VEM_ERR_ARGUMENT) vem_bind_raise(module, r, "sampler has no frame built");
@@ -146,7 +146,7 @@ static PyObject *py_sampler_invert(PyObject *module, PyObject *args)
     if (dirs.shape[0] != pts.shape[0]) { vem_bind_error(module, "points_out must have one row per direction"); goto done; }
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
-    r = vem_sampler_invert(b->s, dirs.buf, (size_t)dirs.shape[0], pts.buf);
+    r = vem_sampler_invert(b->s, dirs.buf, (size_t)dirs.shape[0], pts.buf, NULL);
     Py_END_ALLOW_THREADS
     if (r == VEM_ERR_NONFINITE) vem_bind_raise(module, r, "directions hold NaN or Inf");
     else if (r == VEM_ERR_ARGUMENT) vem_bind_raise(module, r, "a direction has zero length, or the sampler has no frame built");

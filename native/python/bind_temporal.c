@@ -36,9 +36,9 @@ static PyObject *py_filter_bank_alloc(PyObject *module, PyObject *args)
         goto done;
     }
     vem_filter_bank *bank = NULL;
-    vem_result r = vem_filter_bank_alloc((const double *)b.buf, (uint32_t)b.shape[0],
-                                         (const double *)a.buf, (uint32_t)a.shape[0],
-                                         (uint32_t)capacity, (uint32_t)channels, &bank);
+    const vem_filter_bank_options opt = {sizeof opt, (const double *)b.buf, (size_t)b.shape[0],
+                                         (const double *)a.buf, (size_t)a.shape[0], capacity, channels};
+    vem_result r = vem_filter_bank_alloc(&opt, &bank);
     if (r != VEM_OK) {
         vem_bind_raise(module, r, r == VEM_ERR_ARGUMENT ? "filter coefficients must be finite with a[0] != 0" : NULL);
         goto done;
@@ -81,17 +81,17 @@ static PyObject *py_filter_bank_step(PyObject *module, PyObject *args)
         goto done;
     }
     if (in.buf == out.buf && n > 0) { vem_bind_error(module, "out must not alias values"); goto done; }
-    uint32_t bad = 0;
+    size_t bad = 0;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
     r = vem_filter_bank_step(bank, (uint32_t)n, (const int64_t *)ids.buf, (const double *)in.buf,
                              have_rs ? (const int32_t *)rs.buf : NULL, (double *)out.buf, &bad);
     Py_END_ALLOW_THREADS
     if (r == VEM_ERR_ARGUMENT) {
-        vem_bind_error(module, "light id at index %u is out of range or repeated in this frame", bad);
+        vem_bind_error(module, "light id at index %zu is out of range or repeated in this frame", bad);
         goto done;
     }
-    if (r == VEM_ERR_NONFINITE) { vem_bind_error(module, "non-finite value for the light at index %u", bad); goto done; }
+    if (r == VEM_ERR_NONFINITE) { vem_bind_error(module, "non-finite value for the light at index %zu", bad); goto done; }
     if (r != VEM_OK) { vem_bind_raise(module, r, NULL); goto done; }
     result = Py_NewRef(Py_None);
 done:

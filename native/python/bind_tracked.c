@@ -58,16 +58,17 @@ static PyObject *py_cells_new(PyObject *module, PyObject *args)
     cells_box *b = PyMem_Malloc(sizeof *b);
     if (!b) { release_all(v, 3); return PyErr_NoMemory(); }
     b->busy = 0; b->w = (uint32_t)w; b->h = (uint32_t)h;
-    uint64_t bad = 0;
+    size_t bad = 0;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
-    r = vem_cells_alloc((uint32_t)w, (uint32_t)h, (const double *)v[0].buf, (const double *)v[1].buf,
-                        (const double *)v[2].buf, (uint32_t)cap, &b->c, &bad);
+    const vem_cells_options opt = {sizeof opt, w, h, (const double *)v[0].buf, (const double *)v[1].buf,
+                                   (const double *)v[2].buf, cap};
+    r = vem_cells_alloc(&opt, &b->c, &bad);
     Py_END_ALLOW_THREADS
     release_all(v, 3);
     if (r != VEM_OK) {
         PyMem_Free(b);
-        if (bad != UINT64_MAX)
+        if (bad != VEM_NO_INDEX)
             return vem_bind_error(module, "cells field: pixel %llu (row %llu, column %llu) has a %s "
                                   "(pix must be unit vectors, size finite > 0, omega finite >= 0)",
                                   (unsigned long long)bad, (unsigned long long)(bad / w),
@@ -81,13 +82,13 @@ static PyObject *py_cells_new(PyObject *module, PyObject *args)
 }
 
 /* Error for a light-set failure: count, NaN or non-unit direction. Returns NULL. */
-static PyObject *light_error(PyObject *module, vem_result r, uint32_t bad, Py_ssize_t m, uint32_t cap)
+static PyObject *light_error(PyObject *module, vem_result r, size_t bad, Py_ssize_t m, size_t cap)
 {
-    if (bad == UINT32_MAX)
-        return vem_bind_error(module, "light count must be 1 … %u (the context's capacity), got %zd", cap, m);
+    if (bad == VEM_NO_INDEX)
+        return vem_bind_error(module, "light count must be 1 … %zu (the context's capacity), got %zd", cap, m);
     if (r == VEM_ERR_NONFINITE)
-        return vem_bind_error(module, "light direction %u is NaN or Inf", bad);
-    return vem_bind_error(module, "light direction %u is not a unit vector", bad);
+        return vem_bind_error(module, "light direction %zu is NaN or Inf", bad);
+    return vem_bind_error(module, "light direction %zu is not a unit vector", bad);
 }
 
 /* cells_assign(ctx, dirs (m,3), soft, first int32 (P,), second int32 (P,), weight (P,)) -> None */
@@ -113,8 +114,8 @@ static PyObject *py_cells_assign(PyObject *module, PyObject *args)
         goto done;
     }
     const uint32_t capacity = vem_cells_capacity(b->c);
-    if (m < 1 || m > (Py_ssize_t)capacity) { light_error(module, VEM_ERR_ARGUMENT, UINT32_MAX, m, capacity); goto done; }
-    uint32_t bad = UINT32_MAX;
+    if (m < 1 || m > (Py_ssize_t)capacity) { light_error(module, VEM_ERR_ARGUMENT, VEM_NO_INDEX, m, capacity); goto done; }
+    size_t bad = VEM_NO_INDEX;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
     r = vem_cells_assign(b->c, (const double *)v[0].buf, (uint32_t)m, soft, (int32_t *)v[1].buf,
@@ -142,7 +143,7 @@ static int check_step_lights(PyObject *module, const cells_box *b, const Py_buff
         }
     *capacity = vem_cells_capacity(b->c);
     if (*m < 1 || *m > (Py_ssize_t)*capacity) {
-        light_error(module, VEM_ERR_ARGUMENT, UINT32_MAX, *m, *capacity);
+        light_error(module, VEM_ERR_ARGUMENT, VEM_NO_INDEX, *m, *capacity);
         return -1;
     }
     if (iters > VEM_CELLS_MAX_ITERATIONS) {
@@ -153,10 +154,10 @@ static int check_step_lights(PyObject *module, const cells_box *b, const Py_buff
 }
 
 /* Raises the error of a failed step: the bad pixel when the kernel named one, else the light. */
-static void raise_step_error(PyObject *module, const cells_box *b, vem_result r, uint32_t bad_light,
-                             uint64_t bad_pixel, Py_ssize_t m, uint32_t capacity)
+static void raise_step_error(PyObject *module, const cells_box *b, vem_result r, size_t bad_light,
+                             size_t bad_pixel, Py_ssize_t m, size_t capacity)
 {
-    if (bad_pixel != UINT64_MAX) vem_bind_raise_pixel(module, r, b->w, bad_pixel);
+    if (bad_pixel != VEM_NO_INDEX) vem_bind_raise_pixel(module, r, b->w, bad_pixel);
     else light_error(module, r, bad_light, m, capacity);
 }
 
@@ -191,8 +192,7 @@ static PyObject *py_cells_step(PyObject *module, PyObject *args)
     Py_ssize_t m;
     uint32_t capacity;
     if (check_step_lights(module, b, &v[1], iters, &m, &capacity) != 0) goto done;
-    uint32_t bad_light = UINT32_MAX;
-    uint64_t bad_pixel = UINT64_MAX;
+    size_t bad_light = VEM_NO_INDEX, bad_pixel = VEM_NO_INDEX;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
     r = vem_cells_step(b->c, (const double *)v[0].buf, (const double *)v[1].buf, (uint32_t)m,
@@ -253,8 +253,7 @@ static PyObject *py_cells_step_map(PyObject *module, PyObject *args)
     Py_ssize_t m;
     uint32_t capacity;
     if (check_step_lights(module, b, &v[base], iters, &m, &capacity) != 0) goto done;
-    uint32_t bad_light = UINT32_MAX;
-    uint64_t bad_pixel = UINT64_MAX;
+    size_t bad_light = VEM_NO_INDEX, bad_pixel = VEM_NO_INDEX;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
     r = vem_cells_step_map(b->c, (const float *)v[0].buf, has_mask ? (const uint8_t *)v[1].buf : NULL,

@@ -19,14 +19,16 @@ struct vem_clusterer {
     double *acc;             /* capacity × 7: weighted sum xyz, plain sum xyz, weight */
 };
 
-vem_result vem_clusterer_alloc(uint32_t capacity, vem_clusterer **out)
+vem_result vem_clusterer_alloc(const vem_clusterer_options *options, vem_clusterer **out)
 {
     if (!out) return VEM_ERR_ARGUMENT;
     *out = NULL;
+    if (!options || options->struct_size != sizeof *options) return VEM_ERR_ARGUMENT;
+    const size_t capacity = options->capacity;
     if (capacity < 1 || capacity > VEM_CLUSTER_MAX_LIGHTS) return VEM_ERR_ARGUMENT;
     vem_clusterer *c = calloc(1, sizeof *c);
     if (!c) return VEM_ERR_NOMEM;
-    c->capacity = capacity;
+    c->capacity = (uint32_t)capacity;   /* ≤ VEM_CLUSTER_MAX_LIGHTS */
     c->cell_of = malloc(sizeof(uint32_t) * capacity);
     c->items = malloc(sizeof(uint32_t) * capacity);
     c->start = malloc(sizeof(uint32_t) * (GRID_ROWS_MAX * GRID_COLS_MAX + 1));
@@ -70,20 +72,30 @@ static uint32_t col_of(double p, uint32_t cols) { return clamp_index(p * 0.25 * 
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-vem_result vem_cluster_lights(vem_clusterer *cl, uint32_t n, const double *dirs, const double *rgb,
-                              const double *solid, double eps, uint32_t max_clusters,
+vem_result vem_cluster_lights(vem_clusterer *cl, size_t n_lights, const double *dirs, const double *rgb,
+                              const double *solid, double eps, size_t max_clusters_in,
                               uint32_t *labels, uint32_t *first, double *dir_out, double *rgb_out,
-                              double *solid_out, uint32_t *n_clusters)
+                              double *solid_out, size_t *n_clusters, size_t *bad_index)
 {
     if (n_clusters) *n_clusters = 0;
-    if (!cl || !n_clusters || max_clusters < 1 || !(eps >= 0.0 && eps <= VEM_PI)) return VEM_ERR_ARGUMENT;
-    if (n > cl->capacity) return VEM_ERR_ARGUMENT;
+    if (bad_index) *bad_index = VEM_NO_INDEX;
+    if (!cl || !n_clusters || max_clusters_in < 1 || !(eps >= 0.0 && eps <= VEM_PI)) return VEM_ERR_ARGUMENT;
+    if (n_lights > cl->capacity) return VEM_ERR_ARGUMENT;
+    /* n ≤ capacity < 2^32; more clusters than lights can never be opened. */
+    const uint32_t n = (uint32_t)n_lights;
+    const uint32_t max_clusters = max_clusters_in > n ? n : (uint32_t)max_clusters_in;
     if (n == 0) return VEM_OK;
     if (!dirs || !rgb || !labels || !first || !dir_out || !rgb_out || !solid_out) return VEM_ERR_ARGUMENT;
     for (size_t i = 0; i < (size_t)n * 3; ++i)
-        if (!isfinite(dirs[i]) || !isfinite(rgb[i])) return VEM_ERR_NONFINITE;
+        if (!isfinite(dirs[i]) || !isfinite(rgb[i])) {
+            if (bad_index) *bad_index = i / 3;
+            return VEM_ERR_NONFINITE;
+        }
     if (solid)
-        for (uint32_t i = 0; i < n; ++i) if (!isfinite(solid[i])) return VEM_ERR_NONFINITE;
+        for (uint32_t i = 0; i < n; ++i) if (!isfinite(solid[i])) {
+            if (bad_index) *bad_index = i;
+            return VEM_ERR_NONFINITE;
+        }
 
     /* Grid with cells about ε wide: bands uniform in z, sectors uniform in azimuth. */
     const double eps_g = eps > 1e-3 ? eps : 1e-3;

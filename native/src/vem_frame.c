@@ -85,12 +85,14 @@ static light_arrays arrays_get(const vem_frame *f)
     return a;
 }
 
-vem_result vem_frame_alloc(uint32_t max_width, uint32_t max_height, uint32_t max_lights,
-                           uint32_t capacity, const double *b, uint32_t nb, const double *a,
-                           uint32_t na, double delay_frames, vem_frame **out)
+vem_result vem_frame_alloc(const vem_frame_options *options, vem_frame **out)
 {
     if (!out) return VEM_ERR_ARGUMENT;
     *out = NULL;
+    if (!options || options->struct_size != sizeof *options) return VEM_ERR_ARGUMENT;
+    const size_t max_width = options->max_width, max_height = options->max_height,
+                 max_lights = options->max_lights, capacity = options->capacity, nb = options->nb;
+    const double *b = options->b, *a = options->a, delay_frames = options->delay_frames;
     if (max_width == 0 || max_height == 0 || max_width > VEM_MAX_MAP_SIDE || max_height > VEM_MAX_MAP_SIDE)
         return VEM_ERR_SHAPE;
     if (capacity < 1 || capacity > VEM_FILTER_MAX_CAPACITY || max_lights < 1 || max_lights > capacity ||
@@ -99,12 +101,18 @@ vem_result vem_frame_alloc(uint32_t max_width, uint32_t max_height, uint32_t max
     if (nb > 0 && (!b || !a || !(delay_frames >= 0.0) || !isfinite(delay_frames))) return VEM_ERR_ARGUMENT;
     vem_frame *f = calloc(1, sizeof *f);
     if (!f) return VEM_ERR_NOMEM;
-    f->max_w = max_width; f->max_h = max_height; f->max_n = max_lights; f->capacity = capacity;
+    /* All checked above against limits below 2^32. */
+    f->max_w = (uint32_t)max_width; f->max_h = (uint32_t)max_height; f->max_n = (uint32_t)max_lights;
+    f->capacity = (uint32_t)capacity;
     f->delay = nb > 0 ? delay_frames : 0.0;
-    vem_result r = vem_sampler_alloc(max_width, max_height, max_lights, &f->sampler);
-    if (r == VEM_OK) r = vem_clusterer_alloc(max_lights, &f->clusterer);
-    if (r == VEM_OK && nb > 0) r = vem_filter_bank_alloc(b, nb, a, na, capacity, FRAME_CHANNELS, &f->bank);
-    if (r == VEM_OK && nb > 0) r = vem_filter_bank_alloc(b, nb, a, na, 1, 1, &f->total_bank);
+    const vem_sampler_options so = {sizeof so, max_width, max_height, max_lights};
+    const vem_clusterer_options co = {sizeof co, max_lights};
+    const vem_filter_bank_options lo = {sizeof lo, b, nb, a, options->na, capacity, FRAME_CHANNELS};
+    const vem_filter_bank_options to = {sizeof to, b, nb, a, options->na, 1, 1};
+    vem_result r = vem_sampler_alloc(&so, &f->sampler);
+    if (r == VEM_OK) r = vem_clusterer_alloc(&co, &f->clusterer);
+    if (r == VEM_OK && nb > 0) r = vem_filter_bank_alloc(&lo, &f->bank);
+    if (r == VEM_OK && nb > 0) r = vem_filter_bank_alloc(&to, &f->total_bank);
     light_arrays arr;
     if (r == VEM_OK) {
         if (arrays_alloc(&arr, max_lights)) arrays_put(f, &arr);
@@ -127,21 +135,23 @@ void vem_frame_free(vem_frame *f)
     free(f);
 }
 
-vem_result vem_frame_reserve(vem_frame *f, uint32_t max_width, uint32_t max_height, uint32_t max_lights)
+vem_result vem_frame_reserve(vem_frame *f, size_t max_width, size_t max_height, size_t max_lights)
 {
     if (!f) return VEM_ERR_ARGUMENT;
     if (max_width > VEM_MAX_MAP_SIDE || max_height > VEM_MAX_MAP_SIDE) return VEM_ERR_SHAPE;
     if (max_lights > f->capacity) return VEM_ERR_ARGUMENT;
-    const uint32_t w = max_width > f->max_w ? max_width : f->max_w;
-    const uint32_t h = max_height > f->max_h ? max_height : f->max_h;
-    const uint32_t n = max_lights > f->max_n ? max_lights : f->max_n;
+    const uint32_t w = max_width > f->max_w ? (uint32_t)max_width : f->max_w;
+    const uint32_t h = max_height > f->max_h ? (uint32_t)max_height : f->max_h;
+    const uint32_t n = max_lights > f->max_n ? (uint32_t)max_lights : f->max_n;
     if (w == f->max_w && h == f->max_h && n == f->max_n) return VEM_OK;
     /* Allocate everything new first, then swap: a failure leaves the context as it was. */
     vem_sampler *s = NULL;
     vem_clusterer *c = NULL;
     light_arrays arr = {0};
-    vem_result r = vem_sampler_alloc(w, h, n, &s);
-    if (r == VEM_OK && n > f->max_n) r = vem_clusterer_alloc(n, &c);
+    const vem_sampler_options so = {sizeof so, w, h, n};
+    const vem_clusterer_options co = {sizeof co, n};
+    vem_result r = vem_sampler_alloc(&so, &s);
+    if (r == VEM_OK && n > f->max_n) r = vem_clusterer_alloc(&co, &c);
     if (r == VEM_OK && n > f->max_n && !arrays_alloc(&arr, n)) r = VEM_ERR_NOMEM;
     if (r != VEM_OK) { vem_sampler_free(s); vem_clusterer_free(c); return r; }
     vem_sampler_free(f->sampler);
@@ -171,6 +181,7 @@ static double luminance(const double *rgb) { return rgb[0] * LUM[0] + rgb[1] * L
 
 static int params_ok(const vem_frame_params *p)
 {
+    if (p->struct_size != sizeof *p) return 0;
     if ((p->layout != VEM_MAP_LATLONG && p->layout != VEM_MAP_POLAR_HEMI) ||
         (p->warp != VEM_WARP_HDS && p->warp != VEM_WARP_STANDARD) ||
         (p->estimator != VEM_ESTIMATOR_PAPER && p->estimator != VEM_ESTIMATOR_CELL) ||
@@ -253,16 +264,18 @@ static vem_result filter_lights(vem_frame *f, uint32_t n, const double *lum, int
     return VEM_OK;
 }
 
-vem_result vem_frame_step(vem_frame *f, float *rgb, uint32_t width, uint32_t height,
-                          const vem_frame_params *p, const double *points, uint32_t n,
-                          vem_frame_out *out, uint64_t *bad_index)
+vem_result vem_frame_step(vem_frame *f, float *rgb, size_t width, size_t height,
+                          const vem_frame_params *p, const double *points, size_t n_lights,
+                          vem_frame_out *out, size_t *bad_index)
 {
+    if (bad_index) *bad_index = VEM_NO_INDEX;
     if (!f || !rgb || !p || !points || !out || !out->ids || !out->dirs || !out->rgb || !out->solid)
         return VEM_ERR_ARGUMENT;
-    if (n < 1 || n > f->max_n || !params_ok(p)) return VEM_ERR_ARGUMENT;
+    if (n_lights < 1 || n_lights > f->max_n || !params_ok(p)) return VEM_ERR_ARGUMENT;
     if (width == 0 || height == 0 || width > f->max_w || height > f->max_h) return VEM_ERR_SHAPE;
+    const uint32_t n = (uint32_t)n_lights;   /* ≤ max_n */
     double total = 0.0;
-    uint64_t changed = 0;
+    size_t changed = 0;
     vem_result r = vem_sampler_build(f->sampler, rgb, width, height, p->layout, p->warp, p->sanitize,
                                      &total, &changed, bad_index);
     if (r != VEM_OK) return r;
@@ -291,7 +304,7 @@ vem_result vem_frame_step(vem_frame *f, float *rgb, uint32_t width, uint32_t hei
     if (out->raw_dirs) memcpy(out->raw_dirs, f->dirs, sizeof(double) * 3 * n);
     if (out->raw_rgb) memcpy(out->raw_rgb, f->rgb, sizeof(double) * 3 * n);
     if (out->raw_solid) memcpy(out->raw_solid, f->solid, sizeof(double) * n);
-    uint32_t count = n;
+    size_t count = n;
     double eps = 0.0;
     if (p->cluster_q > 0) {
         const double area = p->layout == VEM_MAP_POLAR_HEMI ? 2.0 : 4.0;
@@ -300,9 +313,9 @@ vem_result vem_frame_step(vem_frame *f, float *rgb, uint32_t width, uint32_t hei
         if (eps > PI) eps = PI;
         uint32_t *labels = out->labels ? out->labels : f->labels;
         r = vem_cluster_lights(f->clusterer, n, ld, lr, ls, eps, p->cluster_q, labels, f->first,
-                               out->dirs, out->rgb, out->solid, &count);
+                               out->dirs, out->rgb, out->solid, &count, NULL);
         if (r != VEM_OK) return r;
-        for (uint32_t c = 0; c < count; ++c) out->ids[c] = (int64_t)f->first[c];
+        for (size_t c = 0; c < count; ++c) out->ids[c] = (int64_t)f->first[c];
     } else {
         for (uint32_t i = 0; i < n; ++i) out->ids[i] = (int64_t)i;
         memcpy(out->dirs, ld, sizeof(double) * 3 * n);

@@ -23,15 +23,17 @@ const char *vem_result_string(vem_result r)
 
 const char *vem_version(void) { return VEM_VERSION_STRING; }
 
+size_t vem_version_number(void) { return (size_t)VEM_VERSION_MAJOR * 65536u + VEM_VERSION_MINOR; }
+
 /* Polar extent of the map: π for the full sphere, π/2 for the hemisphere. */
 static double theta_span(vem_map_layout layout)
 {
     return layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_PI : VEM_PI;
 }
 
-double vem_pixel_solid_angle(vem_map_layout layout, uint32_t width, uint32_t height, uint32_t row)
+double vem_pixel_solid_angle(vem_map_layout layout, size_t width, size_t height, size_t row)
 {
-    if (width == 0 || height == 0 || row >= height)
+    if (width == 0 || height == 0 || row >= height || width > VEM_MAX_MAP_SIDE || height > VEM_MAX_MAP_SIDE)
         return 0.0;
     const double span = theta_span(layout);
     const double t0 = span * (double)row / (double)height;
@@ -41,12 +43,13 @@ double vem_pixel_solid_angle(vem_map_layout layout, uint32_t width, uint32_t hei
     return ring / (double)width;
 }
 
-vem_result vem_pixel_pdf(float *rgb, uint32_t width, uint32_t height, vem_map_layout layout,
+vem_result vem_pixel_pdf(float *rgb, size_t width, size_t height, vem_map_layout layout,
                          vem_sanitize mode, double *pdf_out, double *total,
-                         uint64_t *changed, uint64_t *bad_index)
+                         size_t *changed, size_t *bad_index)
 {
     if (changed) *changed = 0;
     if (total) *total = 0.0;
+    if (bad_index) *bad_index = VEM_NO_INDEX;
     if (!rgb || !pdf_out)
         return VEM_ERR_ARGUMENT;
     if (layout != VEM_MAP_LATLONG && layout != VEM_MAP_POLAR_HEMI)
@@ -56,19 +59,19 @@ vem_result vem_pixel_pdf(float *rgb, uint32_t width, uint32_t height, vem_map_la
     if (width == 0 || height == 0 || width > VEM_MAX_MAP_SIDE || height > VEM_MAX_MAP_SIDE)
         return VEM_ERR_SHAPE;
 
-    uint64_t n_changed = 0;
+    size_t n_changed = 0;
     double sum = 0.0;
-    for (uint32_t j = 0; j < height; ++j) {
+    for (size_t j = 0; j < height; ++j) {
         const double omega = vem_pixel_solid_angle(layout, width, height, j);
         float *row = rgb + (size_t)j * width * 3;
         double *out = pdf_out + (size_t)j * width;
-        for (uint32_t i = 0; i < width; ++i) {
+        for (size_t i = 0; i < width; ++i) {
             float *p = row + 3 * (size_t)i;
             for (int c = 0; c < 3; ++c) {
                 const float v = p[c];
                 if (!isfinite(v) || v < 0.0f) {
                     if (mode == VEM_SANITIZE_NONE) {
-                        if (bad_index) *bad_index = (uint64_t)j * width + i;
+                        if (bad_index) *bad_index = j * width + i;
                         return isfinite(v) ? VEM_ERR_NEGATIVE : VEM_ERR_NONFINITE;
                     }
                     p[c] = 0.0f;

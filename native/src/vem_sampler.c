@@ -6,18 +6,20 @@
 #include <stdlib.h>
 #include <string.h>
 
-vem_result vem_sampler_alloc(uint32_t max_width, uint32_t max_height, uint32_t max_lights,
-                             vem_sampler **out)
+vem_result vem_sampler_alloc(const vem_sampler_options *options, vem_sampler **out)
 {
     if (!out) return VEM_ERR_ARGUMENT;
     *out = NULL;
+    if (!options || options->struct_size != sizeof *options) return VEM_ERR_ARGUMENT;
+    const size_t max_width = options->max_width, max_height = options->max_height,
+                 max_lights = options->max_lights;
     if (max_width == 0 || max_height == 0 || max_width > VEM_MAX_MAP_SIDE || max_height > VEM_MAX_MAP_SIDE)
         return VEM_ERR_SHAPE;
     if (max_lights == 0 || max_lights > VEM_SAMPLER_MAX_LIGHTS) return VEM_ERR_ARGUMENT;
     vem_sampler *s = calloc(1, sizeof *s);
     if (!s) return VEM_ERR_NOMEM;
     const size_t w = max_width, h = max_height, n = max_lights;
-    s->max_w = max_width; s->max_h = max_height; s->max_n = max_lights;
+    s->max_w = (uint32_t)max_width; s->max_h = (uint32_t)max_height; s->max_n = (uint32_t)max_lights;   /* checked above */
     s->wpx = malloc(sizeof(float) * h * w);
     s->bcum = malloc(sizeof(double) * h * ((w + VEM_BLOCK - 1) / VEM_BLOCK + 1));
     s->marg = malloc(sizeof(double) * (h + 1));
@@ -86,14 +88,14 @@ static void build_geometry(vem_sampler *s)
 
 /* Row j holds a bad channel: zero it (and count) or report the first one. */
 static vem_result fix_row(float *row, uint32_t w, uint32_t j, vem_sanitize mode,
-                          uint64_t *n_changed, uint64_t *bad_index)
+                          size_t *n_changed, size_t *bad_index)
 {
     for (uint32_t i = 0; i < w; ++i) {
         for (int ch = 0; ch < 3; ++ch) {
             float *p = row + 3 * (size_t)i + ch;
             if (isfinite(*p) && *p >= 0.0f) continue;   /* −0 passes */
             if (mode == VEM_SANITIZE_NONE) {
-                if (bad_index) *bad_index = (uint64_t)j * w + i;
+                if (bad_index) *bad_index = (size_t)j * w + i;
                 return isfinite(*p) ? VEM_ERR_NEGATIVE : VEM_ERR_NONFINITE;
             }
             *p = 0.0f;
@@ -108,10 +110,10 @@ static vem_result fix_row(float *row, uint32_t w, uint32_t j, vem_sanitize mode,
  * irradiance Σ luminance × Ω (W/m²) through *lum_total. */
 VEM_HOT_CLONES
 static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const int hds,
-                            uint64_t *changed, uint64_t *bad_index, double *lum_total)
+                            size_t *changed, size_t *bad_index, double *lum_total)
 {
     const uint32_t w = s->w, h = s->h, nb = s->nb;
-    uint64_t n_changed = 0;
+    size_t n_changed = 0;
     double total = 0.0;
     for (uint32_t j = 0; j < h; ++j) {
         float *row = rgb + (size_t)j * w * 3;
@@ -194,12 +196,13 @@ static void build_standard_marginal(vem_sampler *s)
     s->table_total = s->marg[h];
 }
 
-vem_result vem_sampler_build(vem_sampler *s, float *rgb, uint32_t width, uint32_t height,
+vem_result vem_sampler_build(vem_sampler *s, float *rgb, size_t width, size_t height,
                              vem_map_layout layout, vem_warp warp, vem_sanitize mode,
-                             double *total, uint64_t *changed, uint64_t *bad_index)
+                             double *total, size_t *changed, size_t *bad_index)
 {
     if (total) *total = 0.0;
     if (changed) *changed = 0;
+    if (bad_index) *bad_index = VEM_NO_INDEX;
     if (!s) return VEM_ERR_ARGUMENT;
     s->built = 0;
     if (!rgb) return VEM_ERR_ARGUMENT;
@@ -207,8 +210,8 @@ vem_result vem_sampler_build(vem_sampler *s, float *rgb, uint32_t width, uint32_
     if (warp != VEM_WARP_HDS && warp != VEM_WARP_STANDARD) return VEM_ERR_ARGUMENT;
     if (mode != VEM_SANITIZE_NONE && mode != VEM_SANITIZE_ZERO) return VEM_ERR_ARGUMENT;
     if (width == 0 || height == 0 || width > s->max_w || height > s->max_h) return VEM_ERR_SHAPE;
-    s->w = width; s->h = height; s->layout = layout; s->warp = warp;
-    s->nb = (width + VEM_BLOCK - 1) / VEM_BLOCK;
+    s->w = (uint32_t)width; s->h = (uint32_t)height; s->layout = layout; s->warp = warp;   /* ≤ the maxima */
+    s->nb = (s->w + VEM_BLOCK - 1) / VEM_BLOCK;
     s->inv_w = 1.0 / (double)width;
     s->area_scale = layout == VEM_MAP_POLAR_HEMI ? 1.0 : 0.5;
     s->full = layout == VEM_MAP_POLAR_HEMI ? 2.0 * VEM_SPI : 4.0 * VEM_SPI;

@@ -135,7 +135,7 @@ static void lights_cell(vem_sampler *s, const float *rgb, const double *points, 
 }
 
 vem_result vem_sampler_lights(vem_sampler *s, const float *rgb, vem_estimator estimator,
-                              const double *points, size_t n, uint32_t iterations,
+                              const double *points, size_t n, size_t iterations,
                               double *dirs, double *rgb_out, double *solid, int *black)
 {
     if (black) *black = 0;
@@ -147,7 +147,7 @@ vem_result vem_sampler_lights(vem_sampler *s, const float *rgb, vem_estimator es
     for (size_t k = 0; k < 2 * n; ++k)
         if (isnan(points[k])) return VEM_ERR_NONFINITE;
     if (estimator == VEM_ESTIMATOR_PAPER) lights_paper(s, rgb, points, n, dirs, rgb_out, solid);
-    else lights_cell(s, rgb, points, (uint32_t)n, iterations, dirs, rgb_out, solid);
+    else lights_cell(s, rgb, points, (uint32_t)n, (uint32_t)iterations, dirs, rgb_out, solid);
     if (black) *black = s->uniform;
     return VEM_OK;
 }

@@ -365,11 +365,15 @@ void vem_sampler_warp_many(const vem_sampler *s, const double *points, size_t n,
 }
 
 vem_result vem_sampler_warp(const vem_sampler *s, const double *points, size_t n, double *dirs,
-                            uint32_t *pixel)
+                            uint32_t *pixel, size_t *bad_index)
 {
+    if (bad_index) *bad_index = VEM_NO_INDEX;
     if (!s || !s->built || (n && (!points || !dirs))) return VEM_ERR_ARGUMENT;
     for (size_t k = 0; k < n; ++k)
-        if (isnan(points[2 * k]) || isnan(points[2 * k + 1])) return VEM_ERR_NONFINITE;
+        if (isnan(points[2 * k]) || isnan(points[2 * k + 1])) {
+            if (bad_index) *bad_index = k;
+            return VEM_ERR_NONFINITE;
+        }
     vem_sampler_warp_many(s, points, n, dirs, pixel, NULL);
     return VEM_OK;
 }
@@ -434,13 +438,18 @@ static void standard_inverse(const vem_sampler *s, const double *d, double *pt)
     else pt[0] = ((double)i + fx) / (double)w;
 }
 
-vem_result vem_sampler_invert(const vem_sampler *s, const double *dirs, size_t n, double *points)
+vem_result vem_sampler_invert(const vem_sampler *s, const double *dirs, size_t n, double *points,
+                              size_t *bad_index)
 {
+    if (bad_index) *bad_index = VEM_NO_INDEX;
     if (!s || !s->built || (n && (!dirs || !points))) return VEM_ERR_ARGUMENT;
     for (size_t k = 0; k < n; ++k) {
         const double *d = dirs + 3 * k;
-        if (!isfinite(d[0]) || !isfinite(d[1]) || !isfinite(d[2])) return VEM_ERR_NONFINITE;
-        if (d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0) return VEM_ERR_ARGUMENT;
+        const int bad = !isfinite(d[0]) || !isfinite(d[1]) || !isfinite(d[2]);
+        if (bad || (d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0)) {
+            if (bad_index) *bad_index = k;
+            return bad ? VEM_ERR_NONFINITE : VEM_ERR_ARGUMENT;
+        }
     }
     for (size_t k = 0; k < n; ++k) {
         const double *d = dirs + 3 * k;

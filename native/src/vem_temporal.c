@@ -30,26 +30,30 @@ struct vem_filter_bank {
     uint64_t *seen;              /* epoch in which an id was last named by a call */
 };
 
-vem_result vem_filter_bank_alloc(const double *b, uint32_t nb, const double *a, uint32_t na,
-                                 uint32_t capacity, uint32_t channels, vem_filter_bank **out)
+vem_result vem_filter_bank_alloc(const vem_filter_bank_options *options, vem_filter_bank **out)
 {
     if (!out) return VEM_ERR_ARGUMENT;
     *out = NULL;
+    if (!options || options->struct_size != sizeof *options) return VEM_ERR_ARGUMENT;
+    const double *b = options->b, *a = options->a;
+    const size_t nb = options->nb, na = options->na, capacity = options->capacity,
+                 channels = options->channels;
     if (!b || !a || nb < 1 || na < 1 || nb > VEM_FILTER_MAX_COEFFS || na > VEM_FILTER_MAX_COEFFS)
         return VEM_ERR_ARGUMENT;
     if (capacity < 1 || capacity > VEM_FILTER_MAX_CAPACITY || channels < 1 ||
         channels > VEM_FILTER_MAX_CHANNELS)
         return VEM_ERR_ARGUMENT;
     if (!isfinite(a[0]) || a[0] == 0.0) return VEM_ERR_ARGUMENT;
-    for (uint32_t k = 0; k < nb; ++k) if (!isfinite(b[k])) return VEM_ERR_ARGUMENT;
-    for (uint32_t k = 0; k < na; ++k) if (!isfinite(a[k])) return VEM_ERR_ARGUMENT;
+    for (size_t k = 0; k < nb; ++k) if (!isfinite(b[k])) return VEM_ERR_ARGUMENT;
+    for (size_t k = 0; k < na; ++k) if (!isfinite(a[k])) return VEM_ERR_ARGUMENT;
 
     vem_filter_bank *f = calloc(1, sizeof *f);
     if (!f) return VEM_ERR_NOMEM;
-    f->nb = nb; f->na = na; f->L = nb > na ? nb : na;
-    f->capacity = capacity; f->channels = channels;
-    for (uint32_t k = 0; k < nb; ++k) f->b[k] = b[k] / a[0];
-    for (uint32_t k = 0; k < na; ++k) f->a[k] = a[k] / a[0];
+    /* All checked against limits far below 2^32 above. */
+    f->nb = (uint32_t)nb; f->na = (uint32_t)na; f->L = f->nb > f->na ? f->nb : f->na;
+    f->capacity = (uint32_t)capacity; f->channels = (uint32_t)channels;
+    for (size_t k = 0; k < nb; ++k) f->b[k] = b[k] / a[0];
+    for (size_t k = 0; k < na; ++k) f->a[k] = a[k] / a[0];
     const size_t ring = (size_t)capacity * f->L * channels;   /* ≤ 2^20·64·16, no overflow */
     f->x = malloc(sizeof(double) * ring);
     f->y = na > 1 ? malloc(sizeof(double) * ring) : NULL;
@@ -76,9 +80,9 @@ void vem_filter_bank_reset(vem_filter_bank *bank)
     bank->t = 0;
 }
 
-uint32_t vem_filter_bank_length(const vem_filter_bank *bank) { return bank ? bank->L : 0; }
+size_t vem_filter_bank_length(const vem_filter_bank *bank) { return bank ? bank->L : 0; }
 
-uint32_t vem_filter_bank_channels(const vem_filter_bank *bank) { return bank ? bank->channels : 0; }
+size_t vem_filter_bank_channels(const vem_filter_bank *bank) { return bank ? bank->channels : 0; }
 
 /* Filter one validated frame. Inlined twice: once with C = 8 as a constant, so that the
  * accumulators live in registers. Rings are slot-major (slot, id, channel). The restrict
@@ -169,11 +173,15 @@ VEM_INLINE void filter_frame(const vem_filter_bank *bank, double *restrict xs,
     }
 }
 
-vem_result vem_filter_bank_step(vem_filter_bank *bank, uint32_t n, const int64_t *ids,
+vem_result vem_filter_bank_step(vem_filter_bank *bank, size_t n_ids, const int64_t *ids,
                                 const double *in, const int32_t *restart, double *out,
-                                uint32_t *bad_index)
+                                size_t *bad_index)
 {
-    if (!bank || (n > 0 && (!ids || !in || !out))) return VEM_ERR_ARGUMENT;
+    if (bad_index) *bad_index = VEM_NO_INDEX;
+    if (!bank || (n_ids > 0 && (!ids || !in || !out))) return VEM_ERR_ARGUMENT;
+    /* More than capacity ids cannot all be distinct and in range: the check below meets the
+     * first offender within capacity + 1 of them, so n fits the kernel's 32-bit counts. */
+    const uint32_t n = n_ids > bank->capacity ? bank->capacity + 1 : (uint32_t)n_ids;
     const uint32_t C = bank->channels, L = bank->L;
     /* Validate the whole frame first, so that a bad frame leaves the state untouched. */
     const uint64_t epoch = ++bank->epoch;

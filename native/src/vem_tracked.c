@@ -126,12 +126,12 @@ void vem_cells_free(vem_cells *c)
     free(c);
 }
 
-uint32_t vem_cells_capacity(const vem_cells *c) { return c ? c->cap : 0; }
-uint64_t vem_cells_pixels(const vem_cells *c) { return c ? c->n : 0; }
+size_t vem_cells_capacity(const vem_cells *c) { return c ? c->cap : 0; }
+size_t vem_cells_pixels(const vem_cells *c) { return c ? (size_t)c->n : 0; }
 
-vem_result vem_cells_alloc(uint32_t width, uint32_t height, const double *pix, const double *size,
-                           const double *omega, uint32_t max_lights, vem_cells **out,
-                           uint64_t *bad_pixel)
+static vem_result cells_alloc(uint32_t width, uint32_t height, const double *pix, const double *size,
+                              const double *omega, uint32_t max_lights, vem_cells **out,
+                              uint64_t *bad_pixel)
 {
     if (bad_pixel) *bad_pixel = UINT64_MAX;
     if (!out) return VEM_ERR_ARGUMENT;
@@ -487,8 +487,8 @@ static void relax_cached(vem_cells *c, uint32_t m)
     }
 }
 
-vem_result vem_cells_assign(vem_cells *c, const double *dirs, uint32_t m, int soft,
-                            int32_t *first, int32_t *second, double *weight, uint32_t *bad_light)
+static vem_result cells_assign(vem_cells *c, const double *dirs, uint32_t m, int soft,
+                               int32_t *first, int32_t *second, double *weight, uint32_t *bad_light)
 {
     vem_result r = check_lights(c, dirs, m, bad_light);
     if (r != VEM_OK) return r;
@@ -595,20 +595,57 @@ static vem_result step(vem_cells *c, const double *rgb_w, const float *rgb, cons
     return VEM_OK;
 }
 
-vem_result vem_cells_step(vem_cells *c, const double *rgb_w, const double *dirs_in, uint32_t m,
-                          uint32_t iterations, int soft, double *dirs_out, double *rgb_out,
-                          double *solid_out, double *spread_out, uint32_t *bad_light,
-                          uint64_t *bad_pixel)
+/* The public entry points take size_t counts and indices (vem.h); the kernels above count in
+ * 32 bits. Every limit is below 2^32, so clamping a larger count keeps it rejected. */
+static uint32_t count32(size_t v) { return v > UINT32_MAX ? UINT32_MAX : (uint32_t)v; }
+static size_t index_of32(uint32_t v) { return v == UINT32_MAX ? VEM_NO_INDEX : (size_t)v; }
+static size_t index_of64(uint64_t v) { return v == UINT64_MAX ? VEM_NO_INDEX : (size_t)v; }
+
+vem_result vem_cells_alloc(const vem_cells_options *o, vem_cells **out, size_t *bad_index)
 {
-    return step(c, rgb_w, NULL, NULL, dirs_in, m, iterations, soft, dirs_out, rgb_out, solid_out,
-                spread_out, bad_light, bad_pixel);
+    if (bad_index) *bad_index = VEM_NO_INDEX;
+    if (out) *out = NULL;
+    if (!o || o->struct_size != sizeof *o) return VEM_ERR_ARGUMENT;
+    uint64_t bad = UINT64_MAX;
+    const vem_result r = cells_alloc(count32(o->width), count32(o->height), o->pix, o->size,
+                                     o->omega, count32(o->max_lights), out, &bad);
+    if (bad_index) *bad_index = index_of64(bad);
+    return r;
+}
+
+vem_result vem_cells_assign(vem_cells *c, const double *dirs, size_t m, int soft, int32_t *first,
+                            int32_t *second, double *weight, size_t *bad_light)
+{
+    uint32_t bad = UINT32_MAX;
+    const vem_result r = cells_assign(c, dirs, count32(m), soft, first, second, weight, &bad);
+    if (bad_light) *bad_light = index_of32(bad);
+    return r;
+}
+
+vem_result vem_cells_step(vem_cells *c, const double *rgb_w, const double *dirs_in, size_t m,
+                          size_t iterations, int soft, double *dirs_out, double *rgb_out,
+                          double *solid_out, double *spread_out, size_t *bad_light,
+                          size_t *bad_pixel)
+{
+    uint32_t bl = UINT32_MAX;
+    uint64_t bp = UINT64_MAX;
+    const vem_result r = step(c, rgb_w, NULL, NULL, dirs_in, count32(m), count32(iterations), soft,
+                              dirs_out, rgb_out, solid_out, spread_out, &bl, &bp);
+    if (bad_light) *bad_light = index_of32(bl);
+    if (bad_pixel) *bad_pixel = index_of64(bp);
+    return r;
 }
 
 vem_result vem_cells_step_map(vem_cells *c, const float *rgb, const uint8_t *mask,
-                              const double *dirs_in, uint32_t m, uint32_t iterations, int soft,
+                              const double *dirs_in, size_t m, size_t iterations, int soft,
                               double *dirs_out, double *rgb_out, double *solid_out,
-                              double *spread_out, uint32_t *bad_light, uint64_t *bad_pixel)
+                              double *spread_out, size_t *bad_light, size_t *bad_pixel)
 {
-    return step(c, NULL, rgb, mask, dirs_in, m, iterations, soft, dirs_out, rgb_out, solid_out,
-                spread_out, bad_light, bad_pixel);
+    uint32_t bl = UINT32_MAX;
+    uint64_t bp = UINT64_MAX;
+    const vem_result r = step(c, NULL, rgb, mask, dirs_in, count32(m), count32(iterations), soft,
+                              dirs_out, rgb_out, solid_out, spread_out, &bl, &bp);
+    if (bad_light) *bad_light = index_of32(bl);
+    if (bad_pixel) *bad_pixel = index_of64(bp);
+    return r;
 }

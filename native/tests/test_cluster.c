@@ -66,7 +66,7 @@ static void test_grid_equals_brute_force(void)
     static double d[3 * N], rgb[3 * N], solid[N], cd[3 * N], crgb[3 * N], cs[N];
     static uint32_t lab[N], want[N], first[N];
     vem_clusterer *cl = NULL;
-    CHECK(vem_clusterer_alloc(N, &cl) == VEM_OK && cl);
+    CHECK(vem_clusterer_alloc(&(vem_clusterer_options){sizeof(vem_clusterer_options), N}, &cl) == VEM_OK && cl);
     const double eps_list[] = {0.0, 0.01, 0.1, 0.33, 0.8, 1.6, 3.14159265358979};
     const uint32_t q_list[] = {1, 7, 64, 300, N};
     for (int clumps = 0; clumps < 2; ++clumps)
@@ -76,9 +76,9 @@ static void test_grid_equals_brute_force(void)
                 random_dirs(d, n, clumps);
                 for (uint32_t i = 0; i < 3 * n; ++i) rgb[i] = urand();
                 for (uint32_t i = 0; i < n; ++i) solid[i] = urand();
-                uint32_t k = 0;
+                size_t k = 0;
                 CHECK(vem_cluster_lights(cl, n, d, rgb, solid, eps_list[e], q_list[qq], lab, first,
-                                         cd, crgb, cs, &k) == VEM_OK);
+                                         cd, crgb, cs, &k, NULL) == VEM_OK);
                 uint32_t kw = brute_labels(d, n, eps_list[e], q_list[qq], want);
                 CHECK(k == kw && k <= q_list[qq] && k >= 1);
                 CHECK(memcmp(lab, want, sizeof(uint32_t) * n) == 0);
@@ -106,10 +106,11 @@ static void test_two_groups(void)
     double d[4 * 3] = {1, 0, 0, 0, 0, 1, 0.99995, 0.01, 0, 0, 0.01, 0.99995};
     double rgb[4 * 3] = {1, 1, 1, 2, 2, 2, 3, 3, 3, 0, 0, 0};
     double cd[12], crgb[12], cs[4];
-    uint32_t lab[4], first[4], k = 0;
+    uint32_t lab[4], first[4];
+    size_t k = 0;
     vem_clusterer *cl = NULL;
-    CHECK(vem_clusterer_alloc(4, &cl) == VEM_OK);
-    CHECK(vem_cluster_lights(cl, 4, d, rgb, NULL, 0.1, 10, lab, first, cd, crgb, cs, &k) == VEM_OK);
+    CHECK(vem_clusterer_alloc(&(vem_clusterer_options){sizeof(vem_clusterer_options), 4}, &cl) == VEM_OK);
+    CHECK(vem_cluster_lights(cl, 4, d, rgb, NULL, 0.1, 10, lab, first, cd, crgb, cs, &k, NULL) == VEM_OK);
     CHECK(k == 2 && lab[0] == 0 && lab[2] == 0 && lab[1] == 1 && lab[3] == 1);
     CHECK(first[0] == 0 && first[1] == 1);
     CHECK(crgb[0] == 4.0 && crgb[3] == 2.0 && cs[0] == 0.0);
@@ -117,11 +118,11 @@ static void test_two_groups(void)
     CHECK(fabs(cd[1] / cd[0] - 0.03 / (1 + 3 * 0.99995)) < 1e-12);
     CHECK(fabs(cd[5] - 1.0) < 1e-15 && cd[3] == 0.0);
     /* Q = 1: everything in one cluster. */
-    CHECK(vem_cluster_lights(cl, 4, d, rgb, NULL, 0.1, 1, lab, first, cd, crgb, cs, &k) == VEM_OK);
+    CHECK(vem_cluster_lights(cl, 4, d, rgb, NULL, 0.1, 1, lab, first, cd, crgb, cs, &k, NULL) == VEM_OK);
     CHECK(k == 1 && lab[1] == 0 && lab[3] == 0 && crgb[0] == 6.0);
     /* Zero power everywhere: the plain mean decides the direction. */
     memset(rgb, 0, sizeof rgb);
-    CHECK(vem_cluster_lights(cl, 4, d, rgb, NULL, 0.1, 10, lab, first, cd, crgb, cs, &k) == VEM_OK);
+    CHECK(vem_cluster_lights(cl, 4, d, rgb, NULL, 0.1, 10, lab, first, cd, crgb, cs, &k, NULL) == VEM_OK);
     CHECK(fabs(cd[0] - 1.99995 / sqrt(1.99995 * 1.99995 + 0.0001)) < 1e-12);
     vem_clusterer_free(cl);
 }
@@ -130,19 +131,20 @@ static void test_arguments(void)
 {
     vem_clusterer *cl = NULL;
     double d[3] = {0, 0, 1}, rgb[3] = {1, 1, 1}, cd[3], crgb[3], cs[1];
-    uint32_t lab[1], first[1], k = 7;
-    CHECK(vem_clusterer_alloc(0, &cl) == VEM_ERR_ARGUMENT && cl == NULL);
-    CHECK(vem_clusterer_alloc(1, NULL) == VEM_ERR_ARGUMENT);
-    CHECK(vem_clusterer_alloc(1, &cl) == VEM_OK);
-    CHECK(vem_cluster_lights(cl, 2, d, rgb, NULL, 0.1, 1, lab, first, cd, crgb, cs, &k) == VEM_ERR_ARGUMENT && k == 0);
-    CHECK(vem_cluster_lights(cl, 1, d, rgb, NULL, -0.1, 1, lab, first, cd, crgb, cs, &k) == VEM_ERR_ARGUMENT);
-    CHECK(vem_cluster_lights(cl, 1, d, rgb, NULL, NAN, 1, lab, first, cd, crgb, cs, &k) == VEM_ERR_ARGUMENT);
-    CHECK(vem_cluster_lights(cl, 1, d, rgb, NULL, 0.1, 0, lab, first, cd, crgb, cs, &k) == VEM_ERR_ARGUMENT);
-    CHECK(vem_cluster_lights(cl, 1, NULL, rgb, NULL, 0.1, 1, lab, first, cd, crgb, cs, &k) == VEM_ERR_ARGUMENT);
-    CHECK(vem_cluster_lights(cl, 0, NULL, NULL, NULL, 0.1, 1, NULL, NULL, NULL, NULL, NULL, &k) == VEM_OK && k == 0);
+    uint32_t lab[1], first[1];
+    size_t k = 7;
+    CHECK(vem_clusterer_alloc(&(vem_clusterer_options){sizeof(vem_clusterer_options), 0}, &cl) == VEM_ERR_ARGUMENT && cl == NULL);
+    CHECK(vem_clusterer_alloc(&(vem_clusterer_options){sizeof(vem_clusterer_options), 1}, NULL) == VEM_ERR_ARGUMENT);
+    CHECK(vem_clusterer_alloc(&(vem_clusterer_options){sizeof(vem_clusterer_options), 1}, &cl) == VEM_OK);
+    CHECK(vem_cluster_lights(cl, 2, d, rgb, NULL, 0.1, 1, lab, first, cd, crgb, cs, &k, NULL) == VEM_ERR_ARGUMENT && k == 0);
+    CHECK(vem_cluster_lights(cl, 1, d, rgb, NULL, -0.1, 1, lab, first, cd, crgb, cs, &k, NULL) == VEM_ERR_ARGUMENT);
+    CHECK(vem_cluster_lights(cl, 1, d, rgb, NULL, NAN, 1, lab, first, cd, crgb, cs, &k, NULL) == VEM_ERR_ARGUMENT);
+    CHECK(vem_cluster_lights(cl, 1, d, rgb, NULL, 0.1, 0, lab, first, cd, crgb, cs, &k, NULL) == VEM_ERR_ARGUMENT);
+    CHECK(vem_cluster_lights(cl, 1, NULL, rgb, NULL, 0.1, 1, lab, first, cd, crgb, cs, &k, NULL) == VEM_ERR_ARGUMENT);
+    CHECK(vem_cluster_lights(cl, 0, NULL, NULL, NULL, 0.1, 1, NULL, NULL, NULL, NULL, NULL, &k, NULL) == VEM_OK && k == 0);
     rgb[1] = INFINITY;
-    CHECK(vem_cluster_lights(cl, 1, d, rgb, NULL, 0.1, 1, lab, first, cd, crgb, cs, &k) == VEM_ERR_NONFINITE);
-    CHECK(vem_cluster_lights(NULL, 1, d, rgb, NULL, 0.1, 1, lab, first, cd, crgb, cs, &k) == VEM_ERR_ARGUMENT);
+    CHECK(vem_cluster_lights(cl, 1, d, rgb, NULL, 0.1, 1, lab, first, cd, crgb, cs, &k, NULL) == VEM_ERR_NONFINITE);
+    CHECK(vem_cluster_lights(NULL, 1, d, rgb, NULL, 0.1, 1, lab, first, cd, crgb, cs, &k, NULL) == VEM_ERR_ARGUMENT);
     vem_clusterer_free(cl);
     vem_clusterer_free(NULL);
 }

@@ -46,7 +46,7 @@ static void make_map(float *rgb, int sx, int sy, float scale)
 
 static vem_frame_params params(vem_estimator est, uint32_t q)
 {
-    vem_frame_params p = {VEM_MAP_LATLONG, VEM_WARP_HDS, est, VEM_SANITIZE_NONE, 4,
+    vem_frame_params p = {sizeof(vem_frame_params), VEM_MAP_LATLONG, VEM_WARP_HDS, est, VEM_SANITIZE_NONE, 4,
                           VEM_RESTART_AUTO, 0.0, 4.0, q, 1.85};
     return p;
 }
@@ -69,7 +69,7 @@ static vem_frame_out *bind_out(outbuf *b)
 static vem_frame *make_frame(int filtered)
 {
     vem_frame *f = NULL;
-    vem_result r = vem_frame_alloc(W, H, NMAX, CAP, taps, filtered ? 9 : 0, &ONE, 1, 4.0, &f);
+    vem_result r = vem_frame_alloc(&(vem_frame_options){sizeof(vem_frame_options), W, H, NMAX, CAP, taps, filtered ? 9 : 0, &ONE, 1, 4.0}, &f);
     CHECK(r == VEM_OK && f);
     return f;
 }
@@ -83,7 +83,7 @@ static void test_matches_sampler(void)
     halton(pts, NMAX);
     for (int est = 0; est < 2; ++est) {
         vem_sampler *smp = NULL;
-        CHECK(vem_sampler_alloc(W, H, NMAX, &smp) == VEM_OK);
+        CHECK(vem_sampler_alloc(&(vem_sampler_options){sizeof(vem_sampler_options), W, H, NMAX}, &smp) == VEM_OK);
         double total = 0.0;
         CHECK(vem_sampler_build(smp, rgb, W, H, VEM_MAP_LATLONG, VEM_WARP_HDS, VEM_SANITIZE_NONE, &total, NULL, NULL) == VEM_OK);
         int black = 1;
@@ -222,9 +222,9 @@ static void test_cluster_matches(void)
     const double eps = 1.85 * asin(sqrt(4.0 / 16.0));
     CHECK(fabs(b.o.eps - eps) < 1e-15);
     vem_clusterer *c = NULL;
-    CHECK(vem_clusterer_alloc(NMAX, &c) == VEM_OK);
-    uint32_t k = 0;
-    CHECK(vem_cluster_lights(c, 80, b.rd, b.rr, b.rs, eps, 16, lab, first, cd, cr, cs, &k) == VEM_OK);
+    CHECK(vem_clusterer_alloc(&(vem_clusterer_options){sizeof(vem_clusterer_options), NMAX}, &c) == VEM_OK);
+    size_t k = 0;
+    CHECK(vem_cluster_lights(c, 80, b.rd, b.rr, b.rs, eps, 16, lab, first, cd, cr, cs, &k, NULL) == VEM_OK);
     CHECK(k == b.o.count && k <= 16 && k >= 1);
     CHECK(memcmp(cd, b.dirs, sizeof(double) * 3 * k) == 0 && memcmp(cr, b.rgb, sizeof(double) * 3 * k) == 0);
     CHECK(memcmp(lab, b.labels, sizeof(uint32_t) * 80) == 0);
@@ -292,16 +292,16 @@ static void test_arguments_and_reserve(void)
     static double pts[2 * CAP];
     halton(pts, CAP);
     vem_frame *f = NULL;
-    CHECK(vem_frame_alloc(W, H, CAP + 1, CAP, taps, 9, &ONE, 1, 4.0, &f) == VEM_ERR_ARGUMENT && !f);
-    CHECK(vem_frame_alloc(0, H, NMAX, CAP, taps, 9, &ONE, 1, 4.0, &f) == VEM_ERR_SHAPE && !f);
-    CHECK(vem_frame_alloc(W, H, NMAX, CAP, NULL, 9, &ONE, 1, 4.0, &f) == VEM_ERR_ARGUMENT && !f);
-    CHECK(vem_frame_alloc(W, H, NMAX, CAP, taps, 9, &ONE, 1, NAN, &f) == VEM_ERR_ARGUMENT && !f);
-    CHECK(vem_frame_alloc(W, H, NMAX, CAP, taps, 9, &ONE, 1, 4.0, NULL) == VEM_ERR_ARGUMENT);
+    CHECK(vem_frame_alloc(&(vem_frame_options){sizeof(vem_frame_options), W, H, CAP + 1, CAP, taps, 9, &ONE, 1, 4.0}, &f) == VEM_ERR_ARGUMENT && !f);
+    CHECK(vem_frame_alloc(&(vem_frame_options){sizeof(vem_frame_options), 0, H, NMAX, CAP, taps, 9, &ONE, 1, 4.0}, &f) == VEM_ERR_SHAPE && !f);
+    CHECK(vem_frame_alloc(&(vem_frame_options){sizeof(vem_frame_options), W, H, NMAX, CAP, NULL, 9, &ONE, 1, 4.0}, &f) == VEM_ERR_ARGUMENT && !f);
+    CHECK(vem_frame_alloc(&(vem_frame_options){sizeof(vem_frame_options), W, H, NMAX, CAP, taps, 9, &ONE, 1, NAN}, &f) == VEM_ERR_ARGUMENT && !f);
+    CHECK(vem_frame_alloc(&(vem_frame_options){sizeof(vem_frame_options), W, H, NMAX, CAP, taps, 9, &ONE, 1, 4.0}, NULL) == VEM_ERR_ARGUMENT);
     vem_frame_free(NULL);
     vem_frame_reset(NULL);
     f = make_frame(1);
     vem_frame *big = NULL;
-    CHECK(vem_frame_alloc(2 * W, 2 * H, CAP, CAP, taps, 9, &ONE, 1, 4.0, &big) == VEM_OK);
+    CHECK(vem_frame_alloc(&(vem_frame_options){sizeof(vem_frame_options), 2 * W, 2 * H, CAP, CAP, taps, 9, &ONE, 1, 4.0}, &big) == VEM_OK);
     outbuf b;
     static outbuf b2;
     vem_frame_params p = params(VEM_ESTIMATOR_PAPER, 0);

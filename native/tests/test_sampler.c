@@ -27,17 +27,17 @@ static float *random_map(uint32_t w, uint32_t h)
 static void test_alloc_and_arguments(void)
 {
     vem_sampler *s = (vem_sampler *)1;
-    CHECK(vem_sampler_alloc(0, 4, 4, &s) == VEM_ERR_SHAPE && s == NULL);
-    CHECK(vem_sampler_alloc(4, 4, 0, &s) == VEM_ERR_ARGUMENT);
-    CHECK(vem_sampler_alloc(4, 4, 4, NULL) == VEM_ERR_ARGUMENT);
+    CHECK(vem_sampler_alloc(&(vem_sampler_options){sizeof(vem_sampler_options), 0, 4, 4}, &s) == VEM_ERR_SHAPE && s == NULL);
+    CHECK(vem_sampler_alloc(&(vem_sampler_options){sizeof(vem_sampler_options), 4, 4, 0}, &s) == VEM_ERR_ARGUMENT);
+    CHECK(vem_sampler_alloc(&(vem_sampler_options){sizeof(vem_sampler_options), 4, 4, 4}, NULL) == VEM_ERR_ARGUMENT);
     vem_sampler_free(NULL);
-    CHECK(vem_sampler_alloc(16, 8, 8, &s) == VEM_OK && s != NULL);
+    CHECK(vem_sampler_alloc(&(vem_sampler_options){sizeof(vem_sampler_options), 16, 8, 8}, &s) == VEM_OK && s != NULL);
     double pts[4] = {0.5, 0.5, 0.1, 0.9}, dirs[6], back[4], rgbo[6], sol[2];
     float m[32 * 8 * 3];
     for (int i = 0; i < 32 * 8 * 3; ++i) m[i] = 1.0f;
     /* No frame yet. */
-    CHECK(vem_sampler_warp(s, pts, 2, dirs, NULL) == VEM_ERR_ARGUMENT);
-    CHECK(vem_sampler_invert(s, dirs, 2, back) == VEM_ERR_ARGUMENT);
+    CHECK(vem_sampler_warp(s, pts, 2, dirs, NULL, NULL) == VEM_ERR_ARGUMENT);
+    CHECK(vem_sampler_invert(s, dirs, 2, back, NULL) == VEM_ERR_ARGUMENT);
     /* Larger than the context, bad enums. */
     CHECK(vem_sampler_build(s, m, 32, 8, VEM_MAP_LATLONG, VEM_WARP_HDS, VEM_SANITIZE_NONE, NULL, NULL, NULL) == VEM_ERR_SHAPE);
     CHECK(vem_sampler_build(s, m, 16, 8, (vem_map_layout)5, VEM_WARP_HDS, VEM_SANITIZE_NONE, NULL, NULL, NULL) == VEM_ERR_ARGUMENT);
@@ -48,12 +48,12 @@ static void test_alloc_and_arguments(void)
     /* Pixel weights are float (the total carries their rounding, ~1e-7 relative). */
     CHECK(fabs(total / (4.0 * 3.14159265358979323846) - 1.0) < 1e-6);
     pts[1] = NAN;
-    CHECK(vem_sampler_warp(s, pts, 2, dirs, NULL) == VEM_ERR_NONFINITE);
+    CHECK(vem_sampler_warp(s, pts, 2, dirs, NULL, NULL) == VEM_ERR_NONFINITE);
     CHECK(vem_sampler_lights(s, m, VEM_ESTIMATOR_CELL, pts, 2, 1, dirs, rgbo, sol, NULL) == VEM_ERR_NONFINITE);
     pts[1] = 0.5;
     double zero[3] = {0, 0, 0}, inf[3] = {INFINITY, 0, 0};
-    CHECK(vem_sampler_invert(s, zero, 1, back) == VEM_ERR_ARGUMENT);
-    CHECK(vem_sampler_invert(s, inf, 1, back) == VEM_ERR_NONFINITE);
+    CHECK(vem_sampler_invert(s, zero, 1, back, NULL) == VEM_ERR_ARGUMENT);
+    CHECK(vem_sampler_invert(s, inf, 1, back, NULL) == VEM_ERR_NONFINITE);
     CHECK(vem_sampler_lights(s, m, VEM_ESTIMATOR_CELL, pts, 0, 1, dirs, rgbo, sol, NULL) == VEM_ERR_ARGUMENT);
     CHECK(vem_sampler_lights(s, m, VEM_ESTIMATOR_CELL, pts, 9, 1, dirs, rgbo, sol, NULL) == VEM_ERR_ARGUMENT);
     CHECK(vem_sampler_lights(s, m, (vem_estimator)4, pts, 2, 1, dirs, rgbo, sol, NULL) == VEM_ERR_ARGUMENT);
@@ -62,7 +62,7 @@ static void test_alloc_and_arguments(void)
     uint64_t bad = 0, changed = 0;
     m[3 * 21 + 1] = -2.0f;
     CHECK(vem_sampler_build(s, m, 16, 8, VEM_MAP_LATLONG, VEM_WARP_HDS, VEM_SANITIZE_NONE, NULL, NULL, &bad) == VEM_ERR_NEGATIVE && bad == 21);
-    CHECK(vem_sampler_warp(s, pts, 2, dirs, NULL) == VEM_ERR_ARGUMENT);
+    CHECK(vem_sampler_warp(s, pts, 2, dirs, NULL, NULL) == VEM_ERR_ARGUMENT);
     m[3 * 5 + 2] = NAN;
     CHECK(vem_sampler_build(s, m, 16, 8, VEM_MAP_LATLONG, VEM_WARP_STANDARD, VEM_SANITIZE_NONE, NULL, NULL, &bad) == VEM_ERR_NONFINITE && bad == 5);
     CHECK(vem_sampler_build(s, m, 16, 8, VEM_MAP_LATLONG, VEM_WARP_STANDARD, VEM_SANITIZE_ZERO, NULL, &changed, NULL) == VEM_OK && changed == 2);
@@ -76,7 +76,7 @@ static void test_round_trip(void)
     const uint32_t w = 64, h = 32;
     float *m = random_map(w, h);
     vem_sampler *s = NULL;
-    CHECK(vem_sampler_alloc(w, h, 16, &s) == VEM_OK);
+    CHECK(vem_sampler_alloc(&(vem_sampler_options){sizeof(vem_sampler_options), w, h, 16}, &s) == VEM_OK);
     enum { N = 2000 };
     double *pts = malloc(sizeof(double) * 2 * N), *dirs = malloc(sizeof(double) * 3 * N);
     double *back = malloc(sizeof(double) * 2 * N);
@@ -85,8 +85,8 @@ static void test_round_trip(void)
     for (int layout = 0; layout < 2; ++layout)
         for (int warp = 0; warp < 2; ++warp) {
             CHECK(vem_sampler_build(s, m, w, h, (vem_map_layout)layout, (vem_warp)warp, VEM_SANITIZE_NONE, NULL, NULL, NULL) == VEM_OK);
-            CHECK(vem_sampler_warp(s, pts, N, dirs, pix) == VEM_OK);
-            CHECK(vem_sampler_invert(s, dirs, N, back) == VEM_OK);
+            CHECK(vem_sampler_warp(s, pts, N, dirs, pix, NULL) == VEM_OK);
+            CHECK(vem_sampler_invert(s, dirs, N, back, NULL) == VEM_OK);
             double worst = 0.0, len_err = 0.0;
             uint32_t max_pix = 0;
             for (int k = 0; k < N; ++k) {
@@ -116,7 +116,7 @@ static double walk_lines(const vem_sampler *s, double step, double *ratio)
         for (int k = 0; k <= (int)(1.0 / step + 0.5); ++k) {
             double p[2] = {fixed, k * step}, d[3];
             if (line & 1) { p[0] = k * step; p[1] = fixed; }
-            CHECK(vem_sampler_warp(s, p, 1, d, NULL) == VEM_OK);
+            CHECK(vem_sampler_warp(s, p, 1, d, NULL, NULL) == VEM_OK);
             if (k) {
                 const double mv = sqrt((d[0] - prev[0]) * (d[0] - prev[0]) + (d[1] - prev[1]) * (d[1] - prev[1]) +
                                        (d[2] - prev[2]) * (d[2] - prev[2]));
@@ -138,7 +138,7 @@ static void test_continuity(void)
     float *m = malloc(sizeof(float) * w * h * 3);
     for (size_t i = 0; i < (size_t)w * h * 3; ++i) { double r = rnd(); m[i] = (float)(0.1 + r * r); }
     vem_sampler *s = NULL;
-    CHECK(vem_sampler_alloc(w, h, 1, &s) == VEM_OK);
+    CHECK(vem_sampler_alloc(&(vem_sampler_options){sizeof(vem_sampler_options), w, h, 1}, &s) == VEM_OK);
     for (int warp = 0; warp < 2; ++warp) {
         CHECK(vem_sampler_build(s, m, w, h, VEM_MAP_LATLONG, (vem_warp)warp, VEM_SANITIZE_NONE, NULL, NULL, NULL) == VEM_OK);
         double r_coarse, r_fine;
@@ -158,7 +158,7 @@ static void test_lights(void)
     const uint32_t w = 48, h = 24;
     float *m = random_map(w, h);
     vem_sampler *s = NULL;
-    CHECK(vem_sampler_alloc(w, h, 32, &s) == VEM_OK);
+    CHECK(vem_sampler_alloc(&(vem_sampler_options){sizeof(vem_sampler_options), w, h, 32}, &s) == VEM_OK);
     double pts[64], dirs[96], rgb[96], sol[32];
     for (int k = 0; k < 64; ++k) pts[k] = rnd();
     double exact[3] = {0, 0, 0};

@@ -25,7 +25,7 @@ static void init_taps(void)
 static void test_constant_passes(void)
 {
     vem_filter_bank *f = NULL;
-    CHECK(vem_filter_bank_alloc(taps, 9, &ONE, 1, 16, 2, &f) == VEM_OK && f);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &ONE, 1, 16, 2}, &f) == VEM_OK && f);
     int64_t ids[2] = {3, 15};
     double in[4] = {2.5, -1.0, 7.0, 0.125}, out[4];
     for (int t = 0; t < 20; ++t) {
@@ -40,7 +40,7 @@ static void test_constant_passes(void)
 static void test_impulse_response(void)
 {
     vem_filter_bank *f = NULL;
-    CHECK(vem_filter_bank_alloc(taps, 9, &ONE, 1, 4, 1, &f) == VEM_OK);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &ONE, 1, 4, 1}, &f) == VEM_OK);
     int64_t id = 1;
     double x = 0.0, y;
     CHECK(vem_filter_bank_step(f, 1, &id, &x, NULL, &y, NULL) == VEM_OK && y == 0.0);
@@ -58,7 +58,7 @@ static void test_iir_recurrence(void)
     const double b[3] = {0.2, 0.4, 0.2}, a[3] = {1.0, -0.5, 0.3};
     /* unit DC gain: (0.8) / (0.8) */
     vem_filter_bank *f = NULL;
-    CHECK(vem_filter_bank_alloc(b, 3, a, 3, 2, 1, &f) == VEM_OK);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), b, 3, a, 3, 2, 1}, &f) == VEM_OK);
     double xs[3] = {1.0, 1.0, 1.0}, ys[3] = {1.0, 1.0, 1.0};   /* primed with 1.0 */
     int64_t id = 0;
     for (int t = 0; t < 30; ++t) {
@@ -76,7 +76,7 @@ static void test_iir_recurrence(void)
 static void test_absence_and_restart(void)
 {
     vem_filter_bank *f = NULL;
-    CHECK(vem_filter_bank_alloc(taps, 9, &ONE, 1, 8, 1, &f) == VEM_OK);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &ONE, 1, 8, 1}, &f) == VEM_OK);
     int64_t ids[2] = {0, 5};
     double in[2] = {1.0, 1.0}, out[2];
     for (int t = 0; t < 10; ++t) CHECK(vem_filter_bank_step(f, 2, ids, in, NULL, out, NULL) == VEM_OK);
@@ -95,10 +95,10 @@ static void test_absence_and_restart(void)
 static void test_bad_frames(void)
 {
     vem_filter_bank *f = NULL;
-    CHECK(vem_filter_bank_alloc(taps, 9, &ONE, 1, 4, 1, &f) == VEM_OK);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &ONE, 1, 4, 1}, &f) == VEM_OK);
     int64_t ids[3] = {0, 1, 1};
     double in[3] = {1.0, 2.0, 3.0}, out[3];
-    uint32_t bad = 99;
+    size_t bad = 99;
     CHECK(vem_filter_bank_step(f, 2, ids, in, NULL, out, NULL) == VEM_OK);
     CHECK(vem_filter_bank_step(f, 3, ids, in, NULL, out, &bad) == VEM_ERR_ARGUMENT && bad == 2);
     ids[2] = 4;
@@ -121,7 +121,7 @@ static void test_bad_frames(void)
 static void test_restart_splits_segments(void)
 {
     vem_filter_bank *f = NULL;
-    CHECK(vem_filter_bank_alloc(taps, 9, &ONE, 1, 2, 1, &f) == VEM_OK);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &ONE, 1, 2, 1}, &f) == VEM_OK);
     int64_t id = 1;
     for (int t = 0; t < 30; ++t) {
         double x = t < 12 ? -2.0 : 5.0 + 0.0 * t, y;
@@ -131,7 +131,7 @@ static void test_restart_splits_segments(void)
     }
     vem_filter_bank_free(f);
     const double b[3] = {0.25, 0.5, 0.25}, a[3] = {1.0, -0.2, 0.2};
-    CHECK(vem_filter_bank_alloc(b, 3, a, 3, 2, 1, &f) == VEM_OK);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), b, 3, a, 3, 2, 1}, &f) == VEM_OK);
     for (int t = 0; t < 10; ++t) {
         double x = t < 5 ? 1.0 : 3.0, y;
         int32_t rs = t == 5;
@@ -145,16 +145,16 @@ static void test_alloc_arguments(void)
 {
     vem_filter_bank *f = (vem_filter_bank *)&f;
     double zero = 0.0, inf = INFINITY;
-    CHECK(vem_filter_bank_alloc(taps, 9, &ONE, 1, 0, 1, &f) == VEM_ERR_ARGUMENT && f == NULL);
-    CHECK(vem_filter_bank_alloc(taps, 9, &ONE, 1, 4, 0, &f) == VEM_ERR_ARGUMENT);
-    CHECK(vem_filter_bank_alloc(taps, 9, &ONE, 1, 4, VEM_FILTER_MAX_CHANNELS + 1, &f) == VEM_ERR_ARGUMENT);
-    CHECK(vem_filter_bank_alloc(taps, 0, &ONE, 1, 4, 1, &f) == VEM_ERR_ARGUMENT);
-    CHECK(vem_filter_bank_alloc(taps, VEM_FILTER_MAX_COEFFS + 1, &ONE, 1, 4, 1, &f) == VEM_ERR_ARGUMENT);
-    CHECK(vem_filter_bank_alloc(taps, 9, &zero, 1, 4, 1, &f) == VEM_ERR_ARGUMENT);
-    CHECK(vem_filter_bank_alloc(taps, 9, &inf, 1, 4, 1, &f) == VEM_ERR_ARGUMENT);
-    CHECK(vem_filter_bank_alloc(NULL, 9, &ONE, 1, 4, 1, &f) == VEM_ERR_ARGUMENT);
-    CHECK(vem_filter_bank_alloc(taps, 9, &ONE, 1, 4, 1, NULL) == VEM_ERR_ARGUMENT);
-    CHECK(vem_filter_bank_alloc(taps, 9, &ONE, 1, VEM_FILTER_MAX_CAPACITY + 1, 1, &f) == VEM_ERR_ARGUMENT);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &ONE, 1, 0, 1}, &f) == VEM_ERR_ARGUMENT && f == NULL);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &ONE, 1, 4, 0}, &f) == VEM_ERR_ARGUMENT);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &ONE, 1, 4, VEM_FILTER_MAX_CHANNELS + 1}, &f) == VEM_ERR_ARGUMENT);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 0, &ONE, 1, 4, 1}, &f) == VEM_ERR_ARGUMENT);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, VEM_FILTER_MAX_COEFFS + 1, &ONE, 1, 4, 1}, &f) == VEM_ERR_ARGUMENT);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &zero, 1, 4, 1}, &f) == VEM_ERR_ARGUMENT);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &inf, 1, 4, 1}, &f) == VEM_ERR_ARGUMENT);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), NULL, 9, &ONE, 1, 4, 1}, &f) == VEM_ERR_ARGUMENT);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &ONE, 1, 4, 1}, NULL) == VEM_ERR_ARGUMENT);
+    CHECK(vem_filter_bank_alloc(&(vem_filter_bank_options){sizeof(vem_filter_bank_options), taps, 9, &ONE, 1, VEM_FILTER_MAX_CAPACITY + 1, 1}, &f) == VEM_ERR_ARGUMENT);
     vem_filter_bank_free(NULL);
     vem_filter_bank_reset(NULL);
     CHECK(vem_filter_bank_length(NULL) == 0);

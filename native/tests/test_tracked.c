@@ -139,7 +139,7 @@ static void compare(const field *f, const double *L, uint32_t m, const double *r
 {
     size_t n = (size_t)f->w * f->h;
     vem_cells *c = NULL;
-    CHECK(vem_cells_alloc(f->w, f->h, f->pix, f->size, f->omega, m + 3, &c, NULL) == VEM_OK);
+    CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), f->w, f->h, f->pix, f->size, f->omega, m + 3}, &c, NULL) == VEM_OK);
     if (!c) return;
     CHECK(vem_cells_capacity(c) == m + 3 && vem_cells_pixels(c) == n);
     int32_t *a = malloc(sizeof(int32_t) * n), *b = malloc(sizeof(int32_t) * n);
@@ -233,7 +233,7 @@ static void test_ties_and_coincident(void)
     int32_t a[64], b[64];
     double w[64];
     vem_cells *c = NULL;
-    CHECK(vem_cells_alloc(8, 8, g.pix, g.size, g.omega, 4, &c, NULL) == VEM_OK);
+    CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 8, 8, g.pix, g.size, g.omega, 4}, &c, NULL) == VEM_OK);
     CHECK(vem_cells_assign(c, T, 4, 1, a, b, w, NULL) == VEM_OK);
     CHECK(a[0] == 0 && b[0] == 1 && w[0] == 0.5);      /* (s, s, 0): tie, lowest index first */
     CHECK(a[32] == 1 && b[32] == 2 && w[32] == 0.5);   /* (−s, s, 0) */
@@ -253,7 +253,7 @@ static void test_empty_and_black(void)
     compare(&f, L, m, map, 3, 1e-9);
     double o[12 * 12];
     vem_cells *c = NULL;
-    CHECK(vem_cells_alloc(60, 20, f.pix, f.size, f.omega, m, &c, NULL) == VEM_OK);
+    CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 60, 20, f.pix, f.size, f.omega, m}, &c, NULL) == VEM_OK);
     CHECK(vem_cells_step(c, map, L, m, 2, 1, o, o + 3 * m, o + 6 * m, o + 7 * m, NULL, NULL) == VEM_OK);
     CHECK(memcmp(o + 33, L + 33, 3 * sizeof(double)) == 0 && o[6 * m + 11] == 0 && o[3 * m + 33] == 0);
     double *black = random_map(&f, 0);
@@ -275,23 +275,23 @@ static void test_bad_input(void)
     double *map = random_map(&f, 1);
     vem_cells *c = NULL;
     uint64_t bp = 0;
-    uint32_t bl = 0;
-    CHECK(vem_cells_alloc(10, 6, f.pix, f.size, f.omega, 0, &c, NULL) == VEM_ERR_ARGUMENT && !c);
-    CHECK(vem_cells_alloc(0, 6, f.pix, f.size, f.omega, 4, &c, NULL) == VEM_ERR_SHAPE && !c);
-    CHECK(vem_cells_alloc(10, 6, NULL, f.size, f.omega, 4, &c, NULL) == VEM_ERR_ARGUMENT && !c);
+    size_t bl = 0;
+    CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 10, 6, f.pix, f.size, f.omega, 0}, &c, NULL) == VEM_ERR_ARGUMENT && !c);
+    CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 0, 6, f.pix, f.size, f.omega, 4}, &c, NULL) == VEM_ERR_SHAPE && !c);
+    CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 10, 6, NULL, f.size, f.omega, 4}, &c, NULL) == VEM_ERR_ARGUMENT && !c);
     f.pix[3 * 7 + 2] *= 1.01;
-    CHECK(vem_cells_alloc(10, 6, f.pix, f.size, f.omega, 4, &c, &bp) == VEM_ERR_ARGUMENT && bp == 7);
+    CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 10, 6, f.pix, f.size, f.omega, 4}, &c, &bp) == VEM_ERR_ARGUMENT && bp == 7);
     f.pix[3 * 7 + 2] /= 1.01;
     f.size[9] = NAN;
-    CHECK(vem_cells_alloc(10, 6, f.pix, f.size, f.omega, 4, &c, &bp) == VEM_ERR_NONFINITE && bp == 9);
+    CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 10, 6, f.pix, f.size, f.omega, 4}, &c, &bp) == VEM_ERR_NONFINITE && bp == 9);
     f.size[9] = 0;
-    CHECK(vem_cells_alloc(10, 6, f.pix, f.size, f.omega, 4, &c, &bp) == VEM_ERR_ARGUMENT && bp == 9);
+    CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 10, 6, f.pix, f.size, f.omega, 4}, &c, &bp) == VEM_ERR_ARGUMENT && bp == 9);
     f.size[9] = sqrt(f.omega[9]);
-    CHECK(vem_cells_alloc(10, 6, f.pix, f.size, f.omega, 4, &c, &bp) == VEM_OK && c);
+    CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 10, 6, f.pix, f.size, f.omega, 4}, &c, &bp) == VEM_OK && c);
     double L[15] = {1, 0, 0, 0, 1, 0, 0, 0, 1, -1, 0, 0, 0, -1, 0}, o[60];
     int32_t a[60], b[60];
     double w[60];
-    CHECK(vem_cells_assign(c, L, 0, 1, a, b, w, &bl) == VEM_ERR_ARGUMENT && bl == UINT32_MAX);
+    CHECK(vem_cells_assign(c, L, 0, 1, a, b, w, &bl) == VEM_ERR_ARGUMENT && bl == VEM_NO_INDEX);
     CHECK(vem_cells_assign(c, L, 5, 1, a, b, w, &bl) == VEM_ERR_ARGUMENT);   /* over capacity */
     CHECK(vem_cells_step(c, map, L, 0, 1, 1, o, o + 12, o + 24, o + 36, &bl, &bp) == VEM_ERR_ARGUMENT);
     L[4] = NAN;
@@ -328,15 +328,15 @@ static void test_tracking_reuse(void)
             double *o2 = malloc(sizeof(double) * 12 * m);
             for (uint32_t j = 0; j < m; ++j) random_unit(L + 3 * j);
             vem_cells *a = NULL, *b = NULL;
-            CHECK(vem_cells_alloc(72, 36, f.pix, f.size, f.omega, 64, &a, NULL) == VEM_OK);
-            CHECK(vem_cells_alloc(72, 36, f.pix, f.size, f.omega, 64, &b, NULL) == VEM_OK);
+            CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 72, 36, f.pix, f.size, f.omega, 64}, &a, NULL) == VEM_OK);
+            CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 72, 36, f.pix, f.size, f.omega, 64}, &b, NULL) == VEM_OK);
             CHECK(vem_cells_step(a, map, L, m, 1, soft, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_OK);
             for (int frame = 0; frame < 3; ++frame) {
                 const double *mp = frame == 1 ? map2 : map;
                 memcpy(L, o1, sizeof(double) * 3 * m);           /* tracking: last frame's lights */
                 CHECK(vem_cells_step(a, mp, L, m, 1 + frame % 2, soft, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_OK);
                 vem_cells *fresh = NULL;
-                CHECK(vem_cells_alloc(72, 36, f.pix, f.size, f.omega, 64, &fresh, NULL) == VEM_OK);
+                CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 72, 36, f.pix, f.size, f.omega, 64}, &fresh, NULL) == VEM_OK);
                 CHECK(vem_cells_step(fresh, mp, L, m, 1 + frame % 2, soft, o2, o2 + 3 * m, o2 + 6 * m, o2 + 7 * m, NULL, NULL) == VEM_OK);
                 CHECK(memcmp(o1, o2, sizeof(double) * 8 * m) == 0);
                 vem_cells_free(fresh);
@@ -379,8 +379,8 @@ static void test_step_map(void)
             double L[3 * 23], o1[8 * 23], o2[8 * 23];
             for (uint32_t j = 0; j < m; ++j) random_unit(L + 3 * j);
             vem_cells *a = NULL, *b = NULL;
-            CHECK(vem_cells_alloc(f.w, f.h, f.pix, f.size, f.omega, m, &a, NULL) == VEM_OK);
-            CHECK(vem_cells_alloc(f.w, f.h, f.pix, f.size, f.omega, m, &b, NULL) == VEM_OK);
+            CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), f.w, f.h, f.pix, f.size, f.omega, m}, &a, NULL) == VEM_OK);
+            CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), f.w, f.h, f.pix, f.size, f.omega, m}, &b, NULL) == VEM_OK);
             const double *in1 = L, *in2 = L;
             for (int frame = 0; frame < 3; ++frame) {
                 CHECK(vem_cells_step_map(a, map, mask, in1, m, 1, soft, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_OK);
