@@ -4,8 +4,11 @@
 #   make sanitize   the same under ASan + UBSan
 #   make fuzz       bounded fuzz run of each target under ASan + UBSan (libFuzzer when clang
 #                   is present, else fuzz/driver.c, a deterministic random driver, with gcc)
+#   make shared     build-c/libvem.so: the C API as a shared library (what the ctypes binding
+#                   loads; scripts/extension_wheels.py cross-builds the same for every platform)
 CC ?= cc
-CFLAGS_COMMON = -std=c99 -Wall -Wextra -Werror -Iinclude -g -DVEM_STATIC
+CFLAGS_BASE = -std=c99 -Wall -Wextra -Werror -Iinclude -g
+CFLAGS_COMMON = $(CFLAGS_BASE) -DVEM_STATIC
 SRC = $(wildcard src/*.c)
 HDR = $(wildcard include/*.h src/*.h tests/*.h)
 SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
@@ -15,7 +18,7 @@ TESTS = $(patsubst tests/%.c,%,$(wildcard tests/test_*.c))
 FUZZERS = $(patsubst fuzz/%.c,%,$(wildcard fuzz/fuzz_*.c))
 HAVE_CLANG := $(shell command -v clang >/dev/null 2>&1 && echo 1)
 
-.PHONY: test sanitize fuzz all clean
+.PHONY: test sanitize fuzz shared all clean
 all: test sanitize fuzz
 
 $(BUILD)/%.plain: tests/%.c $(SRC) $(HDR)
@@ -37,6 +40,12 @@ $(BUILD)/%.fuzz: fuzz/%.c fuzz/driver.c $(SRC) $(HDR)
 	$(CC) $(CFLAGS_COMMON) -O1 $(SAN) -o $@ $< fuzz/driver.c $(SRC) -lm
 FUZZ_ARGS = $(FUZZ_RUNS)
 endif
+
+$(BUILD)/libvem.so: $(SRC) $(HDR)
+	@mkdir -p $(BUILD)
+	$(CC) $(CFLAGS_BASE) -O3 -fPIC -shared -fvisibility=hidden -fno-strict-aliasing -DVEM_BUILD_SHARED -o $@ $(SRC) -lm
+
+shared: $(BUILD)/libvem.so
 
 test: $(addprefix $(BUILD)/,$(addsuffix .plain,$(TESTS)))
 	@set -e; for t in $^; do echo "== $$t"; ./$$t; done

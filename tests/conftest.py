@@ -9,6 +9,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 
+def pytest_configure(config):
+    config.addinivalue_line("markers", "needs_native: checks the native binding itself (skipped "
+                            "where tests/test_native_missing.py runs the suite with vem_native hidden)")
+
+
 @pytest.fixture(scope="session")
 def root():
     return ROOT

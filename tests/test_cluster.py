@@ -62,6 +62,7 @@ def test_identity_is_the_first_member_and_survives_unrelated_changes():
     np.testing.assert_allclose(a.directions, b.directions, atol=1e-12)
 
 
+@pytest.mark.needs_native   # the native binding's own argument checks
 def test_bad_input():
     err = native.error_type()
     lights = random_lights(10, 2)

@@ -2,23 +2,28 @@
 save (atomic .blend). The same function serves the modal operator (operators_bake.py) and the
 command line (cli/); neither reads bpy properties below this line.
 """
+import hashlib
 import os
-import tempfile
 
 import bpy
 
 from ..core.atomic import atomic_write
 from ..core.pipeline.bake_job import BakeJob
-from . import keyframes
+from . import compat, keyframes
 from .settings import scene_fps
 
 
 def checkpoint_path(s, blend_path=None):
-    """Where a bake keeps its checkpoint: next to the output .blend, else next to the source."""
-    base = blend_path or s.bake_blend_path or s.source_path
-    folder = os.path.dirname(os.path.abspath(base)) if base else tempfile.gettempdir()
-    stem = os.path.splitext(os.path.basename(base or "vem"))[0]
-    return os.path.join(folder, f".{stem}.vem-bake.npz")
+    """Where a bake keeps its checkpoint: next to the output .blend the user chose, else in the
+    add-on's own user folder (named after the source, so a resumed bake of it finds it)."""
+    out = blend_path or s.bake_blend_path
+    if out:
+        stem = os.path.splitext(os.path.basename(out))[0]
+        return os.path.join(os.path.dirname(os.path.abspath(out)), f".{stem}.vem-bake.npz")
+    src = os.path.abspath(s.source_path) if s.source_path else "vem"
+    stem = os.path.splitext(os.path.basename(src))[0].replace("#", "")
+    key = hashlib.sha256(src.encode()).hexdigest()[:12]
+    return os.path.join(compat.user_folder("bake-checkpoints"), f"{stem}-{key}.vem-bake.npz")
 
 
 def make_job(pipeline, s, checkpoint=None, start=0, count=None):

@@ -22,9 +22,8 @@ class VEM_OT_sample_image(bpy.types.Operator):
         from ..core.pipeline.build import sample_image
 
         s = from_scene(context.scene)
-        if not native.available():
-            self.report({"ERROR"}, native.status()[1])
-            return {"CANCELLED"}
+        if not native.available():   # runs on the numpy references, slower: say so
+            self.report({"WARNING"}, native.status()[1])
         try:
             rgb = image_io.read_rgb(s.source_path)
             lights = sample_image(rgb, s)
@@ -81,9 +80,8 @@ class VEM_OT_live_start(bpy.types.Operator):
 
     def execute(self, context):
         s = from_scene(context.scene)
-        if not native.available():
-            self.report({"ERROR"}, native.status()[1])
-            return {"CANCELLED"}
+        if not native.available():   # runs on the numpy references, slower: say so
+            self.report({"WARNING"}, native.status()[1])
         try:
             opener = live.open_capture_for(s)
         except (ValueError, OSError) as exc:

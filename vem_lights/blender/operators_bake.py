@@ -4,7 +4,6 @@ resumes from it), and an atomic .blend save when it ends. In the background (``b
 it runs to the end in execute()."""
 import bpy
 
-from ..core import native
 from . import bake
 from ..core.pipeline.build import make_pipeline
 from .settings import from_scene
@@ -30,8 +29,6 @@ class VEM_OT_bake(bpy.types.Operator):
         s = from_scene(context.scene)
         if not s.source_path:
             raise ValueError("set a source path (sequence or rig file) to bake")
-        if s.source_kind != "RIG" and not s.source_path.lower().endswith(".json") and not native.available():
-            raise ValueError(native.status()[1])
         pipe = make_pipeline(s)
         ckpt = bake.checkpoint_path(s) if s.source_kind != "RIG" else None
         job = bake.make_job(pipe, s, checkpoint=ckpt)

@@ -17,11 +17,13 @@ class VEM_PT_main(_Base, bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         ok, text = native.status()
-        if not ok:
-            # The add-on stays usable for settings; sampling needs the native core.
+        if ok:
+            layout.label(text=text[:1].upper() + text[1:], icon="CHECKMARK")
+        else:
+            # Everything works on the numpy references; the box says what that costs.
             box = layout.box()
             box.alert = True
-            box.label(text="Native core missing", icon="ERROR")
+            box.label(text="Native core missing: numpy fallback", icon="ERROR")
             for line in _wrap(text, 40):
                 box.label(text=line)
         s = context.scene.vem_lights
@@ -33,9 +35,7 @@ class VEM_PT_main(_Base, bpy.types.Panel):
         if s.source_kind != "RIG":
             col.prop(s, "projection")
             col.prop(s, "calibration")
-        row = layout.row()
-        row.enabled = ok
-        row.operator("vem.sample_image", icon="LIGHT_SUN")
+        layout.operator("vem.sample_image", icon="LIGHT_SUN")
         layout.operator("vem.clear_pool", icon="TRASH")
         if s.last_report:
             layout.label(text=s.last_report, icon="INFO")

@@ -28,13 +28,10 @@ def cmd_bake(args):
 
     from ..blender import bake, demo_set
     from ..core.pipeline.build import make_pipeline
-    from ..core import native
 
     if not args.out.lower().endswith(".blend"):
         raise ValueError(f"--out {args.out}: the output must be a .blend file")
     s = _settings(args)
-    if s.source_kind != "RIG":
-        native.load()
     if args.template:
         if not os.path.isfile(args.template):
             raise ValueError(f"--template {args.template}: no such file")
@@ -91,6 +88,8 @@ def parse_frames(spec, scene):
 def cmd_render(args):
     import bpy
 
+    from ..blender import compat
+
     if not os.path.isfile(args.blend):
         raise ValueError(f"{args.blend}: no such file")
     bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
@@ -101,7 +100,7 @@ def cmd_render(args):
         frames = parse_frames(args.frames, scene)
     except ValueError:
         raise ValueError(f"--frames {args.frames!r}: expected e.g. 1-10, 1,5,9 or 1-100:10") from None
-    scene.render.engine = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH", "eevee": "BLENDER_EEVEE"}[args.engine]
+    scene.render.engine = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH", "eevee": compat.EEVEE}[args.engine]
     if args.engine == "cycles":
         scene.cycles.device = "CPU"
         scene.cycles.samples = args.samples

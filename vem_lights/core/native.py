@@ -1,13 +1,19 @@
-"""Access to the native module ``vem_native`` with a clear error when it is missing.
+"""Access to the native module ``vem_native``, with the numpy references as the fallback.
 
-``load()`` returns the module or raises ImportError naming the fix; ``status()`` gives a
-one-line description for user interfaces that must not raise (the add-on panel).
+``load()`` returns the module or raises ImportError naming the fix; ``wanted(use_native)`` is
+what every caller that has both paths asks (native when asked for and present, else the numpy
+reference of the same contract); ``status()`` gives the line the add-on panel shows: which
+backend runs and, for the fallback, what it costs.
 """
 import importlib
 
 _FIX = ("the native module 'vem_native' is not installed; build it with "
-        "`bash scripts/bootstrap.sh` (development) or install the vem-lights extension zip, "
-        "which bundles its wheel")
+        "`bash scripts/bootstrap.sh` (development) or install the vem-lights extension zip "
+        "for your platform, which bundles it")
+
+# Per-frame time of the numpy references over the native core (sample_lights, 'cell'
+# estimator, 64 lights, 512 × 256 map), measured by benchmarks/bench_binding.py.
+FALLBACK_SLOWDOWN = 8
 
 _cached = None
 _error = None
@@ -35,13 +41,27 @@ def available():
     return True
 
 
+def wanted(use_native=True):
+    """Whether a caller offered both paths runs the native one: asked for and present."""
+    return bool(use_native) and available()
+
+
+def backend():
+    """'c-extension', 'c-ctypes' or 'numpy': which implementation runs."""
+    if not available():
+        return "numpy"
+    return "c-ctypes" if _cached.__file__.endswith(".py") else "c-extension"
+
+
 def status():
-    """(ok, text): whether the native module loads, and a line for the user."""
+    """(ok, text): whether the native core runs, and a line for the user saying which backend
+    runs (and, for the numpy fallback, why and what it costs)."""
     try:
         mod = load()
     except ImportError as exc:
-        return False, str(exc)
-    return True, f"native core {mod.version()}"
+        return False, (f"numpy fallback, about {FALLBACK_SLOWDOWN}× slower per frame: {exc}")
+    kind = "ctypes binding" if backend() == "c-ctypes" else "CPython extension"
+    return True, f"native core {mod.version()} ({kind})"
 
 
 def error_type():

@@ -73,7 +73,10 @@ def pixel_pdf_reference(rgb, layout="latlong", sanitize=False):
 
 
 def pixel_pdf(rgb, layout="latlong", sanitize=False):
-    """Native version of pixel_pdf_reference (same contract, same errors)."""
+    """Native version of pixel_pdf_reference (same contract, same errors); the reference itself
+    when the native module is missing."""
+    if not native.available():
+        return pixel_pdf_reference(rgb, layout, sanitize)
     mod = native.load()
     rgb = check_map(rgb)
     if sanitize:

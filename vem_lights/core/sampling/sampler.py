@@ -8,6 +8,7 @@ compact cells, the default — it measures far more accurate, docs/benchmarks/sa
 """
 import numpy as np
 
+from .. import native
 from ..pixel_pdf import pixel_pdf_reference
 from . import estimators, halton
 from .estimators import DEFAULT_CELL_ITERATIONS, ESTIMATORS
@@ -62,7 +63,7 @@ def sample_lights(rgb, n, layout="latlong", warp=DEFAULT_WARP, estimator=DEFAULT
     the cell estimator. Non-finite or negative pixels raise MapError unless sanitize=True.
     Returns core.lights.Lights (rgb W/m² at normal incidence, solid angle sr, ids = point
     indices) with meta['sanitized'] = channels zeroed and meta['total_luminous_irradiance']."""
-    if not use_native:
+    if not native.wanted(use_native):
         return sample_lights_reference(rgb, n, layout, warp, estimator, sanitize, points, iterations)
     from .native_sampler import thread_sampler
 

@@ -31,8 +31,8 @@ class Clusterer:
 
     def __init__(self, capacity=4096, use_native=True):
         self.capacity = int(capacity)
-        self.use_native = use_native
-        if use_native:
+        self.use_native = native.wanted(use_native)
+        if self.use_native:
             self._mod = native.load()
             self._h = self._mod.clusterer_alloc(self.capacity)
         self._lock = threading.Lock()

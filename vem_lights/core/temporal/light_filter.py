@@ -13,6 +13,7 @@ step t describes frame t − delay. New ids, ids back after an absence, and ids 
 """
 import numpy as np
 
+from .. import native
 from ..envmap import LUMINANCE_REC709
 from ..lights import Lights
 from .filter_bank import FilterBank
@@ -26,7 +27,7 @@ DEFAULT_CAPACITY = 4096  # light ids (sequence indices) the bank can track
 class LightFilter:
     def __init__(self, design="paper", capacity=DEFAULT_CAPACITY, use_native=True):
         self.design = load_preset(design) if isinstance(design, str) else design
-        bank = FilterBank if use_native else FilterBankReference
+        bank = FilterBank if native.wanted(use_native) else FilterBankReference
         self.capacity = int(capacity)
         self._lights = bank(self.design, self.capacity, CHANNELS)
         self._total = bank(self.design, 1, 1)

@@ -25,6 +25,7 @@ from collections import deque
 
 import numpy as np
 
+from .. import native
 from ..envmap import LUMINANCE_REC709
 from ..lights import Lights
 from .filter_bank import FilterBank
@@ -33,7 +34,7 @@ from .filter_bank_reference import FilterBankReference
 
 class CellShareFilter:
     def __init__(self, design, capacity, use_native=True):
-        bank = FilterBank if use_native else FilterBankReference
+        bank = FilterBank if native.wanted(use_native) else FilterBankReference
         self.design = design
         self.delay = int(round(design.delay_frames))
         self._total = bank(design, 1, 1)

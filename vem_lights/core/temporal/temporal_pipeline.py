@@ -35,6 +35,7 @@ from collections import deque
 
 import numpy as np
 
+from .. import native
 from ..envmap import LUMINANCE_REC709
 from ..sampling.sampler import sample_lights
 from .clustering import Clusterer
@@ -121,7 +122,7 @@ class TemporalPipeline:
         self._prev = None     # raw lights of the previous input
         self.t = 0
         self._native = None
-        if use_native and native_frame and estimator in ("paper", "cell"):
+        if native.wanted(use_native) and native_frame and estimator in ("paper", "cell"):
             from .native_frame import NativeFrame
             self._native = NativeFrame(self.filter.design if self.filter else None, self.capacity, layout,
                                        warp, estimator, sanitize, restart_deg, restart_power_ratio,
