@@ -46,10 +46,10 @@ out["wheels_installed"] = sorted(n for n in os.listdir(site)) if os.path.isdir(s
 # The native module from the bundled wheel loads and works.
 import importlib.util
 
-so = [n for n in out["wheels_installed"] if n.startswith("vem_native") and n.endswith(".so")]
+pkg = os.path.join(site, "vem_native", "__init__.py")   # the ctypes binding and its library
 out["native_from_wheel"] = None
-if so:
-    spec = importlib.util.spec_from_file_location("vem_native", os.path.join(site, so[0]))
+if os.path.isfile(pkg):
+    spec = importlib.util.spec_from_file_location("vem_native", pkg)
     modn = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(modn)
     out["native_from_wheel"] = modn.version()

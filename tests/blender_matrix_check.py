@@ -1,8 +1,8 @@
 """One release of the Blender versions matrix (scripts/blender_matrix.sh), run by that release's
 bpy with BLENDER_USER_RESOURCES pointing at an empty folder:
 
-install the extension zip with Blender's installer → enable → sample a bundled HDRI → bake a
-four-frame EXR sequence → play the bake back → render one Cycles frame and one VEM Preview
+install the extension zip with Blender's installer → enable → sample a bundled HDRI → bake an
+eight-frame EXR sequence → play the bake back → render one Cycles frame and one VEM Preview
 frame → disable → uninstall, and nothing of the add-on is left.
 Prints "MATRIX {json}" with the findings and exits non-zero when a check fails.
     python tests/blender_matrix_check.py EXTENSION.zip
@@ -22,18 +22,24 @@ out = {"blender": bpy.app.version_string, "python": sys.version.split()[0]}
 failures = []
 
 
+def step(name):
+    print("STEP", name, flush=True)   # where a crash of Blender itself happened
+
+
 def check(name, ok, detail=""):
+    step(name)
     if not ok:
         failures.append(f"{name}: {detail}")
 
 
 def render_to(path):
+    """Mean rgb of one rendered frame, read back from its file (OpenImageIO, no GPU texture)."""
+    import OpenImageIO as oiio
+
     bpy.context.scene.render.filepath = path
     bpy.ops.render.render(write_still=True)
-    img = bpy.data.images.load(path)
-    px = list(img.pixels)
-    bpy.data.images.remove(img)
-    return sum(px[i] + px[i + 1] + px[i + 2] for i in range(0, len(px), 4)) / max(1, len(px) // 4)
+    px = oiio.ImageBuf(path).get_pixels(oiio.FLOAT)
+    return float(px[..., :3].mean())
 
 
 try:
@@ -56,8 +62,8 @@ try:
     out["lamps"] = len(coll.objects) if coll else 0
     check("sample", out["sample"] == ["FINISHED"] and out["lamps"] == 16, (out["sample"], out["lamps"]))
 
-    # A four-frame sequence of different skies, baked into the lamp pool and saved.
-    for i, name in enumerate(("sunset", "sunrise", "forest", "city")):
+    # An eight-frame sequence of different skies, baked into the lamp pool and saved.
+    for i, name in enumerate(("sunset", "sunrise", "forest", "city") * 2):
         shutil.copy(os.path.join(world, name + ".exr"), os.path.join(work, f"shot.{i:04d}.exr"))
     s.source_kind = "SEQUENCE"
     s.source_path = os.path.join(work, "shot.####.exr")
@@ -71,7 +77,8 @@ try:
     # Playback: the baked keys drive the lamps, frame by frame.
     lamps = sorted((o for o in bpy.data.collections["VEM Lights"].objects), key=lambda o: o.name)
     energies = []
-    for f in range(sc.frame_start, sc.frame_end + 1):
+    f0, f1 = (int(round(x)) for x in act.frame_range)
+    for f in range(f0, f1 + 1):
         sc.frame_set(f)
         energies.append([round(o.data.energy, 6) for o in lamps if o.data.energy > 0])
     out["playback_frames"] = len(energies)
@@ -93,6 +100,7 @@ try:
     out["cycles_mean"] = render_to(os.path.join(work, "cycles.exr"))
     check("cycles", out["cycles_mean"] > 0, out["cycles_mean"])
     sc.render.engine = "VEM_PREVIEW"
+    step("rendering VEM Preview")
     out["preview_mean"] = render_to(os.path.join(work, "preview.exr"))
     check("preview", out["preview_mean"] > 0, out["preview_mean"])
 
@@ -101,6 +109,7 @@ try:
     site = os.path.join(bpy.utils.resource_path("USER"), "extensions", ".local", "lib",
                         f"python{sys.version_info[0]}.{sys.version_info[1]}", "site-packages")
     out["wheels"] = sorted(os.listdir(site)) if os.path.isdir(site) else []
+    step("disabling")
     bpy.ops.preferences.addon_disable(module=PKG)
     left = [c.__name__ for c in classes if getattr(c, "is_registered", False)]
     check("disable", PKG not in bpy.context.preferences.addons.keys() and not left

@@ -17,9 +17,11 @@ def extension_zip(tmp_path_factory):
                        capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "Success" in r.stderr or "complete" in r.stderr
-    path = r.stdout.strip().splitlines()[-1]
-    assert os.path.isfile(path) and path.endswith(".zip")
-    return path
+    paths = r.stdout.strip().splitlines()
+    platforms = sorted(p.rsplit("-", 1)[-1][:-4] for p in paths)
+    assert platforms == ["linux_arm64", "linux_x64", "macos_arm64", "macos_x64", "windows_x64"], paths
+    assert all(os.path.isfile(p) for p in paths)
+    return next(p for p in paths if p.endswith("-linux_x64.zip"))   # the one this machine runs
 
 
 def test_install_enable_disable_remove(extension_zip):
@@ -35,7 +37,7 @@ def test_install_enable_disable_remove(extension_zip):
     assert res["all_classes_registered"] and res["class_count"] >= 10
     assert res["scene_property"] and res["scene_defaults"] == {"light_count": 64}
     # The wheels the manifest names were installed, and the native one is the one that loads.
-    for name in ("vem_native.abi3.so", "cv2", "OpenEXR.cpython-311-x86_64-linux-gnu.so"):
+    for name in ("vem_native", "cv2", "OpenEXR.cpython-311-x86_64-linux-gnu.so"):
         assert name in res["wheels_installed"], res["wheels_installed"]
     assert res["native_from_wheel"] == "0.2.0"
     assert res["sample_op"] == ["FINISHED"] and res["lamps"] == 16 and res["lamps_after_shrink"] == 8

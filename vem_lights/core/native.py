@@ -11,9 +11,9 @@ _FIX = ("the native module 'vem_native' is not installed; build it with "
         "`bash scripts/bootstrap.sh` (development) or install the vem-lights extension zip "
         "for your platform, which bundles it")
 
-# Per-frame time of the numpy references over the native core (sample_lights, 'cell'
-# estimator, 64 lights, 512 × 256 map), measured by benchmarks/bench_binding.py.
-FALLBACK_SLOWDOWN = 8
+# Per-frame time of the numpy references over the native core (sample_lights, the default
+# 'cell' estimator, 64 lights, the 1024 × 512 sunset HDRI), benchmarks/bench_binding.py.
+FALLBACK_SLOWDOWN = 13
 
 _cached = None
 _error = None

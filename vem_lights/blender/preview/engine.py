@@ -109,6 +109,11 @@ class VEM_RE_preview(bpy.types.RenderEngine):
         result = self.begin_result(0, 0, w, h)
         result.layers[0].passes["Combined"].rect = pixels
         self.end_result(result)
+        # An F12 render's engine is freed after this call, outside any GPU context: free the
+        # renderer's textures, shaders and batches now, while the render's context is current
+        # (Blender 4.5 aborts on GPU objects freed without one).
+        del tex
+        self._renderer = None
 
     # Viewport -----------------------------------------------------------------------------
     def view_update(self, context, depsgraph):
