@@ -61,7 +61,9 @@ def exported(binary):
     if isinstance(binary, lief.PE.Binary):
         return {e.name for e in binary.get_export().entries}
     if isinstance(binary, lief.MachO.Binary):
-        return {s.name[1:] for s in binary.exported_symbols if s.name.startswith("_")}
+        # The linker defines these two in every dylib (the image header, the DSO handle).
+        linker = {"__mh_dylib_header", "___dso_handle"}
+        return {s.name[1:] for s in binary.exported_symbols if s.name.startswith("_") and s.name not in linker}
     return {s.name for s in binary.exported_symbols}
 
 
