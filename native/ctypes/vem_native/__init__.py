@@ -10,6 +10,7 @@ so a context is marked busy meanwhile and a second thread is refused, as the ext
 import ctypes as _C
 import os as _os
 import sys as _sys
+import threading as _threading
 
 import numpy as _np
 
@@ -185,11 +186,15 @@ def _layout(v):
 
 
 class _Context:
-    """One native context: freed with its owner, used by one thread at a time."""
-    __slots__ = ("_ptr", "_free", "busy", "w", "h", "params")
+    """One native context: freed with its owner, used by one thread at a time (a second
+    thread is refused, not queued, as the extension does)."""
+    __slots__ = ("_ptr", "_free", "_lock", "w", "h", "params")
 
     def __init__(self, ptr, free):
-        self._ptr, self._free, self.busy = ptr, free, False
+        self._ptr, self._free, self._lock = ptr, free, _threading.Lock()
+
+    def release(self):
+        self._lock.release()
 
     def __del__(self):
         if self._ptr:
@@ -220,9 +225,8 @@ class _Clusterer(_Context):
 def _acquire(ctx, cls, what, maker):
     if not isinstance(ctx, cls) or not ctx._ptr:
         raise VemError("%s must be a context from %s" % (what, maker))
-    if ctx.busy:
+    if not ctx._lock.acquire(blocking=False):
         raise VemError("%s context is in use by another thread" % what)
-    ctx.busy = True
     return ctx
 
 
@@ -401,7 +405,7 @@ def sampler_build(ctx, rgb, layout, warp, sanitize):
             _raise(r)
         return total.value, changed.value
     finally:
-        b.busy = False
+        b.release()
 
 
 def sampler_warp(ctx, points, dirs_out, pixel_out):
@@ -423,7 +427,7 @@ def sampler_warp(ctx, points, dirs_out, pixel_out):
         if r:
             _raise(r)
     finally:
-        b.busy = False
+        b.release()
 
 
 def sampler_invert(ctx, dirs, points_out):
@@ -442,7 +446,7 @@ def sampler_invert(ctx, dirs, points_out):
         if r:
             _raise(r)
     finally:
-        b.busy = False
+        b.release()
 
 
 def sampler_lights(ctx, rgb, estimator, points, iterations, dirs_out, rgb_out, solid_out):
@@ -471,7 +475,7 @@ def sampler_lights(ctx, rgb, estimator, points, iterations, dirs_out, rgb_out, s
             _raise(r)
         return bool(black.value)
     finally:
-        b.busy = False
+        b.release()
 
 
 def frame_alloc(max_width, max_height, max_lights, capacity, b, a, delay_frames):
@@ -533,7 +537,7 @@ def frame_configure(ctx, layout, warp, estimator, sanitize, iterations, restart_
     b.params = _FrameParams(_C.sizeof(_FrameParams), layout, int(warp), int(estimator),
                             1 if sanitize else 0, iterations, int(restart_mode), restart_deg, ratio,
                             cluster_q, c_f)
-    b.busy = False
+    b.release()
 
 
 def frame_reserve(ctx, max_width, max_height, max_lights):
@@ -546,7 +550,7 @@ def frame_reserve(ctx, max_width, max_height, max_lights):
     try:
         r = _lib.vem_frame_reserve(b._ptr, max_width, max_height, max_lights)
     finally:
-        b.busy = False
+        b.release()
     if r == _ERR_ARGUMENT:
         raise VemError("frame cannot hold %d lights (above its capacity)" % max_lights)
     if r:
@@ -557,7 +561,7 @@ def frame_reset(ctx):
     """frame_reset(ctx): forget every light (a new shot)."""
     b = _acquire(ctx, _Frame, "frame", "frame_alloc")
     _lib.vem_frame_reset(b._ptr)
-    b.busy = False
+    b.release()
 
 
 _STEP_SPEC = (("rgb", "f", 3, 3, False, False), ("points", "d", 2, 2, False, False),
@@ -606,7 +610,7 @@ def frame_step(ctx, rgb, points, ids_out, dirs_out, rgb_out, solid_out, labels_o
         return (out.count, out.restarted, out.delay_frames, out.total, out.filtered_total, out.eps,
                 out.sanitized, out.raw_black, out.black)
     finally:
-        b.busy = False
+        b.release()
 
 
 def cells_new(width, height, pix, size, omega, max_lights):
@@ -663,7 +667,7 @@ def cells_assign(ctx, dirs, soft, first, second, weight):
         if r:
             _light_error(r, bad.value, m, cap)
     finally:
-        b.busy = False
+        b.release()
 
 
 def _step_lights(b, lights, iterations):
@@ -711,7 +715,7 @@ def cells_step(ctx, rgb_w, dirs_in, iterations, soft, dirs_out, rgb_out, solid_o
         if r:
             _step_error(b, r, bl.value, bp.value, m, cap)
     finally:
-        b.busy = False
+        b.release()
 
 
 def cells_step_map(ctx, rgb, mask, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, spread_out):
@@ -735,4 +739,4 @@ def cells_step_map(ctx, rgb, mask, dirs_in, iterations, soft, dirs_out, rgb_out,
         if r:
             _step_error(b, r, bl.value, bp.value, m, cap)
     finally:
-        b.busy = False
+        b.release()
