@@ -11,7 +11,10 @@ from conftest import ROOT
 # Blender's permission names → code in vem_lights/ that needs them.
 USES = {
     "files": r"\bopen\([^)]*[\"'][wax]b?[\"']|atomic_write\(|save_as_mainfile\(|np\.save",
-    "network": r"^\s*(import|from)\s+(socket|urllib|http\.client|requests|aiohttp|httpx|dask|distributed|websocket)\b",
+    # sockets and HTTP clients, and network streams opened through OpenCV (gated by
+    # bpy.app.online_access)
+    "network": r"^\s*(import|from)\s+(socket|urllib|http\.client|requests|aiohttp|httpx|dask|distributed|websocket)\b"
+               r"|\bbpy\.app\.online_access\b",
     "camera": r"\bVideoCapture\(",
     "clipboard": r"\bwindow_manager\.clipboard\b",
     "microphone": r"^\s*(import|from)\s+(sounddevice|pyaudio)\b",

@@ -2,32 +2,36 @@
 save (atomic .blend). The same function serves the modal operator (operators_bake.py) and the
 command line (cli/); neither reads bpy properties below this line.
 """
-import hashlib
 import os
 
 import bpy
 
 from ..core.atomic import atomic_write
-from ..core.pipeline.bake_job import BakeJob
+from ..core.pipeline.bake_job import BakeJob, bake_checkpoint_path, check_writable
 from . import compat, keyframes
 from .settings import scene_fps
 
 
+def user_cache():
+    """The add-on's own writable folder for checkpoints (compat.user_folder: Blender's
+    per-extension user folder, or the add-on's folder in Blender's user data files when it runs
+    as a plain bpy module)."""
+    return compat.user_folder("bake-checkpoints")
+
+
 def checkpoint_path(s, blend_path=None):
-    """Where a bake keeps its checkpoint: next to the output .blend the user chose, else in the
-    add-on's own user folder (named after the source, so a resumed bake of it finds it)."""
-    out = blend_path or s.bake_blend_path
-    if out:
-        stem = os.path.splitext(os.path.basename(out))[0]
-        return os.path.join(os.path.dirname(os.path.abspath(out)), f".{stem}.vem-bake.npz")
-    src = os.path.abspath(s.source_path) if s.source_path else "vem"
-    stem = os.path.splitext(os.path.basename(src))[0].replace("#", "")
-    key = hashlib.sha256(src.encode()).hexdigest()[:12]
-    return os.path.join(compat.user_folder("bake-checkpoints"), f"{stem}-{key}.vem-bake.npz")
+    """Where a bake keeps its checkpoint: beside the output .blend, else in the add-on's user
+    cache — never beside the footage, which is only ever read."""
+    return bake_checkpoint_path(blend_path or s.bake_blend_path, s.source_path, user_cache())
 
 
 def make_job(pipeline, s, checkpoint=None, start=0, count=None):
+    """The bake job, resumed (or its old checkpoint discarded); an unwritable checkpoint or
+    output folder raises OSError here, before the first frame is sampled."""
     job = BakeJob(pipeline, checkpoint=checkpoint, start=start, count=count)
+    job.preflight()
+    if s.bake_blend_path:
+        check_writable(os.path.dirname(os.path.abspath(s.bake_blend_path)), "baked .blend")
     if s.bake_resume and checkpoint:
         job.resume()
     elif checkpoint:
@@ -44,7 +48,7 @@ def finish(scene, job, s, frame_start=None, progress=None):
                                 rotation_offset=s.rotation_offset, shadow_count=s.shadow_count,
                                 interpolation=s.interpolation, progress=progress)
     rep = {"frames": len(arr), "lights": int(len(arr.ids)), "bad_frames": sorted(arr.errors),
-           "errors": arr.errors, "action": act.name, "scene_fps": scene_fps(scene),
+           "errors": arr.errors, "notes": dict(job.notes), "action": act.name, "scene_fps": scene_fps(scene),
            "vem_fps": arr.fps, "delay_frames": arr.delay_frames,
            "frame_range": (scene.frame_start, scene.frame_end), "resumed_from": job.resumed_from}
     if s.bake_blend_path:

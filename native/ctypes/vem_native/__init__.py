@@ -113,6 +113,9 @@ _SIGNATURES = {
     "vem_filter_bank_reset": (None, [_P]),
     "vem_filter_bank_channels": (_Z, [_P]),
     "vem_filter_bank_step": (_I, [_P, _Z, _P, _P, _P, _P, _ZP]),
+    "vem_filter_bank_state_size": (_Z, [_P]),
+    "vem_filter_bank_state_save": (_I, [_P, _P, _Z]),
+    "vem_filter_bank_state_load": (_I, [_P, _P, _Z]),
     "vem_clusterer_alloc": (_I, [_C.POINTER(_ClustererOptions), _C.POINTER(_P)]),
     "vem_clusterer_free": (None, [_P]),
     "vem_cluster_lights": (_I, [_P, _Z, _P, _P, _P, _D, _Z, _P, _P, _P, _P, _P, _ZP, _ZP]),
@@ -126,6 +129,9 @@ _SIGNATURES = {
     "vem_frame_free": (None, [_P]),
     "vem_frame_reserve": (_I, [_P, _Z, _Z, _Z]),
     "vem_frame_reset": (None, [_P]),
+    "vem_frame_state_size": (_Z, [_P]),
+    "vem_frame_state_save": (_I, [_P, _P, _Z]),
+    "vem_frame_state_load": (_I, [_P, _P, _Z]),
     "vem_frame_step": (_I, [_P, _P, _Z, _Z, _C.POINTER(_FrameParams), _P, _Z,
                             _C.POINTER(_FrameOut), _ZP]),
     "vem_cells_alloc": (_I, [_C.POINTER(_CellsOptions), _C.POINTER(_P), _ZP]),
@@ -322,6 +328,40 @@ def filter_bank_reset(bank):
     if not isinstance(bank, _FilterBank) or not bank._ptr:
         raise VemError("bank must be a handle from filter_bank_alloc")
     _lib.vem_filter_bank_reset(bank._ptr)
+
+
+def _state_save(size_fn, save_fn, ptr):
+    size = size_fn(ptr)
+    buf = _C.create_string_buffer(size)
+    r = save_fn(ptr, buf, size)
+    if r:
+        _raise(r)
+    return buf.raw
+
+
+def _state_bytes(state):
+    data = bytes(memoryview(state))
+    return data, _C.c_char_p(data)
+
+
+def filter_bank_state(bank):
+    """filter_bank_state(bank) -> bytes: the whole filter state, for a checkpoint."""
+    if not isinstance(bank, _FilterBank) or not bank._ptr:
+        raise VemError("bank must be a handle from filter_bank_alloc")
+    return _state_save(_lib.vem_filter_bank_state_size, _lib.vem_filter_bank_state_save, bank._ptr)
+
+
+def filter_bank_set_state(bank, state):
+    """filter_bank_set_state(bank, state): continue from a state filter_bank_state returned."""
+    if not isinstance(bank, _FilterBank) or not bank._ptr:
+        raise VemError("bank must be a handle from filter_bank_alloc")
+    data, p = _state_bytes(state)
+    r = _lib.vem_filter_bank_state_load(bank._ptr, p, len(data))
+    if r == _ERR_ARGUMENT:
+        raise VemError("filter state of %d bytes does not belong to this bank (other coefficients, "
+                       "capacity or channels; it needs %d)" % (len(data), _lib.vem_filter_bank_state_size(bank._ptr)))
+    if r:
+        _raise(r)
 
 
 def clusterer_alloc(capacity):
@@ -562,6 +602,30 @@ def frame_reset(ctx):
     b = _acquire(ctx, _Frame, "frame", "frame_alloc")
     _lib.vem_frame_reset(b._ptr)
     b.release()
+
+
+def frame_state(ctx):
+    """frame_state(ctx) -> bytes: the temporal state, for a checkpoint."""
+    b = _acquire(ctx, _Frame, "frame", "frame_alloc")
+    try:
+        return _state_save(_lib.vem_frame_state_size, _lib.vem_frame_state_save, b._ptr)
+    finally:
+        b.release()
+
+
+def frame_set_state(ctx, state):
+    """frame_set_state(ctx, state): continue from a state frame_state returned."""
+    b = _acquire(ctx, _Frame, "frame", "frame_alloc")
+    try:
+        data, p = _state_bytes(state)
+        r = _lib.vem_frame_state_load(b._ptr, p, len(data))
+    finally:
+        b.release()
+    if r == _ERR_ARGUMENT:
+        raise VemError("frame state of %d bytes does not belong to this context "
+                       "(other filter or capacity, or more lights than it holds)" % len(data))
+    if r:
+        _raise(r)
 
 
 _STEP_SPEC = (("rgb", "f", 3, 3, False, False), ("points", "d", 2, 2, False, False),
