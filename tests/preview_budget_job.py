@@ -65,7 +65,9 @@ def main(out, res):
     ps = extract.preview_scene(dg, extract.camera_from_object(dg, sc.camera, res, res), res, res)
     for k in ps.__dataclass_fields__:
         r["scene_" + k] = np.asarray(getattr(ps, k))
-    r["ids"], r["dirs"], r["rgb"] = extract.sun_lights(dg, "AUTO")
+    lm = extract.sun_lights(dg, "ALL")
+    r["ids"], r["dirs"], r["rgb"] = lm.ids, lm.directions, lm.rgb
+    r["angle"], r["casts"] = lm.angle, lm.casts
     np.savez(out, **{k: np.asarray(v) for k, v in r.items()})
     vem_lights.unregister()
     print("JOB OK")

@@ -64,6 +64,7 @@ def main(out):
     sc, lights = build_scene()
     res = {}
     p = sc.vem_preview
+    p.light_source = "VEM"
     res["img_culled"], _ = render(sc, "culled", out)
     p.use_culling = False
     res["img_brute"], _ = render(sc, "brute", out)
@@ -77,10 +78,12 @@ def main(out):
     ps = extract.preview_scene(dg, extract.camera_from_object(dg, sc.camera, RES, RES), RES, RES)
     for k in ps.__dataclass_fields__:
         res["scene_" + k] = np.asarray(getattr(ps, k))
-    for src in ("AUTO", "ALL"):
-        ids, dirs, rgb = extract.sun_lights(dg, src)
-        res[f"{src}_ids"], res[f"{src}_dirs"], res[f"{src}_rgb"] = ids, dirs, rgb
+    for src in ("VEM", "ALL"):
+        lm = extract.sun_lights(dg, src)
+        res[f"{src}_ids"], res[f"{src}_dirs"], res[f"{src}_rgb"] = lm.ids, lm.directions, lm.rgb
+        res[f"{src}_angle"], res[f"{src}_casts"] = lm.angle, lm.casts
     res["pool_ids"], res["pool_dirs"], res["pool_rgb"] = lights.ids, lights.directions, lights.rgb
+    res["pool_angle"] = lights.angle
     np.savez(out, **res)
     vem_lights.unregister()
     print("JOB OK")

@@ -12,7 +12,7 @@ from conftest import ROOT, run_py
 from test_preview_gpu import _check_bound
 from vem_lights.core import envmap, image_io, paths
 from vem_lights.core.preview_reference import render as rr
-from vem_lights.core.preview_reference.frame_budget import (SOURCE_ID_FIRST, PreviewFrameStats,
+from vem_lights.core.preview_reference.frame_budget import (SOURCE_ID_FIRST, PreviewFrameStats, prefix_index,
                                                             draw_prefix)
 from vem_lights.core.preview_reference.light_sets import LUM, build_light_sets
 from vem_lights.core.preview_reference.scene import PreviewScene
@@ -222,14 +222,15 @@ def test_engine_cuts_lights_to_hold_the_target_fps(job):
 
 
 def test_engine_draws_the_rescaled_prefix(job):
-    """The budgeted frame is the numpy reference of draw_prefix's lights (test_preview_gpu bound)."""
+    """The budgeted frame is the numpy reference of prefix_index's lights (test_preview_gpu bound)."""
     f = {k: job["scene_" + k] for k in PreviewScene.__dataclass_fields__}
     for k in ("ortho", "width", "height"):
         f[k] = f[k].item()
     s = PreviewScene(**f)
     cfg = PreviewSettings(shadow_count=16, shadow_resolution=64)
-    k_ids, k_dirs, k_rgb, _ = draw_prefix(job["ids"], job["dirs"], job["rgb"], int(job["drawn"][-1]))
-    ref = rr.render_reference(s, build_light_sets(k_ids, k_dirs, k_rgb, cfg.high_count, cfg.shadow_count), cfg)
+    keep, k_rgb, _ = prefix_index(job["ids"], job["rgb"], int(job["drawn"][-1]))
+    ref = rr.render_reference(s, build_light_sets(job["ids"][keep], job["dirs"][keep], k_rgb, cfg.high_count,
+                                                  cfg.shadow_count, job["angle"][keep], job["casts"][keep]), cfg)
     _check_bound(job["img_budget"], ref)
 
 

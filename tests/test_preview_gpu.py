@@ -16,7 +16,7 @@ import pytest
 from conftest import ROOT, run_py
 from vem_lights.core.preview_reference import render as rr
 from vem_lights.core.preview_reference import tonemap as tm
-from vem_lights.core.preview_reference.light_sets import build_light_sets
+from vem_lights.core.preview_reference.light_sets import FOREIGN_ID_BASE, build_light_sets
 from vem_lights.core.preview_reference.scene import PreviewScene
 from vem_lights.core.preview_reference.settings import PreviewSettings
 
@@ -50,30 +50,36 @@ def _check_bound(gpu, ref):
     assert np.abs(gpu - ref[..., :3])[m].mean() <= 1e-4 * ref[..., :3][m].mean()
 
 
+def _sets(job, src, cfg, shadow_count=None):
+    k = cfg.shadow_count if shadow_count is None else shadow_count
+    return build_light_sets(job[f"{src}_ids"], job[f"{src}_dirs"], job[f"{src}_rgb"], cfg.high_count, k,
+                            job[f"{src}_angle"], job[f"{src}_casts"], cfg.shadow_fallback)
+
+
 def test_engine_reads_the_vem_lamp_pool(job):
     order = np.argsort(job["pool_ids"])
-    assert list(job["AUTO_ids"]) == list(job["pool_ids"][order])
-    np.testing.assert_allclose(job["AUTO_dirs"], job["pool_dirs"][order], atol=1e-6)
-    np.testing.assert_allclose(job["AUTO_rgb"], job["pool_rgb"][order], rtol=1e-5, atol=1e-9)
-    # "All Suns" adds the extra sun after the pool, with the next free id.
+    assert list(job["VEM_ids"]) == list(job["pool_ids"][order])
+    np.testing.assert_allclose(job["VEM_dirs"], job["pool_dirs"][order], atol=1e-6)
+    np.testing.assert_allclose(job["VEM_rgb"], job["pool_rgb"][order], rtol=1e-5, atol=1e-9)
+    # The lamps' angles come along (the penumbra) and all of them cast shadows.
+    np.testing.assert_allclose(job["VEM_angle"], np.minimum(job["pool_angle"][order], np.pi), rtol=1e-5)
+    assert job["VEM_casts"].all()
+    # "All Suns" (what the render uses) adds the extra sun after the pool, outside the sequence.
     assert len(job["ALL_ids"]) == len(job["pool_ids"]) + 1
-    assert job["ALL_ids"][-1] == job["pool_ids"].max() + 1
+    assert job["ALL_ids"][-1] == FOREIGN_ID_BASE
     np.testing.assert_allclose(job["ALL_rgb"][-1], [3.0, 3.0, 3.0], rtol=1e-6)
 
 
 def test_gpu_image_matches_reference(job):
     s, cfg = _scene(job), _settings()
-    sets = build_light_sets(job["AUTO_ids"], job["AUTO_dirs"], job["AUTO_rgb"], cfg.high_count, cfg.shadow_count)
-    ref = rr.render_reference(s, sets, cfg)
+    ref = rr.render_reference(s, _sets(job, "VEM", cfg), cfg)
     assert ref[..., 3].mean() > 0.3
     # The scene has visible shadows (so the atlas is being tested): they change ≥ 2 % of pixels by ≥ 5 %.
-    noshadow = rr.render_reference(s, build_light_sets(job["AUTO_ids"], job["AUTO_dirs"], job["AUTO_rgb"],
-                                                       cfg.high_count, 0), cfg)
+    noshadow = rr.render_reference(s, _sets(job, "VEM", cfg, 0), cfg)
     assert (noshadow[..., :3].max(-1) > 1.05 * ref[..., :3].max(-1)).mean() > 0.02
     _check_bound(job["img_culled"], ref)
     # The extra (non-pool) sun is used only under "All Suns".
-    sets_all = build_light_sets(job["ALL_ids"], job["ALL_dirs"], job["ALL_rgb"], cfg.high_count, cfg.shadow_count)
-    _check_bound(job["img_all"], rr.render_reference(s, sets_all, cfg))
+    _check_bound(job["img_all"], rr.render_reference(s, _sets(job, "ALL", cfg), cfg))
     assert np.abs(job["img_all"] - job["img_culled"]).max() > 1e-3
 
 

@@ -115,7 +115,8 @@ def test_interface_table_is_what_shaders_py_builds():
     sys.modules["gpu"] = gpu
     try:
         spec.loader.exec_module(mod)
-        calls = {"shadow": mod.shadow_shader(), "main": mod.main_shader(), "tonemap": mod.tonemap_shader()}
+        calls = {"shadow": mod.shadow_shader(), "main": mod.main_shader(), "tonemap": mod.tonemap_shader(),
+                 "background": mod.background_shader()}
     finally:
         if saved is None:
             sys.modules.pop("gpu", None)

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from vem_lights.core.preview_reference import regions as rg
-from vem_lights.core.preview_reference.light_sets import build_light_sets, build_tables
+from vem_lights.core.preview_reference.light_sets import (FOREIGN_ID_BASE, LUM, SOURCE_ID_FIRST,
+                                                          build_light_sets, build_tables, light_order)
 from vem_lights.core.preview_reference.settings import PreviewSettings
 
 
@@ -87,10 +88,42 @@ def test_light_sets_h_is_rescaled_prefix_in_id_order():
     np.testing.assert_allclose(s.h_dirs, d[order][:3])
     assert s.h_scale == pytest.approx(2.0)
     np.testing.assert_allclose(s.h_rgb.sum(0), s.l_rgb.sum(0))
-    assert list(s.h_shadow) == [0, 1, -1]
-    # Each L light uses the shadow map of the nearest shadowed H light.
+    # The first K own maps; every other light (H and L) uses the nearest map, so none lights
+    # through an occluder; without the fallback only the owners are shadowed.
     want = np.argmax(s.l_dirs @ s.h_dirs[:2].T, axis=1)
+    assert list(s.h_shadow) == [0, 1, want[2]]
     assert list(s.l_shadow) == list(want)
+    s0 = build_light_sets(ids, d, rgb, high_count=3, shadow_count=2, fallback=False)
+    assert list(s0.h_shadow) == [0, 1, -1] and list(s0.l_shadow) == [0, 1, -1, -1, -1, -1]
+
+
+def test_light_sets_keep_lights_outside_the_sequence_and_cast_shadow():
+    """A hand-placed sun (FOREIGN_ID_BASE) and compact sources lead H at their own power, ahead
+    of the rescaled sequence prefix, and get the first maps; a lamp with Cast Shadow off has no
+    map and borrows none (as Cycles renders it); angles give the maps' penumbra tangents."""
+    rng = np.random.default_rng(11)
+    for trial in range(5):
+        n = 30
+        ids = np.r_[rng.permutation(n), FOREIGN_ID_BASE, SOURCE_ID_FIRST + 3]
+        d = _dirs(n + 2, 20 + trial)
+        rgb = rng.uniform(0.1, 1.0, (n + 2, 3))
+        rgb[-2:] *= 40
+        angle = rng.uniform(0, 0.5, n + 2)
+        casts = rng.uniform(size=n + 2) > 0.2
+        casts[-2:] = True
+        s = build_light_sets(ids, d, rgb, high_count=8, shadow_count=4, angle=angle, casts=casts)
+        order = light_order(ids)
+        assert list(ids[order][:2]) == [SOURCE_ID_FIRST + 3, FOREIGN_ID_BASE], trial
+        np.testing.assert_allclose(s.h_rgb[:2], rgb[order][:2])            # their own power
+        seq = order[2:]
+        np.testing.assert_allclose((s.h_rgb[2:] @ LUM).sum(), (rgb[seq] @ LUM).sum(), rtol=1e-12)
+        c = casts[order]
+        owners = np.flatnonzero(c[:8])[:4]
+        np.testing.assert_array_equal(s.shadow_owner, owners)
+        assert list(owners[:2]) == [0, 1]
+        assert (s.l_shadow[~c] == -1).all() and (s.l_shadow[c] >= 0).all(), trial
+        assert (s.h_shadow[~c[:8]] == -1).all() and (s.h_shadow[c[:8]] >= 0).all()
+        np.testing.assert_allclose(s.shadow_tan, np.tan(angle[order][owners] / 2))
 
 
 def test_tables_without_culling_are_one_row_of_everything():

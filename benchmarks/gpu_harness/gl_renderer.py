@@ -13,7 +13,7 @@ import numpy as np
 
 from vem_lights.core.preview_reference import shader_interface as si
 from vem_lights.core.preview_reference import shadow as sh
-from vem_lights.core.preview_reference.params_block import pack_params
+from vem_lights.core.preview_reference.params_block import pack_params, shadow_dir_texels
 
 NEAREST = 0x2600   # GL_NEAREST (moderngl.NEAREST)
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -132,8 +132,7 @@ class GLRenderer:
         colour = ctx.texture((width, height), 4, dtype="f4")
         depth = ctx.depth_texture((width, height))
         fb = ctx.framebuffer(color_attachments=[colour], depth_attachment=depth)
-        sd = np.zeros((1, max(len(sets.shadow_dirs), 1), 4), np.float32)
-        sd[0, :len(sets.shadow_dirs), :3] = sets.shadow_dirs
+        sd = shadow_dir_texels(sets)
         tex = {"lut_h": self._texture(tables.table_h.lut), "lut_l": self._texture(tables.table_l.lut),
                "tex_h": self._texture(tables.tex_h), "tex_l": self._texture(tables.tex_l),
                "shadow_dirs": self._texture(sd), "atlas": atlas}

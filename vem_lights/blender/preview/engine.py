@@ -13,8 +13,8 @@ import gpu
 import numpy as np
 
 from ...core.preview_reference import tonemap as tm
-from ...core.preview_reference.frame_budget import draw_prefix, stats_for, stats_key
-from ...core.preview_reference.light_sets import build_light_sets, build_tables
+from ...core.preview_reference.frame_budget import prefix_index, stats_for, stats_key
+from ...core.preview_reference.light_sets import build_tables, lamp_sets
 from . import extract
 from .gpu_renderer import PreviewRenderer, read
 from .properties import to_settings
@@ -23,33 +23,35 @@ from .properties import to_settings
 _FINAL_TONEMAP = {}
 
 
-def draw_hdr(renderer, pscene, lights, settings, stats=None):
+def draw_hdr(renderer, pscene, lamps, settings, stats=None, background=None):
     """Shadow and illumination passes of one frame; returns (hdr texture, LightSets).
 
+    lamps: light_sets.Lamps; background: what shows behind the geometry (engine background_of).
     With stats (frame_budget.PreviewFrameStats) the frame is timed and recorded there, and with
-    the frame budget on it draws only the first stats.limit lights, power rescaled (draw_prefix).
+    the frame budget on it draws only the first stats.limit lights, power rescaled (prefix_index).
     Counted in the time: the cut, light sets and region tables (numpy), their upload, the shadow
     atlas, the illumination pass and the wait for the GPU to finish it (renderer.finish). Not
     counted: scene extraction and mesh upload (only when the scene changes), tone mapping, the
     full read-back of render() and the tone-map statistics, display and Blender's own overhead."""
-    ids, dirs, rgb = lights
     limit = None
     if stats is not None:
         stats.configure(settings.target_fps if settings.frame_budget else 0.0,
                         min(settings.shadow_count, settings.high_count))
         limit = stats.limit
     t0 = time.perf_counter()
-    d_ids, d_dirs, d_rgb, scale = draw_prefix(ids, dirs, rgb, limit)
-    sets = build_light_sets(d_ids, d_dirs, d_rgb, settings.high_count, settings.shadow_count)
+    keep, d_rgb, scale = prefix_index(lamps.ids, lamps.rgb, limit)
+    drawn = lamps.take(keep, d_rgb)
+    sets = lamp_sets(drawn, settings.high_count, settings.shadow_count, settings.shadow_fallback)
     tables = build_tables(sets, settings)
-    tex = renderer.illumination_pass(pscene, sets, tables, settings, pscene.width, pscene.height)
+    tex = renderer.illumination_pass(pscene, sets, tables, settings, pscene.width, pscene.height,
+                                     background)
     if stats is not None:
         renderer.finish(tex)
         seconds = time.perf_counter() - t0
         lum = np.array([0.2126, 0.7152, 0.0722])
-        stats.record(seconds, len(d_ids), len(ids), len(sets.shadow_dirs),
-                     float((np.asarray(d_rgb) @ lum).sum()) if len(d_ids) else 0.0,
-                     float((np.asarray(rgb) @ lum).sum()) if len(ids) else 0.0, scale)
+        stats.record(seconds, len(drawn), len(lamps), len(sets.shadow_dirs),
+                     float((np.asarray(drawn.rgb) @ lum).sum()) if len(drawn) else 0.0,
+                     float((np.asarray(lamps.rgb) @ lum).sum()) if len(lamps) else 0.0, scale)
     return tex, sets
 
 
@@ -99,7 +101,8 @@ class VEM_RE_preview(bpy.types.RenderEngine):
         pscene = extract.preview_scene(depsgraph, extract.camera_from_object(depsgraph, scene.camera, w, h), w, h)
         renderer.set_scene(pscene)
         lights = extract.sun_lights(depsgraph, scene.vem_preview.light_source)
-        tex, _ = draw_hdr(renderer, pscene, lights, settings, stats_for(stats_key(scene.name, "render")))
+        tex, _ = draw_hdr(renderer, pscene, lights, settings, stats_for(stats_key(scene.name, "render")),
+                          extract.world_background(scene))
         if settings.tonemap and settings.tonemap_final:
             state, dt = final_tonemap_state(scene, settings)
             lavg, key = state.update(read(tex), dt)
@@ -132,7 +135,8 @@ class VEM_RE_preview(bpy.types.RenderEngine):
             renderer.set_scene(pscene)
             self._uploaded = True
         viewport = gpu.state.viewport_get()
-        tex, _ = draw_hdr(renderer, pscene, lights, settings, stats_for(stats_key(scene.name, "viewport")))
+        tex, _ = draw_hdr(renderer, pscene, lights, settings, stats_for(stats_key(scene.name, "viewport")),
+                          extract.world_background(scene))
         if settings.tonemap:
             now = time.perf_counter()
             if self._tonemap is None or self._tonemap.tau != settings.tau or self._tonemap.key_override != settings.key:

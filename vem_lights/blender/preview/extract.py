@@ -1,23 +1,34 @@
 """From an evaluated depsgraph to the preview's plain arrays: meshes, materials, camera, suns.
 
-Lights: the Sun lamps of the "VEM Lights" collection (lamp_pool.py) when the scene has any,
-otherwise every Sun lamp (source "ALL" forces the latter, "VEM" the former). A Sun's direction
-towards the light is its local +Z in world space; its rgb irradiance is energy × colour (W/m²).
-Ids: a "VEM Sun NNNN" lamp keeps NNNN (its place in the progressive sequence); other suns
-follow, ordered by name.
+Lights: every Sun lamp the render sees (source "ALL", the default: what Cycles renders), or
+only those of the "VEM Lights" collection (lamp_pool.py; source "VEM"). A Sun's direction
+towards the light is its local +Z in world space; its rgb irradiance is what Cycles emits:
+Strength × 2^Exposure × Color, × the blackbody colour when Use Temperature is on (W/m²); its
+angle and Cast Shadow come along. Ids: a "VEM Sun NNNN" lamp keeps NNNN (its place in the
+progressive sequence); other suns get FOREIGN_ID_BASE + k, ordered by name (light_sets keeps
+them ahead of the sequence at their own power).
 """
 import re
 
 import numpy as np
 
+from ...core.preview_reference.light_sets import FOREIGN_ID_BASE, Lamps
 from ...core.preview_reference.scene import PreviewScene, material_params
 from ..lamp_pool import COLLECTION
 
 _VEM_NAME = re.compile(r"^VEM Sun (\d+)")
 
 
-def sun_lights(depsgraph, source="AUTO"):
-    """(ids (N,), directions (N, 3), rgb (N, 3)) of the suns the preview lights the scene with."""
+def lamp_rgb(light):
+    """(3,) W/m² a Sun emits in Cycles: energy × 2^exposure × colour (× temperature colour)."""
+    rgb = float(light.energy) * 2.0 ** float(getattr(light, "exposure", 0.0)) * np.array(light.color, np.float64)
+    if getattr(light, "use_temperature", False):
+        rgb = rgb * np.array(light.temperature_color, np.float64)
+    return rgb
+
+
+def sun_lights(depsgraph, source="ALL"):
+    """Lamps (light_sets.Lamps) of the suns the preview lights the scene with."""
     found = []
     for inst in depsgraph.object_instances:
         ob = inst.object
@@ -30,23 +41,22 @@ def sun_lights(depsgraph, source="AUTO"):
         nd = np.linalg.norm(d)
         if nd == 0:
             continue
-        rgb = float(ob.data.energy) * np.array(ob.data.color, dtype=np.float64)
-        found.append((in_pool, orig.name, d / nd, rgb))
-    pool = [f for f in found if f[0]]
-    if source == "VEM" or (source == "AUTO" and pool):
-        found = pool
+        found.append((in_pool, orig.name, d / nd, lamp_rgb(ob.data), float(ob.data.angle),
+                      bool(ob.data.use_shadow)))
+    if source == "VEM":
+        found = [f for f in found if f[0]]
     vem, other = [], []
-    for _, name, d, rgb in found:
+    for _, name, *rest in found:
         mt = _VEM_NAME.match(name)
-        (vem if mt else other).append((int(mt.group(1)) if mt else name, d, rgb))
+        (vem if mt else other).append((int(mt.group(1)) if mt else name, *rest))
     vem.sort(key=lambda t: t[0])
     other.sort(key=lambda t: t[0])
-    base = (vem[-1][0] + 1) if vem else 0
-    ids = [t[0] for t in vem] + [base + k for k in range(len(other))]
+    ids = [t[0] for t in vem] + [FOREIGN_ID_BASE + k for k in range(len(other))]
     rows = vem + other
     if not rows:
-        return np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3))
-    return (np.array(ids, np.int64), np.array([t[1] for t in rows]), np.array([t[2] for t in rows]))
+        return Lamps.of(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
+    return Lamps.of(ids, [t[1] for t in rows], [t[2] for t in rows], [t[3] for t in rows],
+                    [t[4] for t in rows])
 
 
 def _socket(node, name, default):
@@ -146,3 +156,38 @@ def preview_scene(depsgraph, camera, width, height):
     p, n, m, kd, ks, ex = meshes(depsgraph)
     vp, pos, fwd, ortho = camera
     return PreviewScene(p, n, m, kd, ks, ex, vp, pos, fwd, bool(ortho), int(width), int(height))
+
+
+def _background_node(world):
+    """The Background node feeding the world's active output, or None."""
+    nt = getattr(world, "node_tree", None)
+    if nt is None:
+        return None
+    for node in nt.nodes:
+        if node.type == "OUTPUT_WORLD" and node.is_active_output:
+            links = node.inputs["Surface"].links
+            if links and links[0].from_node.type == "BACKGROUND":
+                return links[0].from_node
+    return None
+
+
+def world_background(scene):
+    """What the render shows behind the geometry: None with Film Transparent (alpha 0, as Cycles
+    writes it), else {"colour": linear rgb, "image": an equirectangular bpy Image or None, "key"}:
+    the world's Background node, Color × Strength (an Environment Texture's image linked into
+    Color: the map × Strength), or the world's viewport colour without nodes; no world: black."""
+    if scene.render.film_transparent:
+        return None
+    world = scene.world
+    if world is None:
+        return {"colour": (0.0, 0.0, 0.0), "image": None, "key": None}
+    bg = _background_node(world)
+    if bg is None:
+        return {"colour": tuple(world.color), "image": None, "key": None}
+    strength = float(bg.inputs["Strength"].default_value)
+    col = bg.inputs["Color"]
+    if col.links and col.links[0].from_node.type == "TEX_ENVIRONMENT" and col.links[0].from_node.image:
+        img = col.links[0].from_node.image
+        return {"colour": (strength,) * 3, "image": img, "key": (img.name_full, img.filepath)}
+    return {"colour": tuple(strength * float(c) for c in tuple(col.default_value)[:3]), "image": None,
+            "key": None}

@@ -10,7 +10,7 @@ import numpy as np
 from gpu_extras.batch import batch_for_shader
 
 from ...core.preview_reference import shadow as sh
-from ...core.preview_reference.params_block import pack_params
+from ...core.preview_reference.params_block import pack_params, shadow_dir_texels
 from . import shaders
 
 
@@ -49,9 +49,13 @@ class PreviewRenderer:
         self.shadow_sh = shaders.shadow_shader()
         self.main_sh = shaders.main_shader()
         self.tone_sh = shaders.tonemap_shader()
+        self.bg_sh = shaders.background_shader()
         self.main_batch = self.shadow_batch = None
         self.bounds = ((0.0, 0.0, 0.0), 1.0)
         self.tone_batch = batch_for_shader(self.tone_sh, "TRIS", {"pos": [(-1, -1), (3, -1), (-1, 3)]})
+        self.bg_batch = batch_for_shader(self.bg_sh, "TRIS", {"pos": [(-1, -1), (3, -1), (-1, 3)]})
+        self._env = (None, None)     # (key of the world's map, its GPUTexture)
+        self._blank = None
 
     def set_scene(self, scene):
         """Upload the scene's triangles (call again when geometry or materials change)."""
@@ -91,14 +95,38 @@ class PreviewRenderer:
                 gpu.state.depth_mask_set(False)
         return atlas, g
 
-    def illumination_pass(self, scene, sets, tables, settings, width, height):
-        """RGBA32F HDR texture of the frame (linear radiance, alpha 1 on geometry)."""
+    def _env_texture(self, background):
+        """GPUTexture of the background's map (cached while the image stays the same)."""
+        img = background.get("image")
+        if img is None:
+            if self._blank is None:
+                self._blank = texture(np.ones((1, 1, 4), np.float32), "RGBA32F")
+            return self._blank
+        key = background.get("key")
+        if self._env[0] != key or self._env[1] is None:
+            self._env = (key, gpu.texture.from_image(img))
+        return self._env[1]
+
+    def background_pass(self, scene, background, width, height):
+        """Draw the world behind the geometry into the bound frame buffer (depth test off)."""
+        s = self.bg_sh
+        s.bind()
+        s.uniform_float("inv_view_proj", _mat(np.linalg.inv(np.asarray(scene.view_proj, np.float64))))
+        s.uniform_float("size", (float(width), float(height)))
+        rgb = background.get("colour", (0.0, 0.0, 0.0))
+        s.uniform_float("tint", (*(float(c) for c in rgb), 1.0 if background.get("image") is not None else 0.0))
+        s.uniform_sampler("env", self._env_texture(background))
+        self.bg_batch.draw(s)
+
+    def illumination_pass(self, scene, sets, tables, settings, width, height, background=None):
+        """RGBA32F HDR texture of the frame (linear radiance, alpha 1 on geometry). background
+        (extract.world_background): the world drawn behind the geometry, alpha 1; None: nothing
+        (alpha 0, Film Transparent)."""
         atlas, g = self.shadow_pass(sets, settings)
         colour = gpu.types.GPUTexture((width, height), format="RGBA32F")
         depth = gpu.types.GPUTexture((width, height), format="DEPTH_COMPONENT32F")
         fb = gpu.types.GPUFrameBuffer(depth_slot=depth, color_slots=(colour,))
-        sd = np.zeros((1, max(len(sets.shadow_dirs), 1), 4), np.float32)
-        sd[0, :len(sets.shadow_dirs), :3] = sets.shadow_dirs
+        sd = shadow_dir_texels(sets)
         tex = {"lut_h": texture(tables.table_h.lut[..., None], "R32F"),
                "lut_l": texture(tables.table_l.lut[..., None], "R32F"),
                "tex_h": texture(tables.tex_h, "RGBA32F"), "tex_l": texture(tables.tex_l, "RGBA32F"),
@@ -107,6 +135,9 @@ class PreviewRenderer:
         with fb.bind():
             fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
             gpu.state.viewport_set(0, 0, width, height)
+            if background is not None:
+                gpu.state.depth_test_set("NONE")
+                self.background_pass(scene, background, width, height)
             if self.main_batch is not None:
                 gpu.state.depth_test_set("LESS")
                 gpu.state.depth_mask_set(True)

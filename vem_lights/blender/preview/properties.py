@@ -7,51 +7,61 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, Po
 
 from ...core.preview_reference.settings import PreviewSettings
 
+_D = PreviewSettings()     # the one place the preview's defaults are set
+
 
 class VEM_PG_preview(bpy.types.PropertyGroup):
     light_source: EnumProperty(
-        name="Lights", default="AUTO",
-        items=[("AUTO", "Auto", "The VEM Lights collection's suns if there are any, else every sun"),
-               ("VEM", "VEM Lights", "Only the suns of the VEM Lights collection"),
-               ("ALL", "All Suns", "Every Sun lamp in the scene")])
-    high_count: IntProperty(name="Bright Lights |H|", default=72, min=1, max=4096,
+        name="Lights", default=_D.light_source,
+        items=[("ALL", "All Suns", "Every Sun lamp the render sees, as Cycles renders them", 2),
+               ("VEM", "VEM Lights", "Only the suns of the VEM Lights collection", 1)])
+    high_count: IntProperty(name="Bright Lights |H|", default=_D.high_count, min=1, max=4096,
                             description="Lights used for diffuse shading (first |H| by id, power rescaled)")
-    shadow_count: IntProperty(name="Shadow Maps K", default=72, min=0, max=1024,
+    shadow_count: IntProperty(name="Shadow Maps K", default=_D.shadow_count, min=0, max=1024,
                               description="Shadow maps, given to the first K bright lights")
-    shadow_resolution: IntProperty(name="Shadow Resolution", default=256, min=16, max=2048)
-    pcf_radius: IntProperty(name="PCF Radius", default=1, min=0, max=3,
+    shadow_resolution: IntProperty(name="Shadow Resolution", default=_D.shadow_resolution, min=16, max=2048)
+    pcf_radius: IntProperty(name="PCF Radius", default=_D.pcf_radius, min=0, max=3,
                             description="PCF kernel of (2r+1)² texel taps")
-    bias_const: FloatProperty(name="Bias", default=1.0, min=0.0, soft_max=8.0,
+    bias_const: FloatProperty(name="Bias", default=_D.bias_const, min=0.0, soft_max=8.0,
                               description="Constant depth bias, shadow-map texels")
-    bias_slope: FloatProperty(name="Slope Bias", default=1.5, min=0.0, soft_max=8.0,
+    bias_normal: FloatProperty(name="Normal Bias", default=_D.bias_normal, min=0.0, soft_max=8.0,
+                               description="Receiver moved along its normal × sin(incidence), texels: "
+                                           "no acne on curved low-poly surfaces")
+    soft_shadows: BoolProperty(name="Soft Shadows", default=_D.soft_shadows,
+                               description="Penumbra sized from each Sun's Angle, as Cycles renders it "
+                                           "(PCSS); off: PCF of the fixed radius only")
+    shadow_fallback: BoolProperty(name="Shadow Unmapped Lights", default=_D.shadow_fallback,
+                                  description="Lights beyond K use the shadow map of the nearest mapped "
+                                              "light (off: they light through occluders)")
+    bias_slope: FloatProperty(name="Slope Bias", default=_D.bias_slope, min=0.0, soft_max=8.0,
                               description="Depth bias per unit tan(incidence), texels")
-    use_culling: BoolProperty(name="Angular Regions", default=True,
+    use_culling: BoolProperty(name="Angular Regions", default=_D.use_culling,
                               description="Cull lights per region of normals (off: brute force)")
-    regions_high: IntProperty(name="Regions S_H", default=200, min=1, max=4096)
-    regions_low: IntProperty(name="Regions S_L", default=256, min=1, max=4096)
-    lut_resolution: IntProperty(name="LUT Resolution", default=32, min=4, max=256)
-    budget_high: IntProperty(name="Row Budget H", default=1024, min=1, max=8000)
-    budget_low: IntProperty(name="Row Budget L", default=216, min=1, max=8000)
-    use_glossy: BoolProperty(name="Glossy Path", default=True,
+    regions_high: IntProperty(name="Regions S_H", default=_D.regions_high, min=1, max=4096)
+    regions_low: IntProperty(name="Regions S_L", default=_D.regions_low, min=1, max=4096)
+    lut_resolution: IntProperty(name="LUT Resolution", default=_D.lut_resolution, min=4, max=256)
+    budget_high: IntProperty(name="Row Budget H", default=_D.budget_high, min=1, max=8000)
+    budget_low: IntProperty(name="Row Budget L", default=_D.budget_low, min=1, max=8000)
+    use_glossy: BoolProperty(name="Glossy Path", default=_D.use_glossy,
                              description="Many dim lights L inside the cone around R (paper 4.2)")
-    cone_half_angle: FloatProperty(name="Cone Half-Angle", default=math.radians(15.0), subtype="ANGLE",
+    cone_half_angle: FloatProperty(name="Cone Half-Angle", default=_D.cone_half_angle, subtype="ANGLE",
                                    min=math.radians(0.5), max=math.radians(89.0))
-    cone_softness: FloatProperty(name="Cone Softness", default=0.5, min=0.0, max=1.0,
+    cone_softness: FloatProperty(name="Cone Softness", default=_D.cone_softness, min=0.0, max=1.0,
                                  description="0: the paper's hard cone; >0: L fades into H at its rim")
-    tonemap: BoolProperty(name="Tone Mapping", default=True,
+    tonemap: BoolProperty(name="Tone Mapping", default=_D.tonemap,
                           description="Temporal global Reinhard pass in the viewport")
-    tonemap_final: BoolProperty(name="Tone Map Final Renders", default=False,
+    tonemap_final: BoolProperty(name="Tone Map Final Renders", default=_D.tonemap_final,
                                 description="Also tone-map F12/headless renders (else linear HDR)")
-    key: FloatProperty(name="Key", default=0.0, min=0.0, max=1.0,
+    key: FloatProperty(name="Key", default=_D.key, min=0.0, max=1.0,
                        description="Reinhard key a; 0 = estimated per frame")
-    white: FloatProperty(name="White", default=0.0, min=0.0, soft_max=16.0,
+    white: FloatProperty(name="White", default=_D.white, min=0.0, soft_max=16.0,
                          description="Burn-out white L_white; 0 = none")
-    tau: FloatProperty(name="Adaptation", default=0.5, min=0.0, soft_max=5.0, unit="TIME_ABSOLUTE",
+    tau: FloatProperty(name="Adaptation", default=_D.tau, min=0.0, soft_max=5.0, unit="TIME_ABSOLUTE",
                        description="Time constant smoothing world luminance and key, seconds")
-    frame_budget: BoolProperty(name="Frame Budget", default=False,
+    frame_budget: BoolProperty(name="Frame Budget", default=_D.frame_budget,
                                description="Hold the target frame rate by drawing only the first lights "
                                            "(power rescaled); live mode samples no more than are drawn")
-    target_fps: FloatProperty(name="Target FPS", default=30.0, min=0.1, soft_max=120.0, max=1000.0,
+    target_fps: FloatProperty(name="Target FPS", default=_D.target_fps, min=0.1, soft_max=120.0, max=1000.0,
                               description="Preview frames per second the frame budget holds")
 
     @classmethod

@@ -67,3 +67,16 @@ def tonemap_shader():
     info.vertex_source(glsl("tonemap_vert.glsl"))
     info.fragment_source(glsl("tonemap_frag.glsl"))
     return gpu.shader.create_from_info(info)
+
+
+def background_shader():
+    info = gpu.types.GPUShaderCreateInfo()
+    info.vertex_in(0, "VEC2", "pos")
+    info.push_constant("MAT4", "inv_view_proj")
+    info.push_constant("VEC2", "size")
+    info.push_constant("VEC4", "tint")
+    info.sampler(0, "FLOAT_2D", "env")
+    info.fragment_out(0, "VEC4", "frag")
+    info.vertex_source(glsl("tonemap_vert.glsl"))
+    info.fragment_source(glsl("background_frag.glsl"))
+    return gpu.shader.create_from_info(info)

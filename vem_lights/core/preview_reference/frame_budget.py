@@ -18,16 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sampling.estimator_tracked import DEFAULT_SOURCE_ID_BASE
-from ..sampling.sun_extraction import DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES
 from ..temporal.light_count import FrameBudget
-from .light_sets import LUM
-
-# Ids of the tracked estimator's compact-source lights: a block counting down from 4095 holding
-# at most max_sources × lights_per_source ids at once (the pipeline keeps sequence ids below
-# it). They are not part of the progressive sequence, so a prefix by id would drop the sun
-# first: the cut keeps them ahead of the prefix.
-SOURCE_ID_FIRST = DEFAULT_SOURCE_ID_BASE + 1 - DEFAULT_MAX_SOURCES * DEFAULT_LIGHTS_PER_SOURCE
+from .light_sets import LUM, SOURCE_ID_FIRST, outside_sequence  # noqa: F401 (SOURCE_ID_FIRST: API)
 
 
 @dataclass
@@ -42,18 +34,19 @@ class FrameRecord:
     when: float             # time.monotonic()
 
 
-def draw_prefix(ids, directions, rgb, k):
-    """(ids, directions, rgb, scale) of the lights a frame drawing at most k of them uses:
-    compact-source lights (ids ≥ SOURCE_ID_FIRST) first with their own power, then the first
-    lights by id, whose power × scale = Σ lum(all of them) / Σ lum(kept) carries the dropped
-    ones'. k None or ≥ the count: everything, unchanged (scale 1)."""
+def prefix_index(ids, rgb, k):
+    """(index, rgb, scale) of the lights a frame drawing at most k of them uses: lights outside
+    the progressive sequence (compact sources, hand-placed suns: light_sets.outside_sequence)
+    first with their own power, then the first lights by id, whose power × scale = Σ lum(all
+    sequence lights) / Σ lum(kept ones) carries the dropped ones'. index None: all of them,
+    rgb unchanged (scale 1)."""
     ids = np.asarray(ids)
     n = len(ids)
     if k is None or int(k) >= n:
-        return ids, np.asarray(directions), np.asarray(rgb), 1.0
+        return None, np.asarray(rgb), 1.0
     k = max(int(k), 0)
     rgb = np.asarray(rgb, dtype=np.float64)
-    src = ids >= SOURCE_ID_FIRST
+    src = outside_sequence(ids)
     order = np.r_[np.flatnonzero(src)[np.argsort(ids[src], kind="stable")],
                   np.flatnonzero(~src)[np.argsort(ids[~src], kind="stable")]]
     keep = order[:k]
@@ -66,11 +59,20 @@ def draw_prefix(ids, directions, rgb, k):
         scale = float(lum[seq_all].sum() / lum[seq_keep].sum())
         out = rgb[keep].copy()
         out[~src[keep]] *= scale
-    else:   # only source lights kept (k ≤ their count): they carry everything
+    else:   # only lights outside the sequence kept (k ≤ their count): they carry everything
         kept = lum[keep].sum()
         scale = float(lum.sum() / kept) if kept > 0 else 1.0
         out = rgb[keep] * scale
-    return ids[keep], np.asarray(directions)[keep], out, scale
+    return keep, out, scale
+
+
+def draw_prefix(ids, directions, rgb, k):
+    """(ids, directions, rgb, scale) of prefix_index's lights; k None or ≥ the count: the very
+    same arrays (scale 1)."""
+    keep, out, scale = prefix_index(ids, rgb, k)
+    if keep is None:
+        return np.asarray(ids), np.asarray(directions), out, scale
+    return np.asarray(ids)[keep], np.asarray(directions)[keep], out, scale
 
 
 class PreviewFrameStats:

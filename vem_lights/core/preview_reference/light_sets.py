@@ -1,18 +1,79 @@
 """The light sets H and L of Sec. 4.2 from one rig frame, and the tables the shader walks.
 
-L: every light, in progressive order (ascending id). H: the first |H| lights of L with their
-power rescaled so Σ luminance(H) = Σ luminance(L) (Observation 1: a prefix of a progressive
-sequence is itself a progressive sample; with equal powers the factor is |L|/|H|).
-The first K lights of H own shadow maps 0…K−1; an L light uses the shadow map of the nearest
-shadowed H light (5.2.1: "the most relevant shadow map").
+Order: lights outside the progressive sequence first (ids ≥ SOURCE_ID_FIRST: the tracked
+estimator's compact-source lights, then hand-placed suns from FOREIGN_ID_BASE), by id, then the
+sequence by id. L: every light in that order. H: the first |H| of L; the sequence part of H is
+rescaled so its luminance carries the whole sequence's (Observation 1: a prefix of a progressive
+sequence is itself a progressive sample), lights outside it keep their own power (they are
+single lamps, typically the sun or a key light: nothing stands in for them).
+Shadows: the first K lights of H that cast shadows own maps 0…K−1; every other light that casts
+shadows uses the map of the nearest such light (5.2.1: "the most relevant shadow map"), so no
+lamp lights the scene through an occluder; a lamp with shadows off (Blender's Cast Shadow) has
+none, as in Cycles.
 """
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import regions as rg
+from ..sampling.estimator_tracked import DEFAULT_SOURCE_ID_BASE
+from ..sampling.sun_extraction import DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES
 
 LUM = np.array([0.2126, 0.7152, 0.0722])
+
+# Ids of the tracked estimator's compact-source lights: a block counting down from 4095 holding
+# at most max_sources × lights_per_source ids at once (the pipeline keeps sequence ids below
+# it). They are not part of the progressive sequence, so a prefix by id would drop the sun
+# first: H and the frame budget's cut keep them ahead of the prefix.
+SOURCE_ID_FIRST = DEFAULT_SOURCE_ID_BASE + 1 - DEFAULT_MAX_SOURCES * DEFAULT_LIGHTS_PER_SOURCE
+# Ids the preview gives Sun lamps that are not VEM lamps (hand-placed suns), in name order:
+# outside the sequence too, so they are kept like compact sources.
+FOREIGN_ID_BASE = 1 << 16
+
+
+def outside_sequence(ids):
+    """Boolean mask of the lights that are not part of the progressive sequence."""
+    return np.asarray(ids) >= SOURCE_ID_FIRST
+
+
+def light_order(ids):
+    """Indices of the lights in set order: outside the sequence first, then the sequence, each by id."""
+    ids = np.asarray(ids, dtype=np.int64)
+    return np.lexsort((ids, ~outside_sequence(ids)))
+
+
+@dataclass
+class Lamps:
+    """The Sun lamps a frame is lit by, as the render sees them (blender/preview/extract.py)."""
+    ids: np.ndarray         # (N,) int64: sequence index, compact-source id or FOREIGN_ID_BASE + k
+    directions: np.ndarray  # (N, 3) unit, towards the light
+    rgb: np.ndarray         # (N, 3) W/m²: Strength × 2^exposure × colour (× temperature colour)
+    angle: np.ndarray       # (N,) angular diameter, radians
+    casts: np.ndarray       # (N,) bool: Cast Shadow
+
+    def __len__(self):
+        return len(self.ids)
+
+    @classmethod
+    def of(cls, ids, directions, rgb, angle=None, casts=None):
+        n = len(ids)
+        return cls(np.asarray(ids, np.int64), np.asarray(directions, np.float64).reshape(n, 3),
+                   np.asarray(rgb, np.float64).reshape(n, 3),
+                   np.zeros(n) if angle is None else np.asarray(angle, np.float64),
+                   np.ones(n, bool) if casts is None else np.asarray(casts, bool))
+
+    def take(self, index, rgb=None):
+        """The lamps at index (None: all), with rgb replaced when given."""
+        if index is None:
+            return self if rgb is None else Lamps(self.ids, self.directions, rgb, self.angle, self.casts)
+        return Lamps(self.ids[index], self.directions[index],
+                     self.rgb[index] if rgb is None else rgb, self.angle[index], self.casts[index])
+
+
+def lamp_sets(lamps, high_count, shadow_count, fallback=True):
+    """build_light_sets of a Lamps."""
+    return build_light_sets(lamps.ids, lamps.directions, lamps.rgb, high_count, shadow_count,
+                            lamps.angle, lamps.casts, fallback)
 
 
 @dataclass
@@ -23,34 +84,68 @@ class LightSets:
     l_dirs: np.ndarray      # (|L|, 3)
     l_rgb: np.ndarray       # (|L|, 3) W/m²
     l_shadow: np.ndarray    # (|L|,) int
-    h_scale: float          # Σ lum(L) / Σ lum(H)
+    h_scale: float          # Σ lum(sequence in L) / Σ lum(sequence in H)
+    h_owner: np.ndarray = None   # (K,) index into H of each shadow map's light
+    h_tan: np.ndarray = None     # (|H|,) tan(angle / 2): a Sun's angular radius, for its penumbra
 
     @property
     def shadow_dirs(self):
         """(K, 3) directions of the shadow maps, in shadow-map order."""
-        return self.h_dirs[self.h_shadow >= 0]
+        return self.h_dirs[self.shadow_owner]
+
+    @property
+    def shadow_owner(self):
+        return self.h_owner if self.h_owner is not None else np.flatnonzero(self.h_shadow >= 0)
+
+    @property
+    def shadow_tan(self):
+        """(K,) tan of the angular radius of each shadow map's light (0: a point-like sun)."""
+        if self.h_tan is None:
+            return np.zeros(len(self.shadow_owner))
+        return self.h_tan[self.shadow_owner]
 
 
-def build_light_sets(ids, directions, rgb, high_count, shadow_count):
-    """LightSets from (N,) ids, (N, 3) directions towards the lights, (N, 3) rgb W/m²."""
-    ids = np.asarray(ids)
-    order = np.argsort(ids, kind="stable")
-    d = np.asarray(directions, dtype=np.float64)[order]
+def build_light_sets(ids, directions, rgb, high_count, shadow_count, angle=None, casts=None,
+                     fallback=True):
+    """LightSets from (N,) ids, (N, 3) directions towards the lights, (N, 3) rgb W/m²;
+    angle (N,) a Sun's angular diameter, radians (None: 0); casts (N,) bool, the lamp casts
+    shadows (None: all). fallback: lights without a map of their own use the nearest map
+    (False: only the K map owners are shadowed, the others light through occluders)."""
+    ids = np.asarray(ids, dtype=np.int64)
+    order = light_order(ids)
+    d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)[order]
     d = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
-    c = np.asarray(rgb, dtype=np.float64)[order]
+    c = np.asarray(rgb, dtype=np.float64).reshape(-1, 3)[order]
     n = len(d)
+    ang = np.zeros(n) if angle is None else np.asarray(angle, dtype=np.float64)[order]
+    cast = np.ones(n, bool) if casts is None else np.asarray(casts, dtype=bool)[order]
+    seq = ~outside_sequence(ids[order])
     nh = min(max(int(high_count), 0), n) if n else 0
     hd, hc = d[:nh], c[:nh].copy()
-    tot_l, tot_h = float((c @ LUM).sum()), float((hc @ LUM).sum())
-    scale = tot_l / tot_h if tot_h > 0 else (n / nh if nh else 1.0)
-    hc *= scale
-    k = min(max(int(shadow_count), 0), nh)
+    lum = c @ LUM
+    tot_l, tot_h = float(lum[seq].sum()), float(lum[:nh][seq[:nh]].sum())
+    if tot_h > 0:
+        scale = tot_l / tot_h
+        hc[seq[:nh]] *= scale
+    else:       # no sequence light in H (or no power in it): H carries everything
+        kept = float(lum[:nh].sum())
+        scale = float(lum.sum()) / kept if kept > 0 else (n / nh if nh else 1.0)
+        hc *= scale
+    owners = np.flatnonzero(cast[:nh])[:max(int(shadow_count), 0)]
+    k = len(owners)
     hs = np.full(nh, -1, dtype=np.int64)
-    hs[:k] = np.arange(k)
     ls = np.full(n, -1, dtype=np.int64)
     if k:
-        ls = np.argmax(d @ hd[:k].T, axis=1).astype(np.int64)
-    return LightSets(hd, hc, hs, d, c, ls, scale)
+        nearest = np.argmax(d @ hd[owners].T, axis=1).astype(np.int64)
+        ls = np.where(cast, nearest, -1)
+        if fallback:
+            hs = ls[:nh].copy()
+        else:
+            ls = np.where(np.isin(np.arange(n), owners), ls, -1)
+        hs[owners] = np.arange(k)
+        ls[owners] = np.arange(k)
+    tan = np.tan(np.clip(ang[:nh], 0.0, np.pi * 0.999) / 2)
+    return LightSets(hd, hc, hs, d, c, ls, scale, owners, tan)
 
 
 @dataclass

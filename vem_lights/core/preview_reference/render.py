@@ -2,7 +2,8 @@
 
 Same scene, light sets, tables and shadow-map semantics as the shaders:
   shadow atlas   one T² depth tile per shadowed light, P·lookAt(d) (shadow.py), window depth
-  visibility     (2p+1)² PCF taps of texel-centre depths, lit when d_recv − bias ≤ d_tap
+  visibility     receiver moved along N, (2p+1)² PCF taps of texel-centre depths, lit when
+                 d_recv − bias ≤ d_tap; PCSS from the map's Sun angle (``visibility``)
   diffuse        Σ_{h ∈ row_H(N)} E_h (N·l) V_h, times kd/π
   specular       Σ_{l ∈ row_L(R)} w(R·l) f(R·l) E_l (N·l) V_l + Σ_{h ∈ row_H(N)} (1 − w) f E_h (N·l) V_h,
                  times ks, with f(c) = (n+2)/2π · c^n (normalised Phong) and w the cone C weight;
@@ -13,6 +14,7 @@ import numpy as np
 
 from . import shadow as sh
 from .light_sets import build_tables
+from .params_block import MAX_PENUMBRA_TEXELS
 from .raster import rasterize
 
 
@@ -44,25 +46,67 @@ def shadow_atlas(scene, sets, settings):
     return atlas, centre, radius, g
 
 
-def visibility(atlas, k, d, p, ndl, centre, radius, grid, settings):
-    """PCF visibility in [0, 1] of (P, 3) points p for shadow map k of direction d."""
+def _taps_lit(atlas, tx, ty, cx, cy, res, m, step, depth):
+    """Lit fraction of the (2m+1)² taps at texel (tx, ty) + round((dx, dy)·step) of tile (cx, cy)."""
+    lit = np.zeros(len(depth))
+    for dy in range(-m, m + 1):
+        for dx in range(-m, m + 1):
+            x = np.clip(tx + np.floor(dx * step + 0.5).astype(np.int64), 0, res - 1) + cx * res
+            y = np.clip(ty + np.floor(dy * step + 0.5).astype(np.int64), 0, res - 1) + cy * res
+            lit += depth <= atlas[y, x]
+    return lit / (2 * m + 1) ** 2
+
+
+def visibility(atlas, k, d, tan_r, p, n, centre, radius, grid, settings):
+    """Visibility in [0, 1] of (P, 3) points p with shading normals n for shadow map k of
+    direction d, whose Sun has tan(angular radius) tan_r. The receiver moves along n by
+    bias_normal × sin(incidence) texels, its depth is biased by (const + slope·tan) texels;
+    PCF of (2p+1)² taps, or with soft_shadows and tan_r > 0 PCSS: blocker search over the widest
+    penumbra possible from the receiver's depth, taps spread over blocker-to-receiver depth ×
+    T × tan_r texels (≤ MAX_PENUMBRA_TEXELS). Mirrors vem_visibility (main_frag.glsl)."""
     res = int(settings.shadow_resolution)
-    m = sh.projection(radius) @ sh.look_at(d, centre, radius)
-    q = p @ m[:3, :3].T + m[:3, 3]
+    texel = 2.0 * radius / res
+    nl = np.clip(n @ d, 1e-3, 1.0)
+    sinv = np.sqrt(1.0 - nl * nl)
+    tanv = np.minimum(sinv / nl, 10.0)
+    po = p + n * (settings.bias_normal * texel * sinv)[:, None]
+    m4 = sh.projection(radius) @ sh.look_at(d, centre, radius)
+    q = po @ m4[:3, :3].T + m4[:3, 3]
     uv = q[:, :2] * 0.5 + 0.5
-    depth = q[:, 2] * 0.5 + 0.5 - sh.shadow_bias(ndl, radius, res, settings.bias_const, settings.bias_slope)
+    depth = q[:, 2] * 0.5 + 0.5 - (settings.bias_const + settings.bias_slope * tanv) / res
     tx = np.clip(np.floor(uv[:, 0] * res), 0, res - 1).astype(np.int64)
     ty = np.clip(np.floor(uv[:, 1] * res), 0, res - 1).astype(np.int64)
     cx, cy = sh.atlas_tile(k, grid)
-    r = int(settings.pcf_radius)
-    lit = np.zeros(len(p))
-    for dy in range(-r, r + 1):
-        for dx in range(-r, r + 1):
-            x = np.clip(tx + dx, 0, res - 1) + cx * res
-            y = np.clip(ty + dy, 0, res - 1) + cy * res
-            lit += depth <= atlas[y, x]
-    vis = lit / (2 * r + 1) ** 2
+    pcf = int(settings.pcf_radius)
     outside = (uv < 0).any(1) | (uv > 1).any(1) | (depth > 1)
+    if not settings.soft_shadows or tan_r <= 0:
+        vis = _taps_lit(atlas, tx, ty, cx, cy, res, pcf, 1.0, depth)
+        return np.where(outside, 1.0, vis)
+    m = max(pcf, 2)
+    search = np.minimum(depth * res * tan_r, MAX_PENUMBRA_TEXELS)
+    bsum = np.zeros(len(p))
+    bcount = np.zeros(len(p))
+    for dy in range(-m, m + 1):
+        for dx in range(-m, m + 1):
+            x = np.clip(tx + np.floor(dx * (search / m) + 0.5).astype(np.int64), 0, res - 1) + cx * res
+            y = np.clip(ty + np.floor(dy * (search / m) + 0.5).astype(np.int64), 0, res - 1) + cy * res
+            z = atlas[y, x]
+            blk = z < depth
+            bsum += np.where(blk, z, 0.0)
+            bcount += blk
+    avg = bsum / np.maximum(bcount, 1)
+    pen = np.clip((depth - avg) * res * tan_r, pcf, MAX_PENUMBRA_TEXELS)
+    vis = np.ones(len(p))
+    sel = bcount > 0
+    if sel.any():
+        lit = np.zeros(len(p))
+        for dy in range(-m, m + 1):
+            for dx in range(-m, m + 1):
+                st = pen[sel] / m
+                x = np.clip(tx[sel] + np.floor(dx * st + 0.5).astype(np.int64), 0, res - 1) + cx * res
+                y = np.clip(ty[sel] + np.floor(dy * st + 0.5).astype(np.int64), 0, res - 1) + cy * res
+                lit[sel] += depth[sel] <= atlas[y, x]
+        vis[sel] = lit[sel] / (2 * m + 1) ** 2
     return np.where(outside, 1.0, vis)
 
 
@@ -119,11 +163,10 @@ def render_reference(scene, sets, settings, tables=None):
     kd, ks, ex = scene.kd[mat], scene.ks[mat], scene.exponent[mat]
     glossy_px = ks.max(1) > 0
     atlas, centre, radius, grid = shadow_atlas(scene, sets, settings)
-    sdirs = sets.shadow_dirs
+    sdirs, stan = sets.shadow_dirs, sets.shadow_tan
 
     def shadow_fn(sid, _d, pts, nrm):
-        sd = sdirs[sid]
-        return visibility(atlas, sid, sd, pts, nrm @ sd, centre, radius, grid, settings)
+        return visibility(atlas, sid, sdirs[sid], float(stan[sid]), pts, nrm, centre, radius, grid, settings)
 
     phong = lambda s, c: (ex[s] + 2) / (2 * np.pi) * np.clip(c, 0, None) ** ex[s]
     ha, soft = settings.cone_half_angle, settings.cone_softness

@@ -1,18 +1,23 @@
 """Plain settings object of the preview, copied from the Blender PropertyGroup (or built in tests).
 
-Units: angles in radians, shadow bias in shadow-map texels, tau in seconds.
+Units: angles in radians, shadow bias in shadow-map texels, tau in seconds. The Blender
+PropertyGroup (blender/preview/properties.py) takes its defaults from here.
 """
 from dataclasses import dataclass
 
 
 @dataclass
 class PreviewSettings:
+    light_source: str = "ALL"       # "ALL": every Sun the render sees; "VEM": the VEM Lights pool only
     high_count: int = 72            # |H|: bright lights used for diffuse (and specular outside C)
     shadow_count: int = 72          # K: shadow maps, given to the first K lights of H
     shadow_resolution: int = 256    # one tile of the atlas, texels
     pcf_radius: int = 1             # PCF kernel (2r+1)², texel taps
     bias_const: float = 1.0         # depth bias, texels of world size
     bias_slope: float = 1.5         # extra bias × tan(angle of incidence), texels
+    bias_normal: float = 1.0        # receiver moved along its normal × sin(incidence), texels
+    soft_shadows: bool = True       # penumbra sized from each Sun's angle (PCSS); off: PCF only
+    shadow_fallback: bool = True    # lights without a map of their own use the nearest map
     use_culling: bool = True        # angular regions (4.1); False = one region holding every light
     regions_high: int = 200         # |S_H| region centres
     regions_low: int = 256          # |S_L| region centres (glossy, looked up by R)

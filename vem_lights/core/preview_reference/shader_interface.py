@@ -46,6 +46,15 @@ SHADERS = {
         fragment_out=[(0, "VEC4", "frag")],
         vertex_source=["tonemap_vert.glsl"],
         fragment_source=["tonemap_frag.glsl"]),
+    "background": dict(
+        vertex_in=[("VEC2", "pos")],
+        push_constants=[("MAT4", "inv_view_proj"), ("VEC2", "size"), ("VEC4", "tint")],
+        typedef=[], uniform_bufs=[],
+        samplers=[(0, "FLOAT_2D", "env")],
+        vertex_out=None,
+        fragment_out=[(0, "VEC4", "frag")],
+        vertex_source=["tonemap_vert.glsl"],
+        fragment_source=["background_frag.glsl"]),
 }
 
 GLSL_TYPE = {"FLOAT": "float", "VEC2": "vec2", "VEC3": "vec3", "VEC4": "vec4", "MAT4": "mat4",

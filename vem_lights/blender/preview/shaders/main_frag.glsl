@@ -4,27 +4,67 @@
  * Mirrors core/preview_reference/render.py. Output: linear HDR radiance, alpha 1. */
 #define VEM_PI 3.14159265358979
 
-float vem_visibility(int k, vec3 d, vec3 p, float ndl)
+/* Lit fraction of the (2m+1)² taps of tile `tile` around texel t, tap (dx, dy) at texel
+ * t + round((dx, dy) * step), for a receiver at window depth `depth`. */
+float vem_taps_lit(ivec2 tile, ivec2 t, int m, float step, float depth)
 {
-  vec4 q = vem.shadow_proj * vem_look_at(d, vem.scene.xyz, vem.scene.w) * vec4(p, 1.0);
-  vec2 uv = q.xy * 0.5 + 0.5;
-  float nl = clamp(ndl, 1e-3, 1.0);
-  float tanv = min(sqrt(1.0 - nl * nl) / nl, 10.0);
-  float depth = q.z * 0.5 + 0.5 - (vem.bias.x + vem.bias.y * tanv) / float(vem.shadow.y);
-  if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || depth > 1.0) {
-    return 1.0;
-  }
-  ivec2 t = clamp(ivec2(floor(uv * float(vem.shadow.y))), ivec2(0), ivec2(vem.shadow.y - 1));
-  ivec2 tile = ivec2(k % vem.shadow.x, k / vem.shadow.x) * vem.shadow.y;
+  int res = vem.shadow.y;
   float lit = 0.0;
-  for (int dy = -vem.shadow.z; dy <= vem.shadow.z; dy++) {
-    for (int dx = -vem.shadow.z; dx <= vem.shadow.z; dx++) {
-      ivec2 s = clamp(t + ivec2(dx, dy), ivec2(0), ivec2(vem.shadow.y - 1)) + tile;
+  for (int dy = -m; dy <= m; dy++) {
+    for (int dx = -m; dx <= m; dx++) {
+      ivec2 o = ivec2(floor(vec2(float(dx), float(dy)) * step + 0.5));
+      ivec2 s = clamp(t + o, ivec2(0), ivec2(res - 1)) + tile;
       lit += (depth <= texelFetch(atlas, s, 0).r) ? 1.0 : 0.0;
     }
   }
-  float taps = float((2 * vem.shadow.z + 1) * (2 * vem.shadow.z + 1));
-  return lit / taps;
+  return lit / float((2 * m + 1) * (2 * m + 1));
+}
+
+/* Visibility of p (shading normal n) for shadow map k: the map's direction and tan(angular
+ * radius) come from shadow_dirs. Receiver moved along n by the normal bias × sin(incidence),
+ * depth biased by (const + slope · tan(incidence)) texels. A Sun with an angle gets PCSS: a
+ * blocker search over the widest penumbra it can have from here, then taps spread over the
+ * penumbra (blocker-to-receiver depth × T × tan(radius) texels). Mirrors render.visibility. */
+float vem_visibility(int k, vec3 p, vec3 n)
+{
+  vec4 sd = texelFetch(shadow_dirs, ivec2(k, 0), 0);
+  int res = vem.shadow.y;
+  float texel = 2.0 * vem.scene.w / float(res);
+  float nl = clamp(dot(n, sd.xyz), 1e-3, 1.0);
+  float sinv = sqrt(1.0 - nl * nl);
+  float tanv = min(sinv / nl, 10.0);
+  vec3 po = p + n * (vem.soft.x * texel * sinv);
+  vec4 q = vem.shadow_proj * vem_look_at(sd.xyz, vem.scene.xyz, vem.scene.w) * vec4(po, 1.0);
+  vec2 uv = q.xy * 0.5 + 0.5;
+  float depth = q.z * 0.5 + 0.5 - (vem.bias.x + vem.bias.y * tanv) / float(res);
+  if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || depth > 1.0) {
+    return 1.0;
+  }
+  ivec2 t = clamp(ivec2(floor(uv * float(res))), ivec2(0), ivec2(res - 1));
+  ivec2 tile = ivec2(k % vem.shadow.x, k / vem.shadow.x) * res;
+  int pcf = vem.shadow.z;
+  if (vem.shadow.w == 0 || sd.w <= 0.0) {
+    return vem_taps_lit(tile, t, pcf, 1.0, depth);
+  }
+  int m = max(pcf, 2);
+  float search = min(depth * float(res) * sd.w, vem.soft.y);
+  float bsum = 0.0;
+  float bcount = 0.0;
+  for (int dy = -m; dy <= m; dy++) {
+    for (int dx = -m; dx <= m; dx++) {
+      ivec2 o = ivec2(floor(vec2(float(dx), float(dy)) * (search / float(m)) + 0.5));
+      float z = texelFetch(atlas, clamp(t + o, ivec2(0), ivec2(res - 1)) + tile, 0).r;
+      if (z < depth) {
+        bsum += z;
+        bcount += 1.0;
+      }
+    }
+  }
+  if (bcount == 0.0) {
+    return 1.0;
+  }
+  float pen = clamp((depth - bsum / bcount) * float(res) * sd.w, float(pcf), vem.soft.y);
+  return vem_taps_lit(tile, t, m, pen / float(m), depth);
 }
 
 float vem_cone_weight(float c)
@@ -62,7 +102,7 @@ void main()
       continue;
     }
     vec3 c = texelFetch(tex_h, ivec2(2 + 2 * e, reg), 0).rgb;
-    float vis = (a.w >= 0.0) ? vem_visibility(int(a.w + 0.5), a.xyz, v_pos, ndl) : 1.0;
+    float vis = (a.w >= 0.0) ? vem_visibility(int(a.w + 0.5), v_pos, n) : 1.0;
     vec3 contrib = c * (ndl * vis);
     dsum += contrib;
     if (spec) {
@@ -83,12 +123,7 @@ void main()
         continue;
       }
       vec3 c = texelFetch(tex_l, ivec2(2 + 2 * e, rl), 0).rgb;
-      float vis = 1.0;
-      if (a.w >= 0.0) {
-        int k = int(a.w + 0.5);
-        vec3 sd = texelFetch(shadow_dirs, ivec2(k, 0), 0).xyz;
-        vis = vem_visibility(k, sd, v_pos, dot(n, sd));
-      }
+      float vis = (a.w >= 0.0) ? vem_visibility(int(a.w + 0.5), v_pos, n) : 1.0;
       ssum += (w * vem_phong(cr) * ndl * vis) * c;
     }
   }
