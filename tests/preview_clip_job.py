@@ -12,6 +12,7 @@ from test_preview_clip import near_lights, near_scene, near_settings  # noqa: E4
 
 from vem_lights.blender.preview.engine import draw_hdr  # noqa: E402
 from vem_lights.blender.preview.gpu_renderer import PreviewRenderer, read  # noqa: E402
+from vem_lights.core.preview_reference.light_sets import Lamps  # noqa: E402
 
 OUT = sys.argv[1]
 
@@ -25,7 +26,7 @@ class ClipEngine(bpy.types.RenderEngine):
         scene = near_scene()
         r = PreviewRenderer()
         r.set_scene(scene)
-        tex, _ = draw_hdr(r, scene, near_lights(), near_settings())
+        tex, _ = draw_hdr(r, scene, Lamps.of(*near_lights()), near_settings())
         np.save(OUT, read(tex))
         print("JOB OK")
 

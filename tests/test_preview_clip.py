@@ -32,7 +32,7 @@ def near_scene():
 
 
 def near_lights():
-    """Two shadowed suns, two unshadowed, and unshadowed fills from straight up and down (no
+    """Two suns with shadow maps, two using theirs (the nearest), and fills from straight up and down (no
     geometry pixel is black: the GPU bound takes rgb > 0 as coverage)."""
     d = np.array([[0.3, -0.4, 0.87], [-0.5, 0.2, 0.84], [0.1, 0.7, 0.7], [0.8, 0.1, 0.3],
                   [0, 0, 1.0], [0, 0, -1.0]])
@@ -91,6 +91,7 @@ def test_reference_matches_the_gpu_across_the_near_plane(tmp_path):
     gpu = np.load(out)
     s, cfg = near_scene(), near_settings()
     ids, d, rgb = near_lights()
-    ref = rr.render_reference(s, build_light_sets(ids, d, rgb, cfg.high_count, cfg.shadow_count), cfg)
+    ref = rr.render_reference(s, build_light_sets(ids, d, rgb, cfg.high_count, cfg.shadow_count,
+                                                  fallback=cfg.shadow_fallback), cfg)
     assert ref[..., 3].mean() > 0.5                      # the ground fills the lower half and more
     _check_bound(gpu[..., :3], ref)

@@ -69,9 +69,9 @@ def test_shadow_of_an_overhead_sun_matches_geometry():
     np.testing.assert_allclose(unshadowed[_pixel(s, (0.25, -0.6, 0.0))][:3], 0.8 / np.pi * 2.0, rtol=1e-9)
 
 
-def _sphere_only(res, roughness):
+def _sphere_only(res, roughness, base=(0.2, 0.2, 0.2), metallic=0.0):
     sp, sn = sc.uv_sphere((0, 0, 0), 1.0, 96, 48)
-    kd, ks, n = sc.material_params((0.2, 0.2, 0.2), roughness)
+    kd, ks, n = sc.material_params(base, roughness, metallic)
     vp, eye, fwd = sc.look_at_camera((0, -3.2, 0.0), (0, 0, 0), res, res, fov_y=0.7)
     return sc.PreviewScene(sp, sn, np.zeros(len(sp), int), kd[None], ks[None], np.array([n]),
                            vp, eye, fwd, False, res, res)
@@ -89,7 +89,11 @@ def test_no_seam_where_the_glossy_sphere_crosses_cone_boundaries():
     estimate against L alone (the smooth, high-density estimate) is rendered at two resolutions:
     a continuous error halves its largest neighbour jump when pixels halve (ratio ≈ 0.5), a seam
     keeps it (≈ 1); the bound is the midpoint 0.75. The paper's hard cone is the control that
-    must show the seam (its H lights switch off as they cross the cone rim)."""
+    must show the seam (its H lights switch off as they cross the cone rim). The sphere is a
+    white metal (ks = 1: Schlick's Fresnel is 1 at every angle), so the measure sees the H/L
+    partition alone: a dielectric's Fresnel rise at grazing view sharpens highlights in the
+    band N·V 0.3–0.5 past what 80 px resolve (there the soft cone's ratio reads 0.75; above
+    N·V 0.5 it is 0.53 with or without Fresnel, the hard cone's 1.23)."""
     n = 600
     rng = np.random.default_rng(11)
     d = rng.normal(size=(n, 3))
@@ -101,7 +105,7 @@ def test_no_seam_where_the_glossy_sphere_crosses_cone_boundaries():
                               cone_half_angle=np.radians(12))
         jumps = []
         for res in (80, 160):
-            s = _sphere_only(res, 0.5)
+            s = _sphere_only(res, 0.5, (1.0, 1.0, 1.0), 1.0)
             mask, _, nrm, v, _ = rr.gbuffer(s)
             ndv = np.zeros((res, res))
             ndv[mask] = (nrm * v).sum(1)

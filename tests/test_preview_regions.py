@@ -65,10 +65,10 @@ def test_pack_rows_budget_keeps_first_k_and_rescales_power():
     tex, counts, scale = rg.pack_rows(member, d, rgb, np.arange(10) - 5, budget=4)
     assert list(counts) == [4, 4]
     for r in range(2):
-        dd, sid, c, idx = rg.unpack_row(tex, r)
+        dd, sid, c, s2 = rg.unpack_row(tex, r)
         want = np.flatnonzero(member[r])[:4]
-        assert list(idx) == list(want)
         np.testing.assert_allclose(dd, d[want], atol=1e-6)
+        assert np.all(s2 == 0)
         assert list(sid) == list(want - 5)
         lum = np.array([0.2126, 0.7152, 0.0722])
         np.testing.assert_allclose(c @ lum, (rgb[want] @ lum) * scale[r], rtol=1e-6)
@@ -137,3 +137,30 @@ def test_empty_light_set_gives_empty_rows():
     s = build_light_sets(np.zeros(0, int), np.zeros((0, 3)), np.zeros((0, 3)), 72, 72)
     tb = build_tables(s, PreviewSettings())
     assert tb.tex_h[:, 0, 0].max() == 0 and len(s.shadow_dirs) == 0
+
+
+def test_cap_cosine_is_the_clipped_disc_integral():
+    """A Sun of angular radius a (Cycles: uniform radiance E/(π sin²a) over the disc) on a surface
+    at θ from it: the closed form against a Monte Carlo integral of max(N·ω, 0) over the disc,
+    for random radii and angles across the horizon; it is cos θ away from the horizon, 0 below."""
+    rng = np.random.default_rng(5)
+    for trial in range(12):
+        a = rng.uniform(0.02, np.pi / 2)
+        th = rng.uniform(np.pi / 2 - a, np.pi / 2 + a) if trial % 3 else rng.uniform(0, np.pi)
+        m = 400_000
+        cos_r = 1 - rng.uniform(size=m) * (1 - np.cos(a))         # uniform over the disc
+        phi = rng.uniform(0, 2 * np.pi, m)
+        sr = np.sqrt(1 - cos_r ** 2)
+        w = np.stack([sr * np.cos(phi), sr * np.sin(phi), cos_r], 1)
+        nrm = np.array([np.sin(th), 0.0, np.cos(th)])
+        # E · mean(max(N·ω, 0)) · Ω / (π sin²a) per unit E
+        mc = np.maximum(w @ nrm, 0).mean() * 2 * np.pi * (1 - np.cos(a)) / (np.pi * np.sin(a) ** 2)
+        got = float(rg.cap_cosine(np.cos(th), np.sin(a) ** 2))
+        assert abs(got - mc) <= 3e-3 + 5e-3 * mc, (trial, a, th, got, mc)
+    c = np.linspace(-1, 1, 101)
+    s2 = np.sin(0.3) ** 2
+    v = rg.cap_cosine(c, s2)
+    far = c >= np.sin(0.3)
+    np.testing.assert_allclose(v[far], c[far], rtol=1e-12)
+    assert np.all(v[c <= -np.sin(0.3)] == 0) and np.all(np.diff(v) >= -1e-12)
+    np.testing.assert_allclose(rg.cap_cosine(c, 0.0), np.maximum(c, 0))

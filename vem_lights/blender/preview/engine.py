@@ -105,7 +105,7 @@ class VEM_RE_preview(bpy.types.RenderEngine):
                           extract.world_background(scene))
         if settings.tonemap and settings.tonemap_final:
             state, dt = final_tonemap_state(scene, settings)
-            lavg, key = state.update(read(tex), dt)
+            lavg, key = state.update(read(tex), dt, renderer.geometry_mask())
             tex = renderer.tonemap_pass(tex, lavg, key, settings.white)
         pixels = read(tex).reshape(-1, 4)
         result = self.begin_result(0, 0, w, h)
@@ -143,7 +143,7 @@ class VEM_RE_preview(bpy.types.RenderEngine):
                 self._tonemap = tm.TemporalTonemap(settings.tau, settings.key)
             dt = 0.0 if self._last_draw is None else now - self._last_draw
             self._last_draw = now
-            lavg, key = self._tonemap.update(read(tex), dt)
+            lavg, key = self._tonemap.update(read(tex), dt, renderer.geometry_mask())
             tex = renderer.tonemap_pass(tex, lavg, key, settings.white)
         gpu.state.viewport_set(*viewport)
         from gpu_extras.presets import draw_texture_2d

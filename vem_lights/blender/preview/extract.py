@@ -13,7 +13,7 @@ import re
 import numpy as np
 
 from ...core.preview_reference.light_sets import FOREIGN_ID_BASE, Lamps
-from ...core.preview_reference.scene import PreviewScene, material_params
+from ...core.preview_reference.scene import PreviewScene, dielectric_f0, material_params
 from ..lamp_pool import COLLECTION
 
 _VEM_NAME = re.compile(r"^VEM Sun (\d+)")
@@ -66,14 +66,16 @@ def _socket(node, name, default):
 
 def material_of(mat):
     """(kd, ks, n) of a Blender material: its Principled BSDF's Base Color / Roughness /
-    Metallic, a Diffuse BSDF as Lambert, else the material's viewport display values."""
+    Metallic / IOR / Specular IOR Level, a Diffuse BSDF as Lambert, else the material's viewport display values."""
     if mat is None:
         return material_params((0.8, 0.8, 0.8), 0.5)
     if mat.use_nodes and mat.node_tree is not None:
         for node in mat.node_tree.nodes:
             if node.type == "BSDF_PRINCIPLED":
+                f0 = dielectric_f0(_socket(node, "IOR", 1.5), _socket(node, "Specular IOR Level", 0.5))
                 return material_params(tuple(_socket(node, "Base Color", (0.8, 0.8, 0.8, 1)))[:3],
-                                       _socket(node, "Roughness", 0.5), _socket(node, "Metallic", 0.0))
+                                       _socket(node, "Roughness", 0.5), _socket(node, "Metallic", 0.0),
+                                       f0=f0)
             if node.type == "BSDF_DIFFUSE":
                 return material_params(tuple(_socket(node, "Color", (0.8, 0.8, 0.8, 1)))[:3], 1.0,
                                        lambert=True)

@@ -56,6 +56,7 @@ class PreviewRenderer:
         self.bg_batch = batch_for_shader(self.bg_sh, "TRIS", {"pos": [(-1, -1), (3, -1), (-1, 3)]})
         self._env = (None, None)     # (key of the world's map, its GPUTexture)
         self._blank = None
+        self.last_depth = None
 
     def set_scene(self, scene):
         """Upload the scene's triangles (call again when geometry or materials change)."""
@@ -126,6 +127,7 @@ class PreviewRenderer:
         colour = gpu.types.GPUTexture((width, height), format="RGBA32F")
         depth = gpu.types.GPUTexture((width, height), format="DEPTH_COMPONENT32F")
         fb = gpu.types.GPUFrameBuffer(depth_slot=depth, color_slots=(colour,))
+        self.last_depth = depth       # depth < 1: the geometry's pixels (tone-mapping statistics)
         sd = shadow_dir_texels(sets)
         tex = {"lut_h": texture(tables.table_h.lut[..., None], "R32F"),
                "lut_l": texture(tables.table_l.lut[..., None], "R32F"),
@@ -151,6 +153,10 @@ class PreviewRenderer:
                 gpu.state.depth_test_set("NONE")
                 gpu.state.depth_mask_set(False)
         return colour
+
+    def geometry_mask(self):
+        """(H, W) bool: the pixels the last illumination pass drew geometry in."""
+        return read(self.last_depth) < 1.0
 
     def finish(self, tex):
         """Wait until the GPU has drawn tex: reads one texel back (the gpu module has no glFinish),

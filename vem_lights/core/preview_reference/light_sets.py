@@ -86,7 +86,8 @@ class LightSets:
     l_shadow: np.ndarray    # (|L|,) int
     h_scale: float          # Σ lum(sequence in L) / Σ lum(sequence in H)
     h_owner: np.ndarray = None   # (K,) index into H of each shadow map's light
-    h_tan: np.ndarray = None     # (|H|,) tan(angle / 2): a Sun's angular radius, for its penumbra
+    h_half: np.ndarray = None    # (|H|,) a Sun's angular radius (angle / 2), radians
+    l_half: np.ndarray = None    # (|L|,) the same for L
 
     @property
     def shadow_dirs(self):
@@ -100,9 +101,9 @@ class LightSets:
     @property
     def shadow_tan(self):
         """(K,) tan of the angular radius of each shadow map's light (0: a point-like sun)."""
-        if self.h_tan is None:
+        if self.h_half is None:
             return np.zeros(len(self.shadow_owner))
-        return self.h_tan[self.shadow_owner]
+        return np.tan(self.h_half[self.shadow_owner])
 
 
 def build_light_sets(ids, directions, rgb, high_count, shadow_count, angle=None, casts=None,
@@ -144,8 +145,8 @@ def build_light_sets(ids, directions, rgb, high_count, shadow_count, angle=None,
             ls = np.where(np.isin(np.arange(n), owners), ls, -1)
         hs[owners] = np.arange(k)
         ls[owners] = np.arange(k)
-    tan = np.tan(np.clip(ang[:nh], 0.0, np.pi * 0.999) / 2)
-    return LightSets(hd, hc, hs, d, c, ls, scale, owners, tan)
+    half = np.clip(ang, 0.0, np.pi) / 2
+    return LightSets(hd, hc, hs, d, c, ls, scale, owners, half[:nh], half)
 
 
 @dataclass
@@ -176,7 +177,7 @@ def build_tables(sets, settings):
     if settings.use_culling:
         th = region_table(settings.regions_high, settings.lut_resolution)
         tl = region_table(settings.regions_low, settings.lut_resolution)
-        mh = rg.assign(th.centres, sets.h_dirs, rg.diffuse_half_angle(th))
+        mh = rg.assign(th.centres, sets.h_dirs, rg.diffuse_half_angle(th), extra=sets.h_half)
         ml = rg.assign(tl.centres, sets.l_dirs, rg.glossy_half_angle(tl, settings.cone_half_angle))
         bh, bl = settings.budget_high, settings.budget_low
     else:
@@ -184,9 +185,11 @@ def build_tables(sets, settings):
         mh = np.ones((1, len(sets.h_dirs)), bool)
         ml = np.ones((1, len(sets.l_dirs)), bool)
         bh, bl = max(len(sets.h_dirs), 1), max(len(sets.l_dirs), 1)
-    tex_h, _, sc_h = rg.pack_rows(mh, sets.h_dirs, sets.h_rgb, sets.h_shadow, bh)
+    s2h = None if sets.h_half is None else np.sin(sets.h_half) ** 2
+    s2l = None if sets.l_half is None else np.sin(sets.l_half) ** 2
+    tex_h, _, sc_h = rg.pack_rows(mh, sets.h_dirs, sets.h_rgb, sets.h_shadow, bh, s2h)
     if settings.use_glossy:
-        tex_l, _, sc_l = rg.pack_rows(ml, sets.l_dirs, sets.l_rgb, sets.l_shadow, bl)
+        tex_l, _, sc_l = rg.pack_rows(ml, sets.l_dirs, sets.l_rgb, sets.l_shadow, bl, s2l)
     else:
         tex_l, sc_l = np.zeros((1, 3, 4), np.float32), np.ones(1)
     return ShadingTables(th, tl, tex_h, tex_l, sc_h, sc_l)

@@ -96,11 +96,37 @@ class RegionTable:
         return self.index[face, j, i]
 
 
-def assign(centres, directions, half_angle, eps=1e-4):
+def assign(centres, directions, half_angle, eps=1e-4, extra=None):
     """Boolean (M, N): light n is held by region m when angle(centre, light) ≤ half_angle
-    (cos compared with eps slack for float32 shaders)."""
+    (+ extra[n], a Sun's angular radius: its disc reaches that much further), cos compared with
+    eps slack for float32 shaders."""
     cos = np.asarray(centres) @ np.asarray(directions).T
-    return cos >= np.cos(min(half_angle, np.pi)) - eps
+    lim = half_angle + (0.0 if extra is None else np.asarray(extra, dtype=np.float64))
+    return cos >= np.cos(np.minimum(lim, np.pi)) - eps
+
+
+def cap_cosine(cos_t, sin2):
+    """Irradiance of a Blender Sun per unit Strength on a surface at cos θ from its direction:
+    Cycles gives the Sun uniform radiance E/(π sin²a) over a disc of angular radius a
+    (sin2 = sin²a), so a surface facing it gets E·cos θ and one near the horizon also the part
+    of the disc above it: the exact clipped-cap integral (Snyder 1996, "Area light sources for
+    real-time graphics"; the form of Lagarde & de Rousiers 2014, "Moving Frostbite to PBR",
+    eq. 21) over π sin²a. sin2 = 0: max(cos θ, 0). Mirrors vem_cap_cosine (main_frag.glsl)."""
+    c = np.atleast_1d(np.asarray(cos_t, dtype=np.float64))
+    s2 = np.broadcast_to(np.asarray(sin2, dtype=np.float64), c.shape)
+    out = np.maximum(c, 0.0)
+    sa = np.sqrt(s2)
+    part = (s2 > 0) & (c < sa) & (c > -sa)
+    if part.any():
+        cp, sp = c[part], s2[part]
+        st = np.sqrt(np.maximum(1.0 - cp * cp, 1e-12))
+        x = np.sqrt(np.maximum(1.0 / sp - 1.0, 0.0))
+        y = np.clip(-x * cp / st, -1.0, 1.0)
+        sty = st * np.sqrt(1.0 - y * y)
+        ill = (cp * np.arccos(y) - x * sty) * sp + np.arctan2(sty, x)
+        out[part] = np.maximum(ill, 0.0) / (np.pi * sp)
+    out[(s2 > 0) & (c <= -sa)] = 0.0
+    return out.reshape(np.shape(cos_t))
 
 
 def diffuse_half_angle(table):
@@ -113,18 +139,20 @@ def glossy_half_angle(table, cone_half_angle):
     return table.radius + cone_half_angle
 
 
-def pack_rows(member, directions, rgb, shadow_ids, budget):
+def pack_rows(member, directions, rgb, shadow_ids, budget, sin2=None):
     """TexL image: one region per row, lights in their given (progressive) order.
 
-    member (M, N) bool; directions (N, 3); rgb (N, 3) W/m²; shadow_ids (N,) int (−1: none).
+    member (M, N) bool; directions (N, 3); rgb (N, 3) W/m²; shadow_ids (N,) int (−1: none);
+    sin2 (N,) sin² of each Sun's angular radius (None: 0, point-like).
     A row with more than ``budget`` lights keeps its first ``budget`` with power rescaled by
     Σ luminance(all) / Σ luminance(kept) (Observation 1). Returns (tex (M, 1 + 2W, 4) float32,
     counts (M,) int, scale (M,) float64): texel 0 = (count, 0, 0, 0); light k of the row at
-    texels 1 + 2k = (direction, shadow id) and 2 + 2k = (rgb, light index).
+    texels 1 + 2k = (direction, shadow id) and 2 + 2k = (rgb, sin²(angular radius)).
     """
     member = np.asarray(member, dtype=bool)
     m, n = member.shape
     budget = max(int(budget), 1)
+    s2 = np.zeros(n) if sin2 is None else np.asarray(sin2, dtype=np.float64)
     lum = np.asarray(rgb) @ np.array([0.2126, 0.7152, 0.0722])
     counts = np.minimum(member.sum(axis=1), budget)
     width = max(int(counts.max()) if m else 0, 1)
@@ -141,13 +169,13 @@ def pack_rows(member, directions, rgb, shadow_ids, budget):
         tex[r, 1:1 + 2 * k:2, :3] = directions[kept]
         tex[r, 1:1 + 2 * k:2, 3] = shadow_ids[kept]
         tex[r, 2:2 + 2 * k:2, :3] = rgb[kept] * scale[r]
-        tex[r, 2:2 + 2 * k:2, 3] = kept
+        tex[r, 2:2 + 2 * k:2, 3] = s2[kept]
     return tex, counts, scale
 
 
 def unpack_row(tex, r):
-    """(directions (k, 3), shadow ids (k,), rgb (k, 3), light indices (k,)) of row r of a TexL."""
+    """(directions (k, 3), shadow ids (k,), rgb (k, 3), sin² of the radius (k,)) of row r of a TexL."""
     k = int(tex[r, 0, 0])
     d = tex[r, 1:1 + 2 * k:2].astype(np.float64)
     c = tex[r, 2:2 + 2 * k:2].astype(np.float64)
-    return d[:, :3], d[:, 3].astype(np.int64), c[:, :3], c[:, 3].astype(np.int64)
+    return d[:, :3], d[:, 3].astype(np.int64), c[:, :3], c[:, 3]

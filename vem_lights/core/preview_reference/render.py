@@ -4,16 +4,18 @@ Same scene, light sets, tables and shadow-map semantics as the shaders:
   shadow atlas   one T² depth tile per shadowed light, P·lookAt(d) (shadow.py), window depth
   visibility     receiver moved along N, (2p+1)² PCF taps of texel-centre depths, lit when
                  d_recv − bias ≤ d_tap; PCSS from the map's Sun angle (``visibility``)
-  diffuse        Σ_{h ∈ row_H(N)} E_h (N·l) V_h, times kd/π
-  specular       Σ_{l ∈ row_L(R)} w(R·l) f(R·l) E_l (N·l) V_l + Σ_{h ∈ row_H(N)} (1 − w) f E_h (N·l) V_h,
-                 times ks, with f(c) = (n+2)/2π · c^n (normalised Phong) and w the cone C weight;
-                 without the glossy path, w = 0 (H alone).
+  diffuse        Σ_{h ∈ row_H(N)} E_h c_h V_h, times kd (1 − F(N·V))/π; c_h the Sun's disc
+                 clipped by the horizon (regions.cap_cosine: N·l away from the horizon)
+  specular       Σ_{l ∈ row_L(R)} F w(R·l) f(R·l) E_l (N·l) V_l + Σ_{h ∈ row_H(N)} F (1 − w) f E_h c_h V_h,
+                 F Schlick's Fresnel of ks at V·half, f(c) = (n+2)/2π · c^n (normalised Phong), w
+                 the cone C weight; without the glossy path, w = 0 (H alone).
 Output (H, W, 4) float64: linear radiance W/(m²·sr) per channel, alpha 1 on geometry; row 0 bottom.
 """
 import numpy as np
 
+from . import regions as rg
 from . import shadow as sh
-from .light_sets import build_tables
+from .light_sets import LUM, build_tables
 from .params_block import MAX_PENUMBRA_TEXELS
 from .raster import rasterize
 
@@ -129,8 +131,16 @@ def gbuffer(scene):
     return mask, p, n, v, scene.material[t]
 
 
-def _accumulate(rows, region, p, n, r, kd_part, spec_fn, want_spec, shadow_fn):
-    """Walk each pixel's row: returns (Σ E (N·l) V, Σ spec_fn(...) E (N·l) V) per pixel."""
+def fresnel(ks, u):
+    """Schlick's Fresnel (…, 3) of specular layers ks (…, 3) at cos u (…,); 0 where ks = 0 (no
+    specular layer: Lambert, or Specular IOR Level 0)."""
+    f = np.clip(1.0 - np.asarray(u, dtype=np.float64), 0.0, 1.0) ** 5
+    return np.where((ks.max(-1) > 0)[..., None], ks + (1.0 - ks) * f[..., None], 0.0)
+
+
+def _accumulate(rows, region, p, n, r, v, ks, kd_part, spec_fn, want_spec, shadow_fn, cap=True):
+    """Walk each pixel's row: returns (Σ E c(N·l) V, Σ F spec_fn(...) E c(N·l) V) per pixel, c the
+    Sun's clipped-cap cosine (cap=True, set H) or max(N·l, 0) (set L), F Schlick at V·half."""
     dsum = np.zeros((len(p), 3))
     ssum = np.zeros((len(p), 3))
     for reg in np.unique(region):
@@ -140,18 +150,22 @@ def _accumulate(rows, region, p, n, r, kd_part, spec_fn, want_spec, shadow_fn):
             d = rows[reg, 1 + 2 * e, :3].astype(np.float64)
             sid = int(rows[reg, 1 + 2 * e, 3])
             c = rows[reg, 2 + 2 * e, :3].astype(np.float64)
+            s2 = float(rows[reg, 2 + 2 * e, 3])
             ndl = n[sel] @ d
-            lit = ndl > 0
+            irr = rg.cap_cosine(ndl, s2) if cap else np.maximum(ndl, 0.0)
+            lit = irr > 0
             if not lit.any():
                 continue
             s = sel[lit]
-            e_n = ndl[lit]
             vis = shadow_fn(sid, d, p[s], n[s]) if sid >= 0 else 1.0
-            contrib = (e_n * vis)[:, None] * c
+            contrib = (irr[lit] * vis)[:, None] * c
             if kd_part:
                 dsum[s] += contrib
             if want_spec:
-                ssum[s] += spec_fn(s, r[s] @ d)[:, None] * contrib
+                h = v[s] + d
+                h /= np.maximum(np.linalg.norm(h, axis=1, keepdims=True), 1e-30)
+                f = fresnel(ks[s], (v[s] * h).sum(1))
+                ssum[s] += f * spec_fn(s, r[s] @ d)[:, None] * contrib
     return dsum, ssum
 
 
@@ -176,14 +190,16 @@ def render_reference(scene, sets, settings, tables=None):
     else:
         h_spec = phong
     reg_h = tables.table_h.lookup(n) if len(tables.table_h) > 1 else np.zeros(len(n), int)
-    dsum, ssum = _accumulate(tables.tex_h, reg_h, p, n, r, True, h_spec, True, shadow_fn)
+    dsum, ssum = _accumulate(tables.tex_h, reg_h, p, n, r, v, ks, True, h_spec, True, shadow_fn)
     if settings.use_glossy:
         gi = np.flatnonzero(glossy_px)
         reg_l = tables.table_l.lookup(r[gi]) if len(tables.table_l) > 1 else np.zeros(len(gi), int)
-        _, s2 = _accumulate(tables.tex_l, reg_l, p[gi], n[gi], r[gi], False,
-                            lambda s, c: l_spec(gi[s], c), True, shadow_fn)
+        _, s2 = _accumulate(tables.tex_l, reg_l, p[gi], n[gi], r[gi], v[gi], ks[gi], False,
+                            lambda s, c: l_spec(gi[s], c), True, shadow_fn, cap=False)
         ssum[gi] += s2
-    rgb = kd / np.pi * dsum + ks * ssum
+    # The diffuse under the specular layer keeps what the layer does not reflect (Principled).
+    fd = np.where(glossy_px, fresnel(ks, (n * v).sum(1)) @ LUM, 0.0)
+    rgb = kd * (1.0 - fd)[:, None] / np.pi * dsum + ssum
     out = np.zeros((scene.height, scene.width, 4))
     out[mask, :3] = rgb
     out[mask, 3] = 1.0

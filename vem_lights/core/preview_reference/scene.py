@@ -35,14 +35,21 @@ class PreviewScene:
                 "shin": rep(self.exponent.reshape(-1, 1))}
 
 
-def material_params(base_colour, roughness, metallic=0.0, lambert=False):
+def dielectric_f0(ior=1.5, specular_level=0.5):
+    """Normal-incidence reflectance of a Principled BSDF's dielectric layer: ((η − 1)/(η + 1))²
+    × 2 · Specular IOR Level (0.5 leaves the IOR's value, 0 turns the layer off), ≤ 1."""
+    eta = max(float(ior), 1.0)
+    return float(min(((eta - 1.0) / (eta + 1.0)) ** 2 * 2.0 * max(float(specular_level), 0.0), 1.0))
+
+
+def material_params(base_colour, roughness, metallic=0.0, lambert=False, f0=0.04):
     """(kd (3,), ks (3,), n) from Principled-style inputs: kd = base·(1 − metallic),
-    ks = mix(0.04, base, metallic); roughness r ↦ Phong exponent n = 2/α² − 2 with α = r²
-    (the Blinn-Phong/Beckmann match), clamped to [1, 10⁴]. Lambert: ks = 0."""
+    ks = mix(f0, base, metallic) (f0: dielectric_f0); roughness r ↦ Phong exponent n = 2/α² − 2
+    with α = r² (the Blinn-Phong/Beckmann match), clamped to [1, 10⁴]. Lambert: ks = 0."""
     base = np.clip(np.asarray(base_colour, dtype=np.float64)[:3], 0.0, None)
     metallic = float(np.clip(metallic, 0.0, 1.0))
     kd = base * (1.0 - metallic)
-    ks = np.zeros(3) if lambert else 0.04 * (1.0 - metallic) + base * metallic
+    ks = np.zeros(3) if lambert else float(f0) * (1.0 - metallic) + base * metallic
     a = max(float(np.clip(roughness, 0.0, 1.0)) ** 2, 1e-2)
     n = float(np.clip(2.0 / (a * a) - 2.0, 1.0, 1e4))
     return kd, ks, n

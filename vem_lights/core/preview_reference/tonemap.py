@@ -18,12 +18,17 @@ LUM = np.array([0.2126, 0.7152, 0.0722])
 DELTA = 1e-6
 
 
-def frame_statistics(hdr):
-    """(log-average, min, max) luminance (W/(m²·sr)) over pixels with alpha > 0 of an (H, W, 4)
-    image (all pixels if none), from the 1st to 99th percentile for min/max (robust to fireflies)."""
+def frame_statistics(hdr, mask=None):
+    """(log-average, min, max) luminance (W/(m²·sr)) over the pixels of mask (H, W) bool, or
+    without one those with alpha > 0 of an (H, W, 4) image (all pixels if none), from the 1st
+    to 99th percentile for min/max (robust to fireflies). The engine passes the geometry's
+    pixels: a world behind it (a sun in the map) must not set the exposure of the set."""
     hdr = np.asarray(hdr, dtype=np.float64)
     lum = hdr[..., :3] @ LUM
-    sel = hdr[..., 3] > 0 if hdr.shape[-1] == 4 else np.ones(lum.shape, bool)
+    if mask is not None:
+        sel = np.asarray(mask, bool)
+    else:
+        sel = hdr[..., 3] > 0 if hdr.shape[-1] == 4 else np.ones(lum.shape, bool)
     v = lum[sel] if sel.any() else lum.ravel()
     v = np.clip(v[np.isfinite(v)], 0, None)
     if v.size == 0:
@@ -65,8 +70,8 @@ class TemporalTonemap:
     def reset(self):
         self.log_lavg = self.key = None
 
-    def update(self, hdr, dt):
-        lavg, lmin, lmax = frame_statistics(hdr)
+    def update(self, hdr, dt, mask=None):
+        lavg, lmin, lmax = frame_statistics(hdr, mask)
         key = self.key_override if self.key_override > 0 else estimate_key(lavg, lmin, lmax)
         if self.log_lavg is None or self.tau <= 0:
             self.log_lavg, self.key = math.log(lavg), key

@@ -81,6 +81,33 @@ float vem_phong(float c)
   return (v_shin + 2.0) / (2.0 * VEM_PI) * pow(max(c, 0.0), v_shin);
 }
 
+/* Irradiance of a Blender Sun per unit Strength at cos θ from its direction: uniform radiance
+ * over a disc of angular radius a (s2 = sin²a), clipped by the horizon (Snyder 1996; Lagarde &
+ * de Rousiers 2014 eq. 21) over π sin²a; s2 = 0: max(cos θ, 0). Mirrors regions.cap_cosine. */
+float vem_cap_cosine(float c, float s2)
+{
+  float sa = sqrt(s2);
+  if (s2 <= 0.0 || c >= sa) {
+    return max(c, 0.0);
+  }
+  if (c <= -sa) {
+    return 0.0;
+  }
+  float st = sqrt(max(1.0 - c * c, 1e-12));
+  float x = sqrt(max(1.0 / s2 - 1.0, 0.0));
+  float y = clamp(-x * c / st, -1.0, 1.0);
+  float sty = st * sqrt(1.0 - y * y);
+  float ill = (c * acos(y) - x * sty) * s2 + atan(sty, x);
+  return max(ill, 0.0) / (VEM_PI * s2);
+}
+
+/* Schlick's Fresnel of the specular layer (ks at normal incidence) at cos u. */
+vec3 vem_fresnel(float u)
+{
+  float f = pow(clamp(1.0 - u, 0.0, 1.0), 5.0);
+  return v_ks + (vec3(1.0) - v_ks) * f;
+}
+
 void main()
 {
   vec3 n = normalize(v_nrm);
@@ -97,18 +124,18 @@ void main()
   vec3 ssum = vec3(0.0);
   for (int e = 0; e < cnt; e++) {
     vec4 a = texelFetch(tex_h, ivec2(1 + 2 * e, reg), 0);
-    float ndl = dot(n, a.xyz);
-    if (ndl <= 0.0) {
+    vec4 c = texelFetch(tex_h, ivec2(2 + 2 * e, reg), 0);
+    float irr = vem_cap_cosine(dot(n, a.xyz), c.w);
+    if (irr <= 0.0) {
       continue;
     }
-    vec3 c = texelFetch(tex_h, ivec2(2 + 2 * e, reg), 0).rgb;
     float vis = (a.w >= 0.0) ? vem_visibility(int(a.w + 0.5), v_pos, n) : 1.0;
-    vec3 contrib = c * (ndl * vis);
+    vec3 contrib = c.rgb * (irr * vis);
     dsum += contrib;
     if (spec) {
       float cr = dot(r, a.xyz);
       float w = glossy ? vem_cone_weight(cr) : 0.0;
-      ssum += ((1.0 - w) * vem_phong(cr)) * contrib;
+      ssum += vem_fresnel(dot(v, normalize(v + a.xyz))) * ((1.0 - w) * vem_phong(cr)) * contrib;
     }
   }
   if (glossy) {
@@ -124,8 +151,10 @@ void main()
       }
       vec3 c = texelFetch(tex_l, ivec2(2 + 2 * e, rl), 0).rgb;
       float vis = (a.w >= 0.0) ? vem_visibility(int(a.w + 0.5), v_pos, n) : 1.0;
-      ssum += (w * vem_phong(cr) * ndl * vis) * c;
+      ssum += vem_fresnel(dot(v, normalize(v + a.xyz))) * (w * vem_phong(cr) * ndl * vis) * c;
     }
   }
-  frag = vec4(v_kd / VEM_PI * dsum + v_ks * ssum, 1.0);
+  /* The diffuse under the specular layer keeps what the layer does not reflect (Principled). */
+  float fd = spec ? dot(vem_fresnel(dot(n, v)), vec3(0.2126, 0.7152, 0.0722)) : 0.0;
+  frag = vec4(v_kd * (1.0 - fd) / VEM_PI * dsum + ssum, 1.0);
 }
