@@ -142,3 +142,39 @@ def test_tonemap_operator_and_temporal_smoothing():
     # After one tau, log L̄ has gone 1 − 1/e of the way.
     assert np.log(lv[-1]) / np.log(100.0) == pytest.approx(1 - np.exp(-1), abs=1e-5)
     assert tm.estimate_key(1.0, 1.0, 1.0) == 0.18
+
+
+def _acne(seg, d, cfg):
+    """Fraction of a lone sphere's pixels facing the sun (N·L > 0.2) that its own shadow map
+    darkens (shadowed < 0.99 × unshadowed): self-shadowing acne."""
+    sp, sn = sc.uv_sphere((0, 0, 1.0), 1.0, seg, seg // 2)
+    qp, qn = sc.quad((0.0, 0.0), 4.0)
+    kd, ks, n = sc.material_params((0.8, 0.8, 0.8), 1.0, lambert=True)
+    vp, eye, fwd = sc.look_at_camera((4.0, -3.0, 2.5), (0, 0, 1.0), 96, 96)
+    s = sc.PreviewScene(np.concatenate([qp, sp]), np.concatenate([qn, sn]),
+                        np.r_[np.zeros(len(qp), int), np.ones(len(sp), int)],
+                        np.array([kd, kd]), np.array([ks, ks]), np.array([n, n]), vp, eye, fwd, False, 96, 96)
+    lit = rr.render_reference(s, build_light_sets([0], [d], [[3.0] * 3], 1, 1), cfg)
+    free = rr.render_reference(s, build_light_sets([0], [d], [[3.0] * 3], 1, 0), cfg)
+    mask, p, nrm, _, mat = rr.gbuffer(s)
+    on = np.zeros(mask.shape, bool)
+    on[mask] = (mat == 1) & (nrm @ d > 0.2)
+    dark = lit[..., :3].max(-1) < 0.99 * free[..., :3].max(-1)
+    return float(dark[on].mean()), int(on.sum())
+
+
+def test_no_shadow_acne_on_a_sphere_at_the_default_bias():
+    """Seeded random suns over spheres of 16 to 64 segments (flat facets under smooth normals):
+    at the default bias no pixel facing the sun is self-shadowed; with the normal offset off
+    (the control) the same scenes show acne."""
+    rng = np.random.default_rng(21)
+    cfg = PreviewSettings(shadow_count=1)
+    control = []
+    for trial in range(6):
+        el, az = rng.uniform(0.25, 1.4), rng.uniform(0, 2 * np.pi)
+        d = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        seg = (16, 32, 64)[trial % 3]
+        frac, count = _acne(seg, d, cfg)
+        assert count > 200 and frac == 0.0, (trial, seg, d, frac)
+        control.append(_acne(seg, d, dataclasses.replace(cfg, bias_normal=0.0, bias_slope=0.0))[0])
+    assert max(control) > 0.01, control

@@ -9,6 +9,10 @@ from . import shadow as sh
 
 # Widest penumbra (and blocker search) of a soft shadow, texels: bounds a wide Sun's filter cost.
 MAX_PENUMBRA_TEXELS = 16.0
+# The slope bias grows with tan(incidence) up to this; past it (N·L below GRAZING_COS) a shadow
+# map cannot tell a receiver from itself, so shadows fade out there instead of turning to acne.
+MAX_SLOPE_TAN = 10.0
+GRAZING_COS = 1.0 / math.sqrt(1.0 + MAX_SLOPE_TAN ** 2)
 
 
 def pack_params(scene, tables, settings, bounds, grid):
@@ -25,7 +29,7 @@ def pack_params(scene, tables, settings, bounds, grid):
                 math.cos(ha * (1.0 - soft)) if soft > 0 else 1.0)
     i = f.view(np.int32)
     i[48:52] = (grid, settings.shadow_resolution, settings.pcf_radius, bool(settings.soft_shadows))
-    f[52:56] = (settings.bias_normal, MAX_PENUMBRA_TEXELS, 0.0, 0.0)
+    f[52:56] = (settings.bias_normal, MAX_PENUMBRA_TEXELS, GRAZING_COS, 0.0)
     i[56:60] = (tables.table_h.resolution, tables.table_l.resolution,
                 len(tables.table_h) > 1, len(tables.table_l) > 1)
     i[60:64] = (bool(settings.use_glossy), soft > 0, 0, 0)

@@ -16,7 +16,7 @@ import numpy as np
 from . import regions as rg
 from . import shadow as sh
 from .light_sets import LUM, build_tables
-from .params_block import MAX_PENUMBRA_TEXELS
+from .params_block import GRAZING_COS, MAX_PENUMBRA_TEXELS
 from .raster import rasterize
 
 
@@ -65,10 +65,15 @@ def visibility(atlas, k, d, tan_r, p, n, centre, radius, grid, settings):
     bias_normal × sin(incidence) texels, its depth is biased by (const + slope·tan) texels;
     PCF of (2p+1)² taps, or with soft_shadows and tan_r > 0 PCSS: blocker search over the widest
     penumbra possible from the receiver's depth, taps spread over blocker-to-receiver depth ×
-    T × tan_r texels (≤ MAX_PENUMBRA_TEXELS). Mirrors vem_visibility (main_frag.glsl)."""
+    T × tan_r texels (≤ MAX_PENUMBRA_TEXELS). Below the receiver's horizon (N·d ≤ 0: a wide Sun
+    lights it with the part of its disc above) unshadowed; shadows fade in over N·d < GRAZING_COS
+    (past the slope bias's clamp no bias separates a receiver from itself). Mirrors
+    vem_visibility (main_frag.glsl)."""
     res = int(settings.shadow_resolution)
     texel = 2.0 * radius / res
-    nl = np.clip(n @ d, 1e-3, 1.0)
+    ndl = n @ d
+    fade = np.clip(ndl / GRAZING_COS, 0.0, 1.0)       # 0 below the horizon: unshadowed
+    nl = np.clip(ndl, 1e-3, 1.0)
     sinv = np.sqrt(1.0 - nl * nl)
     tanv = np.minimum(sinv / nl, 10.0)
     po = p + n * (settings.bias_normal * texel * sinv)[:, None]
@@ -83,7 +88,7 @@ def visibility(atlas, k, d, tan_r, p, n, centre, radius, grid, settings):
     outside = (uv < 0).any(1) | (uv > 1).any(1) | (depth > 1)
     if not settings.soft_shadows or tan_r <= 0:
         vis = _taps_lit(atlas, tx, ty, cx, cy, res, pcf, 1.0, depth)
-        return np.where(outside, 1.0, vis)
+        return np.where(outside, 1.0, 1.0 - fade * (1.0 - vis))
     m = max(pcf, 2)
     search = np.minimum(depth * res * tan_r, MAX_PENUMBRA_TEXELS)
     bsum = np.zeros(len(p))
@@ -109,7 +114,7 @@ def visibility(atlas, k, d, tan_r, p, n, centre, radius, grid, settings):
                 y = np.clip(ty[sel] + np.floor(dy * st + 0.5).astype(np.int64), 0, res - 1) + cy * res
                 lit[sel] += depth[sel] <= atlas[y, x]
         vis[sel] = lit[sel] / (2 * m + 1) ** 2
-    return np.where(outside, 1.0, vis)
+    return np.where(outside, 1.0, 1.0 - fade * (1.0 - vis))
 
 
 def gbuffer(scene):
@@ -126,7 +131,13 @@ def gbuffer(scene):
     else:
         v = scene.cam_pos - p
         v /= np.linalg.norm(v, axis=1, keepdims=True)
-    flip = (n * v).sum(1) < 0          # shade back faces from the side the camera sees
+    # Back faces (the camera behind the triangle's plane: GL's gl_FrontFacing with CCW front
+    # faces) are shaded from the side the camera sees. By the face, not the smooth normal: at a
+    # low-poly silhouette the interpolated normal may point away from a front face, and flipping
+    # it there would shade the point as if it faced the other way (black specks under spheres).
+    q = scene.positions[t]
+    face = np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0])
+    flip = (face * v).sum(1) < 0
     n[flip] = -n[flip]
     return mask, p, n, v, scene.material[t]
 

@@ -22,7 +22,10 @@ float vem_taps_lit(ivec2 tile, ivec2 t, int m, float step, float depth)
 
 /* Visibility of p (shading normal n) for shadow map k: the map's direction and tan(angular
  * radius) come from shadow_dirs. Receiver moved along n by the normal bias × sin(incidence),
- * depth biased by (const + slope · tan(incidence)) texels. A Sun with an angle gets PCSS: a
+ * depth biased by (const + slope · tan(incidence)) texels. Where the map's direction is below
+ * the receiver's horizon (a wide Sun lights it with the part of its disc above), the map says
+ * nothing: unshadowed; the shadow fades in over N·L < soft.z, where tan(incidence) passes the
+ * slope bias's clamp and no bias tells a receiver from itself (acne on grazing planes). A Sun with an angle gets PCSS: a
  * blocker search over the widest penumbra it can have from here, then taps spread over the
  * penumbra (blocker-to-receiver depth × T × tan(radius) texels). Mirrors render.visibility. */
 float vem_visibility(int k, vec3 p, vec3 n)
@@ -30,7 +33,12 @@ float vem_visibility(int k, vec3 p, vec3 n)
   vec4 sd = texelFetch(shadow_dirs, ivec2(k, 0), 0);
   int res = vem.shadow.y;
   float texel = 2.0 * vem.scene.w / float(res);
-  float nl = clamp(dot(n, sd.xyz), 1e-3, 1.0);
+  float ndl = dot(n, sd.xyz);
+  if (ndl <= 0.0) {
+    return 1.0;
+  }
+  float nl = clamp(ndl, 1e-3, 1.0);
+  float fade = clamp(ndl / vem.soft.z, 0.0, 1.0);
   float sinv = sqrt(1.0 - nl * nl);
   float tanv = min(sinv / nl, 10.0);
   vec3 po = p + n * (vem.soft.x * texel * sinv);
@@ -44,7 +52,7 @@ float vem_visibility(int k, vec3 p, vec3 n)
   ivec2 tile = ivec2(k % vem.shadow.x, k / vem.shadow.x) * res;
   int pcf = vem.shadow.z;
   if (vem.shadow.w == 0 || sd.w <= 0.0) {
-    return vem_taps_lit(tile, t, pcf, 1.0, depth);
+    return mix(1.0, vem_taps_lit(tile, t, pcf, 1.0, depth), fade);
   }
   int m = max(pcf, 2);
   float search = min(depth * float(res) * sd.w, vem.soft.y);
@@ -64,7 +72,7 @@ float vem_visibility(int k, vec3 p, vec3 n)
     return 1.0;
   }
   float pen = clamp((depth - bsum / bcount) * float(res) * sd.w, float(pcf), vem.soft.y);
-  return vem_taps_lit(tile, t, m, pen / float(m), depth);
+  return mix(1.0, vem_taps_lit(tile, t, m, pen / float(m), depth), fade);
 }
 
 float vem_cone_weight(float c)
@@ -112,7 +120,7 @@ void main()
 {
   vec3 n = normalize(v_nrm);
   vec3 v = (vem.cam_pos.w > 0.5) ? -vem.cam_fwd.xyz : normalize(vem.cam_pos.xyz - v_pos);
-  if (dot(n, v) < 0.0) {
+  if (!gl_FrontFacing) {   /* back faces from the side the camera sees (render.gbuffer) */
     n = -n;
   }
   vec3 r = 2.0 * dot(n, v) * n - v;
