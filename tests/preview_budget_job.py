@@ -5,6 +5,8 @@ Usage: python preview_budget_job.py OUT.npz [RES]"""
 import os
 import sys
 
+import time
+
 import bpy
 import numpy as np
 
@@ -13,8 +15,10 @@ from preview_gpu_job import build_scene  # noqa: E402
 
 import vem_lights  # noqa: E402
 from vem_lights.blender.preview import extract  # noqa: E402
+from vem_lights.blender.preview.gpu_renderer import PreviewRenderer  # noqa: E402
 from vem_lights.core import image_io  # noqa: E402
 from vem_lights.core.preview_reference.frame_budget import stats_for, stats_key  # noqa: E402
+from vem_lights.core.preview_reference.light_sets import LUM  # noqa: E402
 
 
 FACTOR = 2.0    # the budget: 1/FACTOR of the full-count frame time
@@ -59,6 +63,28 @@ def main(out, res):
         r["power_drawn"] = [f.power_drawn for f in fr]
         r["power_total"] = [f.power_total for f in fr]
         r["img_budget"] = img
+    # An artificially slow stretch: the GPU wait of frames 6–11 takes 6 full frames longer. The
+    # target is met by every light otherwise, so N falls there and comes back after.
+    p.target_fps = 1.0 / (3.0 * r["t_full"])
+    orig = PreviewRenderer.finish
+    slow = [0.0]
+
+    def finish(self, tex):
+        orig(self, tex)
+        time.sleep(slow[0])
+
+    PreviewRenderer.finish = finish
+    lum, drawn, secs = [], [], []
+    for i in range(40):
+        slow[0] = 6.0 * r["t_full"] if 6 <= i < 12 else 0.0
+        img = render(sc, out, f"slow{i}")
+        lum.append(float((img @ LUM).mean()))
+        f = st.frames[-1]
+        drawn.append(f.lights_drawn)
+        secs.append(f.seconds)
+    PreviewRenderer.finish = orig
+    r["slow_lum"], r["slow_drawn"], r["slow_seconds"] = lum, drawn, secs
+    r["slow_budget_s"] = 1.0 / p.target_fps
     p.frame_budget = False
     r["img_off_again"] = render(sc, out, "off2")
     dg = bpy.context.evaluated_depsgraph_get()

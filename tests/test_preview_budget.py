@@ -241,3 +241,22 @@ def test_engine_without_a_binding_budget_changes_nothing(job):
     assert list(job["loose_drawn"]) == [total] * 3
     np.testing.assert_array_equal(job["img_loose"], job["img_off"])
     np.testing.assert_array_equal(job["img_off_again"], job["img_off"])
+
+
+def test_an_artificially_slow_stretch_cuts_n_and_it_comes_back_without_popping(job):
+    """Budget = 3 full-count frames: met by every light. Frames 6–11 wait 6 full frames longer
+    on the GPU (the engine's finish() made slow): the measured frame time drives N down there,
+    and back up after, growing by at most the controller's step a frame; the drawn power is kept
+    every frame (the prefix is rescaled), so the image's brightness does not pop."""
+    total = int(job["total"][0])
+    drawn, lum = [int(x) for x in job["slow_drawn"]], np.asarray(job["slow_lum"])
+    print("\nN per frame:", drawn)
+    assert drawn[:6] == [total] * 6, drawn
+    assert min(drawn[6:14]) < 0.6 * total, drawn
+    assert max(drawn[25:]) == total, drawn
+    low = int(np.argmin(drawn))
+    step = FrameBudget(1.0).max_step
+    assert all(b - a <= step for a, b in zip(drawn[low:], drawn[low + 1:])), drawn
+    ref = lum[0]
+    assert np.all(np.abs(lum / ref - 1) <= 0.03), lum / ref
+    assert np.all(np.abs(np.diff(lum)) <= 0.02 * ref), np.diff(lum) / ref

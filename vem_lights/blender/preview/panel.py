@@ -31,10 +31,13 @@ class VEM_PT_preview(bpy.types.Panel):
         sub.prop(s, "budget_low")
         col = layout.column(heading="Shadows")
         col.prop(s, "shadow_count")
+        col.prop(s, "shadow_fallback")
+        col.prop(s, "soft_shadows")
         col.prop(s, "shadow_resolution")
         col.prop(s, "pcf_radius")
         col.prop(s, "bias_const")
         col.prop(s, "bias_slope")
+        col.prop(s, "bias_normal")
         col = layout.column(heading="Culling")
         col.prop(s, "use_culling")
         sub = col.column()
@@ -59,5 +62,6 @@ class VEM_PT_preview(bpy.types.Panel):
         for mode in ("viewport", "render"):
             last = stats_for(stats_key(context.scene.name, mode)).last
             if last is not None:
-                col.label(text=f"{mode.title()}: {last.seconds * 1e3:.1f} ms, lights {last.lights_drawn}/"
-                               f"{last.lights_total}, shadow maps {last.shadow_maps}")
+                fps = 1.0 / last.seconds if last.seconds > 0 else 0.0
+                col.label(text=f"{mode.title()}: {last.seconds * 1e3:.1f} ms ({fps:.1f} fps), lights "
+                               f"{last.lights_drawn}/{last.lights_total}, shadow maps {last.shadow_maps}")
