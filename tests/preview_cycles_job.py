@@ -25,7 +25,7 @@ import vem_lights
 from vem_lights.blender import lamp_pool
 from vem_lights.blender.preview import extract
 from vem_lights.core import image_io, paths
-from vem_lights.core.preview_reference.raster import rasterize
+from vem_eval.preview_oracle.raster import rasterize
 from vem_lights.core.sampling.sampler import sample_lights
 
 WIDTH, SAMPLES = 80, 32

@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from vem_lights.core.preview_reference import regions as rg
-from vem_lights.core.preview_reference.light_sets import (FOREIGN_ID_BASE, LUM, SOURCE_ID_FIRST,
+from vem_lights.core.preview import regions as rg
+from vem_lights.core.preview.light_sets import (FOREIGN_ID_BASE, LUM, SOURCE_ID_FIRST,
                                                           build_light_sets, build_tables, light_order)
-from vem_lights.core.preview_reference.settings import PreviewSettings
+from vem_lights.core.preview.settings import PreviewSettings
 
 
 def _dirs(n, seed):

@@ -2,7 +2,7 @@
 no bpy. Needs only numpy + moderngl (+ this repo).
 
 1. check: a tiny sphere-on-plane frame (64², 72 shadow maps of 64², 144 lights) against the numpy
-   reference renderer (core/preview_reference) with the bound of tests/test_preview_gpu.py;
+   reference renderer (core/preview) with the bound of tests/test_preview_gpu.py;
    culling vs brute force; the tone-map pass vs numpy.
 2. bench (unless --check-only): frame time (shadow atlas + illumination + read-back, median of
    --repeat after one warm-up) against light count |H| and shadow count K, each with culling on
@@ -28,11 +28,11 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(HERE)))
 import numpy as np  # noqa: E402
 
 from benchmarks.gpu_harness.gl_renderer import ContextError, GLRenderer  # noqa: E402
-from vem_lights.core.preview_reference import render as rr  # noqa: E402
-from vem_lights.core.preview_reference import scene as sc  # noqa: E402
-from vem_lights.core.preview_reference import tonemap as tm  # noqa: E402
-from vem_lights.core.preview_reference.light_sets import build_light_sets, build_tables  # noqa: E402
-from vem_lights.core.preview_reference.settings import PreviewSettings  # noqa: E402
+from vem_eval.preview_oracle import render as rr  # noqa: E402
+from vem_lights.core.preview import scene as sc  # noqa: E402
+from vem_lights.core.preview import tonemap as tm  # noqa: E402
+from vem_lights.core.preview.light_sets import build_light_sets, build_tables  # noqa: E402
+from vem_lights.core.preview.settings import PreviewSettings  # noqa: E402
 
 HDRI = "sunrise"
 LIGHT_COUNTS = (144, 1024)

@@ -12,9 +12,10 @@ import bpy
 import gpu
 import numpy as np
 
-from ...core.preview_reference import tonemap as tm
-from ...core.preview_reference.frame_budget import prefix_index, stats_for, stats_key
-from ...core.preview_reference.light_sets import build_tables, lamp_sets
+from ...core.envmap import LUMINANCE_REC709
+from ...core.preview import tonemap as tm
+from ...core.preview.frame_budget import prefix_index, stats_for, stats_key
+from ...core.preview.light_sets import build_tables, lamp_sets
 from . import extract
 from .gpu_renderer import PreviewRenderer, read
 from .properties import to_settings
@@ -48,7 +49,7 @@ def draw_hdr(renderer, pscene, lamps, settings, stats=None, background=None):
     if stats is not None:
         renderer.finish(tex)
         seconds = time.perf_counter() - t0
-        lum = np.array([0.2126, 0.7152, 0.0722])
+        lum = LUMINANCE_REC709
         stats.record(seconds, len(drawn), len(lamps), len(sets.shadow_dirs),
                      float((np.asarray(drawn.rgb) @ lum).sum()) if len(drawn) else 0.0,
                      float((np.asarray(lamps.rgb) @ lum).sum()) if len(lamps) else 0.0, scale)

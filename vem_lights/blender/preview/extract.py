@@ -12,8 +12,8 @@ import re
 
 import numpy as np
 
-from ...core.preview_reference.light_sets import FOREIGN_ID_BASE, Lamps
-from ...core.preview_reference.scene import PreviewScene, dielectric_f0, material_params
+from ...core.preview.light_sets import FOREIGN_ID_BASE, Lamps
+from ...core.preview.scene import PreviewScene, dielectric_f0, material_params
 from ..lamp_pool import COLLECTION
 
 _VEM_NAME = re.compile(r"^VEM Sun (\d+)")

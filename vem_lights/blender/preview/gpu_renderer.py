@@ -1,6 +1,6 @@
 """The preview's GPU passes through Blender's gpu module: shadow atlas, illumination, tone mapping.
 
-Inputs are the plain arrays of core/preview_reference (PreviewScene, LightSets, ShadingTables,
+Inputs are the plain arrays of core/preview (PreviewScene, LightSets, ShadingTables,
 PreviewSettings); a GPU context must be current (RenderEngine with bl_use_gpu_context, or a
 draw handler). Textures are RGBA32F/R32F, the atlas DEPTH_COMPONENT32F.
 """
@@ -9,8 +9,8 @@ import gpu
 import numpy as np
 from gpu_extras.batch import batch_for_shader
 
-from ...core.preview_reference import shadow as sh
-from ...core.preview_reference.params_block import pack_params, shadow_dir_texels
+from ...core.preview import shadow as sh
+from ...core.preview.params_block import pack_params, shadow_dir_texels
 from . import shaders
 
 

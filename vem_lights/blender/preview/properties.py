@@ -5,7 +5,7 @@ import math
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty
 
-from ...core.preview_reference.settings import PreviewSettings
+from ...core.preview.settings import PreviewSettings
 
 _D = PreviewSettings()     # the one place the preview's defaults are set
 

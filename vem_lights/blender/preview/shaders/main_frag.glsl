@@ -1,7 +1,7 @@
 /* Illumination pass (paper 4.1, 4.2, 5.2): walk the TexL row of the normal's region (set H:
  * diffuse, and specular outside the cone C) and, for glossy materials, the row of the reflected
  * vector's region (set L: specular inside C), with PCF shadow-map visibility from the atlas.
- * Mirrors core/preview_reference/render.py. Output: linear HDR radiance, alpha 1. */
+ * Mirrors vem_eval/preview_oracle/render.py. Output: linear HDR radiance, alpha 1. */
 #define VEM_PI 3.14159265358979
 
 /* Lit fraction of the (2m+1)² taps of tile `tile` around texel t, tap (dx, dy) at texel
