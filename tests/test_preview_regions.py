@@ -164,3 +164,28 @@ def test_cap_cosine_is_the_clipped_disc_integral():
     np.testing.assert_allclose(v[far], c[far], rtol=1e-12)
     assert np.all(v[c <= -np.sin(0.3)] == 0) and np.all(np.diff(v) >= -1e-12)
     np.testing.assert_allclose(rg.cap_cosine(c, 0.0), np.maximum(c, 0))
+
+
+def test_h_keeps_a_split_sun_where_it_is():
+    """A sky of equal lights plus a sun split over four lights whose ids fall in and out of the
+    prefix (seeded families): H carries L's total, and the power within 10° of the sun in H is
+    L's there (each L light's power goes to its nearest H light), where a uniform rescale of the
+    prefix would scale the sun by the share of its lights the prefix happened to hold."""
+    rng = np.random.default_rng(8)
+    for trial in range(8):
+        n, nh = 200, 40
+        d = _dirs(n, 100 + trial)
+        rgb = np.full((n, 3), 0.01)
+        sun = d[0] + 0.0
+        ids = rng.permutation(n)
+        near = rng.choice(np.arange(1, n), 3, replace=False)
+        for j in near:
+            d[j] = sun + rng.normal(scale=0.01, size=3)
+            d[j] /= np.linalg.norm(d[j])
+        rgb[np.r_[0, near]] = 1.0
+        s = build_light_sets(ids, d, rgb, nh, 0)
+        np.testing.assert_allclose(s.h_rgb.sum(0), s.l_rgb.sum(0), rtol=1e-12)
+        cone = lambda dirs: dirs @ sun >= np.cos(np.radians(10))
+        in_l = s.l_rgb[cone(s.l_dirs)].sum()
+        if cone(s.h_dirs).any():
+            np.testing.assert_allclose(s.h_rgb[cone(s.h_dirs)].sum(), in_l, rtol=0.05, err_msg=str(trial))

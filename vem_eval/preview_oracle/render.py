@@ -49,14 +49,18 @@ def shadow_atlas(scene, sets, settings):
     return atlas, centre, radius, g
 
 
-def _taps_lit(atlas, tx, ty, cx, cy, res, m, step, depth):
-    """Lit fraction of the (2m+1)² taps at texel (tx, ty) + round((dx, dy)·step) of tile (cx, cy)."""
+def _taps_lit(atlas, tx, ty, cx, cy, res, m, step, depth, grad=None):
+    """Lit fraction of the (2m+1)² taps at texel (tx, ty) + o, o = round((dx, dy)·step), of tile
+    (cx, cy); a tap o texels away compares depth + o·grad/T (grad (P, 2): the receiver's own
+    plane, texels of depth per texel; None: 0)."""
     lit = np.zeros(len(depth))
     for dy in range(-m, m + 1):
         for dx in range(-m, m + 1):
-            x = np.clip(tx + np.floor(dx * step + 0.5).astype(np.int64), 0, res - 1) + cx * res
-            y = np.clip(ty + np.floor(dy * step + 0.5).astype(np.int64), 0, res - 1) + cy * res
-            lit += depth <= atlas[y, x]
+            ox, oy = np.floor(dx * step + 0.5), np.floor(dy * step + 0.5)
+            x = np.clip(tx + ox.astype(np.int64), 0, res - 1) + cx * res
+            y = np.clip(ty + oy.astype(np.int64), 0, res - 1) + cy * res
+            dd = depth if grad is None else depth + (ox * grad[:, 0] + oy * grad[:, 1]) / res
+            lit += dd <= atlas[y, x]
     return lit / (2 * m + 1) ** 2
 
 
@@ -91,15 +95,20 @@ def visibility(atlas, k, d, tan_r, p, n, centre, radius, grid, settings):
         vis = _taps_lit(atlas, tx, ty, cx, cy, res, pcf, 1.0, depth)
         return np.where(outside, 1.0, 1.0 - fade * (1.0 - vis))
     m = max(pcf, 2)
+    # Depth of the receiver's tangent plane per texel along the map's s, u axes (the view's
+    # rows 0, 1): (N·s, N·u)/(N·d), at most the slope bias's tan.
+    grad = (n @ m4[:2, :3].T * radius) / nl[:, None]
+    grad *= np.minimum(1.0, 10.0 / np.maximum(np.linalg.norm(grad, axis=1), 1e-6))[:, None]
     search = np.minimum(depth * res * tan_r, MAX_PENUMBRA_TEXELS)
     bsum = np.zeros(len(p))
     bcount = np.zeros(len(p))
     for dy in range(-m, m + 1):
         for dx in range(-m, m + 1):
-            x = np.clip(tx + np.floor(dx * (search / m) + 0.5).astype(np.int64), 0, res - 1) + cx * res
-            y = np.clip(ty + np.floor(dy * (search / m) + 0.5).astype(np.int64), 0, res - 1) + cy * res
+            ox, oy = np.floor(dx * (search / m) + 0.5), np.floor(dy * (search / m) + 0.5)
+            x = np.clip(tx + ox.astype(np.int64), 0, res - 1) + cx * res
+            y = np.clip(ty + oy.astype(np.int64), 0, res - 1) + cy * res
             z = atlas[y, x]
-            blk = z < depth
+            blk = z < depth + (ox * grad[:, 0] + oy * grad[:, 1]) / res
             bsum += np.where(blk, z, 0.0)
             bcount += blk
     avg = bsum / np.maximum(bcount, 1)
@@ -107,14 +116,7 @@ def visibility(atlas, k, d, tan_r, p, n, centre, radius, grid, settings):
     vis = np.ones(len(p))
     sel = bcount > 0
     if sel.any():
-        lit = np.zeros(len(p))
-        for dy in range(-m, m + 1):
-            for dx in range(-m, m + 1):
-                st = pen[sel] / m
-                x = np.clip(tx[sel] + np.floor(dx * st + 0.5).astype(np.int64), 0, res - 1) + cx * res
-                y = np.clip(ty[sel] + np.floor(dy * st + 0.5).astype(np.int64), 0, res - 1) + cy * res
-                lit[sel] += depth[sel] <= atlas[y, x]
-        vis[sel] = lit[sel] / (2 * m + 1) ** 2
+        vis[sel] = _taps_lit(atlas, tx[sel], ty[sel], cx, cy, res, m, pen[sel] / m, depth[sel], grad[sel])
     return np.where(outside, 1.0, 1.0 - fade * (1.0 - vis))
 
 

@@ -2,10 +2,11 @@
 
 Order: lights outside the progressive sequence first (ids ≥ SOURCE_ID_FIRST: the tracked
 estimator's compact-source lights, then hand-placed suns from FOREIGN_ID_BASE), by id, then the
-sequence by id. L: every light in that order. H: the first |H| of L; the sequence part of H is
-rescaled so its luminance carries the whole sequence's (Observation 1: a prefix of a progressive
-sequence is itself a progressive sample), lights outside it keep their own power (they are
-single lamps, typically the sun or a key light: nothing stands in for them).
+sequence by id. L: every light in that order. H: the first |H| of L (Observation 1: a prefix of
+a progressive sequence is itself a progressive sample); each sequence light of H carries the
+power and colour of the sequence lights nearest to it (its Voronoi cell among H), so H's total
+is L's and stays where the map has it; lights outside the sequence keep their own power (they
+are single lamps, typically the sun or a key light: nothing stands in for them).
 Shadows: the first K lights of H that cast shadows own maps 0…K−1; every other light that casts
 shadows uses the map of the nearest such light (5.2.1: "the most relevant shadow map"), so no
 lamp lights the scene through an occluder; a lamp with shadows off (Blender's Cast Shadow) has
@@ -127,8 +128,17 @@ def build_light_sets(ids, directions, rgb, high_count, shadow_count, angle=None,
     lum = c @ LUM
     tot_l, tot_h = float(lum[seq].sum()), float(lum[:nh][seq[:nh]].sum())
     if tot_h > 0:
+        # Every sequence light's power goes to its nearest sequence light of H (its Voronoi
+        # cell), so power stays where the map has it: a small bright source split over a few
+        # lights keeps its power when only some of them are in H (a uniform rescale would
+        # scale the whole prefix by the share it happened to draw; with equal powers the two
+        # agree on average: Observation 1).
+        hs_idx = np.flatnonzero(seq[:nh])
+        cell = np.argmax(d[seq] @ d[hs_idx].T, axis=1)
+        agg = np.zeros((len(hs_idx), 3))
+        np.add.at(agg, cell, c[seq])
+        hc[hs_idx] = agg
         scale = tot_l / tot_h
-        hc[seq[:nh]] *= scale
     else:       # no sequence light in H (or no power in it): H carries everything
         kept = float(lum[:nh].sum())
         scale = float(lum.sum()) / kept if kept > 0 else (n / nh if nh else 1.0)

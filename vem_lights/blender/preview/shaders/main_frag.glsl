@@ -5,8 +5,10 @@
 #define VEM_PI 3.14159265358979
 
 /* Lit fraction of the (2m+1)² taps of tile `tile` around texel t, tap (dx, dy) at texel
- * t + round((dx, dy) * step), for a receiver at window depth `depth`. */
-float vem_taps_lit(ivec2 tile, ivec2 t, int m, float step, float depth)
+ * t + o, o = round((dx, dy) * step), for a receiver at window depth `depth` whose own plane
+ * changes depth by grad texels per texel: a tap o texels away compares depth + o·grad / T
+ * (receiver-plane depth, so a wide filter does not shadow a receiver with itself). */
+float vem_taps_lit(ivec2 tile, ivec2 t, int m, float step, float depth, vec2 grad)
 {
   int res = vem.shadow.y;
   float lit = 0.0;
@@ -14,7 +16,8 @@ float vem_taps_lit(ivec2 tile, ivec2 t, int m, float step, float depth)
     for (int dx = -m; dx <= m; dx++) {
       ivec2 o = ivec2(floor(vec2(float(dx), float(dy)) * step + 0.5));
       ivec2 s = clamp(t + o, ivec2(0), ivec2(res - 1)) + tile;
-      lit += (depth <= texelFetch(atlas, s, 0).r) ? 1.0 : 0.0;
+      float d = depth + dot(vec2(o), grad) / float(res);
+      lit += (d <= texelFetch(atlas, s, 0).r) ? 1.0 : 0.0;
     }
   }
   return lit / float((2 * m + 1) * (2 * m + 1));
@@ -42,7 +45,8 @@ float vem_visibility(int k, vec3 p, vec3 n)
   float sinv = sqrt(1.0 - nl * nl);
   float tanv = min(sinv / nl, 10.0);
   vec3 po = p + n * (vem.soft.x * texel * sinv);
-  vec4 q = vem.shadow_proj * vem_look_at(sd.xyz, vem.scene.xyz, vem.scene.w) * vec4(po, 1.0);
+  mat4 view = vem_look_at(sd.xyz, vem.scene.xyz, vem.scene.w);
+  vec4 q = vem.shadow_proj * view * vec4(po, 1.0);
   vec2 uv = q.xy * 0.5 + 0.5;
   float depth = q.z * 0.5 + 0.5 - (vem.bias.x + vem.bias.y * tanv) / float(res);
   if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || depth > 1.0) {
@@ -52,9 +56,14 @@ float vem_visibility(int k, vec3 p, vec3 n)
   ivec2 tile = ivec2(k % vem.shadow.x, k / vem.shadow.x) * res;
   int pcf = vem.shadow.z;
   if (vem.shadow.w == 0 || sd.w <= 0.0) {
-    return mix(1.0, vem_taps_lit(tile, t, pcf, 1.0, depth), fade);
+    return mix(1.0, vem_taps_lit(tile, t, pcf, 1.0, depth, vec2(0.0)), fade);
   }
   int m = max(pcf, 2);
+  /* Depth of the receiver's tangent plane per texel along the map's s and u axes (rows 0, 1
+   * of the view): (N·s, N·u)/(N·d), at most the slope bias's tan. */
+  vec2 grad = vec2(dot(n, vec3(view[0][0], view[1][0], view[2][0])),
+                   dot(n, vec3(view[0][1], view[1][1], view[2][1]))) / nl;
+  grad *= min(1.0, 10.0 / max(length(grad), 1e-6));
   float search = min(depth * float(res) * sd.w, vem.soft.y);
   float bsum = 0.0;
   float bcount = 0.0;
@@ -62,7 +71,7 @@ float vem_visibility(int k, vec3 p, vec3 n)
     for (int dx = -m; dx <= m; dx++) {
       ivec2 o = ivec2(floor(vec2(float(dx), float(dy)) * (search / float(m)) + 0.5));
       float z = texelFetch(atlas, clamp(t + o, ivec2(0), ivec2(res - 1)) + tile, 0).r;
-      if (z < depth) {
+      if (z < depth + dot(vec2(o), grad) / float(res)) {
         bsum += z;
         bcount += 1.0;
       }
@@ -72,7 +81,7 @@ float vem_visibility(int k, vec3 p, vec3 n)
     return 1.0;
   }
   float pen = clamp((depth - bsum / bcount) * float(res) * sd.w, float(pcf), vem.soft.y);
-  return mix(1.0, vem_taps_lit(tile, t, m, pen / float(m), depth), fade);
+  return mix(1.0, vem_taps_lit(tile, t, m, pen / float(m), depth, grad), fade);
 }
 
 float vem_cone_weight(float c)
