@@ -25,10 +25,13 @@ import vem_lights
 from vem_lights.blender import lamp_pool
 from vem_lights.blender.preview import extract
 from vem_lights.core import image_io, paths
+from vem_lights.core.envmap import LUMINANCE_REC709
+from vem_lights.core.preview.regions import cap_cosine
 from vem_eval.preview_oracle.raster import rasterize
 from vem_lights.core.sampling.sampler import sample_lights
 
 WIDTH, SAMPLES = 80, 32
+PLANE_ALBEDO = 0.5
 HDRIS = ("sunrise", "courtyard", "forest", "city")
 COUNTS = (16, 64, 256)
 # (elevation°, azimuth°, angle°) of the single suns.
@@ -53,7 +56,7 @@ def build_scene(width):
     vem_lights.register()
     sc = bpy.context.scene
     bpy.ops.mesh.primitive_plane_add(size=8.0)
-    bpy.context.object.data.materials.append(material("plane", (0.5, 0.5, 0.5), 1.0, specular=0.0))
+    bpy.context.object.data.materials.append(material("plane", (PLANE_ALBEDO,) * 3, 1.0, specular=0.0))
     for name, loc, mat in (("diffuse", (-0.8, 0.2, 0.6), material("diffuse", (0.8, 0.8, 0.8), 1.0, specular=0.0)),
                            ("glossy", (0.8, -0.2, 0.6), material("glossy", (0.7, 0.3, 0.2), 0.3))):
         bpy.ops.mesh.primitive_uv_sphere_add(segments=32, ring_count=16, radius=0.6, location=loc)
@@ -116,7 +119,16 @@ def set_sun(sc, elevation, azimuth, angle):
     return ob
 
 
+def unshadowed_plane(sc):
+    """Luminance radiance of the plane (albedo PLANE_ALBEDO, normal +Z) with no shadows, from
+    the lamps as the render has them: Σ E · (the Sun disc's clipped cosine) · albedo/π."""
+    lamps = extract.sun_lights(bpy.context.evaluated_depsgraph_get(), "ALL")
+    e = lamps.rgb @ LUMINANCE_REC709
+    return float(PLANE_ALBEDO / np.pi * (e * cap_cosine(lamps.directions[:, 2], np.sin(lamps.angle / 2) ** 2)).sum())
+
+
 def both(sc, out, name, res, times):
+    res[f"unshadowed_{name}"] = unshadowed_plane(sc)
     res[f"cycles_{name}"], tc = render(sc, "CYCLES", out, name + "_c")
     res[f"preview_{name}"], tp = render(sc, "VEM_PREVIEW", out, name + "_p")
     times.append((name, tc, tp))

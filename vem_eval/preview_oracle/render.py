@@ -91,14 +91,14 @@ def visibility(atlas, k, d, tan_r, p, n, centre, radius, grid, settings):
     cx, cy = sh.atlas_tile(k, grid)
     pcf = int(settings.pcf_radius)
     outside = (uv < 0).any(1) | (uv > 1).any(1) | (depth > 1)
-    if not settings.soft_shadows or tan_r <= 0:
-        vis = _taps_lit(atlas, tx, ty, cx, cy, res, pcf, 1.0, depth)
-        return np.where(outside, 1.0, 1.0 - fade * (1.0 - vis))
-    m = max(pcf, 2)
     # Depth of the receiver's tangent plane per texel along the map's s, u axes (the view's
     # rows 0, 1): (N·s, N·u)/(N·d), at most the slope bias's tan.
     grad = (n @ m4[:2, :3].T * radius) / nl[:, None]
     grad *= np.minimum(1.0, 10.0 / np.maximum(np.linalg.norm(grad, axis=1), 1e-6))[:, None]
+    if not settings.soft_shadows or tan_r <= 0:
+        vis = _taps_lit(atlas, tx, ty, cx, cy, res, pcf, 1.0, depth, grad)
+        return np.where(outside, 1.0, 1.0 - fade * (1.0 - vis))
+    m = max(pcf, 2)
     search = np.minimum(depth * res * tan_r, MAX_PENUMBRA_TEXELS)
     bsum = np.zeros(len(p))
     bcount = np.zeros(len(p))

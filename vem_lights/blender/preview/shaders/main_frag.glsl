@@ -55,15 +55,15 @@ float vem_visibility(int k, vec3 p, vec3 n)
   ivec2 t = clamp(ivec2(floor(uv * float(res))), ivec2(0), ivec2(res - 1));
   ivec2 tile = ivec2(k % vem.shadow.x, k / vem.shadow.x) * res;
   int pcf = vem.shadow.z;
-  if (vem.shadow.w == 0 || sd.w <= 0.0) {
-    return mix(1.0, vem_taps_lit(tile, t, pcf, 1.0, depth, vec2(0.0)), fade);
-  }
-  int m = max(pcf, 2);
   /* Depth of the receiver's tangent plane per texel along the map's s and u axes (rows 0, 1
    * of the view): (N·s, N·u)/(N·d), at most the slope bias's tan. */
   vec2 grad = vec2(dot(n, vec3(view[0][0], view[1][0], view[2][0])),
                    dot(n, vec3(view[0][1], view[1][1], view[2][1]))) / nl;
   grad *= min(1.0, 10.0 / max(length(grad), 1e-6));
+  if (vem.shadow.w == 0 || sd.w <= 0.0) {
+    return mix(1.0, vem_taps_lit(tile, t, pcf, 1.0, depth, grad), fade);
+  }
+  int m = max(pcf, 2);
   float search = min(depth * float(res) * sd.w, vem.soft.y);
   float bsum = 0.0;
   float bcount = 0.0;
