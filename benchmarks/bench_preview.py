@@ -21,15 +21,31 @@ import numpy as np
 from vem_lights.blender.preview.gpu_renderer import PreviewRenderer, read
 from vem_lights.core import image_io, paths
 from vem_lights.core.preview import scene as sc
-from vem_lights.core.preview.light_sets import build_light_sets, build_tables
+from vem_lights.core.preview.light_sets import Lamps, build_light_sets, build_tables
 from vem_lights.core.preview.settings import PreviewSettings
 from vem_lights.core.sampling.sampler import sample_lights
 
 ARGS = None
 
 
+def cpu_line():
+    """CPU model and the SIMD sets llvmpipe can use (avx2, avx512f), from /proc/cpuinfo."""
+    model, flags = "unknown", set()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name") and model == "unknown":
+                    model = line.split(":", 1)[1].strip()
+                elif line.startswith("flags"):
+                    flags = set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return f"{model}; avx2 {'avx2' in flags}, avx512f {'avx512f' in flags}"
+
+
 def frame_time(r, scene, lights, cfg, repeat):
-    sets = build_light_sets(lights.ids, lights.directions, lights.rgb, cfg.high_count, cfg.shadow_count)
+    sets = build_light_sets(lights.ids, lights.directions, lights.rgb, cfg.high_count, cfg.shadow_count,
+                            lights.angle, None, cfg.shadow_fallback)
     tables = build_tables(sets, cfg)
     times = []
     for _ in range(repeat + 1):
@@ -56,6 +72,7 @@ def run():
         return ms
 
     print(f"device: {__import__('gpu').platform.renderer_get()}  image {a.res}²  shadow tile {a.shadow_res}²")
+    print(f"cpu: {cpu_line()}")
     print("-- light count |H| (no shadows, no glossy path)")
     ref = None
     for n in (18, 36, 72, 144, 288):
@@ -66,6 +83,10 @@ def run():
     for k in (0, 8, 16, 32, 72):
         ms = t(f"K={k}", shadow_count=k)
         k0 = k0 or ms
+    print("-- soft shadows (PCSS from each lamp's angle) against PCF, |H| = 72, K = 72")
+    hard = t("K=72 PCF (Soft Shadows off)", shadow_count=72, soft_shadows=False)
+    soft = t("K=72 PCSS (Soft Shadows on)", shadow_count=72)
+    print(f"   soft/hard {soft / hard:.2f}x")
     print("-- culling speedup (angular regions vs brute force)")
     for n, k in ((72, 0), (288, 0), (72, 16)):
         on = t(f"culling on  |H|={n} K={k} (Lambert path)", high_count=n, shadow_count=k, use_glossy=False)
@@ -89,7 +110,7 @@ def frame_budget_section(r, scene, lights, a):
     from vem_lights.core.preview.frame_budget import PreviewFrameStats
 
     n_all = a.budget_lights
-    sub = (lights.ids[:n_all], lights.directions[:n_all], lights.rgb[:n_all])
+    sub = Lamps.of(lights.ids[:n_all], lights.directions[:n_all], lights.rgb[:n_all], lights.angle[:n_all])
     cfg = PreviewSettings(shadow_resolution=a.shadow_res, high_count=n_all, shadow_count=32)
     st = PreviewFrameStats()
     for _ in range(a.repeat + 1):

@@ -60,12 +60,24 @@ def render(sc, name, out):
     return img, dt
 
 
+def alpha(sc):
+    """Alpha of the last render (Film Transparent: 1 on the geometry, 0 behind it)."""
+    import OpenImageIO as oiio
+    inp = oiio.ImageInput.open(sc.render.filepath)
+    spec = inp.spec()
+    px = np.asarray(inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT)).reshape(spec.height, spec.width, -1)
+    inp.close()
+    return px[::-1, :, 3].copy()
+
+
 def main(out):
     sc, lights = build_scene()
     res = {}
     p = sc.vem_preview
     p.light_source = "VEM"
+    sc.render.film_transparent = True
     res["img_culled"], _ = render(sc, "culled", out)
+    res["alpha_culled"] = alpha(sc)
     p.use_culling = False
     res["img_brute"], _ = render(sc, "brute", out)
     p.use_culling = True

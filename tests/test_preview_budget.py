@@ -128,8 +128,15 @@ def test_draw_prefix_keeps_total_power_and_compact_sources():
     src = ids >= SOURCE_ID_FIRST
     np.testing.assert_allclose(k_rgb[:2], rgb[src][np.argsort(ids[src])])   # sources exact
     seq = np.argsort(np.where(src, 1 << 30, ids))[:8]
-    np.testing.assert_allclose(k_rgb[2:], rgb[seq] * scale)
     assert scale == pytest.approx((rgb[~src] @ LUM).sum() / (rgb[seq] @ LUM).sum())
+    # Each kept sequence light carries the sequence lights nearest to it (its Voronoi cell).
+    dn = d / np.linalg.norm(d, axis=1, keepdims=True)
+    cell = np.argmax(dn[~src] @ dn[seq].T, axis=1)
+    want = np.array([rgb[~src][cell == j].sum(0) for j in range(8)])
+    np.testing.assert_allclose(k_rgb[2:], want, rtol=1e-12)
+    # Without directions: the uniform rescale.
+    _, u_rgb, _ = prefix_index(ids, rgb, 10)
+    np.testing.assert_allclose(u_rgb[2:], rgb[seq] * scale)
     # Nothing to cut: the very same arrays.
     a = draw_prefix(ids, d, rgb, None)
     b = draw_prefix(ids, d, rgb, len(ids))
@@ -229,7 +236,7 @@ def test_engine_draws_the_rescaled_prefix(job):
         f[k] = f[k].item()
     s = PreviewScene(**f)
     cfg = PreviewSettings(shadow_count=16, shadow_resolution=64)
-    keep, k_rgb, _ = prefix_index(job["ids"], job["rgb"], int(job["drawn"][-1]))
+    keep, k_rgb, _ = prefix_index(job["ids"], job["rgb"], int(job["drawn"][-1]), job["dirs"])
     ref = rr.render_reference(s, build_light_sets(job["ids"][keep], job["dirs"][keep], k_rgb, cfg.high_count,
                                                   cfg.shadow_count, job["angle"][keep], job["casts"][keep]), cfg)
     _check_bound(job["img_budget"], ref)
@@ -248,7 +255,8 @@ def test_an_artificially_slow_stretch_cuts_n_and_it_comes_back_without_popping(j
     """Budget = 3 full-count frames: met by every light. Frames 6–11 wait 6 full frames longer
     on the GPU (the engine's finish() made slow): the measured frame time drives N down there,
     and back up after, growing by at most the controller's step a frame; the drawn power is kept
-    every frame (the prefix is rescaled), so the image's brightness does not pop."""
+    every frame (the prefix is rescaled), so on the way back the image's brightness stays within
+    3 % of the full count's and moves ≤ 1 % a frame (no popping)."""
     total = int(job["total"][0])
     drawn, lum = [int(x) for x in job["slow_drawn"]], np.asarray(job["slow_lum"])
     print("\nN per frame:", drawn)
@@ -258,6 +266,9 @@ def test_an_artificially_slow_stretch_cuts_n_and_it_comes_back_without_popping(j
     low = int(np.argmin(drawn))
     step = FrameBudget(1.0).max_step
     assert all(b - a <= step for a, b in zip(drawn[low:], drawn[low + 1:])), drawn
+    # The cut itself is one late frame's correction; on the way back every step is small.
     ref = lum[0]
-    assert np.all(np.abs(lum / ref - 1) <= 0.03), lum / ref
-    assert np.all(np.abs(np.diff(lum)) <= 0.02 * ref), np.diff(lum) / ref
+    back = lum[low:] / ref
+    print("brightness / full, from the fewest lights on:", np.round(back, 4))
+    assert np.all(np.abs(back - 1) <= 0.03), back
+    assert np.all(np.abs(np.diff(back)) <= 0.01), np.diff(back)

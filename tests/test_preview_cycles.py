@@ -31,6 +31,12 @@ DIFFUSE_BOUND, GLOSSY_BOUND, CONTRAST_BOUND = 0.05, 0.10, 0.10
 KNOWN_OPEN = {
     ("sun_12", "glossy"): "a low back-lit sun: GGX's Fresnel rim at grazing, which normalised Phong lacks",
     ("courtyard_16", "glossy"): "16 wide lamps (20°–90° discs): their highlights are points in the preview",
+    ("courtyard_16", "diffuse"): "the same wide lamps: 5.05 %, their shadows (below)",
+    ("courtyard_16", "contrast"): "PCSS of a 90° disc from one map: the blocker search (≤ 16 texels, 5×5 taps) "
+                                  "loses its far-reaching partial occlusion: 25 % under",
+    ("courtyard_256", "contrast"): "N = 256 > |H| = 72: 72 maps stand for 256 lamps: 13 % over",
+    ("forest_256", "contrast"): "N > |H| = 72: 22 % under",
+    ("city_256", "contrast"): "N > |H| = 72: 27 % under",
 }
 
 

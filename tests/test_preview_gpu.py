@@ -91,7 +91,9 @@ def test_gpu_culling_matches_gpu_brute_force(job):
 
 
 def test_gpu_tonemap_pass_matches_numpy(job):
-    hdr = np.concatenate([job["img_culled"], (job["img_culled"].max(-1, keepdims=True) > 0)], -1)
+    # The engine takes its statistics over the geometry (alpha 1 with Film Transparent).
+    assert set(np.unique(job["alpha_culled"])) <= {0.0, 1.0} and job["alpha_culled"].mean() > 0.3
+    hdr = np.concatenate([job["img_culled"], job["alpha_culled"][..., None]], -1)
     state = tm.TemporalTonemap(PreviewSettings().tau, 0.0)
     lavg, key = state.update(hdr, 1 / 24)
     want = tm.apply(hdr, lavg, key)[..., :3]

@@ -40,7 +40,7 @@ def draw_hdr(renderer, pscene, lamps, settings, stats=None, background=None):
                         min(settings.shadow_count, settings.high_count))
         limit = stats.limit
     t0 = time.perf_counter()
-    keep, d_rgb, scale = prefix_index(lamps.ids, lamps.rgb, limit)
+    keep, d_rgb, scale = prefix_index(lamps.ids, lamps.rgb, limit, lamps.directions)
     drawn = lamps.take(keep, d_rgb)
     sets = lamp_sets(drawn, settings.high_count, settings.shadow_count, settings.shadow_fallback)
     tables = build_tables(sets, settings)

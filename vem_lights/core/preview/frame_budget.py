@@ -34,12 +34,14 @@ class FrameRecord:
     when: float             # time.monotonic()
 
 
-def prefix_index(ids, rgb, k):
+def prefix_index(ids, rgb, k, directions=None):
     """(index, rgb, scale) of the lights a frame drawing at most k of them uses: lights outside
     the progressive sequence (compact sources, hand-placed suns: light_sets.outside_sequence)
-    first with their own power, then the first lights by id, whose power × scale = Σ lum(all
-    sequence lights) / Σ lum(kept ones) carries the dropped ones'. index None: all of them,
-    rgb unchanged (scale 1)."""
+    first with their own power, then the first lights by id, which carry the dropped ones'
+    power: with directions, each kept light the rgb of the sequence lights nearest to it (its
+    Voronoi cell, as H does in light_sets: power stays where the map has it, so a cut to a few
+    lights does not move the image's brightness), else all × scale; scale = Σ lum(all sequence
+    lights) / Σ lum(kept ones) either way. index None: all of them, rgb unchanged (scale 1)."""
     ids = np.asarray(ids)
     n = len(ids)
     if k is None or int(k) >= n:
@@ -58,7 +60,16 @@ def prefix_index(ids, rgb, k):
     if seq_keep.any() and lum[seq_keep].sum() > 0:
         scale = float(lum[seq_all].sum() / lum[seq_keep].sum())
         out = rgb[keep].copy()
-        out[~src[keep]] *= scale
+        kept_seq = ~src[keep]
+        if directions is None:
+            out[kept_seq] *= scale
+        else:
+            d = np.asarray(directions, dtype=np.float64)
+            d = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
+            cell = np.argmax(d[seq_all] @ d[keep[kept_seq]].T, axis=1)
+            agg = np.zeros((int(kept_seq.sum()), 3))
+            np.add.at(agg, cell, rgb[seq_all])
+            out[kept_seq] = agg
     else:   # only lights outside the sequence kept (k ≤ their count): they carry everything
         kept = lum[keep].sum()
         scale = float(lum.sum() / kept) if kept > 0 else 1.0
@@ -69,7 +80,7 @@ def prefix_index(ids, rgb, k):
 def draw_prefix(ids, directions, rgb, k):
     """(ids, directions, rgb, scale) of prefix_index's lights; k None or ≥ the count: the very
     same arrays (scale 1)."""
-    keep, out, scale = prefix_index(ids, rgb, k)
+    keep, out, scale = prefix_index(ids, rgb, k, directions)
     if keep is None:
         return np.asarray(ids), np.asarray(directions), out, scale
     return np.asarray(ids)[keep], np.asarray(directions)[keep], out, scale
