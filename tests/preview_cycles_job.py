@@ -24,7 +24,8 @@ import numpy as np
 import vem_lights
 from vem_lights.blender import lamp_pool
 from vem_lights.blender.preview import extract
-from vem_lights.core import image_io, paths
+from vem_lights.core import paths
+from vem_lights.core.acquisition.open_source import read_image
 from vem_lights.core.envmap import LUMINANCE_REC709
 from vem_lights.core.preview.regions import cap_cosine
 from vem_eval.preview_oracle.raster import rasterize
@@ -140,7 +141,7 @@ def main(out, width=WIDTH, samples=SAMPLES, hdris=HDRIS, counts=COUNTS):
     res, times = {"masks": material_masks(sc)}, []
     cases = []
     for h in hdris:
-        rgb = image_io.read_rgb(paths.bundled_hdri(h))
+        rgb = read_image(paths.bundled_hdri(h))
         for n in counts:
             lamp_pool.apply_lights(sc, sample_lights(rgb, n, sanitize=True))
             name = f"{h}_{n}"
@@ -168,7 +169,7 @@ def main(out, width=WIDTH, samples=SAMPLES, hdris=HDRIS, counts=COUNTS):
     # Shadow maps: K of them against every light shadowed, with and without the nearest-map fallback.
     h, n, ks = STUDY
     if h in hdris:
-        lamp_pool.apply_lights(sc, sample_lights(image_io.read_rgb(paths.bundled_hdri(h)), n, sanitize=True))
+        lamp_pool.apply_lights(sc, sample_lights(read_image(paths.bundled_hdri(h)), n, sanitize=True))
         p = sc.vem_preview
         p.high_count = n
         for k in (n,) + tuple(ks):

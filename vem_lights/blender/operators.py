@@ -18,7 +18,7 @@ class VEM_OT_sample_image(bpy.types.Operator):
         return context.scene is not None
 
     def execute(self, context):
-        from ..core import image_io
+        from ..core.acquisition.open_source import read_image
         from ..core.pipeline.build import sample_image
 
         s = from_scene(context.scene)
@@ -26,7 +26,7 @@ class VEM_OT_sample_image(bpy.types.Operator):
             self.report({"ERROR"}, native.status()[1])
             return {"CANCELLED"}
         try:
-            rgb = image_io.read_rgb(s.source_path)
+            rgb = read_image(s.source_path)
             lights = sample_image(rgb, s)
         except (ValueError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
@@ -85,11 +85,10 @@ class VEM_OT_live_start(bpy.types.Operator):
             self.report({"ERROR"}, native.status()[1])
             return {"CANCELLED"}
         try:
-            opener = live.open_capture_for(s)
+            live.start(context.scene, s)
         except (ValueError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        live.start(context.scene, opener, s)
         return {"FINISHED"}
 
 
