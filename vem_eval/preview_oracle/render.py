@@ -2,17 +2,22 @@
 
 Same scene, light sets, tables and shadow-map semantics as the shaders:
   shadow atlas   one T² depth tile per shadowed light, P·lookAt(d) (shadow.py), window depth
-  visibility     (2p+1)² PCF taps of texel-centre depths, lit when d_recv − bias ≤ d_tap
-  diffuse        Σ_{h ∈ row_H(N)} E_h (N·l) V_h, times kd/π
-  specular       Σ_{l ∈ row_L(R)} w(R·l) f(R·l) E_l (N·l) V_l + Σ_{h ∈ row_H(N)} (1 − w) f E_h (N·l) V_h,
-                 times ks, with f(c) = (n+2)/2π · c^n (normalised Phong) and w the cone C weight;
-                 without the glossy path, w = 0 (H alone).
+  visibility     receiver moved along N, (2p+1)² PCF taps of texel-centre depths, lit when
+                 d_recv − bias ≤ d_tap; PCSS from the map's Sun angle (``visibility``)
+  diffuse        Σ_{h ∈ row_H(N)} E_h c_h V_h, times kd (1 − F(N·V))/π; c_h the Sun's disc
+                 clipped by the horizon (regions.cap_cosine: N·l away from the horizon)
+  specular       Σ_{l ∈ row_L(R)} F w(R·l) f(R·l) E_l (N·l) V_l + Σ_{h ∈ row_H(N)} F (1 − w) f E_h c_h V_h,
+                 F Schlick's Fresnel of ks at V·half, f(c) = (n+2)/2π · c^n (normalised Phong), w
+                 the cone C weight; without the glossy path, w = 0 (H alone).
 Output (H, W, 4) float64: linear radiance W/(m²·sr) per channel, alpha 1 on geometry; row 0 bottom.
 """
 import numpy as np
 
+from vem_lights.core.preview import regions as rg
 from vem_lights.core.preview import shadow as sh
-from vem_lights.core.preview.light_sets import build_tables
+from vem_lights.core.preview.light_sets import LUM, build_tables
+from vem_lights.core.preview.params_block import GRAZING_COS, MAX_PENUMBRA_TEXELS
+
 from .raster import rasterize
 
 
@@ -44,26 +49,75 @@ def shadow_atlas(scene, sets, settings):
     return atlas, centre, radius, g
 
 
-def visibility(atlas, k, d, p, ndl, centre, radius, grid, settings):
-    """PCF visibility in [0, 1] of (P, 3) points p for shadow map k of direction d."""
+def _taps_lit(atlas, tx, ty, cx, cy, res, m, step, depth, grad=None):
+    """Lit fraction of the (2m+1)² taps at texel (tx, ty) + o, o = round((dx, dy)·step), of tile
+    (cx, cy); a tap o texels away compares depth + o·grad/T (grad (P, 2): the receiver's own
+    plane, texels of depth per texel; None: 0)."""
+    lit = np.zeros(len(depth))
+    for dy in range(-m, m + 1):
+        for dx in range(-m, m + 1):
+            ox, oy = np.floor(dx * step + 0.5), np.floor(dy * step + 0.5)
+            x = np.clip(tx + ox.astype(np.int64), 0, res - 1) + cx * res
+            y = np.clip(ty + oy.astype(np.int64), 0, res - 1) + cy * res
+            dd = depth if grad is None else depth + (ox * grad[:, 0] + oy * grad[:, 1]) / res
+            lit += dd <= atlas[y, x]
+    return lit / (2 * m + 1) ** 2
+
+
+def visibility(atlas, k, d, tan_r, p, n, centre, radius, grid, settings):
+    """Visibility in [0, 1] of (P, 3) points p with shading normals n for shadow map k of
+    direction d, whose Sun has tan(angular radius) tan_r. The receiver moves along n by
+    bias_normal × sin(incidence) texels, its depth is biased by (const + slope·tan) texels;
+    PCF of (2p+1)² taps, or with soft_shadows and tan_r > 0 PCSS: blocker search over the widest
+    penumbra possible from the receiver's depth, taps spread over blocker-to-receiver depth ×
+    T × tan_r texels (≤ MAX_PENUMBRA_TEXELS). Below the receiver's horizon (N·d ≤ 0: a wide Sun
+    lights it with the part of its disc above) unshadowed; shadows fade in over N·d < GRAZING_COS
+    (past the slope bias's clamp no bias separates a receiver from itself). Mirrors
+    vem_visibility (main_frag.glsl)."""
     res = int(settings.shadow_resolution)
-    m = sh.projection(radius) @ sh.look_at(d, centre, radius)
-    q = p @ m[:3, :3].T + m[:3, 3]
+    texel = 2.0 * radius / res
+    ndl = n @ d
+    fade = np.clip(ndl / GRAZING_COS, 0.0, 1.0)       # 0 below the horizon: unshadowed
+    nl = np.clip(ndl, 1e-3, 1.0)
+    sinv = np.sqrt(1.0 - nl * nl)
+    tanv = np.minimum(sinv / nl, 10.0)
+    po = p + n * (settings.bias_normal * texel * sinv)[:, None]
+    m4 = sh.projection(radius) @ sh.look_at(d, centre, radius)
+    q = po @ m4[:3, :3].T + m4[:3, 3]
     uv = q[:, :2] * 0.5 + 0.5
-    depth = q[:, 2] * 0.5 + 0.5 - sh.shadow_bias(ndl, radius, res, settings.bias_const, settings.bias_slope)
+    depth = q[:, 2] * 0.5 + 0.5 - (settings.bias_const + settings.bias_slope * tanv) / res
     tx = np.clip(np.floor(uv[:, 0] * res), 0, res - 1).astype(np.int64)
     ty = np.clip(np.floor(uv[:, 1] * res), 0, res - 1).astype(np.int64)
     cx, cy = sh.atlas_tile(k, grid)
-    r = int(settings.pcf_radius)
-    lit = np.zeros(len(p))
-    for dy in range(-r, r + 1):
-        for dx in range(-r, r + 1):
-            x = np.clip(tx + dx, 0, res - 1) + cx * res
-            y = np.clip(ty + dy, 0, res - 1) + cy * res
-            lit += depth <= atlas[y, x]
-    vis = lit / (2 * r + 1) ** 2
+    pcf = int(settings.pcf_radius)
     outside = (uv < 0).any(1) | (uv > 1).any(1) | (depth > 1)
-    return np.where(outside, 1.0, vis)
+    # Depth of the receiver's tangent plane per texel along the map's s, u axes (the view's
+    # rows 0, 1): (N·s, N·u)/(N·d), at most the slope bias's tan.
+    grad = (n @ m4[:2, :3].T * radius) / nl[:, None]
+    grad *= np.minimum(1.0, 10.0 / np.maximum(np.linalg.norm(grad, axis=1), 1e-6))[:, None]
+    if not settings.soft_shadows or tan_r <= 0:
+        vis = _taps_lit(atlas, tx, ty, cx, cy, res, pcf, 1.0, depth, grad)
+        return np.where(outside, 1.0, 1.0 - fade * (1.0 - vis))
+    m = max(pcf, 2)
+    search = np.minimum(depth * res * tan_r, MAX_PENUMBRA_TEXELS)
+    bsum = np.zeros(len(p))
+    bcount = np.zeros(len(p))
+    for dy in range(-m, m + 1):
+        for dx in range(-m, m + 1):
+            ox, oy = np.floor(dx * (search / m) + 0.5), np.floor(dy * (search / m) + 0.5)
+            x = np.clip(tx + ox.astype(np.int64), 0, res - 1) + cx * res
+            y = np.clip(ty + oy.astype(np.int64), 0, res - 1) + cy * res
+            z = atlas[y, x]
+            blk = z < depth + (ox * grad[:, 0] + oy * grad[:, 1]) / res
+            bsum += np.where(blk, z, 0.0)
+            bcount += blk
+    avg = bsum / np.maximum(bcount, 1)
+    pen = np.clip((depth - avg) * res * tan_r, pcf, MAX_PENUMBRA_TEXELS)
+    vis = np.ones(len(p))
+    sel = bcount > 0
+    if sel.any():
+        vis[sel] = _taps_lit(atlas, tx[sel], ty[sel], cx, cy, res, m, pen[sel] / m, depth[sel], grad[sel])
+    return np.where(outside, 1.0, 1.0 - fade * (1.0 - vis))
 
 
 def gbuffer(scene):
@@ -80,13 +134,27 @@ def gbuffer(scene):
     else:
         v = scene.cam_pos - p
         v /= np.linalg.norm(v, axis=1, keepdims=True)
-    flip = (n * v).sum(1) < 0          # shade back faces from the side the camera sees
+    # Back faces (the camera behind the triangle's plane: GL's gl_FrontFacing with CCW front
+    # faces) are shaded from the side the camera sees. By the face, not the smooth normal: at a
+    # low-poly silhouette the interpolated normal may point away from a front face, and flipping
+    # it there would shade the point as if it faced the other way (black specks under spheres).
+    q = scene.positions[t]
+    face = np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0])
+    flip = (face * v).sum(1) < 0
     n[flip] = -n[flip]
     return mask, p, n, v, scene.material[t]
 
 
-def _accumulate(rows, region, p, n, r, kd_part, spec_fn, want_spec, shadow_fn):
-    """Walk each pixel's row: returns (Σ E (N·l) V, Σ spec_fn(...) E (N·l) V) per pixel."""
+def fresnel(ks, u):
+    """Schlick's Fresnel (…, 3) of specular layers ks (…, 3) at cos u (…,); 0 where ks = 0 (no
+    specular layer: Lambert, or Specular IOR Level 0)."""
+    f = np.clip(1.0 - np.asarray(u, dtype=np.float64), 0.0, 1.0) ** 5
+    return np.where((ks.max(-1) > 0)[..., None], ks + (1.0 - ks) * f[..., None], 0.0)
+
+
+def _accumulate(rows, region, p, n, r, v, ks, kd_part, spec_fn, want_spec, shadow_fn, cap=True):
+    """Walk each pixel's row: returns (Σ E c(N·l) V, Σ F spec_fn(...) E c(N·l) V) per pixel, c the
+    Sun's clipped-cap cosine (cap=True, set H) or max(N·l, 0) (set L), F Schlick at V·half."""
     dsum = np.zeros((len(p), 3))
     ssum = np.zeros((len(p), 3))
     for reg in np.unique(region):
@@ -96,18 +164,22 @@ def _accumulate(rows, region, p, n, r, kd_part, spec_fn, want_spec, shadow_fn):
             d = rows[reg, 1 + 2 * e, :3].astype(np.float64)
             sid = int(rows[reg, 1 + 2 * e, 3])
             c = rows[reg, 2 + 2 * e, :3].astype(np.float64)
+            s2 = float(rows[reg, 2 + 2 * e, 3])
             ndl = n[sel] @ d
-            lit = ndl > 0
+            irr = rg.cap_cosine(ndl, s2) if cap else np.maximum(ndl, 0.0)
+            lit = irr > 0
             if not lit.any():
                 continue
             s = sel[lit]
-            e_n = ndl[lit]
             vis = shadow_fn(sid, d, p[s], n[s]) if sid >= 0 else 1.0
-            contrib = (e_n * vis)[:, None] * c
+            contrib = (irr[lit] * vis)[:, None] * c
             if kd_part:
                 dsum[s] += contrib
             if want_spec:
-                ssum[s] += spec_fn(s, r[s] @ d)[:, None] * contrib
+                h = v[s] + d
+                h /= np.maximum(np.linalg.norm(h, axis=1, keepdims=True), 1e-30)
+                f = fresnel(ks[s], (v[s] * h).sum(1))
+                ssum[s] += f * spec_fn(s, r[s] @ d)[:, None] * contrib
     return dsum, ssum
 
 
@@ -119,11 +191,10 @@ def render_reference(scene, sets, settings, tables=None):
     kd, ks, ex = scene.kd[mat], scene.ks[mat], scene.exponent[mat]
     glossy_px = ks.max(1) > 0
     atlas, centre, radius, grid = shadow_atlas(scene, sets, settings)
-    sdirs = sets.shadow_dirs
+    sdirs, stan = sets.shadow_dirs, sets.shadow_tan
 
     def shadow_fn(sid, _d, pts, nrm):
-        sd = sdirs[sid]
-        return visibility(atlas, sid, sd, pts, nrm @ sd, centre, radius, grid, settings)
+        return visibility(atlas, sid, sdirs[sid], float(stan[sid]), pts, nrm, centre, radius, grid, settings)
 
     phong = lambda s, c: (ex[s] + 2) / (2 * np.pi) * np.clip(c, 0, None) ** ex[s]
     ha, soft = settings.cone_half_angle, settings.cone_softness
@@ -133,14 +204,16 @@ def render_reference(scene, sets, settings, tables=None):
     else:
         h_spec = phong
     reg_h = tables.table_h.lookup(n) if len(tables.table_h) > 1 else np.zeros(len(n), int)
-    dsum, ssum = _accumulate(tables.tex_h, reg_h, p, n, r, True, h_spec, True, shadow_fn)
+    dsum, ssum = _accumulate(tables.tex_h, reg_h, p, n, r, v, ks, True, h_spec, True, shadow_fn)
     if settings.use_glossy:
         gi = np.flatnonzero(glossy_px)
         reg_l = tables.table_l.lookup(r[gi]) if len(tables.table_l) > 1 else np.zeros(len(gi), int)
-        _, s2 = _accumulate(tables.tex_l, reg_l, p[gi], n[gi], r[gi], False,
-                            lambda s, c: l_spec(gi[s], c), True, shadow_fn)
+        _, s2 = _accumulate(tables.tex_l, reg_l, p[gi], n[gi], r[gi], v[gi], ks[gi], False,
+                            lambda s, c: l_spec(gi[s], c), True, shadow_fn, cap=False)
         ssum[gi] += s2
-    rgb = kd / np.pi * dsum + ks * ssum
+    # The diffuse under the specular layer keeps what the layer does not reflect (Principled).
+    fd = np.where(glossy_px, fresnel(ks, (n * v).sum(1)) @ LUM, 0.0)
+    rgb = kd * (1.0 - fd)[:, None] / np.pi * dsum + ssum
     out = np.zeros((scene.height, scene.width, 4))
     out[mask, :3] = rgb
     out[mask, 3] = 1.0

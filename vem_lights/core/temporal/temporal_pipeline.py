@@ -84,7 +84,7 @@ class TemporalPipeline:
         self.count = AutoLightCount(auto_target, lo, hi) if self.auto and auto_target else (
             AutoLightCount(n_min=lo, n_max=hi) if self.auto else None)
         self.budget = TimeBudget(time_budget_s, lo, hi) if time_budget_s else None
-        # The preview's frame budget (preview_reference/frame_budget.PreviewFrameStats, or any
+        # The preview's frame budget (preview/frame_budget.PreviewFrameStats, or any
         # object with .limit: lights the preview can draw, None = no limit): N never exceeds it,
         # so no more lights are sampled than the preview draws; with n fixed, n is the maximum.
         self.preview_budget = preview_budget

@@ -1,6 +1,6 @@
 /* The paper's lookAt trick (5.2.1): one shared projection, each light's view rebuilt from its
  * direction alone. gluLookAt(eye = c + r d, centre = c, up = +Z, or +Y when |d.z| > 0.99).
- * Mirrors core/preview_reference/shadow.py look_at. */
+ * Mirrors core/preview/shadow.py look_at. */
 mat4 vem_look_at(vec3 d, vec3 c, float r)
 {
   vec3 eye = c + r * d;
