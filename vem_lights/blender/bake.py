@@ -3,28 +3,20 @@ save (atomic .blend). The same function serves the modal operator (operators_bak
 command line (cli/); neither reads bpy properties below this line.
 """
 import os
-import tempfile
 
 import bpy
 
 from ..core.atomic import atomic_write
 from ..core.pipeline.bake_job import BakeJob, bake_checkpoint_path, check_writable
-from . import keyframes
+from . import compat, keyframes
 from .settings import scene_fps
 
 
 def user_cache():
-    """The add-on's own writable folder for checkpoints (Blender's per-extension user folder;
-    a per-user temporary folder when running as a plain bpy module without the extension)."""
-    package = __package__.rsplit(".blender", 1)[0]
-    try:
-        return bpy.utils.extension_path_user(package, path="bake-checkpoints", create=True)
-    except (ValueError, OSError, AttributeError):
-        import getpass
-
-        folder = os.path.join(tempfile.gettempdir(), f"vem-lights-{getpass.getuser()}", "bake-checkpoints")
-        os.makedirs(folder, exist_ok=True)
-        return folder
+    """The add-on's own writable folder for checkpoints (compat.user_folder: Blender's
+    per-extension user folder, or the add-on's folder in Blender's user data files when it runs
+    as a plain bpy module)."""
+    return compat.user_folder("bake-checkpoints")
 
 
 def checkpoint_path(s, blend_path=None):

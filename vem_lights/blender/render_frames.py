@@ -30,7 +30,12 @@ def configure(scene, engine="cycles", samples=16, res=None, threads=0, blend="")
     the render thread count (a farm worker process shares its machine with others)."""
     if scene.camera is None:
         raise ValueError(f"{blend or 'the .blend'}: scene {scene.name!r} has no camera to render from")
-    scene.render.engine = ENGINES[engine]
+    if engine == "eevee":
+        from . import compat   # EEVEE's id differs across Blender releases
+
+        scene.render.engine = compat.EEVEE
+    else:
+        scene.render.engine = ENGINES[engine]
     if engine == "cycles":
         scene.cycles.device = "CPU"
         scene.cycles.samples = samples

@@ -28,13 +28,10 @@ def cmd_bake(args):
 
     from ..blender import bake, demo_set
     from ..core.pipeline.build import make_pipeline
-    from ..core import native
 
     if not args.out.lower().endswith(".blend"):
         raise ValueError(f"--out {args.out}: the output must be a .blend file")
     s = _settings(args)
-    if s.source_kind != "RIG":
-        native.load()
     if args.template:
         if not os.path.isfile(args.template):
             raise ValueError(f"--template {args.template}: no such file")

@@ -1,5 +1,5 @@
 /* Angular-region lookup (paper 4.1, 5.2): the cube-map-style LUT laid out as one (R, 6R)
- * R32F image, face f at columns f*R .. f*R+R-1. Mirrors core/preview_reference/regions.py
+ * R32F image, face f at columns f*R .. f*R+R-1. Mirrors core/preview/regions.py
  * cube_texel: faces +X -X +Y -Y +Z -Z; (u, v) = (y, z)/|x|, (x, z)/|y|, (x, y)/|z|. */
 int vem_region_lookup(sampler2D lut, int res, vec3 d)
 {
