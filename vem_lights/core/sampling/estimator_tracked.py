@@ -37,6 +37,9 @@ from ..lights import Lights
 from .estimators import pixel_centre_directions
 from .sun_extraction import (DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES, find_compact_sources,
                              light_spacing)
+from ..temporal.source_tracker import DEFAULT_CONFIRM_FRAMES, DEFAULT_FADE_FRAMES, SourceTracker
+
+SOURCE_TRACKING = ("hysteresis", "per_frame")
 
 DEFAULT_TRACKED_ITERATIONS = 1
 DEFAULT_SOURCE_ID_BASE = 4095
@@ -92,7 +95,8 @@ class TrackedCellEstimator:
                  max_sources=DEFAULT_MAX_SOURCES, lights_per_source=DEFAULT_LIGHTS_PER_SOURCE,
                  source_id_base=DEFAULT_SOURCE_ID_BASE, source_split="moments",
                  warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS,
-                 use_native=True):
+                 use_native=True, source_tracking="hysteresis", fade_frames=DEFAULT_FADE_FRAMES,
+                 confirm_frames=DEFAULT_CONFIRM_FRAMES):
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
@@ -107,11 +111,30 @@ class TrackedCellEstimator:
         # C kernel (native_cells.py) for the Lloyd steps and cell sums when the module loads;
         # the numpy functions here stay the reference and run with use_native=False.
         self.use_native = bool(use_native)
+        # Sources across frames (temporal/source_tracker.py): 'hysteresis' (default) births and
+        # deaths on persisting evidence, soft membership, fades; 'per_frame': the detector's
+        # decision of each frame (session 2), sources switching with their pixels.
+        if source_tracking not in SOURCE_TRACKING:
+            raise ValueError(f"source_tracking must be one of {SOURCE_TRACKING}, got {source_tracking!r}")
+        self.source_tracking = source_tracking
+        # A change of the cells' count (N, or a source born or gone) is a cross-fade over
+        # fade_frames (1: a switch within the frame).
+        self.fade_frames = max(int(fade_frames), 1)
+        self.confirm_frames = int(confirm_frames)
+        self._tracker = SourceTracker(layout, self.max_sources, self.lights_per_source, self.source_id_base,
+                                      confirm_frames, self.fade_frames) \
+            if self.sources and source_tracking == "hysteresis" else None
         self._field = None
         self.reset()
 
     def reset(self):
         self._dirs = None          # (m, 3) cell-light directions of the last frame, ids 0 … m−1
+        # Cross-fade of cell counts: earlier sets still fading out, [(m_k, 3) directions] and
+        # their weights (the current set _dirs holds 1 − their sum).
+        self._old_dirs = []
+        self._old_weights = np.zeros(0)
+        if getattr(self, "_tracker", None):
+            self._tracker.reset()
         self._src_ids = np.zeros(0, np.int64)
         self._src_dirs = np.zeros((0, 3))
         self._grp_keys = np.zeros(0, np.int64)   # tracked keys of last frame's sources
@@ -212,39 +235,74 @@ class TrackedCellEstimator:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
-        src = find_compact_sources(rgb, n, self.layout, self.max_sources,
-                                   self.lights_per_source, self.source_split,
-                                   self._counts) if self.sources else None
-        s = len(src) if src is not None else 0
-        mask = src.mask if s else None
+        src = ts = None
+        mask = None
+        cell_map = rgb
+        if self.sources:
+            cand = find_compact_sources(rgb, n, self.layout, self.max_sources, self.lights_per_source,
+                                        self.source_split, None if self._tracker else self._counts)
+            if self._tracker:
+                ts = self._tracker.step(rgb, n, cand)
+                s = len(ts)
+                if s:      # the cells share what the sources do not hold of each pixel
+                    cell_map = (rgb * (1.0 - ts.weight)[..., None]).astype(np.float32)
+            else:
+                src = cand
+                s = len(src)
+                mask = src.mask if s else None
+        else:
+            s = 0
         cells = self._native_cells(f)
-        # W/m² per pixel with the sources taken out: built here for the numpy path only; the C
-        # kernel takes the float32 map and the mask (step_map) and forms rgb·Ω itself.
+        vals_cache = []
+
         def weighted():
-            out = rgb.reshape(-1, 3).astype(np.float64) * f.omega[:, None]
-            if s:
+            """rgb·Ω per pixel (W/m²) of the map the cells share (numpy path and the warp)."""
+            out = cell_map.reshape(-1, 3).astype(np.float64) * f.omega[:, None]
+            if mask is not None:
                 out[mask.ravel()] = 0.0
             return out
-        rgb_w = weighted() if cells is None else None
+
+        def vals():
+            if not vals_cache:
+                rgb_w = weighted()
+                lum_w = rgb_w @ LUMINANCE_REC709
+                vals_cache.append(np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1))
+            return vals_cache[0]
 
         def sky():
             """The map the cells share (sources removed), for the warp and the cold start."""
-            return (weighted() / f.omega[:, None]).reshape(h, w, 3).astype(np.float32) if s else rgb
+            if mask is None:
+                return cell_map
+            return (weighted() / f.omega[:, None]).reshape(h, w, 3).astype(np.float32)
+
+        def run(dirs, iters):
+            """(dirs, rgb W/m², solid angle sr, spread W/m²) of one cell set after iters
+            Lloyd steps and the final assignment."""
+            if cells is None:
+                v = vals()
+                for _ in range(iters):
+                    dirs = self._relax(f, dirs, v)
+                first, second, wt = self._assign(f, dirs)
+                sums = cell_sums(first, second, wt, v[:, 3:], len(dirs))
+                return dirs, sums[:, :3], sums[:, 3], self._spread(first, second, wt, v, len(dirs), dirs)
+            return cells.step_map(cell_map, mask, dirs, iters, self.soft)
+
         m = n - s
         prev = self._dirs if self.warm else None
+        fresh = 0              # old sets made this frame (already relaxed)
         if prev is None or len(prev) == 0:
             dirs = self._cold_start(sky(), m)
+            self._old_dirs, self._old_weights = [], np.zeros(0)
+            iters = self.iterations
+        elif len(prev) != m:   # relax the old set alone; the changed set is measured below
+            dirs = run(prev, self.iterations)[0] if self.iterations else prev.copy()
+            if self.fade_frames > 1 and self.warm:
+                self._old_dirs.append(dirs.copy())
+                self._old_weights = np.append(self._old_weights, 1.0 - self._old_weights.sum())
+                fresh = 1
+            iters = 0
         else:
             dirs = prev.copy()
-        iters = 0              # Lloyd steps left for the native final call
-        if cells is None:
-            lum_w = rgb_w @ LUMINANCE_REC709
-            vals = np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
-            for _ in range(self.iterations):
-                dirs = self._relax(f, dirs, vals)
-        elif len(dirs) != m:   # relax the old set alone; the changed set is measured below
-            dirs = cells.step_map(rgb, mask, dirs, self.iterations, self.soft)[0]
-        else:
             iters = self.iterations
         # Count change: drop or add only after relaxing, so kept lights do not move.
         if len(dirs) > m:
@@ -252,18 +310,23 @@ class TrackedCellEstimator:
         elif len(dirs) < m:
             new = np.arange(len(dirs), m)
             dirs = np.concatenate([dirs, self._warped(sky(), new)], axis=0)
-        if cells is None:
-            first, second, wt = self._assign(f, dirs)
-            sums = cell_sums(first, second, wt, vals[:, 3:], m)
-            rgb_out, solid = sums[:, :3], sums[:, 3]
-            spread = self._spread(first, second, wt, vals, m, dirs)
-        else:
-            dirs, rgb_out, solid, spread = cells.step_map(rgb, mask, dirs, iters, self.soft)
+        dirs, rgb_out, solid, spread = run(dirs, iters)
         self._dirs = dirs
-        ids = np.arange(m, dtype=np.int64)
+        if len(self._old_dirs):
+            dirs, rgb_out, solid, spread = self._cross_fade(run, fresh, dirs, rgb_out, solid, spread)
+        m_out = len(dirs)
+        ids = np.arange(m_out, dtype=np.int64)
         out_dirs = dirs
-        group = np.full(m, -1, np.int64)
-        if s:
+        group = np.full(m_out, -1, np.int64)
+        if ts is not None:
+            if s:
+                ids = np.concatenate([ids, ts.ids])
+                group = np.concatenate([group, ts.group])
+                out_dirs = np.concatenate([dirs, ts.directions])
+                rgb_out = np.concatenate([rgb_out, ts.rgb])
+                solid = np.concatenate([solid, ts.solid_angle])
+            radius = ts.radius.copy()
+        elif s:
             if self.source_split == "moments":
                 keys = self._track_groups(src, n)
                 sid = self._role_ids(keys, src.role)
@@ -278,16 +341,52 @@ class TrackedCellEstimator:
             out_dirs = np.concatenate([dirs, src.directions])
             rgb_out = np.concatenate([rgb_out, src.rgb])
             solid = np.concatenate([solid, src.solid_angle])
+            radius = src.radius.copy()
         else:
             self._src_ids, self._src_dirs = np.zeros(0, np.int64), np.zeros((0, 3))
             self._grp_keys, self._grp_dirs = np.zeros(0, np.int64), np.zeros((0, 3))
             self._counts = None
+            radius = np.zeros(0)
         black = bool(rgb_out.sum() <= 0)
         lights = Lights(ids, out_dirs.copy(), rgb_out, solid, black=black)
-        lights.meta.update(sanitized=changed, sources=s, source_radius_rad=(src.radius.copy() if s else np.zeros(0)),
+        lights.meta.update(sanitized=changed, sources=s, source_radius_rad=radius,
                            total_luminous_irradiance=float((rgb_out @ LUMINANCE_REC709).sum()),
                            estimator="tracked", source_group=group, spread=spread)
         return lights
+
+    def _cross_fade(self, run, fresh, dirs, rgb, solid, spread):
+        """Blend the current cell set with the sets still fading out, per id: power, solid
+        angle and spread weighted by each set's weight, direction the power-weighted mean
+        (what two coinciding lights sum to for every normal that sees both). Each old set
+        relaxes on this frame's map like the current one; their weights fall by
+        1/fade_frames per frame and the current set's rises by as much."""
+        total = self._old_weights.sum()
+        self._old_weights *= max(total - 1.0 / self.fade_frames, 0.0) / total
+        sets = []
+        for k, d in enumerate(self._old_dirs):
+            r = run(d, 0 if k >= len(self._old_dirs) - fresh else self.iterations)
+            self._old_dirs[k] = r[0]
+            sets.append((self._old_weights[k],) + tuple(r))
+        keep = self._old_weights > 1e-12
+        self._old_dirs = [d for d, k in zip(self._old_dirs, keep) if k]
+        self._old_weights = self._old_weights[keep]
+        sets.append((1.0 - sum(x[0] for x in sets),) + (dirs, rgb, solid, spread))
+        size = max(len(x[1]) for x in sets)
+        vec, col, sol, spr = np.zeros((size, 3)), np.zeros((size, 3)), np.zeros(size), np.zeros(size)
+        best_w, fallback = np.full(size, -1.0), np.zeros((size, 3))
+        for wt, d, c, so, sp in sets:
+            k = len(d)
+            lum = c @ LUMINANCE_REC709
+            vec[:k] += wt * lum[:, None] * d
+            col[:k] += wt * c
+            sol[:k] += wt * so
+            spr[:k] += wt * sp
+            better = wt > best_w[:k]
+            fallback[:k][better] = d[better]
+            best_w[:k][better] = wt
+        norm = np.linalg.norm(vec, axis=1)
+        out = np.where(norm[:, None] > 0, vec / np.where(norm > 0, norm, 1.0)[:, None], fallback)
+        return out, col, sol, spr
 
     def _native_cells(self, f):
         """The field's C kernel (native_cells.NativeCells), or None for the numpy path."""

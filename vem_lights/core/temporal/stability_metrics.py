@@ -10,7 +10,12 @@ irradiance_flicker   RMS over normals and frames of (ΔE_lights − ΔE_exact) /
 light_set_motion     power-weighted earth mover's distance (degrees) between consecutive light
                      sets, and the same distance for the set turned rigidly with the map (the
                      map's own motion); their ratio is 1 for lights that move with the map.
-largest_step         the largest angular step (degrees) of any id present in two consecutive steps.
+largest_step         the largest angular step (degrees) of any id between two consecutive steps; an
+                     id present in one step and missing from the other counts as a step to zero
+                     power, reported as 180° (a light that blinks is not a light that holds still).
+blinks               per id: a power drop by more than half that comes back within three steps
+                     while the map's energy around the light stays within 10 % (stepped lights
+                     that blink, in the sense of a light switching off and on again).
 power_flicker_db     attenuation (dB) of the frame-to-frame fluctuation of total power.
 
 The transport solve (exact, by linear programming) imports scipy: benchmark time only.
@@ -90,19 +95,83 @@ def light_set_motion(stream, rotation, delay=0):
     return np.array(motion), np.array(rigid)
 
 
-def largest_step(stream):
-    """(degrees, id, step): the largest angle any id moves between two consecutive steps."""
+def largest_step(stream, missing_deg=180.0, edge_fraction=0.25):
+    """(degrees, id, step): the largest angle any id moves between two consecutive steps. An
+    id in one step and not the other stepped to (or from) zero power: it scores
+    ``missing_deg`` when its power on the side it is present holds at least ``edge_fraction``
+    of its peak over the stream (a light fading in or out starts or ends near zero; one that
+    blinks or switches does not)."""
+    ids, p = power_series(stream)
+    peak = dict(zip(ids.tolist(), p.max(axis=0).tolist())) if len(ids) else {}
     best = (0.0, -1, -1)
     for t in range(1, len(stream)):
         a, b = stream[t - 1], stream[t]
         common, ia, ib = np.intersect1d(a.ids, b.ids, return_indices=True)
-        if len(common) == 0:
+        if len(common):
+            ang = angle_deg(a.directions[ia], b.directions[ib])
+            k = int(np.argmax(ang))
+            if ang[k] > best[0]:
+                best = (float(ang[k]), int(common[k]), t)
+        if missing_deg <= best[0]:
             continue
-        ang = angle_deg(a.directions[ia], b.directions[ib])
-        k = int(np.argmax(ang))
-        if ang[k] > best[0]:
-            best = (float(ang[k]), int(common[k]), t)
+        for lights, other in ((a, b), (b, a)):
+            for i, s in zip(lights.ids[~np.isin(lights.ids, other.ids)].tolist(),
+                            lights.strength[~np.isin(lights.ids, other.ids)].tolist()):
+                if s > 0 and s >= edge_fraction * peak[i]:
+                    best = (float(missing_deg), int(i), t)
+                    break
     return best
+
+
+def power_series(stream):
+    """(ids (K,), power (T, K)): luminance power of every id that ever appears, 0 where absent."""
+    ids = np.unique(np.concatenate([s.ids for s in stream])) if stream else np.zeros(0, np.int64)
+    p = np.zeros((len(stream), len(ids)))
+    for t, s in enumerate(stream):
+        p[t, np.searchsorted(ids, s.ids)] = s.strength
+    return ids, p
+
+
+def map_energy_around(frame, directions, radius_rad, layout="latlong"):
+    """(K,) luminous irradiance (W/m²) of the map's pixels within radius_rad of each direction."""
+    from ..envmap import pixel_directions, pixel_solid_angles
+    h, w = frame.shape[:2]
+    e = (frame.astype(np.float64) @ LUMINANCE_REC709) * pixel_solid_angles(layout, w, h)[:, None]
+    pix = pixel_directions(layout, w, h).reshape(-1, 3)
+    near = pix @ np.asarray(directions).T >= np.cos(radius_rad)
+    return e.ravel() @ near
+
+
+def blinks(stream, frames, delay=0, radius_rad=None, layout="latlong", drop=0.5, within=3, steady=0.10):
+    """Blink events [(id, step, power before, lowest power)]: an id's power falls below
+    ``drop`` × its power in the step before, and returns above it within ``within`` steps,
+    while the energy of the map (frames aligned with the delay) within radius_rad of the light
+    (default half the spacing of the step's lights) stays within ``steady`` of its value at
+    the step before the drop."""
+    d = int(round(delay))
+    ids, p = power_series(stream)
+    col = {int(i): k for k, i in enumerate(ids)}
+    events = []
+    for t in range(1, len(stream)):
+        if not (0 <= t - 1 - d and t - d < len(frames)):
+            continue
+        prev = stream[t - 1]
+        for j, i in enumerate(prev.ids):
+            k = col[int(i)]
+            p0 = p[t - 1, k]
+            if p0 <= 0 or p[t, k] >= drop * p0:
+                continue
+            back = [u for u in range(t + 1, min(t + within + 1, len(stream))) if p[u, k] >= drop * p0]
+            if not back:
+                continue
+            r = radius_rad if radius_rad is not None else 0.5 * np.sqrt(4 * np.pi / max(len(prev), 1))
+            dirs = prev.directions[j][None]
+            e0 = map_energy_around(frames[t - 1 - d], dirs, r, layout)[0]
+            es = [map_energy_around(frames[u - d], dirs, r, layout)[0] for u in range(t, back[0] + 1)
+                  if u - d < len(frames)]
+            if e0 > 0 and all(abs(e - e0) <= steady * e0 for e in es):
+                events.append((int(i), t, float(p0), float(p[t:back[0], k].min())))
+    return events
 
 
 def power_flicker_db(input_power, output_power, delay=0, skip=0):
