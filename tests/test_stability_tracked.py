@@ -28,7 +28,9 @@ def test_partition_is_exact_and_sun_gets_its_own_light():
     sun = seq.truth["sun_direction"][0]
     k = np.argmax(L.strength)
     assert src[k] and sm.angle_deg(L.directions[k], sun) < 1.0     # within a pixel (1.4°)
-    assert L.strength[k] == pytest.approx(60.0, rel=0.01)
+    # The sun's lights (one source) hold its 60 W/m² and the sky inside its window.
+    g = L.meta["source_group"]
+    assert L.strength[g == g[k]].sum() == pytest.approx(60.0, rel=0.01)
 
 
 def test_lights_follow_a_pan_and_sources_keep_ids():

@@ -29,6 +29,7 @@ from ..envmap import LUMINANCE_REC709
 from ..lights import Lights
 from .filter_bank import FilterBank
 from .filter_bank_reference import FilterBankReference
+from .edge_hold import held
 
 
 class CellShareFilter:
@@ -40,6 +41,9 @@ class CellShareFilter:
         self._dirs = bank(design, int(capacity), 3)
         self._zero = np.zeros(1, np.int64)
         self._line = deque()
+        self._fir = len(np.atleast_1d(design.a)) == 1
+        self._b = np.asarray(design.b, np.float64)
+        self._hist = None        # (len(b), 1) totals, slot 0 the newest (FIR designs)
 
     @property
     def delay_frames(self):
@@ -49,11 +53,20 @@ class CellShareFilter:
         self._total.reset()
         self._dirs.reset()
         self._line.clear()
+        self._hist = None
 
     def step(self, cells, restart=None):
         """Filtered Lights for this frame's cells (ids < capacity); meta as LightFilter's."""
         power = float((cells.rgb @ LUMINANCE_REC709).sum())
-        total = max(float(self._total.step(self._zero, np.array([[power]]))[0, 0]), 0.0)
+        if self._fir:    # linear phase: a persistent step of the total passes at the delay
+            h = self._hist
+            if h is None:
+                h = self._hist = np.full((len(self._b), 1), power)
+            h[1:] = h[:-1].copy()
+            h[0] = power
+            total = max(float(self._b @ held(h, self.delay)[:, 0]), 0.0)
+        else:
+            total = max(float(self._total.step(self._zero, np.array([[power]]))[0, 0]), 0.0)
         fd = self._dirs.step(cells.ids, cells.directions, restart)   # describes frame t − delay
         self._line.append((cells, power))
         while len(self._line) > self.delay + 1:

@@ -53,6 +53,7 @@ import numpy as np
 
 from ..envmap import LUMINANCE_REC709
 from ..lights import Lights
+from .edge_hold import held
 
 _EPS32 = float(np.finfo(np.float32).eps)
 
@@ -130,7 +131,9 @@ class SourceFilter:
             tr.x = np.roll(tr.x, 1, axis=0)
             tr.x[0] = x
             tr.y = np.roll(tr.y, 1, axis=0)
-            y = self.b @ tr.x[: len(self.b)]
+            # A persistent step in the window (a lamp or sun going out, an exposure change)
+            # is held out of the FIR, so it lands exactly at the delay (edge_hold.py).
+            y = self.b @ (held(tr.x[: len(self.b)], self.delay) if len(self.a) == 1 else tr.x[: len(self.b)])
             if len(self.a) > 1:
                 y = y - self.a[1:] @ tr.y[1: len(self.a)]
             tr.y[0] = y

@@ -28,13 +28,14 @@ pixel threshold, s = √(4π/N) the light spacing):
   partition of the map's energy stays exact in every frame. A source whose region goes dark
   (a sun setting behind a hard horizon) carries that darkness at once: α scales energy, it
   does not hold it.
-- Light count: fixed when the track goes live (min(lights_per_source, the budget left)), so a
-  source never re-splits while it lives; the moment pattern (sun_extraction.moment_lights) of
+- Light count: fixed when the track is found (1 for a point at the map's resolution, else
+  lights_per_source; all sources together hold at most N/4 lights), so a source never
+  re-splits while it lives; the moment pattern (sun_extraction.moment_lights) of
   its weighted region places them. A track keeps a slot of reserved ids for its life; a
   light's id is (slot, role).
 
 State (plain arrays and ints, for a checkpoint): keys, centroids, alpha, support (frames in a
-row supported; negative: unsupported), live, counts, slots; next_key, frames.
+row supported; negative: unsupported), live, counts, slots, r_in, energy_prev; next_key, frames.
 """
 import numpy as np
 
@@ -101,11 +102,12 @@ class SourceTracker:
         self.counts = np.zeros(0, np.int64)
         self.slots = np.zeros(0, np.int64)
         self.r_in = np.zeros(0)           # window radius (rad), fixed at the track's start
+        self.energy_prev = np.zeros(0)    # window energy of the last frame (W/m²)
         self.next_key = 0
         self.frames = 0           # steps since reset: the first frame has no history to fade from
 
     def _keep(self, sel):
-        for name in ("keys", "centroids", "alpha", "support", "live", "counts", "slots", "r_in"):
+        for name in ("keys", "centroids", "alpha", "support", "live", "counts", "slots", "r_in", "energy_prev"):
             setattr(self, name, getattr(self, name)[sel])
 
     def _regions(self, rgb, centres, r_in):
@@ -158,7 +160,7 @@ class SourceTracker:
             cand, cand_r = v[nv > 0] / nv[nv > 0, None], rad[nv > 0]
         matched = np.zeros(len(self.keys), bool)
         centres = self.centroids.copy()
-        new, new_r = [], []
+        new, new_r, new_k = [], [], []
         for c, r in zip(cand, cand_r):
             if len(self.keys):
                 d = self.centroids @ c
@@ -170,6 +172,7 @@ class SourceTracker:
                     continue
             new.append(c)
             new_r.append(2.0 * r + WINDOW_MARGIN_PIXELS * dtheta)
+            new_k.append(1 if r < 0.5 * dtheta else self.lights_per_source)
         if new:
             m = len(new)
             self.keys = np.concatenate([self.keys, self.next_key + np.arange(m)])
@@ -179,9 +182,10 @@ class SourceTracker:
             self.alpha = np.concatenate([self.alpha, np.zeros(m)])
             self.support = np.concatenate([self.support, np.zeros(m, np.int64)])
             self.live = np.concatenate([self.live, np.zeros(m, bool)])
-            self.counts = np.concatenate([self.counts, np.zeros(m, np.int64)])
+            self.counts = np.concatenate([self.counts, np.array(new_k, np.int64)])
             self.slots = np.concatenate([self.slots, np.full(m, -1, np.int64)])
             self.r_in = np.concatenate([self.r_in, np.array(new_r)])
+            self.energy_prev = np.concatenate([self.energy_prev, np.zeros(m)])
             matched = np.concatenate([matched, np.ones(m, bool)])
         k = len(self.keys)
         # One mean-shift step: the window at the candidate (or last centroid), then at the
@@ -205,20 +209,24 @@ class SourceTracker:
         first = self.frames == 0
         self.frames += 1
         born = ~self.live & ((self.support >= self.confirm) | first)
-        # Budget: at least one light for the cells; sources by energy, brightest first. A budget
-        # that shrank below the live sources' lights (N lowered) takes lights from the dimmest.
+        # Budget: a quarter of N (at least one light, and one left for the cells); sources by
+        # energy, brightest first. A budget that shrank below the live sources' lights (N
+        # lowered) takes lights from the dimmest. A source's count is set when it is found: 1
+        # for a point at the map's resolution (RMS radius under half a pixel), else
+        # lights_per_source, and held for its life.
+        cap = min(max(n // 4, 1), n - 1)
         for j in np.flatnonzero(self.live)[np.argsort(energy[self.live], kind="stable")]:
-            over = int(self.counts[self.live].sum()) - (n - 1)
+            over = int(self.counts[self.live].sum()) - cap
             if over <= 0:
                 break
             self.counts[j] = max(int(self.counts[j]) - over, 0)
         self.live &= self.counts > 0
-        budget = n - 1 - int(self.counts[self.live].sum())
+        budget = cap - int(self.counts[self.live].sum())
         for j in np.flatnonzero(born)[np.argsort(-energy[born], kind="stable")]:
             if int(self.live.sum()) >= self.max_sources or budget < 1:
                 break
             self.live[j] = True
-            self.counts[j] = min(self.lights_per_source, budget)
+            self.counts[j] = min(max(int(self.counts[j]), 1), budget)
             budget -= int(self.counts[j])
             used = set(self.slots[self.slots >= 0].tolist())
             self.slots[j] = next(s for s in range(len(used) + 1) if s not in used)
@@ -228,7 +236,11 @@ class SourceTracker:
         if first:
             self.alpha[self.live] = 1.0
         dead = self.live & fading_out & (self.alpha <= 0.0)
-        dark = self.live & (energy <= 0.0) & ~ok
+        # The map's light there went out (a sun behind the horizon, a lamp off): the energy is
+        # gone, not passed to the cells, so the source goes at once (the filter holds the edge).
+        prev = self.energy_prev
+        dark = self.live & ~ok & (energy < 0.5 * prev)
+        self.energy_prev = energy
         self._keep(~(dead | dark))
         return self._lights(rgb)
 

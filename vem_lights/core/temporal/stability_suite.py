@@ -1,0 +1,121 @@
+"""The randomized stability suite: seeded sequences (sequences/random_motion.py) over the
+bundled HDRIs, each scored against its floor computed in the same run.
+
+Floor: lights that a perfect temporal method could not beat on that sequence — the frame-0
+lights of the same estimator (a fresh, unfiltered pipeline: its static answer) turned rigidly
+with the map (R_t R_0ᵀ) and scaled by the exposure gain; where the scene itself changes, the
+static lights of the unchanging part plus the changing light as the truth knows it (the sun
+of a sunset, the lamp switched on and off, as one light each).
+
+Bounds (``BOUNDS``) per run:
+  flicker      irradiance flicker ≤ 1.5 × the floor's
+  motion       light-set motion ≤ 1.1 × the map's own (EMD of the set turned rigidly); only
+               where the map turns
+  blinks       no blink (stability_metrics.blinks: a light's power halves and comes back within
+               three frames while the map's energy around it stays within 10 %)
+  shadow       per-frame shadow error ≤ 1.1 × the static error of the same estimator at that N
+               (a fresh unfiltered pipeline on the frame the output describes), every
+               ``shadow_every``-th frame
+"""
+import numpy as np
+
+from ..lights import Lights
+from ..metrics.irradiance import irradiance_exact
+from ..metrics.normals import fibonacci_sphere
+from ..metrics.shadow import ShadowScene, shadow_error, shadow_exact
+from ..sequences.random_motion import KINDS, random_sequence
+from . import stability_metrics as sm
+from .temporal_pipeline import TemporalPipeline
+
+BOUNDS = {"flicker": 1.5, "motion": 1.1, "blinks": 0, "shadow": 1.1}
+ROTATING = ("pan", "shake", "exposure", "noise", "n_change")
+
+
+def _turned(lights, r, gain=1.0):
+    return Lights(lights.ids, lights.directions @ r.T, lights.rgb * gain, lights.solid_angle)
+
+
+def _with(lights, d, p, lid=-7):
+    if p <= 0:
+        return lights
+    return Lights(np.append(lights.ids, lid), np.vstack([lights.directions, d]),
+                  np.vstack([lights.rgb, np.full(3, p)]), np.append(lights.solid_angle, 0.0))
+
+
+def static_lights(frame, n, **kw):
+    """The estimator's answer on one frame alone (fresh pipeline, no filter)."""
+    return TemporalPipeline(int(n), filter=None, **kw).step(frame)
+
+
+def floor_stream(seq, n, **kw):
+    """The floor's lights per frame (module docstring)."""
+    kind, tr = seq.truth["kind"], seq.truth
+    rel = [r @ seq.rotation[0].T for r in seq.rotation]
+    g = np.asarray(tr["gain"], float)
+    if kind == "sunset":
+        sky = static_lights(tr["sky"], n - 1, **kw)
+        return [_with(sky, d, p) for d, p in zip(tr["sun_direction"], tr["sun_irradiance"])]
+    base = static_lights(seq.frames[0], n, **kw)
+    out = [_turned(base, r, gi / g[0]) for r, gi in zip(rel, g)]
+    if kind == "switch":
+        d0 = seq.rotation[0].T @ tr["lamp_direction"]       # the lamp's direction in frame 0's world
+        out = [_with(o, r @ (seq.rotation[0] @ d0), tr["lamp_irradiance"] if on else 0.0)
+               for o, r, on in zip(out, rel, tr["on"])]
+    return out
+
+
+def run_case(kind, name, seed, n=64, frames=32, shadow_every=4, pipeline=None, grid=24):
+    """Metrics of one seeded case for TemporalPipeline(n, **pipeline): flicker and its floor,
+    motion ratio, blinks, per-frame shadow error against the static error, and which bounds
+    hold (``pass``)."""
+    pipeline = dict(pipeline or {})
+    seq = random_sequence(kind, name, seed, frames=frames, n=n)
+    ns = np.asarray(seq.truth.get("n", np.full(len(seq), n)))
+    nrm = fibonacci_sphere(256)
+    ex = [irradiance_exact(f, nrm, subdivide=1) for f in seq.frames]
+    p = TemporalPipeline(int(ns[0]), **pipeline)
+    st = [p.step(f, int(k)) for f, k in zip(seq.frames, ns)]
+    d = int(round(p.delay_frames))
+    est_kw = {k: v for k, v in pipeline.items() if k in ("estimator", "tracked_options", "layout")}
+    fl = floor_stream(seq, int(ns[0]), **est_kw)
+    res = {"kind": kind, "map": name, "seed": seed, "n": int(n), "interpolation": seq.truth["interpolation"],
+           "px_per_frame": float(seq.truth["px_per_frame"]), "delay": d,
+           "flicker_pct": 100 * sm.irradiance_flicker(st, ex, nrm, d),
+           "floor_flicker_pct": 100 * sm.irradiance_flicker(fl, ex, nrm, 0)}
+    live = st[d:]
+    res["largest_step_deg"] = sm.largest_step(live)[0]
+    res["blinks"] = len(sm.blinks(st, seq.frames, d))
+    if kind in ROTATING:
+        mo, rg = sm.light_set_motion(live, seq.rotation[: len(live)])
+        res["motion_ratio"] = float(mo.sum() / rg.sum()) if rg.sum() > 1e-9 else None
+    else:
+        res["motion_ratio"] = None
+    scene = ShadowScene(grid=grid)
+    errs, stat = [], []
+    for t in range(d, len(st), shadow_every):
+        f = t - d
+        sx = shadow_exact(seq.frames[f], scene)
+        errs.append(shadow_error(st[t], exact=sx, scene=scene))
+        stat.append(shadow_error(static_lights(seq.frames[f], int(ns[f]), **est_kw), exact=sx, scene=scene))
+    errs, stat = np.array(errs), np.array(stat)
+    res.update(shadow_pct=100 * errs, static_shadow_pct=100 * stat,
+               shadow_ratio_max=float(np.max(errs / np.maximum(stat, 1e-12))))
+    res["pass"] = {
+        "flicker": res["flicker_pct"] <= BOUNDS["flicker"] * res["floor_flicker_pct"],
+        "motion": res["motion_ratio"] is None or res["motion_ratio"] <= BOUNDS["motion"],
+        "blinks": res["blinks"] <= BOUNDS["blinks"],
+        "shadow": res["shadow_ratio_max"] <= BOUNDS["shadow"]}
+    return res
+
+
+def describe(r):
+    """One line per case, with its seed (to rerun a failure: run_case(kind, map, seed))."""
+    bad = [k for k, v in r["pass"].items() if not v]
+    mo = "–" if r["motion_ratio"] is None else f"{r['motion_ratio']:.3f}"
+    return (f"{r['kind']:8s} {r['map']:9s} seed {r['seed']:>10d} {r['interpolation']:8s} "
+            f"{r['px_per_frame']:.2f}px/f flicker {r['flicker_pct']:.4f}% (floor {r['floor_flicker_pct']:.4f}%) "
+            f"motion {mo} step {r['largest_step_deg']:.2f}° blinks {r['blinks']} shadow/static "
+            f"{r['shadow_ratio_max']:.3f} {'ok' if not bad else 'FAIL ' + ','.join(bad)}")
+
+
+__all__ = ["BOUNDS", "KINDS", "run_case", "floor_stream", "describe"]
