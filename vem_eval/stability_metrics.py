@@ -134,7 +134,7 @@ def power_series(stream):
 
 def map_energy_around(frame, directions, radius_rad, layout="latlong"):
     """(K,) luminous irradiance (W/m²) of the map's pixels within radius_rad of each direction."""
-    from ..envmap import pixel_directions, pixel_solid_angles
+    from vem_lights.core.envmap import pixel_directions, pixel_solid_angles
     h, w = frame.shape[:2]
     e = (frame.astype(np.float64) @ LUMINANCE_REC709) * pixel_solid_angles(layout, w, h)[:, None]
     pix = pixel_directions(layout, w, h).reshape(-1, 3)

@@ -19,13 +19,13 @@ Bounds (``BOUNDS``) per run:
 """
 import numpy as np
 
-from ..lights import Lights
-from ..metrics.irradiance import irradiance_exact
-from ..metrics.normals import fibonacci_sphere
-from ..metrics.shadow import ShadowScene, shadow_error, shadow_exact
-from ..sequences.random_motion import KINDS, random_sequence
+from vem_lights.core.lights import Lights
+from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+from .metrics.irradiance import irradiance_exact
+from .metrics.normals import fibonacci_sphere
+from .metrics.shadow import ShadowScene, shadow_error, shadow_exact
+from .sequences.random_motion import KINDS, random_sequence
 from . import stability_metrics as sm
-from .temporal_pipeline import TemporalPipeline
 
 BOUNDS = {"flicker": 1.5, "motion": 1.1, "blinks": 0, "shadow": 1.1}
 ROTATING = ("pan", "shake", "exposure", "noise", "n_change")
