@@ -1,4 +1,4 @@
-"""Command line: ``python -m vem_lights sample|demo|bake|render …``.
+"""Command line: ``python -m vem_lights sample|demo|rig|bake|render …``.
 
 Exit codes: 0 ok, 1 error, 2 usage, 3 bake done with bad frames (--strict), 130 interrupted.
 Under ``blender -b -P vem_lights/__main__.py -- bake …`` the arguments after ``--`` are used.
@@ -82,6 +82,10 @@ def build_parser():
     d.add_argument("--lights", type=int, default=64)
     d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     d.set_defaults(func=_cmd_demo)
+
+    from . import rig_verb
+
+    rig_verb.add_parser(sub)
 
     from . import blender_verbs   # bake, render (they import bpy when run, not when parsed)
 

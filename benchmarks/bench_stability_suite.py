@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""The randomized stability suite (vem_eval/stability_suite.py) in full: every bundled HDRI ×
+every kind of motion (pans about random axes at 0.1–3 px/frame, bilinear and bicubic, shake,
+exposure steps, sensor noise, a setting sun, a lamp switched on and off, N changed), seeded,
+each against its floor computed in the same run. Writes docs/benchmarks/stability_suite.{json,md,png}
+(chart: flicker against the floor, per HDRI and kind). Failing cases print their seed.
+
+  python benchmarks/bench_stability_suite.py [--frames 24] [--n 64] [--seeds 1] [--maps 8]
+"""
+import argparse
+import json
+import os
+import sys
+import time
+import zlib
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from common import DOCS, machine  # noqa: E402
+
+from vem_eval.sequences.random_motion import KINDS, seeds as make_seeds  # noqa: E402
+from vem_eval.stability_suite import describe, run_case  # noqa: E402
+from vem_lights.core.paths import BUNDLED_HDRI_NAMES as BUNDLED_HDRIS  # noqa: E402
+
+
+def chart(rows, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    maps = sorted({r["map"] for r in rows})
+    fig, axes = plt.subplots(1, len(KINDS), figsize=(3.2 * len(KINDS), 4.5), sharey=True)
+    for ax, kind in zip(axes, KINDS):
+        sel = [r for r in rows if r["kind"] == kind]
+        x = np.arange(len(maps))
+        fl = [np.mean([r["flicker_pct"] for r in sel if r["map"] == m] or [np.nan]) for m in maps]
+        fo = [np.mean([r["floor_flicker_pct"] for r in sel if r["map"] == m] or [np.nan]) for m in maps]
+        ax.bar(x - 0.2, fl, 0.4, label="ours (default)")
+        ax.bar(x + 0.2, fo, 0.4, label="floor")
+        ax.scatter(x, 1.5 * np.array(fo), marker="_", s=200, color="k", label="1.5 × floor")
+        ax.set_yscale("log")
+        ax.set_xticks(x)
+        ax.set_xticklabels(maps, rotation=60, fontsize=7)
+        ax.set_title(kind, fontsize=9)
+    axes[0].set_ylabel("irradiance flicker (%)")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--frames", type=int, default=24)
+    ap.add_argument("--n", type=int, default=64)
+    ap.add_argument("--seeds", type=int, default=1)
+    ap.add_argument("--maps", type=int, default=len(BUNDLED_HDRIS))
+    ap.add_argument("--kinds", default=",".join(KINDS))
+    ap.add_argument("--out", default=DOCS)
+    args = ap.parse_args()
+    rows = []
+    t0 = time.perf_counter()
+    for kind in args.kinds.split(","):
+        for m in BUNDLED_HDRIS[: args.maps]:
+            for seed in make_seeds(args.seeds, base_seed=zlib.crc32(f"{kind}:{m}".encode())):
+                r = run_case(kind, m, seed, n=args.n, frames=args.frames)
+                print(describe(r), flush=True)
+                rows.append(r)
+    doc = {"machine": machine(), "frames": args.frames, "n": args.n, "seconds": time.perf_counter() - t0,
+           "cases": rows}
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "stability_suite.json"), "w") as f:
+        json.dump(doc, f, indent=1, default=lambda o: o.tolist() if hasattr(o, "tolist") else float(o))
+    lines = ["# Randomized stability suite", "",
+             f"Machine: {doc['machine']}. N = {args.n}, {args.frames} frames, 256×128, TemporalPipeline defaults. "
+             "Written by benchmarks/bench_stability_suite.py (vem_eval/stability_suite.py: floor and bounds); "
+             "chart stability_suite.png. Rerun a case: run_case(kind, map, seed).", "",
+             "| kind | map | seed | interp. | px/frame | flicker % | floor % | ratio | motion/map | largest step ° | "
+             "blinks | shadow % max | static % max | shadow/static | fails |", "|" + "---|" * 15]
+    for r in rows:
+        bad = ",".join(k for k, v in r["pass"].items() if not v) or "–"
+        mo = "–" if r["motion_ratio"] is None else f"{r['motion_ratio']:.3f}"
+        lines.append(f"| {r['kind']} | {r['map']} | {r['seed']} | {r['interpolation']} | {r['px_per_frame']:.2f} | "
+                     f"{r['flicker_pct']:.4f} | {r['floor_flicker_pct']:.4f} | "
+                     f"{r['flicker_pct'] / max(r['floor_flicker_pct'], 1e-12):.2f} | {mo} | {r['largest_step_deg']:.2f} | "
+                     f"{r['blinks']} | {np.max(r['shadow_pct']):.3f} | {np.max(r['static_shadow_pct']):.3f} | "
+                     f"{r['shadow_ratio_max']:.3f} | {bad} |")
+    npass = sum(all(r["pass"].values()) for r in rows)
+    lines += ["", f"{npass} of {len(rows)} cases meet every bound; {doc['seconds']:.0f} s in all.", ""]
+    with open(os.path.join(args.out, "stability_suite.md"), "w") as f:
+        f.write("\n".join(lines))
+    chart(rows, os.path.join(args.out, "stability_suite.png"))
+    print("\n".join(lines[-2:]))
+
+
+if __name__ == "__main__":
+    main()

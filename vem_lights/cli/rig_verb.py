@@ -1,0 +1,114 @@
+"""``python -m vem_lights rig SEQUENCE… --lights N --json OUT``: the per-frame lights of a
+recording, with ids, delay compensated, in the rig format (docs/rig-format.md), without Blender.
+
+SEQUENCE: an EXR folder, a pattern (frame.####.exr, a glob), a video file, or several image
+files (an image list). Every option not given on the command line comes from
+core/pipeline/settings.Settings, the defaults every entry point shares (make_source,
+make_temporal). Output frame k holds the lights of capture frame k: the temporal filter's
+delay is removed by reading its output ``delay`` steps later and, for the last frames, by
+feeding the last map again until the filter has described every capture frame (the rig's
+``delay_frames`` is then 0; the delay removed is in ``source.compensated_delay_frames``). A bad
+frame is named on stderr and holds the previous map (the filter's clock runs on); the rig is
+written atomically, so an interrupted run leaves no partial file.
+"""
+import os
+import sys
+import time
+
+VIDEO_EXTENSIONS = (".mp4", ".mov", ".mkv", ".avi", ".webm", ".m4v")
+
+
+def _settings(args):
+    from ..core.pipeline.settings import Settings
+
+    s = Settings()
+    one = len(args.sequence) == 1
+    path = args.sequence[0] if one else ""
+    kind = "VIDEO" if one and path.lower().endswith(VIDEO_EXTENSIONS) else "SEQUENCE"
+    fields = dict(source_kind=kind, source_path=path, light_count=args.lights)
+    if args.fps is not None:
+        fields["source_fps"] = args.fps
+    if args.layout is not None:
+        fields["projection"] = args.layout
+    if args.fir is not None:
+        fields["fir_preset"] = args.fir
+    if args.calibration is not None:
+        fields["calibration"] = args.calibration
+    for k, v in fields.items():
+        setattr(s, k, v)
+    return s
+
+
+def _source(args, s):
+    from ..core.pipeline import build, recording
+
+    if len(args.sequence) > 1:      # an image list
+        src = recording.ImageSequenceSource(args.sequence, s.source_fps, s.projection)
+        if s.calibration not in ("", "NONE"):
+            from ..core.calibration.camera_preset import load_preset
+            src = recording.CalibratedSequence(src, load_preset(s.calibration), s.projection)
+        return src
+    return build.make_source(s)
+
+
+def cmd_rig(args):
+    from ..core.pipeline import build, recording
+    from ..core.rig import format as rig_format
+
+    s = _settings(args)
+    src = _source(args, s)
+    temporal = build.make_temporal(s)
+    pipe = recording.SampledPipeline(src, s.light_count, layout=s.projection, warp=s.warp,
+                                     sanitize=True, temporal=temporal)
+    d = int(round(pipe.delay_frames))
+    count = len(src)
+    t0 = time.perf_counter()
+    out, errors, last_rgb = [], 0, None
+    for i, _, lights in pipe.frames():
+        if "error" in lights.meta:
+            errors += 1
+            print(f"vem_lights rig: {lights.meta['error']}", file=sys.stderr)
+        out.append(lights)
+    if temporal is not None and d:
+        for i in range(count - 1, -1, -1):      # the last good map flushes the filter
+            try:
+                last_rgb = src.read(i)
+                break
+            except (ValueError, OSError):
+                continue
+        if last_rgb is not None:
+            out.extend(temporal.step(last_rgb) for _ in range(d))
+    frames = [(k, k / pipe.fps, out[k + d]) for k in range(count) if k + d < len(out)]
+    for _, _, lights in frames:
+        lights.meta.pop("raw", None)
+    seconds = time.perf_counter() - t0
+    rig_format.write_rig(args.json, frames, fps=pipe.fps, delay_frames=0,
+                         source={"input": [os.path.abspath(p) for p in args.sequence], "lights": s.light_count,
+                                 "layout": s.projection, "fir": s.fir_preset, "calibration": s.calibration,
+                                 "compensated_delay_frames": d, "bad_frames": errors,
+                                 "pipeline": pipe.signature()})
+    print(f"{args.json}: {len(frames)} frames, {s.light_count} lights, delay {d} frames compensated, "
+          f"{seconds / max(count, 1) * 1e3:.1f} ms/frame" + (f", {errors} bad frames" if errors else ""))
+    return 0
+
+
+def add_parser(sub):
+    r = sub.add_parser("rig", help="per-frame lights of a recording (delay compensated) as a rig JSON")
+    r.add_argument("sequence", nargs="+",
+                   help="EXR folder, pattern (frame.####.exr or a glob), video file, or a list of images")
+    r.add_argument("--lights", type=int, default=None, help="number of lights N (default: the shared default)")
+    r.add_argument("--json", required=True, help="output rig file")
+    r.add_argument("--fps", type=float, default=None, help="frame rate of the recording")
+    r.add_argument("--layout", choices=("latlong", "polar_hemi"), default=None, help="projection of the maps")
+    r.add_argument("--fir", default=None, help="temporal filter preset (presets/fir)")
+    r.add_argument("--calibration", default=None, help="camera preset (presets/cameras) or NONE")
+    r.set_defaults(func=_run)
+
+
+def _run(args):
+    if args.lights is None:
+        from ..core.pipeline.settings import Settings
+        args.lights = Settings().light_count
+    if args.lights < 1:
+        raise ValueError(f"--lights must be a positive integer, got {args.lights}")
+    return cmd_rig(args)
