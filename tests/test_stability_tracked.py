@@ -48,9 +48,12 @@ def test_lights_follow_a_pan_and_sources_keep_ids():
 
 
 def test_n_change_leaves_kept_lights_bit_identical():
+    """With fade_frames=1 (a switch) the kept lights are bit-identical to the run with N
+    unchanged; with the default cross-fade, the set that was (N unchanged) still holds
+    1 − 1/fade of the power on the change frame and the new set the rest."""
     seq = changing_light_count("sunset", frames=3, schedule=((0, 40),), deg_per_frame=0.7)
     for n_new in (41, 30):
-        a, b = TrackedCellEstimator(), TrackedCellEstimator()
+        a, b = TrackedCellEstimator(fade_frames=1), TrackedCellEstimator(fade_frames=1)
         ra = [a.step(f, 40) for f in seq.frames]
         rb = [b.step(seq.frames[0], 40), b.step(seq.frames[1], 40), b.step(seq.frames[2], n_new)]
         for x, y in zip(ra[:2], rb[:2]):
@@ -62,6 +65,19 @@ def test_n_change_leaves_kept_lights_bit_identical():
         np.testing.assert_array_equal(ra[2].directions[ca][:k], rb[2].directions[cb][:k])
         assert len(rb[2]) == n_new
         np.testing.assert_allclose(rb[2].rgb.sum(0), map_power(seq.frames[2]), rtol=1e-9)
+        # Cross-fade: on the change frame the dropped ids hold (1 − 1/F) of their power in
+        # the unchanged run, the added ones 1/F of theirs in the switched run.
+        c = TrackedCellEstimator()
+        rc = [c.step(seq.frames[0], 40), c.step(seq.frames[1], 40), c.step(seq.frames[2], n_new)]
+        F = c.fade_frames
+        np.testing.assert_allclose(rc[2].rgb.sum(0), map_power(seq.frames[2]), rtol=1e-9)
+        cells = rc[2].ids < 4000
+        assert cells.sum() == max(40, n_new) - (rc[2].ids >= 4000).sum()
+        extra = np.arange(min(ca.sum(), cb.sum()), max(ca.sum(), cb.sum()))
+        ref = ra[2] if n_new < 40 else rb[2]
+        wt = 1 - 1 / F if n_new < 40 else 1 / F
+        got = rc[2].strength[np.isin(rc[2].ids, extra)]
+        np.testing.assert_allclose(got, wt * ref.strength[np.isin(ref.ids, extra)], rtol=1e-9)
 
 
 def test_auto_count_needs_few_lights_when_a_sun_dominates():
@@ -110,7 +126,12 @@ def test_filtered_pipeline_delays_source_geometry_exactly_and_filters_power():
         r, o = raws[t - d], outs[t]
         rs, os_ = r.ids >= 4000, o.ids >= 4000
         np.testing.assert_array_equal(o.ids[os_], r.ids[rs])          # the sun of frame t − d,
-        np.testing.assert_array_equal(o.directions[os_], r.directions[rs])   # exactly there;
+        # there: its lights' centroid is frame t − d's (their offsets from it go through the FIR)
+        def cen(L, m):
+            v = L.strength[m] @ L.directions[m]
+            return v / np.linalg.norm(v)
+        if rs.any():
+            assert sm.angle_deg(cen(o, os_), cen(r, rs)) < 0.01
         # its power is the FIR of the source's total: constant 60 W/m² but for the sky inside
         # its pixels (≤ 1e-3 W/m², see below), so equal to 1e-5, and its birth/death unsmoothed.
         np.testing.assert_allclose(o.rgb[os_], r.rgb[rs], rtol=1e-5)
@@ -119,7 +140,9 @@ def test_filtered_pipeline_delays_source_geometry_exactly_and_filters_power():
     # moving pixel, 6e-4 W/m², which the FIR smooths: hence abs 1e-3 W/m², not rounding; the sun alone is 60 W/m²).
     assert raws[0].strength.sum() > 10 * raws[-1].strength.sum()
     for t in range(d, len(outs)):
-        assert outs[t].strength.sum() == pytest.approx(raws[t - d].strength.sum(), abs=1e-3)
+        # (the sun's window holds a few pixels of sky around it, 3 px: the sky moving in and out
+        # of it as the sun sets is ≤ 3e-3 W/m², which the source's FIR smooths)
+        assert outs[t].strength.sum() == pytest.approx(raws[t - d].strength.sum(), abs=3e-3)
 
 
 # --- Source lights through the temporal filter (temporal/source_filter.py) ---

@@ -73,12 +73,13 @@ def test_filtered_pipeline_reports_delay_and_keeps_power_through_n_changes():
         assert out.strength.sum() == pytest.approx(tot, rel=1e-9)   # static map: constant
         # The output is frame t − 4's partition, so its light count is that frame's (the first
         # frames describe frame 0); the pipeline reports the count it sampled now.
-        assert len(out) == seq.truth["n"][max(t - 4, 0)] and out.meta["n"] == n
+        # (more while lights of an earlier count fade out: the union of both sets)
+        assert len(out) >= seq.truth["n"][max(t - 4, 0)] and out.meta["n"] == n
     # The per-cell power filter keeps the current ids, each with its delayed filtered value.
     p = TemporalPipeline(32, filter="paper", cell_filter="power")
     for t, (f, n) in enumerate(zip(seq.frames, seq.truth["n"])):
         out = p.step(f, n)
-        assert len(out) == n and out.strength.sum() == pytest.approx(tot, rel=1e-9)
+        assert len(out) >= n and out.strength.sum() == pytest.approx(tot, rel=1e-9)
     with pytest.raises(ValueError, match="cell_filter"):
         TemporalPipeline(32, cell_filter="median")
 

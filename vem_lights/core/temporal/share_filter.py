@@ -62,9 +62,11 @@ class CellShareFilter:
             h = self._hist
             if h is None:
                 h = self._hist = np.full((len(self._b), 1), power)
+                self._age = 0
             h[1:] = h[:-1].copy()
             h[0] = power
-            total = max(float(self._b @ held(h, self.delay)[:, 0]), 0.0)
+            self._age += 1
+            total = max(float(self._b @ held(h, self.delay, self._age)[:, 0]), 0.0)
         else:
             total = max(float(self._total.step(self._zero, np.array([[power]]))[0, 0]), 0.0)
         fd = self._dirs.step(cells.ids, cells.directions, restart)   # describes frame t − delay

@@ -59,7 +59,7 @@ _EPS32 = float(np.finfo(np.float32).eps)
 
 
 class _Track:
-    __slots__ = ("x", "y", "peak", "zeros", "last", "geo")
+    __slots__ = ("x", "y", "peak", "zeros", "last", "geo", "age")
 
     def __init__(self, L, value):
         self.x = np.tile(value, (L, 1))   # inputs, slot 0 = newest
@@ -68,6 +68,7 @@ class _Track:
         self.zeros = 0                    # consecutive steps without input
         self.last = value                 # rgb of the last frame the source was present
         self.geo = []                     # [(frame, ids, directions, rgb, solid_angle)], ascending
+        self.age = 0                      # inputs pushed (the rest of x is priming)
 
 
 def _centroid(dirs, lum):
@@ -133,7 +134,10 @@ class SourceFilter:
             tr.y = np.roll(tr.y, 1, axis=0)
             # A persistent step in the window (a lamp or sun going out, an exposure change)
             # is held out of the FIR, so it lands exactly at the delay (edge_hold.py).
-            y = self.b @ (held(tr.x[: len(self.b)], self.delay) if len(self.a) == 1 else tr.x[: len(self.b)])
+            # ('fade' edges smooth them on purpose.)
+            tr.age += 1
+            y = self.b @ (held(tr.x[: len(self.b)], self.delay, tr.age) if hold and len(self.a) == 1
+                          else tr.x[: len(self.b)])
             if len(self.a) > 1:
                 y = y - self.a[1:] @ tr.y[1: len(self.a)]
             tr.y[0] = y

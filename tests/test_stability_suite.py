@@ -1,0 +1,56 @@
+"""The randomized stability suite, quick subset (benchmarks/bench_stability_suite.py runs it
+all): seeded cases on bundled HDRIs, each against its floor from the same run; a failing
+case prints its kind, map and seed. And the rig verb: delay-compensated frames with ids."""
+import json
+
+import numpy as np
+import pytest
+
+from vem_eval import stability_metrics as sm
+from vem_eval.sequences.random_motion import random_sequence
+from vem_eval.stability_suite import describe, run_case
+from vem_lights.core.lights import Lights
+
+
+def test_largest_step_counts_a_blinking_id():
+    d = np.array([[1.0, 0, 0], [0, 1.0, 0]])
+    on = Lights(np.array([0, 1]), d, np.ones((2, 3)), np.ones(2))
+    off = Lights(np.array([0]), d[:1], np.ones((1, 3)), np.ones(1))
+    assert sm.largest_step([on, on, on])[0] == 0.0
+    assert sm.largest_step([on, off, on])[0] == 180.0
+    # A light fading out (to under a quarter of its peak) before it leaves is no step.
+    faded = Lights(np.array([0, 1]), d, np.array([[1.0] * 3, [0.1] * 3]), np.ones(2))
+    assert sm.largest_step([on, faded, off])[0] == 0.0
+
+
+FAST_PAN = pytest.mark.xfail(strict=True, reason="known: fast pans (≈3 px/frame) reach 4× the floor's "
+                              "flicker (1.30 % vs 0.33 %, forest, bicubic); the cells' 1 Lloyd step/frame lags")
+
+
+@pytest.mark.parametrize("kind,name,seed", [pytest.param("pan", "forest", 12, marks=FAST_PAN),
+                                            ("sunset", "courtyard", 5), ("pan", "city", 7)])
+def test_quick_suite_case_meets_its_floor_bounds(kind, name, seed):
+    r = run_case(kind, name, seed, frames=16, shadow_every=6, grid=16)
+    print(describe(r))
+    assert r["pass"]["flicker"], describe(r)
+    assert r["pass"]["blinks"], describe(r)
+    assert r["pass"]["motion"], describe(r)
+
+
+def test_rig_verb_writes_delay_compensated_frames(tmp_path):
+    import OpenEXR
+
+    from vem_lights.cli import main
+
+    seq = random_sequence("pan", "forest", 3, frames=8)
+    for t, f in enumerate(seq.frames):
+        OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
+                     {"RGB": np.ascontiguousarray(f)}).write(str(tmp_path / f"f.{t:04d}.exr"))
+    out = tmp_path / "rig.json"
+    assert main(["rig", str(tmp_path / "f.####.exr"), "--lights", "32", "--json", str(out), "--fir", "paper"]) == 0
+    doc = json.loads(out.read_text())
+    assert len(doc["frames"]) == 8 and doc["delay_frames"] == 0 and doc["source"]["compensated_delay_frames"] == 4
+    # Frame k holds what the pipeline's step k + delay describes (capture frame k).
+    assert [f["index"] for f in doc["frames"]] == list(range(8))
+    assert all(len(f["lights"]) >= 32 for f in doc["frames"])
+    assert main(["rig", str(tmp_path / "none.####.exr"), "--json", str(out)]) == 1
