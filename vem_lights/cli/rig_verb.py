@@ -58,8 +58,7 @@ def cmd_rig(args):
     s = _settings(args)
     src = _source(args, s)
     temporal = build.make_temporal(s)
-    pipe = recording.SampledPipeline(src, s.light_count, layout=s.projection, warp=s.warp,
-                                     sanitize=True, temporal=temporal)
+    pipe = recording.SampledPipeline(src, temporal)
     d = int(round(pipe.delay_frames))
     count = len(src)
     t0 = time.perf_counter()
@@ -69,7 +68,7 @@ def cmd_rig(args):
             errors += 1
             print(f"vem_lights rig: {lights.meta['error']}", file=sys.stderr)
         out.append(lights)
-    if temporal is not None and d:
+    if d:
         for i in range(count - 1, -1, -1):      # the last good map flushes the filter
             try:
                 last_rgb = src.read(i)
