@@ -64,12 +64,12 @@ def floor_stream(seq, n, **kw):
     return out
 
 
-def run_case(kind, name, seed, n=64, frames=32, shadow_every=4, pipeline=None, grid=24):
+def run_case(kind, name, seed, n=64, frames=32, shadow_every=4, pipeline=None, grid=24, **sequence):
     """Metrics of one seeded case for TemporalPipeline(n, **pipeline): flicker and its floor,
     motion ratio, blinks, per-frame shadow error against the static error, and which bounds
-    hold (``pass``)."""
+    hold (``pass``). ``sequence``: keywords of random_sequence (axis, px_per_frame, …)."""
     pipeline = dict(pipeline or {})
-    seq = random_sequence(kind, name, seed, frames=frames, n=n)
+    seq = random_sequence(kind, name, seed, frames=frames, n=n, **sequence)
     ns = np.asarray(seq.truth.get("n", np.full(len(seq), n)))
     nrm = fibonacci_sphere(256)
     ex = [irradiance_exact(f, nrm, subdivide=1) for f in seq.frames]

@@ -48,10 +48,16 @@ def _padded(rgb):
 
 class Resampler:
     """frame(R) = base(Rᵀ ω) at every pixel centre ω, interpolated with cv2.remap (the
-    interpolation a camera or compositor applies); negative lobes of bicubic are clipped at 0
-    (a radiance map holds no negative light)."""
+    interpolation a camera or compositor applies), then box-filtered by ``reduce`` (energy
+    exact: a sensor's pixels integrate). Negative lobes of bicubic are clipped at 0 (a radiance
+    map holds no negative light). Why reduce: point-sampling a lat-long map turned off its
+    rows changes a sub-pixel source's energy by the ratio of the rows' solid angles (a lamp
+    near a pole doubles or halves), which no camera does; at 4× the output resolution that
+    error is a sixteenth as large, while the output's peak pixels still change by up to 2× as
+    a source slides across them. Azimuth turns keep every row and are exact at reduce 1."""
 
-    def __init__(self, base, interpolation="bilinear"):
+    def __init__(self, base, interpolation="bilinear", reduce=1):
+        self.reduce = int(reduce)
         self.base = np.asarray(base, np.float32)
         self.h, self.w = self.base.shape[:2]
         self.pad = _padded(self.base)
@@ -64,7 +70,7 @@ class Resampler:
         x = (u * self.w - 0.5 + PAD).astype(np.float32)
         y = (f * self.h - 0.5 + PAD).astype(np.float32)
         out = cv2.remap(self.pad, x, y, self.flag, borderMode=cv2.BORDER_REPLICATE)
-        return np.clip(out, 0.0, None).astype(np.float32)
+        return map_ops.downsample(np.clip(out, 0.0, None).astype(np.float32), self.reduce)
 
 
 def noise(rgb, rng, photon=0.02, floor=0.005):
@@ -93,19 +99,24 @@ def _pan_rotations(rng, frames, px_per_frame, w, axis=None):
     return np.array([rotation_axis_angle(axis, start + deg * t) for t in range(frames)]), axis, deg
 
 
-def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n=64):
-    """One seeded sequence of ``kind`` (KINDS) on bundled map ``name``; interpolation None
-    picks bilinear or bicubic from the seed. truth: 'kind', 'seed', 'interpolation',
+def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n=64, oversample=4,
+                    axis=None, px_per_frame=None):
+    """One seeded sequence of ``kind`` (KINDS) on bundled map ``name``, 1024/factor wide;
+    interpolation None picks bilinear or bicubic from the seed; the turn is interpolated at
+    ``oversample`` × the output resolution (Resampler); ``axis`` / ``px_per_frame`` fix the
+    pan's axis and rate instead of drawing them. truth: 'kind', 'seed', 'interpolation',
     'gain' (T,) exposure gain, 'px_per_frame', and per kind what its floor needs."""
     if kind not in KINDS:
         raise ValueError(f"sequence kind must be one of {KINDS}, got {kind!r}")
     rng = np.random.default_rng(seed)
     interpolation = interpolation or ("bilinear", "bicubic")[int(rng.integers(2))]
-    base = _base(name, factor)
-    h, w = base.shape[:2]
+    over = max(min(int(oversample), factor), 1)
+    base = _base(name, max(factor // over, 1))
+    h, w = base.shape[0] // over, base.shape[1] // over
     truth = {"kind": kind, "seed": seed, "interpolation": interpolation, "map": name,
              "gain": np.ones(frames)}
     rate = float(rng.uniform(0.1, 3.0)) if kind == "pan" else float(rng.uniform(0.1, 0.6))
+    rate = rate if px_per_frame is None else float(px_per_frame)
     if kind == "shake":
         t = np.arange(frames)
         amp = rng.uniform(0.3, 1.5) * 360.0 / w
@@ -117,7 +128,7 @@ def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n
                          @ rotation_axis_angle((0, 0, 1), a[2]) for a in ang])
         truth["amplitude_deg"] = amp
     else:
-        rots, axis, _ = _pan_rotations(rng, frames, rate, w)
+        rots, axis, _ = _pan_rotations(rng, frames, rate, w, axis)
         truth["axis"] = axis
     truth["px_per_frame"] = rate if kind != "shake" else 0.0
     scene = base
@@ -126,7 +137,7 @@ def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n
         scene = map_ops.clip_luminance(base, min(20.0 * float(np.median(lum)), float(np.percentile(lum, 99.5))))
         rots = np.repeat(np.eye(3)[None], frames, 0)
         truth["px_per_frame"] = 0.0
-    res = Resampler(scene, interpolation)
+    res = Resampler(scene, interpolation, over)
     out = [res.frame(r) for r in rots]
     if kind == "sunset":
         az = np.radians(rng.uniform(0, 360))
@@ -145,14 +156,14 @@ def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n
         d = _random_axis(rng)
         d[2] = abs(d[2])
         d /= np.linalg.norm(d)
-        om = pixel_solid_angles("latlong", w, h)
+        om = pixel_solid_angles("latlong", base.shape[1], base.shape[0])
         total = float(((base.astype(np.float64) @ LUMINANCE_REC709) * om[:, None]).sum())
         p = total * float(rng.uniform(0.3, 1.5))
         on = np.zeros(frames, bool)
         a, b = sorted(rng.choice(np.arange(frames // 6, frames - frames // 6), 2, replace=False))
         on[a:b] = True
         lamp = map_ops.add_disc(np.zeros_like(base), d, float(rng.uniform(1.0, 4.0)), [p] * 3)
-        lamp_r = [Resampler(lamp, interpolation).frame(r) for r in rots]
+        lamp_r = [Resampler(lamp, interpolation, over).frame(r) for r in rots]
         out = [o + lr if k else o for o, lr, k in zip(out, lamp_r, on)]
         truth.update(on=on, lamp_direction=d, lamp_irradiance=p)
     elif kind == "exposure":
