@@ -58,9 +58,9 @@ def floor_stream(seq, n, **kw):
     base = static_lights(seq.frames[0], n, **kw)
     out = [_turned(base, r, gi / g[0]) for r, gi in zip(rel, g)]
     if kind == "switch":
-        d0 = seq.rotation[0].T @ tr["lamp_direction"]       # the lamp's direction in frame 0's world
-        out = [_with(o, r @ (seq.rotation[0] @ d0), tr["lamp_irradiance"] if on else 0.0)
-               for o, r, on in zip(out, rel, tr["on"])]
+        # The lamp was added to the unturned map at lamp_direction: in frame t it is at R_t d.
+        out = [_with(o, r @ tr["lamp_direction"], tr["lamp_irradiance"] if on else 0.0)
+               for o, r, on in zip(out, seq.rotation, tr["on"])]
     return out
 
 

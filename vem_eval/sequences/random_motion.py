@@ -160,7 +160,10 @@ def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n
         total = float(((base.astype(np.float64) @ LUMINANCE_REC709) * om[:, None]).sum())
         p = total * float(rng.uniform(0.3, 1.5))
         on = np.zeros(frames, bool)
-        a, b = sorted(rng.choice(np.arange(frames // 6, frames - frames // 6), 2, replace=False))
+        # On for at least a third of the shot (a lamp a person switches, not a flicker).
+        span = max(frames // 3, 6)
+        a = int(rng.integers(frames // 6, max(frames - span - frames // 6, frames // 6 + 1)))
+        b = int(rng.integers(a + span, frames + 1))
         on[a:b] = True
         lamp = map_ops.add_disc(np.zeros_like(base), d, float(rng.uniform(1.0, 4.0)), [p] * 3)
         lamp_r = [Resampler(lamp, interpolation, over).frame(r) for r in rots]

@@ -79,6 +79,53 @@ def soft_assign(pix, size, dirs):
     return first, second, wt
 
 
+def rotation_vector(r):
+    """(3,) axis × angle (rad) of rotation matrix r."""
+    ang = np.arccos(np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0))
+    if ang < 1e-12:
+        return np.zeros(3)
+    k = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / (2.0 * np.sin(ang))
+    return k * ang
+
+
+def rotation_from_vector(v):
+    """Rotation matrix of axis × angle v (Rodrigues)."""
+    ang = float(np.linalg.norm(v))
+    if ang < 1e-12:
+        return np.eye(3)
+    k = v / ang
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(ang) * kx + (1 - np.cos(ang)) * (kx @ kx)
+
+
+def scaled_turn(r, f):
+    """The rotation about r's axis by f × r's angle (Rodrigues)."""
+    c = np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0)
+    ang = np.arccos(c)
+    if ang < 1e-12:
+        return np.eye(3)
+    k = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / (2.0 * np.sin(ang))
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    a = f * ang
+    return np.eye(3) + np.sin(a) * kx + (1 - np.cos(a)) * (kx @ kx)
+
+
+def damped(start, moved, weight, gain):
+    """Directions that take the rigid rotation best matching start → moved (weighted Kabsch,
+    the map's own turn as the cells see it) in full and the rest of each light's move times
+    ``gain``."""
+    w = np.clip(np.asarray(weight, float), 0.0, None)
+    if w.sum() <= 0:
+        return moved, np.eye(3)
+    h = (start * w[:, None]).T @ moved
+    u, _, vt = np.linalg.svd(h)
+    dsign = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
+    r = vt.T @ np.diag([1.0, 1.0, dsign]) @ u.T
+    rigid = start @ r.T
+    out = rigid + gain * (moved - rigid)
+    return out / np.linalg.norm(out, axis=1, keepdims=True), r
+
+
 def cell_sums(first, second, wt, values, m):
     """(m, k) sums of per-pixel values (P, k) shared between the two lights by weight."""
     out = np.empty((m, values.shape[1]))
@@ -96,7 +143,7 @@ class TrackedCellEstimator:
                  source_id_base=DEFAULT_SOURCE_ID_BASE, source_split="moments",
                  warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS,
                  use_native=True, source_tracking="hysteresis", fade_frames=DEFAULT_FADE_FRAMES,
-                 confirm_frames=DEFAULT_CONFIRM_FRAMES):
+                 confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=1.0, predict=False, turn_smoothing=0.0):
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
@@ -121,6 +168,9 @@ class TrackedCellEstimator:
         # fade_frames (1: a switch within the frame).
         self.fade_frames = max(int(fade_frames), 1)
         self.confirm_frames = int(confirm_frames)
+        self.residual_gain = float(residual_gain)
+        self.predict = float(predict)
+        self.turn_smoothing = float(turn_smoothing)
         self._tracker = SourceTracker(layout, self.max_sources, self.lights_per_source, self.source_id_base,
                                       confirm_frames, self.fade_frames) \
             if self.sources and source_tracking == "hysteresis" else None
@@ -131,6 +181,8 @@ class TrackedCellEstimator:
         self._dirs = None          # (m, 3) cell-light directions of the last frame, ids 0 … m−1
         # Cross-fade of cell counts: earlier sets still fading out, [(m_k, 3) directions] and
         # their weights (the current set _dirs holds 1 − their sum).
+        self._turn = None          # (3, 3) the cells' rigid turn per frame, smoothed (predict)
+        self._turn_vec = None      # (3,) its rotation vector (axis × angle, rad)
         self._old_dirs = []
         self._old_weights = np.zeros(0)
         if getattr(self, "_tracker", None):
@@ -310,7 +362,21 @@ class TrackedCellEstimator:
         elif len(dirs) < m:
             new = np.arange(len(dirs), m)
             dirs = np.concatenate([dirs, self._warped(sky(), new)], axis=0)
+        start = dirs
+        track = (self.residual_gain < 1.0 or self.predict) and iters and len(dirs) == len(start) and len(dirs) > 2
+        if track and self.predict and self._turn is not None:
+            dirs = dirs @ scaled_turn(self._turn, self.predict).T   # last frame's turn again, scaled
         dirs, rgb_out, solid, spread = run(dirs, iters)
+        if track:
+            dirs, turn = damped(start, dirs, rgb_out @ LUMINANCE_REC709, self.residual_gain)
+            # The turn per frame, smoothed (a pan's speed is steady; one frame's estimate is not).
+            w = rotation_vector(turn)
+            self._turn_vec = w if self._turn_vec is None else \
+                self.turn_smoothing * self._turn_vec + (1.0 - self.turn_smoothing) * w
+            self._turn = rotation_from_vector(self._turn_vec)
+            dirs, rgb_out, solid, spread = run(dirs, 0)
+        else:
+            self._turn, self._turn_vec = None, None
         self._dirs = dirs
         if len(self._old_dirs):
             dirs, rgb_out, solid, spread = self._cross_fade(run, fresh, dirs, rgb_out, solid, spread)

@@ -9,9 +9,9 @@ it set; an exposure step ×2: 11 % flicker against 0.9 % for lights scaled with 
 Flicker is removed by the same filter because it does *not* persist: the samples alternate.
 
 ``held(x, centre)``: x (L, C), slot 0 the newest; walking out from the centre slot, the first
-persistent step — a jump of at least STEP of the larger level, with every sample beyond it on
-the far side by at least half the jump and every sample between the centre and it within half
-the jump of the centre side, and at least PERSIST samples beyond it — is held: the samples beyond it take the value next to the edge
+persistent step — a jump of at least STEP of the larger level, with the PERSIST samples
+beyond it (there must be as many) on the far side by at least half the jump and every sample
+between the centre and it within half the jump of the centre side — is held: the samples beyond it take the value next to the edge
 on the centre's side. The decision reads the samples' luminance-like first column sum.
 """
 import numpy as np
@@ -38,7 +38,7 @@ def held(x, centre, valid=None):
             jump = v[nxt] - v[k]
             big = abs(jump) >= STEP * max(abs(v[nxt]), abs(v[k]), 1e-300)
             if big:
-                beyond = v[nxt:L] if direction > 0 else v[nxt::-1]
+                beyond = v[nxt:min(nxt + PERSIST, L)] if direction > 0 else v[max(nxt - PERSIST + 1, 0):nxt + 1]
                 between = v[centre:k + 1] if direction > 0 else v[k:centre + 1]
                 far = len(beyond) >= PERSIST and np.all(np.sign(jump) * (beyond - v[k]) >= 0.5 * abs(jump))
                 near = np.all(np.abs(between - v[k]) <= 0.5 * abs(jump))

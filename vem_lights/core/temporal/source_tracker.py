@@ -22,6 +22,10 @@ pixel threshold, s = √(4π/N) the light spacing):
   P/N and s/2: hysteresis).
 - Death: a live track unsupported ``confirm`` frames in a row starts fading out; a fading
   track supported again fades back in.
+- What the map itself does passes at once: a candidate whose window held under half its
+  energy in the last frame (a lamp switched on) is born whole; a live track that no candidate matches and
+  whose window energy halved since the last frame (a sun behind the horizon, a lamp off) goes. Its
+  energy was not in the cells before (or is not after), so there is nothing to cross-fade.
 - Fades: a live track's weight α steps by 1/``fade_frames`` per frame between 0 and 1. Its
   lights carry α × its region's energy; the cells get the map with its region scaled by
   (1 − α·membership), so power passes between the source and the cells as a cross-fade and the
@@ -35,7 +39,8 @@ pixel threshold, s = √(4π/N) the light spacing):
   light's id is (slot, role).
 
 State (plain arrays and ints, for a checkpoint): keys, centroids, alpha, support (frames in a
-row supported; negative: unsupported), live, counts, slots, r_in, energy_prev; next_key, frames.
+row supported; negative: unsupported), live, counts, slots, r_in, energy_prev, sudden;
+next_key, frames; prev_rgb (the last frame).
 """
 import numpy as np
 
@@ -103,11 +108,13 @@ class SourceTracker:
         self.slots = np.zeros(0, np.int64)
         self.r_in = np.zeros(0)           # window radius (rad), fixed at the track's start
         self.energy_prev = np.zeros(0)    # window energy of the last frame (W/m²)
+        self.sudden = np.zeros(0, bool)   # born of a light that came on: whole at once, no fade
+        self.prev_rgb = None              # the last frame (H, W, 3) float32
         self.next_key = 0
         self.frames = 0           # steps since reset: the first frame has no history to fade from
 
     def _keep(self, sel):
-        for name in ("keys", "centroids", "alpha", "support", "live", "counts", "slots", "r_in", "energy_prev"):
+        for name in ("keys", "centroids", "alpha", "support", "live", "counts", "slots", "r_in", "energy_prev", "sudden"):
             setattr(self, name, getattr(self, name)[sel])
 
     def _regions(self, rgb, centres, r_in):
@@ -173,6 +180,17 @@ class SourceTracker:
             new.append(c)
             new_r.append(2.0 * r + WINDOW_MARGIN_PIXELS * dtheta)
             new_k.append(1 if r < 0.5 * dtheta else self.lights_per_source)
+        # A candidate whose window held less than half its energy in the last frame is a light
+        # that came on (the map changed, not the detector's mind): it is born now, whole.
+        sudden = []
+        for c, r in zip(new, new_r):
+            if self.prev_rgb is None or self.prev_rgb.shape != rgb.shape:
+                sudden.append(False)
+                continue
+            e_now = self._regions(rgb, np.array([c]), np.array([r]))[1].sum()
+            e_was = self._regions(self.prev_rgb, np.array([c]), np.array([r]))[1].sum()
+            sudden.append(bool(e_was < 0.5 * e_now))
+        self.prev_rgb = np.array(rgb, np.float32)
         if new:
             m = len(new)
             self.keys = np.concatenate([self.keys, self.next_key + np.arange(m)])
@@ -180,7 +198,8 @@ class SourceTracker:
             self.centroids = np.concatenate([self.centroids, np.array(new)])
             centres = np.concatenate([centres, np.array(new)])
             self.alpha = np.concatenate([self.alpha, np.zeros(m)])
-            self.support = np.concatenate([self.support, np.zeros(m, np.int64)])
+            self.support = np.concatenate([self.support, np.where(sudden, self.confirm - 1, 0).astype(np.int64)])
+            self.sudden = np.concatenate([self.sudden, np.array(sudden, bool)])
             self.live = np.concatenate([self.live, np.zeros(m, bool)])
             self.counts = np.concatenate([self.counts, np.array(new_k, np.int64)])
             self.slots = np.concatenate([self.slots, np.full(m, -1, np.int64)])
@@ -235,11 +254,13 @@ class SourceTracker:
         self.alpha = np.where(self.live, np.clip(self.alpha + np.where(fading_out, -step, step), 0.0, 1.0), 0.0)
         if first:
             self.alpha[self.live] = 1.0
+        self.alpha[self.live & self.sudden] = 1.0
+        self.sudden[:] = False
         dead = self.live & fading_out & (self.alpha <= 0.0)
         # The map's light there went out (a sun behind the horizon, a lamp off): the energy is
         # gone, not passed to the cells, so the source goes at once (the filter holds the edge).
         prev = self.energy_prev
-        dark = self.live & ~ok & (energy < 0.5 * prev)
+        dark = self.live & ~matched[keep] & (energy < 0.5 * prev)
         self.energy_prev = energy
         self._keep(~(dead | dark))
         return self._lights(rgb)
