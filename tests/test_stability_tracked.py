@@ -67,7 +67,7 @@ def test_n_change_leaves_kept_lights_bit_identical():
         np.testing.assert_allclose(rb[2].rgb.sum(0), map_power(seq.frames[2]), rtol=1e-9)
         # Cross-fade: on the change frame the dropped ids hold (1 − 1/F) of their power in
         # the unchanged run, the added ones 1/F of theirs in the switched run.
-        c = TrackedCellEstimator()
+        c = TrackedCellEstimator(change_iterations=0)     # the new set as the switch places it
         rc = [c.step(seq.frames[0], 40), c.step(seq.frames[1], 40), c.step(seq.frames[2], n_new)]
         F = c.fade_frames
         np.testing.assert_allclose(rc[2].rgb.sum(0), map_power(seq.frames[2]), rtol=1e-9)

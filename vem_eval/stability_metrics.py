@@ -95,14 +95,15 @@ def light_set_motion(stream, rotation, delay=0):
     return np.array(motion), np.array(rigid)
 
 
-def largest_step(stream, missing_deg=180.0, edge_fraction=0.25):
+def largest_step(stream, missing_deg=180.0, edge_fraction=0.25, within=3):
     """(degrees, id, step): the largest angle any id moves between two consecutive steps. An
     id in one step and not the other stepped to (or from) zero power: it scores
-    ``missing_deg`` when its power on the side it is present holds at least ``edge_fraction``
-    of its peak over the stream (a light fading in or out starts or ends near zero; one that
-    blinks or switches does not)."""
+    ``missing_deg`` when its power on the side it is present is more than ``edge_fraction`` of
+    its peak over the stream (a light fading in or out over four or more steps starts or ends
+    below that; one that blinks or switches does not). An appearance fewer than ``within``
+    steps before the stream's end, where its peak is not yet known, is not scored."""
     ids, p = power_series(stream)
-    peak = dict(zip(ids.tolist(), p.max(axis=0).tolist())) if len(ids) else {}
+    col = {int(i): k for k, i in enumerate(ids)}
     best = (0.0, -1, -1)
     for t in range(1, len(stream)):
         a, b = stream[t - 1], stream[t]
@@ -114,12 +115,20 @@ def largest_step(stream, missing_deg=180.0, edge_fraction=0.25):
                 best = (float(ang[k]), int(common[k]), t)
         if missing_deg <= best[0]:
             continue
-        for lights, other in ((a, b), (b, a)):
-            for i, s in zip(lights.ids[~np.isin(lights.ids, other.ids)].tolist(),
-                            lights.strength[~np.isin(lights.ids, other.ids)].tolist()):
-                if s > 0 and s >= edge_fraction * peak[i]:
-                    best = (float(missing_deg), int(i), t)
-                    break
+        gone = a.ids[~np.isin(a.ids, b.ids)]
+        born = b.ids[~np.isin(b.ids, a.ids)]
+        for i in gone.tolist():
+            k = col[i]
+            if p[t - 1, k] > edge_fraction * p[:, k].max():
+                best = (float(missing_deg), int(i), t)
+                break
+        for i in born.tolist():
+            k = col[i]
+            if t + within >= len(stream):
+                continue
+            if p[t, k] > edge_fraction * p[:, k].max():
+                best = (float(missing_deg), int(i), t)
+                break
     return best
 
 

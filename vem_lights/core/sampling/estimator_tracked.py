@@ -44,6 +44,8 @@ SOURCE_TRACKING = ("hysteresis", "per_frame")
 DEFAULT_TRACKED_ITERATIONS = 1
 DEFAULT_SOURCE_ID_BASE = 4095
 DEFAULT_COLD_ITERATIONS = 64
+DEFAULT_CHANGE_ITERATIONS = 16
+DEFAULT_RESIDUAL_GAIN = 0.5
 
 
 class _Field:
@@ -143,7 +145,9 @@ class TrackedCellEstimator:
                  source_id_base=DEFAULT_SOURCE_ID_BASE, source_split="moments",
                  warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS,
                  use_native=True, source_tracking="hysteresis", fade_frames=DEFAULT_FADE_FRAMES,
-                 confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=1.0, predict=False, turn_smoothing=0.0):
+                 confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=DEFAULT_RESIDUAL_GAIN, predict=0.0,
+                 turn_smoothing=0.0,
+                 change_iterations=DEFAULT_CHANGE_ITERATIONS):
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
@@ -169,6 +173,7 @@ class TrackedCellEstimator:
         self.fade_frames = max(int(fade_frames), 1)
         self.confirm_frames = int(confirm_frames)
         self.residual_gain = float(residual_gain)
+        self.change_iterations = int(change_iterations)
         self.predict = float(predict)
         self.turn_smoothing = float(turn_smoothing)
         self._tracker = SourceTracker(layout, self.max_sources, self.lights_per_source, self.source_id_base,
@@ -339,47 +344,59 @@ class TrackedCellEstimator:
                 return dirs, sums[:, :3], sums[:, 3], self._spread(first, second, wt, v, len(dirs), dirs)
             return cells.step_map(cell_map, mask, dirs, iters, self.soft)
 
+        damp = (self.residual_gain < 1.0 or self.predict) and self.iterations > 0
+
+        def relax(d, main=False):
+            """One tracking step of a cell set (run()'s tuple): ``iterations`` Lloyd steps —
+            from last frame's turn applied again when predicting — and the part of each
+            light's move beyond the cells' common rigid turn scaled by residual_gain."""
+            if not damp or len(d) <= 2:
+                if main:
+                    self._turn, self._turn_vec = None, None
+                return run(d, self.iterations)
+            x = d @ scaled_turn(self._turn, self.predict).T if main and self.predict and self._turn is not None else d
+            r = run(x, self.iterations)
+            nd, turn = damped(d, r[0], r[1] @ LUMINANCE_REC709, self.residual_gain)
+            if main:   # the turn per frame, smoothed (a pan's speed is steady, one estimate is not)
+                w = rotation_vector(turn)
+                self._turn_vec = w if self._turn_vec is None else \
+                    self.turn_smoothing * self._turn_vec + (1.0 - self.turn_smoothing) * w
+                self._turn = rotation_from_vector(self._turn_vec)
+            return run(nd, 0)
+
         m = n - s
         prev = self._dirs if self.warm else None
         fresh = 0              # old sets made this frame (already relaxed)
         if prev is None or len(prev) == 0:
-            dirs = self._cold_start(sky(), m)
             self._old_dirs, self._old_weights = [], np.zeros(0)
-            iters = self.iterations
+            result = run(self._cold_start(sky(), m), self.iterations)
         elif len(prev) != m:   # relax the old set alone; the changed set is measured below
-            dirs = run(prev, self.iterations)[0] if self.iterations else prev.copy()
+            dirs = relax(prev, main=True)[0] if self.iterations else prev.copy()
             if self.fade_frames > 1 and self.warm:
                 self._old_dirs.append(dirs.copy())
                 self._old_weights = np.append(self._old_weights, 1.0 - self._old_weights.sum())
                 fresh = 1
-            iters = 0
+            # Count change: drop or add only after relaxing, so kept lights do not move.
+            if len(dirs) > m:
+                dirs = dirs[:m]
+            else:
+                new = np.arange(len(dirs), m)
+                add = self._warped(sky(), new)
+                # Ids still fading out of an earlier set come back where they are, not at the warp.
+                for d in self._old_dirs[:-fresh or None]:
+                    k = min(len(d), m) - len(dirs)
+                    if k > 0:
+                        add[:k] = d[len(dirs):len(dirs) + k]
+                dirs = np.concatenate([dirs, add], axis=0)
+            # The new set starts under the old one's weight (1/fade_frames): it can settle at
+            # once (its kept lights blend towards where it puts them over the fade).
+            result = run(dirs, self.change_iterations if fresh else 0)
         else:
-            dirs = prev.copy()
-            iters = self.iterations
-        # Count change: drop or add only after relaxing, so kept lights do not move.
-        if len(dirs) > m:
-            dirs = dirs[:m]
-        elif len(dirs) < m:
-            new = np.arange(len(dirs), m)
-            dirs = np.concatenate([dirs, self._warped(sky(), new)], axis=0)
-        start = dirs
-        track = (self.residual_gain < 1.0 or self.predict) and iters and len(dirs) == len(start) and len(dirs) > 2
-        if track and self.predict and self._turn is not None:
-            dirs = dirs @ scaled_turn(self._turn, self.predict).T   # last frame's turn again, scaled
-        dirs, rgb_out, solid, spread = run(dirs, iters)
-        if track:
-            dirs, turn = damped(start, dirs, rgb_out @ LUMINANCE_REC709, self.residual_gain)
-            # The turn per frame, smoothed (a pan's speed is steady; one frame's estimate is not).
-            w = rotation_vector(turn)
-            self._turn_vec = w if self._turn_vec is None else \
-                self.turn_smoothing * self._turn_vec + (1.0 - self.turn_smoothing) * w
-            self._turn = rotation_from_vector(self._turn_vec)
-            dirs, rgb_out, solid, spread = run(dirs, 0)
-        else:
-            self._turn, self._turn_vec = None, None
+            result = relax(prev, main=True)
+        dirs, rgb_out, solid, spread = result
         self._dirs = dirs
         if len(self._old_dirs):
-            dirs, rgb_out, solid, spread = self._cross_fade(run, fresh, dirs, rgb_out, solid, spread)
+            dirs, rgb_out, solid, spread = self._cross_fade(run, relax, fresh, dirs, rgb_out, solid, spread)
         m_out = len(dirs)
         ids = np.arange(m_out, dtype=np.int64)
         out_dirs = dirs
@@ -420,7 +437,7 @@ class TrackedCellEstimator:
                            estimator="tracked", source_group=group, spread=spread)
         return lights
 
-    def _cross_fade(self, run, fresh, dirs, rgb, solid, spread):
+    def _cross_fade(self, run, relax, fresh, dirs, rgb, solid, spread):
         """Blend the current cell set with the sets still fading out, per id: power, solid
         angle and spread weighted by each set's weight, direction the power-weighted mean
         (what two coinciding lights sum to for every normal that sees both). Each old set
@@ -430,7 +447,7 @@ class TrackedCellEstimator:
         self._old_weights *= max(total - 1.0 / self.fade_frames, 0.0) / total
         sets = []
         for k, d in enumerate(self._old_dirs):
-            r = run(d, 0 if k >= len(self._old_dirs) - fresh else self.iterations)
+            r = run(d, 0) if k >= len(self._old_dirs) - fresh else relax(d)
             self._old_dirs[k] = r[0]
             sets.append((self._old_weights[k],) + tuple(r))
         keep = self._old_weights > 1e-12

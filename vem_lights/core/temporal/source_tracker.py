@@ -228,19 +228,19 @@ class SourceTracker:
         first = self.frames == 0
         self.frames += 1
         born = ~self.live & ((self.support >= self.confirm) | first)
-        # Budget: a quarter of N (at least one light, and one left for the cells); sources by
-        # energy, brightest first. A budget that shrank below the live sources' lights (N
-        # lowered) takes lights from the dimmest. A source's count is set when it is found: 1
+        # Budget of new sources: a quarter of N (at least one light, and one left for the
+        # cells), brightest first. Live sources keep their lights while N − 1 holds them (a
+        # lowered N takes lights from the dimmest only beyond that). A source's count is set when it is found: 1
         # for a point at the map's resolution (RMS radius under half a pixel), else
         # lights_per_source, and held for its life.
         cap = min(max(n // 4, 1), n - 1)
         for j in np.flatnonzero(self.live)[np.argsort(energy[self.live], kind="stable")]:
-            over = int(self.counts[self.live].sum()) - cap
+            over = int(self.counts[self.live].sum()) - (n - 1)     # only what N no longer holds
             if over <= 0:
                 break
             self.counts[j] = max(int(self.counts[j]) - over, 0)
         self.live &= self.counts > 0
-        budget = cap - int(self.counts[self.live].sum())
+        budget = max(cap - int(self.counts[self.live].sum()), 0)
         for j in np.flatnonzero(born)[np.argsort(-energy[born], kind="stable")]:
             if int(self.live.sum()) >= self.max_sources or budget < 1:
                 break
