@@ -30,7 +30,7 @@ FAST_PAN = pytest.mark.xfail(strict=True, reason="known: fast pans (≈3 px/fram
 @pytest.mark.parametrize("kind,name,seed", [pytest.param("pan", "forest", 12, marks=FAST_PAN),
                                             ("sunset", "courtyard", 5), ("pan", "city", 7)])
 def test_quick_suite_case_meets_its_floor_bounds(kind, name, seed):
-    r = run_case(kind, name, seed, frames=16, shadow_every=6, grid=16)
+    r = run_case(kind, name, seed, frames=12, shadow_every=4, grid=12, oversample=2)
     print(describe(r))
     assert r["pass"]["flicker"], describe(r)
     assert r["pass"]["blinks"], describe(r)

@@ -61,14 +61,16 @@ class Resampler:
         self.base = np.asarray(base, np.float32)
         self.h, self.w = self.base.shape[:2]
         self.pad = _padded(self.base)
-        self.pix = pixel_directions("latlong", self.w, self.h)
+        self.pix = pixel_directions("latlong", self.w, self.h).astype(np.float32)
         self.flag = INTERPOLATIONS[interpolation]
 
     def frame(self, r):
-        q = self.pix @ np.asarray(r)     # Rᵀ ω for row vectors
-        u, f = direction_to_uv(q)
-        x = (u * self.w - 0.5 + PAD).astype(np.float32)
-        y = (f * self.h - 0.5 + PAD).astype(np.float32)
+        q = self.pix @ np.asarray(r, np.float32)     # Rᵀ ω for row vectors (float32: speed)
+        u = np.float32(0.5) - np.arctan2(q[..., 1], q[..., 0]) * np.float32(1.0 / (2.0 * np.pi))
+        u -= np.floor(u)
+        f = np.arccos(np.clip(q[..., 2], -1.0, 1.0)) * np.float32(1.0 / np.pi)
+        x = u * np.float32(self.w) + np.float32(PAD - 0.5)
+        y = f * np.float32(self.h) + np.float32(PAD - 0.5)
         out = cv2.remap(self.pad, x, y, self.flag, borderMode=cv2.BORDER_REPLICATE)
         return map_ops.downsample(np.clip(out, 0.0, None).astype(np.float32), self.reduce)
 
