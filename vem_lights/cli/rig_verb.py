@@ -2,9 +2,9 @@
 recording, with ids, delay compensated, in the rig format (docs/rig-format.md), without Blender.
 
 SEQUENCE: an EXR folder, a pattern (frame.####.exr, a glob), a video file, or several image
-files (an image list). Every option not given on the command line comes from
-core/pipeline/settings.Settings, the defaults every entry point shares (make_source,
-make_temporal). Output frame k holds the lights of capture frame k: the temporal filter's
+files (an image list). The light options are the other verbs' (cli/options.py: --config,
+--lights, --layout, --fps, --fir, …); what is not given comes from core/pipeline/settings, the
+defaults every entry point shares (make_source, make_temporal). Output frame k holds the lights of capture frame k: the temporal filter's
 delay is removed by reading its output ``delay`` steps later and, for the last frames, by
 feeding the last map again until the filter has described every capture frame (the rig's
 ``delay_frames`` is then 0; the delay removed is in ``source.compensated_delay_frames``). A bad
@@ -19,24 +19,15 @@ VIDEO_EXTENSIONS = (".mp4", ".mov", ".mkv", ".avi", ".webm", ".m4v")
 
 
 def _settings(args):
-    from ..core.pipeline.settings import Settings
+    from .options import light_settings
 
-    s = Settings()
     one = len(args.sequence) == 1
     path = args.sequence[0] if one else ""
     kind = "VIDEO" if one and path.lower().endswith(VIDEO_EXTENSIONS) else "SEQUENCE"
-    fields = dict(source_kind=kind, source_path=path, light_count=args.lights)
-    if args.fps is not None:
-        fields["source_fps"] = args.fps
-    if args.layout is not None:
-        fields["projection"] = args.layout
-    if args.fir is not None:
-        fields["fir_preset"] = args.fir
+    fixed = dict(source_kind=kind, source_path=path)
     if args.calibration is not None:
-        fields["calibration"] = args.calibration
-    for k, v in fields.items():
-        setattr(s, k, v)
-    return s
+        fixed["calibration"] = args.calibration
+    return light_settings(args, **fixed)
 
 
 def _source(args, s):
@@ -83,7 +74,8 @@ def cmd_rig(args):
     seconds = time.perf_counter() - t0
     rig_format.write_rig(args.json, frames, fps=pipe.fps, delay_frames=0,
                          source={"input": [os.path.abspath(p) for p in args.sequence], "lights": s.light_count,
-                                 "layout": s.projection, "fir": s.fir_preset, "calibration": s.calibration,
+                                 "layout": s.projection, "fir": s.filter_name(), "estimator": s.estimator,
+                                 "sources": s.sun_extraction, "calibration": s.calibration,
                                  "compensated_delay_frames": d, "bad_frames": errors,
                                  "pipeline": pipe.signature()})
     print(f"{args.json}: {len(frames)} frames, {s.light_count} lights, delay {d} frames compensated, "
@@ -92,22 +84,12 @@ def cmd_rig(args):
 
 
 def add_parser(sub):
+    from .options import add_light_options
+
     r = sub.add_parser("rig", help="per-frame lights of a recording (delay compensated) as a rig JSON")
     r.add_argument("sequence", nargs="+",
                    help="EXR folder, pattern (frame.####.exr or a glob), video file, or a list of images")
-    r.add_argument("--lights", type=int, default=None, help="number of lights N (default: the shared default)")
     r.add_argument("--json", required=True, help="output rig file")
-    r.add_argument("--fps", type=float, default=None, help="frame rate of the recording")
-    r.add_argument("--layout", choices=("latlong", "polar_hemi"), default=None, help="projection of the maps")
-    r.add_argument("--fir", default=None, help="temporal filter preset (presets/fir)")
+    add_light_options(r)
     r.add_argument("--calibration", default=None, help="camera preset (presets/cameras) or NONE")
-    r.set_defaults(func=_run)
-
-
-def _run(args):
-    if args.lights is None:
-        from ..core.pipeline.settings import Settings
-        args.lights = Settings().light_count
-    if args.lights < 1:
-        raise ValueError(f"--lights must be a positive integer, got {args.lights}")
-    return cmd_rig(args)
+    r.set_defaults(func=cmd_rig)
