@@ -50,7 +50,27 @@ def test_rig_verb_writes_delay_compensated_frames(tmp_path):
     assert main(["rig", str(tmp_path / "f.####.exr"), "--lights", "32", "--json", str(out), "--fir", "paper"]) == 0
     doc = json.loads(out.read_text())
     assert len(doc["frames"]) == 8 and doc["delay_frames"] == 0 and doc["source"]["compensated_delay_frames"] == 4
-    # Frame k holds what the pipeline's step k + delay describes (capture frame k).
-    assert [f["index"] for f in doc["frames"]] == list(range(8))
-    assert all(len(f["lights"]) >= 32 for f in doc["frames"])
+    # Frame k holds what the pipeline's step k + delay describes (capture frame k), the tail
+    # flushed with the last map; the same pipeline the shared defaults build.
+    from vem_lights.core.pipeline.build import make_temporal
+    from vem_lights.core.pipeline.settings import configured
+    from vem_lights.core.rig.format import read_rig
+
+    p = make_temporal(configured(light_count=32, fir_preset="paper"))
+    steps = [p.step(f) for f in seq.frames] + [p.step(seq.frames[-1]) for _ in range(4)]
+    _, frames = read_rig(str(out))
+    assert [i for i, _, _ in frames] == list(range(8))
+    for k, (_, _, lights) in enumerate(frames):
+        want = steps[k + 4]
+        np.testing.assert_array_equal(lights.ids, want.ids)
+        np.testing.assert_allclose(lights.directions, want.directions, atol=1e-6)
+        np.testing.assert_allclose(lights.rgb, want.rgb, rtol=1e-5, atol=1e-9)
+    # An image list (a .txt of paths relative to it) gives the same rig.
+    (tmp_path / "list.txt").write_text("".join(f"f.{t:04d}.exr\n" for t in range(8)))
+    out2 = tmp_path / "rig2.json"
+    assert main(["rig", str(tmp_path / "list.txt"), "--lights", "32", "--json", str(out2), "--fir", "paper"]) == 0
+    _, frames2 = read_rig(str(out2))
+    for (_, _, a), (_, _, b) in zip(frames, frames2):
+        np.testing.assert_array_equal(a.ids, b.ids)
+        np.testing.assert_array_equal(a.rgb, b.rgb)
     assert main(["rig", str(tmp_path / "none.####.exr"), "--json", str(out)]) == 1

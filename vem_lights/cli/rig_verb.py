@@ -1,8 +1,8 @@
 """``python -m vem_lights rig SEQUENCE… --lights N --json OUT``: the per-frame lights of a
 recording, with ids, delay compensated, in the rig format (docs/rig-format.md), without Blender.
 
-SEQUENCE: an EXR folder, a pattern (frame.####.exr, a glob), a video file, or several image
-files (an image list). The light options are the other verbs' (cli/options.py: --config,
+SEQUENCE: an EXR folder, a pattern (frame.####.exr, a glob), a video file, or an image list
+(several files, or one .txt/.lst file of paths, relative to it). The light options are the other verbs' (cli/options.py: --config,
 --lights, --layout, --fps, --fir, …); what is not given comes from core/pipeline/settings, the
 defaults every entry point shares (make_source, make_temporal). Output frame k holds the lights of capture frame k: the temporal filter's
 delay is removed by reading its output ``delay`` steps later and, for the last frames, by
@@ -18,66 +18,97 @@ import time
 VIDEO_EXTENSIONS = (".mp4", ".mov", ".mkv", ".avi", ".webm", ".m4v")
 
 
-def _settings(args):
+LIST_EXTENSIONS = (".txt", ".lst")
+
+
+class ImageList:
+    """A recording given as a list of image files (one frame each, at fps): the frames()
+    interface of core/acquisition's sources, through its pixel policy (read_image_report); an
+    unreadable file is a skipped frame naming the file."""
+
+    def __init__(self, paths, fps):
+        self.paths = [os.path.abspath(p) for p in paths]
+        self.fps = float(fps)
+        self.frame_count = len(self.paths)
+
+    def __len__(self):
+        return len(self.paths)
+
+    def describe(self):
+        return {"kind": "image list", "first": self.paths[0], "count": len(self.paths), "fps": self.fps}
+
+    def frames(self, start=0):
+        from ..core.acquisition.frame import Frame
+        from ..core.acquisition.open_source import read_image_report
+
+        for i in range(int(start), len(self.paths)):
+            try:
+                rgb, counts = read_image_report(self.paths[i])
+                yield Frame(i, i / self.fps, rgb, {"path": self.paths[i], "repaired_pixels": counts})
+            except (ValueError, OSError) as exc:
+                yield Frame(i, i / self.fps, None, {"path": self.paths[i]}, ("unreadable", f"frame {i}: {exc}"))
+
+
+def _image_list(args):
+    """The files of an image list (several arguments, or one .txt/.lst file of paths), else None."""
+    if len(args.sequence) > 1:
+        return list(args.sequence)
+    one = args.sequence[0]
+    if one.lower().endswith(LIST_EXTENSIONS):
+        base = os.path.dirname(os.path.abspath(one))
+        with open(one) as f:
+            paths = [ln.strip() for ln in f if ln.strip() and not ln.lstrip().startswith("#")]
+        if not paths:
+            raise ValueError(f"{one}: the image list is empty")
+        return [p if os.path.isabs(p) else os.path.join(base, p) for p in paths]
+    return None
+
+
+def _pipeline(args):
+    from ..core.pipeline import build, recording
     from .options import light_settings
 
-    one = len(args.sequence) == 1
-    path = args.sequence[0] if one else ""
-    kind = "VIDEO" if one and path.lower().endswith(VIDEO_EXTENSIONS) else "SEQUENCE"
-    fixed = dict(source_kind=kind, source_path=path)
-    if args.calibration is not None:
-        fixed["calibration"] = args.calibration
-    return light_settings(args, **fixed)
-
-
-def _source(args, s):
-    from ..core.pipeline import build, recording
-
-    if len(args.sequence) > 1:      # an image list
-        src = recording.ImageSequenceSource(args.sequence, s.source_fps, s.projection)
-        if s.calibration not in ("", "NONE"):
-            from ..core.calibration.camera_preset import load_preset
-            src = recording.CalibratedSequence(src, load_preset(s.calibration), s.projection)
-        return src
-    return build.make_source(s)
+    files = _image_list(args)
+    if files is not None:
+        s = light_settings(args)
+        return s, recording.SampledPipeline(ImageList(files, s.source_fps), build.make_temporal(s))
+    path = args.sequence[0]
+    kind = "VIDEO" if path.lower().endswith(VIDEO_EXTENSIONS) else "SEQUENCE"
+    s = light_settings(args, source_kind=kind, source_path=path)
+    if path.lower().endswith(".json"):
+        raise ValueError(f"{path}: a rig file already holds lights (give the recording)")
+    return s, build.make_pipeline(s)
 
 
 def cmd_rig(args):
-    from ..core.pipeline import build, recording
     from ..core.rig import format as rig_format
 
-    s = _settings(args)
-    src = _source(args, s)
-    temporal = build.make_temporal(s)
-    pipe = recording.SampledPipeline(src, temporal)
+    s, pipe = _pipeline(args)
     d = int(round(pipe.delay_frames))
-    count = len(src)
     t0 = time.perf_counter()
-    out, errors, last_rgb = [], 0, None
-    for i, _, lights in pipe.frames():
+    out, times, errors = [], [], 0
+    for _, ts, lights in pipe.frames():
         if "error" in lights.meta:
             errors += 1
             print(f"vem_lights rig: {lights.meta['error']}", file=sys.stderr)
         out.append(lights)
-    if d:
-        for i in range(count - 1, -1, -1):      # the last good map flushes the filter
-            try:
-                last_rgb = src.read(i)
-                break
-            except (ValueError, OSError):
-                continue
-        if last_rgb is not None:
-            out.extend(temporal.step(last_rgb) for _ in range(d))
-    frames = [(k, k / pipe.fps, out[k + d]) for k in range(count) if k + d < len(out)]
+        times.append(ts)
+    count = len(out)
+    if count == 0:
+        raise ValueError(f"{' '.join(args.sequence)}: no frames")
+    # The last good map flushes the filter, so every capture frame is described.
+    last = getattr(pipe, "_last_rgb", None)
+    if d and last is not None:
+        out.extend(pipe.temporal.step(last) for _ in range(d))
+    frames = [(k, times[k], out[k + d]) for k in range(count) if k + d < len(out)]
     for _, _, lights in frames:
         lights.meta.pop("raw", None)
     seconds = time.perf_counter() - t0
     rig_format.write_rig(args.json, frames, fps=pipe.fps, delay_frames=0,
                          source={"input": [os.path.abspath(p) for p in args.sequence], "lights": s.light_count,
                                  "layout": s.projection, "fir": s.filter_name(), "estimator": s.estimator,
-                                 "sources": s.sun_extraction, "calibration": s.calibration,
-                                 "compensated_delay_frames": d, "bad_frames": errors,
-                                 "pipeline": pipe.signature()})
+                                 "sources": s.sun_extraction, "compensated_delay_frames": d,
+                                 "bad_frames": errors, "pipeline": pipe.signature()})
     print(f"{args.json}: {len(frames)} frames, {s.light_count} lights, delay {d} frames compensated, "
           f"{seconds / max(count, 1) * 1e3:.1f} ms/frame" + (f", {errors} bad frames" if errors else ""))
     return 0
@@ -91,5 +122,4 @@ def add_parser(sub):
                    help="EXR folder, pattern (frame.####.exr or a glob), video file, or a list of images")
     r.add_argument("--json", required=True, help="output rig file")
     add_light_options(r)
-    r.add_argument("--calibration", default=None, help="camera preset (presets/cameras) or NONE")
     r.set_defaults(func=cmd_rig)
