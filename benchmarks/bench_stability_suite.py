@@ -56,13 +56,16 @@ def main():
     ap.add_argument("--maps", type=int, default=len(BUNDLED_HDRIS))
     ap.add_argument("--kinds", default=",".join(KINDS))
     ap.add_argument("--out", default=DOCS)
+    ap.add_argument("--oversample", type=int, default=4, help="turns interpolated at this × the output size")
+    ap.add_argument("--shadow-every", type=int, default=4)
     args = ap.parse_args()
     rows = []
     t0 = time.perf_counter()
     for kind in args.kinds.split(","):
         for m in BUNDLED_HDRIS[: args.maps]:
             for seed in make_seeds(args.seeds, base_seed=zlib.crc32(f"{kind}:{m}".encode())):
-                r = run_case(kind, m, seed, n=args.n, frames=args.frames)
+                r = run_case(kind, m, seed, n=args.n, frames=args.frames, shadow_every=args.shadow_every,
+                             grid=16, oversample=args.oversample)
                 print(describe(r), flush=True)
                 rows.append(r)
     doc = {"machine": machine(), "frames": args.frames, "n": args.n, "seconds": time.perf_counter() - t0,
@@ -71,7 +74,9 @@ def main():
     with open(os.path.join(args.out, "stability_suite.json"), "w") as f:
         json.dump(doc, f, indent=1, default=lambda o: o.tolist() if hasattr(o, "tolist") else float(o))
     lines = ["# Randomized stability suite", "",
-             f"Machine: {doc['machine']}. N = {args.n}, {args.frames} frames, 256×128, TemporalPipeline defaults. "
+             f"Machine: {doc['machine']}. N = {args.n}, {args.frames} frames, 256×128 (turns interpolated at "
+             f"{args.oversample}× and box-reduced), shadow every {args.shadow_every} frames on a 16×16 grid, "
+             "TemporalPipeline defaults. "
              "Written by benchmarks/bench_stability_suite.py (vem_eval/stability_suite.py: floor and bounds); "
              "chart stability_suite.png. Rerun a case: run_case(kind, map, seed).", "",
              "| kind | map | seed | interp. | px/frame | flicker % | floor % | ratio | motion/map | largest step ° | "

@@ -59,15 +59,18 @@ def main():
     ap.add_argument("--pipeline", default="{}", help="TemporalPipeline keywords (a Python dict) to measure a variant")
     ap.add_argument("--out", default=DOCS)
     ap.add_argument("--tag", default="")
+    ap.add_argument("--shadow-every", type=int, default=2)
+    ap.add_argument("--no-axis-pan", action="store_true", help="only the azimuth pan (faster)")
     args = ap.parse_args()
     cfg = eval(args.pipeline)
     rows = []
     t0 = time.perf_counter()
     for name in BUNDLED_HDRI_NAMES[: args.maps]:
         row = {"map": name}
-        for label, kw in (("az", dict(axis=(0.0, 0.0, 1.0), px_per_frame=0.5, interpolation="bilinear", oversample=1)),
-                          ("axis", dict(px_per_frame=1.3, interpolation="bicubic"))):
-            r = run_case("pan", name, 1, frames=args.frames, shadow_every=2, pipeline=cfg, grid=32, **kw)
+        pans = [("az", dict(axis=(0.0, 0.0, 1.0), px_per_frame=0.5, interpolation="bilinear", oversample=1)),
+                ("axis", dict(px_per_frame=1.3, interpolation="bicubic"))]
+        for label, kw in pans[: 1 if args.no_axis_pan else 2]:
+            r = run_case("pan", name, 1, frames=args.frames, shadow_every=args.shadow_every, pipeline=cfg, grid=32, **kw)
             row[label] = {k: r[k] for k in ("flicker_pct", "floor_flicker_pct", "motion_ratio", "largest_step_deg",
                                             "blinks", "shadow_ratio_max")}
             row[label]["shadow_max_pct"] = float(np.max(r["shadow_pct"]))
@@ -84,13 +87,15 @@ def main():
              f"Machine: {doc['machine']}. {args.frames} frames, 256×128, TemporalPipeline({args.pipeline}). "
              "Written by benchmarks/bench_stability_targets.py. Pan az: +Z at 0.5 px/frame, bilinear at the output "
              "resolution; pan axis: a random axis at 1.3 px/frame, bicubic (4× oversampled). Floor: frame-0 lights "
-             "turned with the map, same run. Shadow: max over every other frame; static: the same estimator on that "
-             "frame alone.", "",
+             "turned with the map, same run. Shadow: max over every {args.shadow_every}-th frame; static: the same "
+             "estimator on that frame alone.", "",
              "| map | pan flicker % (floor) | motion / map | largest step ° | shadow max % (static) | "
              "axis pan flicker % (floor) | motion | step ° | shadow max % (static) | "
              "sun flicker % | sun shadow median % | sun shadow max % |", "|" + "---|" * 12]
+    nan = {k: float("nan") for k in ("flicker_pct", "floor_flicker_pct", "motion_ratio", "largest_step_deg",
+                                      "shadow_max_pct", "static_shadow_max_pct")}
     for r in rows:
-        a, b, s = r["az"], r["axis"], r["sun"]
+        a, b, s = r["az"], r.get("axis", nan), r["sun"]
         lines.append(f"| {r['map']} | {a['flicker_pct']:.4f} ({a['floor_flicker_pct']:.4f}) | {a['motion_ratio']:.3f} | "
                      f"{a['largest_step_deg']:.2f} | {a['shadow_max_pct']:.3f} ({a['static_shadow_max_pct']:.3f}) | "
                      f"{b['flicker_pct']:.4f} ({b['floor_flicker_pct']:.4f}) | {b['motion_ratio']:.3f} | "
