@@ -87,7 +87,7 @@ def main():
              f"Machine: {doc['machine']}. {args.frames} frames, 256×128, TemporalPipeline({args.pipeline}). "
              "Written by benchmarks/bench_stability_targets.py. Pan az: +Z at 0.5 px/frame, bilinear at the output "
              "resolution; pan axis: a random axis at 1.3 px/frame, bicubic (4× oversampled). Floor: frame-0 lights "
-             "turned with the map, same run. Shadow: max over every {args.shadow_every}-th frame; static: the same "
+             f"turned with the map, same run. Shadow: max over every {args.shadow_every}-th frame; static: the same "
              "estimator on that frame alone.", "",
              "| map | pan flicker % (floor) | motion / map | largest step ° | shadow max % (static) | "
              "axis pan flicker % (floor) | motion | step ° | shadow max % (static) | "

@@ -27,6 +27,15 @@ Per frame:
    this frame's map), and the final assignment shares power among the new set. Added lights
    relax from the next frame on.
 
+Across frames (defaults; docs/temporal.md "No switching, only fading"): sources go through
+temporal/source_tracker.py (``source_tracking='hysteresis'``: births and deaths on evidence that
+persists, a smooth window of membership, fades of a source's share of the map; the detector of
+step 1 only proposes); a change of the cells' count is a cross-fade over ``fade_frames`` of the
+old set into the new one, per id; after each Lloyd step the cells' common rigid turn is kept
+whole and the rest of each move scaled by ``residual_gain``. State (for a checkpoint): _dirs,
+_old_dirs, _old_weights, _turn, _turn_vec, the tracker's arrays, and the per-frame tracking of
+the 'per_frame' mode (_src_ids, _src_dirs, _grp_keys, _grp_dirs, _next_key, _slots, _counts).
+
 Directions point towards the light; rgb is W/m² at normal incidence; solid angle sr.
 """
 import numpy as np
