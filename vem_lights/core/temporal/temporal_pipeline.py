@@ -75,6 +75,9 @@ class TemporalPipeline:
         if estimator == "tracked":
             from ..sampling.estimator_tracked import TrackedCellEstimator
             opts = dict(source_id_base=int(capacity) - 1, sources=DEFAULTS.sun_extraction)
+            if filter:   # structural changes fade over the filter's length
+                design = load_preset(filter) if isinstance(filter, str) else filter
+                opts["fade_frames"] = max(len(np.atleast_1d(design.b)), 1)
             opts.update(tracked_options or {})
             self.tracker = TrackedCellEstimator(layout, sanitize=sanitize, **opts)
         elif self.auto:
