@@ -172,8 +172,14 @@ class SourceTracker:
             if len(self.keys):
                 d = self.centroids @ c
                 d[matched] = -2.0
-                j = int(np.argmax(d))
-                if d[j] >= lim:
+                # Live tracks claim candidates before pending ones (a fast source's pending
+                # echo must not take it from its live track).
+                for pool in (self.live, ~self.live):
+                    dp = np.where(pool, d, -2.0)
+                    j = int(np.argmax(dp))
+                    if dp[j] >= lim:
+                        break
+                if dp[j] >= lim:
                     matched[j] = True
                     centres[j] = c
                     continue
@@ -217,6 +223,13 @@ class SourceTracker:
             has = norm > 0
             centres[has] = vec[has] / norm[has, None]
         self.centroids = centres
+        # A pending track whose centre lies inside a live track's window is that source again.
+        if k and self.live.any():
+            r_out = self.r_in + WINDOW_RAMP_PIXELS * dtheta
+            dots = centres @ centres[self.live].T
+            inside = (dots >= np.cos(r_out[self.live])[None, :]).any(axis=1) & ~self.live
+            matched &= ~inside
+            self.support[inside] = -1
         held = self.live & (energy >= 0.5 * total / max(n, 1))
         ok = matched | held
         self.support = np.where(ok, np.maximum(self.support, 0) + 1, np.minimum(self.support, 0) - 1)
