@@ -23,8 +23,8 @@ def test_largest_step_counts_a_blinking_id():
     assert sm.largest_step([on, faded, off])[0] == 0.0
 
 
-FAST_PAN = pytest.mark.xfail(strict=True, reason="known: fast pans (≈3 px/frame) reach 4× the floor's "
-                              "flicker (1.30 % vs 0.33 %, forest, bicubic); the cells' 1 Lloyd step/frame lags")
+FAST_PAN = pytest.mark.xfail(strict=True, reason="known limit: a pan of ≈3 px/frame reaches 2.3× the floor's "
+                              "flicker (0.45 % vs 0.19 %, forest, bicubic): one damped Lloyd step per frame lags")
 
 
 @pytest.mark.parametrize("kind,name,seed", [pytest.param("pan", "forest", 12, marks=FAST_PAN),
