@@ -61,7 +61,11 @@ def main():
     ap.add_argument("--tag", default="")
     ap.add_argument("--shadow-every", type=int, default=2)
     ap.add_argument("--no-axis-pan", action="store_true", help="only the azimuth pan (faster)")
+    ap.add_argument("--replot", action="store_true", help="the table again from OUT/stability_targets.json")
     args = ap.parse_args()
+    if args.replot:
+        replot(os.path.join(args.out, "stability_targets.json"))
+        return
     cfg = eval(args.pipeline)
     rows = []
     t0 = time.perf_counter()
@@ -83,28 +87,54 @@ def main():
     tag = f"_{args.tag}" if args.tag else ""
     with open(os.path.join(args.out, f"stability_targets{tag}.json"), "w") as f:
         json.dump(doc, f, indent=1, default=float)
+    write_md(doc, os.path.join(args.out, f"stability_targets{tag}.md"))
+    print(open(os.path.join(args.out, f"stability_targets{tag}.md")).read())
+
+
+def write_md(doc, path):
+    rows = doc["rows"]
+    axis = all("axis" in r for r in rows)
     lines = ["# Stability targets at N = 64, every bundled HDRI", "",
-             f"Machine: {doc['machine']}. {args.frames} frames, 256×128, TemporalPipeline({args.pipeline}). "
-             "Written by benchmarks/bench_stability_targets.py. Pan az: +Z at 0.5 px/frame, bilinear at the output "
-             "resolution; pan axis: a random axis at 1.3 px/frame, bicubic (4× oversampled). Floor: frame-0 lights "
-             f"turned with the map, same run. Shadow: max over every {args.shadow_every}-th frame; static: the same "
-             "estimator on that frame alone.", "",
-             "| map | pan flicker % (floor) | motion / map | largest step ° | shadow max % (static) | "
-             "axis pan flicker % (floor) | motion | step ° | shadow max % (static) | "
-             "sun flicker % | sun shadow median % | sun shadow max % |", "|" + "---|" * 12]
-    nan = {k: float("nan") for k in ("flicker_pct", "floor_flicker_pct", "motion_ratio", "largest_step_deg",
-                                      "shadow_max_pct", "static_shadow_max_pct")}
+             f"Machine: {doc['machine']}. {doc['frames']} frames, 256×128, TemporalPipeline({doc['pipeline']}). "
+             "Written by benchmarks/bench_stability_targets.py. Pan: +Z at 0.5 px/frame, bilinear at the output "
+             "resolution" + ("; axis pan: a random axis at 1.3 px/frame, bicubic (4× oversampled)" if axis else "") +
+             ". Floor: frame-0 lights turned with the map, same run. Shadow: max over the frames scored; static: "
+             "the same estimator on that frame alone. Setting sun: vem_eval.sequences.setting_sun on the map.", ""]
+    head = "| map | pan flicker % (floor) | motion / map | largest step ° | shadow max % (static) | "
+    if axis:
+        head += "axis pan flicker % (floor) | motion | step ° | shadow max % (static) | "
+    head += "sun flicker % | sun shadow median % | sun shadow max % |"
+    lines += [head, "|" + "---|" * (12 if axis else 8)]
     for r in rows:
-        a, b, s = r["az"], r.get("axis", nan), r["sun"]
-        lines.append(f"| {r['map']} | {a['flicker_pct']:.4f} ({a['floor_flicker_pct']:.4f}) | {a['motion_ratio']:.3f} | "
-                     f"{a['largest_step_deg']:.2f} | {a['shadow_max_pct']:.3f} ({a['static_shadow_max_pct']:.3f}) | "
-                     f"{b['flicker_pct']:.4f} ({b['floor_flicker_pct']:.4f}) | {b['motion_ratio']:.3f} | "
-                     f"{b['largest_step_deg']:.2f} | {b['shadow_max_pct']:.3f} ({b['static_shadow_max_pct']:.3f}) | "
-                     f"{s['flicker_pct']:.4f} | {s['shadow_median_pct']:.3f} | {s['shadow_max_pct']:.3f} |")
-    lines += ["", "Targets: " + ", ".join(f"{k} ≤ {v:g}" for k, v in TARGETS.items()), ""]
-    with open(os.path.join(args.out, f"stability_targets{tag}.md"), "w") as f:
+        a, s = r["az"], r["sun"]
+        line = (f"| {r['map']} | {a['flicker_pct']:.4f} ({a['floor_flicker_pct']:.4f}) | {a['motion_ratio']:.3f} | "
+                f"{a['largest_step_deg']:.2f} | {a['shadow_max_pct']:.3f} ({a['static_shadow_max_pct']:.3f}) | ")
+        if axis:
+            b = r["axis"]
+            line += (f"{b['flicker_pct']:.4f} ({b['floor_flicker_pct']:.4f}) | {b['motion_ratio']:.3f} | "
+                     f"{b['largest_step_deg']:.2f} | {b['shadow_max_pct']:.3f} ({b['static_shadow_max_pct']:.3f}) | ")
+        line += f"{s['flicker_pct']:.4f} | {s['shadow_median_pct']:.3f} | {s['shadow_max_pct']:.3f} |"
+        lines.append(line)
+    t = doc["targets"]
+    met = {"pan flicker": sum(r["az"]["flicker_pct"] <= t["pan_flicker_pct"] for r in rows),
+           "pan motion": sum(r["az"]["motion_ratio"] <= t["pan_motion"] for r in rows),
+           "pan step": sum(r["az"]["largest_step_deg"] <= t["pan_step_deg"] for r in rows),
+           "pan shadow": sum(r["az"]["shadow_max_pct"] <= t["pan_shadow_pct"] for r in rows),
+           "sun flicker": sum(r["sun"]["flicker_pct"] <= t["sun_flicker_pct"] for r in rows),
+           "sun shadow median": sum(r["sun"]["shadow_median_pct"] <= t["sun_shadow_median_pct"] for r in rows),
+           "sun shadow max": sum(r["sun"]["shadow_max_pct"] <= t["sun_shadow_max_pct"] for r in rows)}
+    lines += ["", "Targets: " + ", ".join(f"{k} ≤ {v:g}" for k, v in t.items()) + ".",
+              "Met (of {}): ".format(len(rows)) + ", ".join(f"{k} {v}" for k, v in met.items()) + ".", ""]
+    with open(path, "w") as f:
         f.write("\n".join(lines))
-    print("\n".join(lines))
+
+
+def replot(path_json):
+    with open(path_json) as f:
+        doc = json.load(f)
+    write_md(doc, path_json[:-5] + ".md")
+
+
 
 
 if __name__ == "__main__":
