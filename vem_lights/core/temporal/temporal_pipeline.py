@@ -35,6 +35,7 @@ from collections import deque
 
 import numpy as np
 
+from .. import native
 from ..envmap import LUMINANCE_REC709
 from ..sampling.sampler import sample_lights
 from .clustering import Clusterer
@@ -86,7 +87,7 @@ class TemporalPipeline:
         self.count = AutoLightCount(auto_target, lo, hi) if self.auto and auto_target else (
             AutoLightCount(n_min=lo, n_max=hi) if self.auto else None)
         self.budget = TimeBudget(time_budget_s, lo, hi) if time_budget_s else None
-        # The preview's frame budget (preview_reference/frame_budget.PreviewFrameStats, or any
+        # The preview's frame budget (preview/frame_budget.PreviewFrameStats, or any
         # object with .limit: lights the preview can draw, None = no limit): N never exceeds it,
         # so no more lights are sampled than the preview draws; with n fixed, n is the maximum.
         self.preview_budget = preview_budget
@@ -124,7 +125,7 @@ class TemporalPipeline:
         self._prev = None     # raw lights of the previous input
         self.t = 0
         self._native = None
-        if use_native and native_frame and estimator in ("paper", "cell"):
+        if native.wanted(use_native) and native_frame and estimator in ("paper", "cell"):
             from .native_frame import NativeFrame
             self._native = NativeFrame(self.filter.design if self.filter else None, self.capacity, layout,
                                        warp, estimator, sanitize, restart_deg, restart_power_ratio,
