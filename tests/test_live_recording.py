@@ -50,8 +50,10 @@ def test_video_probe_plays_at_its_rate_and_loops(video):
     stamps = np.array([f.timestamp for f in got])
     # Released on the recording's clock: the host intervals follow the timestamps.
     assert np.all(np.diff(stamps) > 0)
-    drift = (host - host[0]) - (stamps - stamps[0])
-    assert np.abs(drift).max() < 0.03, drift
+    drift = np.abs((host - host[0]) - (stamps - stamps[0]))
+    # On time: typically within a few ms; never more than a frame period late (a frame later
+    # than that is dropped to stay on time, whatever else loads the machine).
+    assert np.median(drift) < 0.005 and drift.max() < 1 / FPS + 0.01, drift
     rate = (len(got) - 1) / (host[-1] - host[0])
     assert 0.85 * FPS < rate < 1.1 * FPS, rate
     assert all(isinstance(f.meta["result"], float) for f in got)
@@ -94,3 +96,4 @@ def test_manifest_declares_the_stream_connection(root):
     with open(os.path.join(root, "blender_manifest.toml"), "rb") as f:
         perms = tomllib.load(f)["permissions"]
     assert "stream" in perms["network"] and "online access" in perms["network"]
+    assert len(perms["network"]) <= 64, "Blender refuses a permission reason longer than 64 characters"
