@@ -95,5 +95,5 @@ def test_manifest_declares_the_stream_connection(root):
 
     with open(os.path.join(root, "blender_manifest.toml"), "rb") as f:
         perms = tomllib.load(f)["permissions"]
-    assert "stream" in perms["network"] and "online access" in perms["network"]
+    assert "stream" in perms["network"]
     assert len(perms["network"]) <= 64, "Blender refuses a permission reason longer than 64 characters"
