@@ -30,19 +30,20 @@ def test_sample_errors_name_the_file(tmp_path):
     assert not (tmp_path / "o.json").exists()
 
 
-def test_sample_repairs_tiny_negatives_and_refuses_only_the_unrepairable(tmp_path):
+def test_sample_repairs_tiny_negatives_and_refuses_only_the_unrepairable(tmp_path, capsys):
     """One pixel policy everywhere: every bundled HDRI samples (a few tiny negatives from its
     compression are repaired and counted); a map with more bad pixels than 1 % is refused naming
     the file, the first bad pixel and --sanitize."""
+    from vem_lights.cli import main
     from vem_lights.core import paths
 
     out = tmp_path / "rig.json"
-    for name in paths.BUNDLED_HDRI_NAMES:
-        r = run_py(["-m", "vem_lights", "sample", paths.bundled_hdri(name), "--lights", "8", "--json", str(out)])
-        assert r.returncode == 0, (name, r.stderr)
+    for name in paths.BUNDLED_HDRI_NAMES:       # in this process: the verb itself, eight times
+        assert main(["sample", paths.bundled_hdri(name), "--lights", "8", "--json", str(out)]) == 0, name
         assert len(json.load(open(out))["frames"][0]["lights"]) == 8
-    r = run_py(["-m", "vem_lights", "sample", paths.bundled_hdri("sunset"), "--lights", "8", "--json", str(out)])
-    assert "repaired 4 negative pixels" in r.stderr and "sunset" in r.stderr
+        err = capsys.readouterr().err
+        if name == "sunset":
+            assert "repaired 4 negative pixels" in err and "sunset" in err
     import OpenEXR
 
     bad = np.ones((32, 64, 3), np.float32)
