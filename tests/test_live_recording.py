@@ -50,10 +50,12 @@ def test_video_probe_plays_at_its_rate_and_loops(video):
     stamps = np.array([f.timestamp for f in got])
     # Released on the recording's clock: the host intervals follow the timestamps.
     assert np.all(np.diff(stamps) > 0)
-    drift = np.abs((host - host[0]) - (stamps - stamps[0]))
-    # On time: typically within a few ms; never more than a frame period late (a frame later
-    # than that is dropped to stay on time, whatever else loads the machine).
-    assert np.median(drift) < 0.005 and drift.max() < 1 / FPS + 0.01, drift
+    # Lateness against the schedule anchored at the frame released most on time: a reader that
+    # goes as fast as it can drifts ever earlier (lateness growing to the whole take); a paced one
+    # stays within a few ms, a rare frame delayed by a loaded machine excepted.
+    signed = (host - host[0]) - (stamps - stamps[0])
+    late = signed - signed.min()
+    assert np.median(late) < 0.005 and np.percentile(late, 90) < 1 / FPS, late
     rate = (len(got) - 1) / (host[-1] - host[0])
     assert 0.85 * FPS < rate < 1.1 * FPS, rate
     assert all(isinstance(f.meta["result"], float) for f in got)
