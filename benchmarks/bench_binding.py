@@ -81,12 +81,13 @@ def cases(mod, rgb):
 
 
 def main():
-    from vem_lights.core import envmap, image_io, paths
+    from vem_lights.core import envmap, paths
+    from vem_lights.core.acquisition.open_source import read_image
     from vem_lights.core.sampling.sampler import sample_lights, sample_lights_reference
 
     print("CPU:", cpu())
     ext, ct = load_ctypes_binding()
-    small = envmap.box_downsample(image_io.read_rgb(paths.bundled_hdri("sunset")), 16)
+    small = envmap.box_downsample(read_image(paths.bundled_hdri("sunset")), 16)
     small = np.ascontiguousarray(np.nan_to_num(np.maximum(small, 0)), np.float32)
     print(f"\nper call, µs (best of 7 batches)        CPython ext   ctypes   overhead   ratio")
     ce, cc = cases(ext, small), cases(ct, small)
@@ -95,7 +96,7 @@ def main():
         a, b = best(ce[name], calls), best(cc[name], calls)
         print(f"  {name:38s} {a:9.2f} {b:9.2f} {b - a:9.2f} {b / a:7.2f}x")
 
-    full = image_io.read_rgb(paths.bundled_hdri("sunset"))
+    full = read_image(paths.bundled_hdri("sunset"))
     full = np.ascontiguousarray(np.nan_to_num(np.maximum(full, 0)), np.float32)
     h, w = full.shape[:2]
     print(f"\nper frame, ms: sample_lights on sunset {w}x{h}, 64 lights")
