@@ -1,4 +1,4 @@
-"""Command line: ``python -m vem_lights sample|demo|bake|render|farm …``.
+"""Command line: ``python -m vem_lights sample|demo|rig|bake|render|farm …``.
 
 Exit codes: 0 ok, 1 error, 2 usage, 3 bake done with bad frames (--strict), 130 interrupted.
 Under ``blender -b -P vem_lights/__main__.py -- bake …`` the arguments after ``--`` are used.
@@ -88,6 +88,9 @@ def build_parser():
     d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     d.set_defaults(func=_cmd_demo)
 
+    from . import rig_verb
+
+    rig_verb.add_parser(sub)
     blender_verbs.add_parsers(sub)
     from . import farm_verbs     # farm render | submit-flamenco (Dask/HTTP imported when run)
 
