@@ -6,8 +6,14 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$ROOT/scripts/bootstrap.sh"
 cd "$ROOT"
+# Paths among the arguments (tests/test_x.py, tests/test_x.py::name) replace the default
+# "tests", so a part of the suite runs alone; options alone (-k, -m, -x) apply to all of it.
+TARGETS=(tests)
+for a in "$@"; do
+  if [[ "$a" != -* && -e "${a%%::*}" ]]; then TARGETS=(); break; fi
+done
 set +e
-"$VEM_PY" -m pytest -q -p no:cacheprovider tests "$@"
+"$VEM_PY" -m pytest -q -p no:cacheprovider "${TARGETS[@]}" "$@"
 rc=$?
 set -e
 if [ "$rc" -eq 5 ]; then
