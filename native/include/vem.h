@@ -397,7 +397,83 @@ vem_result vem_cells_step_map(vem_cells *cells, const float *rgb, const uint8_t 
                               const double *dirs_in, uint32_t m, uint32_t iterations, int soft,
                               double *dirs_out, double *rgb_out, double *solid_out,
                               double *spread_out, uint32_t *bad_light, uint64_t *bad_pixel);
+/*
+ * One frame of cells on a field whose pixels stand for footprints (a block level of the map):
+ * as vem_cells_step with rgb_w, but each pixel's first moment — what a cell's centroid and
+ * spread sum — is given (moment: P × 3, Σ L·Ω·d over the footprint, W/m², finite) instead of
+ * its luminance × its field direction; moment = NULL is vem_cells_step exactly. Errors as
+ * vem_cells_step (a bad moment entry is VEM_ERR_NONFINITE at its pixel); *bad_light and
+ * *bad_pixel are SIZE_MAX when not the cause.
+ */
+typedef struct vem_cells_frame {
+    size_t size;              /* sizeof(vem_cells_frame) */
+    const double *rgb_w;      /* P × 3: rgb·Ω per pixel (W/m²), finite ≥ 0 */
+    const double *moment;     /* P × 3 first moments (W/m²), or NULL */
+    size_t stride;            /* doubles from one pixel's rgb_w (and moment) to the next: 0 or 3
+                                 packed; 6 reads vem_blocks sums with moment = rgb_w + 3 */
+    size_t iterations;        /* Lloyd steps, ≤ VEM_CELLS_MAX_ITERATIONS */
+    int soft;                 /* soft cell boundaries (else hard Voronoi cells) */
+} vem_cells_frame;
+
+vem_result vem_cells_step_frame(vem_cells *cells, const vem_cells_frame *frame,
+                                const double *dirs_in, size_t m, double *dirs_out, double *rgb_out,
+                                double *solid_out, double *spread_out, size_t *bad_light,
+                                size_t *bad_pixel);
 /* ==== end tracked cells ==== */
+
+/* ==== map blocks ==== */
+/*
+ * One read of a frame for the tracked estimator (numpy reference:
+ * vem_lights/core/sampling/map_blocks.py): the map's luminous total, an energy-preserving level
+ * of block × block pixel blocks (edge blocks cut at the map's edge), and the bright pixels of
+ * compact sources, found by revisiting only the blocks whose largest luminance reaches the
+ * threshold. Per block k (row-major over bw × bh blocks), sums[6k … 6k + 5] are Σ r·Ω, Σ g·Ω,
+ * Σ b·Ω (W/m²) and the first moment Σ L·Ω·d (W/m², d the pixel-centre direction, L the Rec.709
+ * luminance), Ω the pixel solid angle (sr), all in double from the float32 map.
+ * Memory: vem_blocks_alloc sizes everything for its map; reduce, bright and exclude allocate
+ * nothing. Thread safety: one thread at a time per context.
+ */
+typedef struct vem_blocks vem_blocks;
+
+typedef struct vem_blocks_params {
+    size_t size;              /* sizeof(vem_blocks_params) */
+    vem_map_layout layout;    /* rows as the map layout says (VEM_MAP_LATLONG, VEM_MAP_POLAR_HEMI) */
+    size_t width, height;     /* map in pixels, 1 … VEM_MAX_MAP_SIDE each, width·height < 2³¹ */
+    size_t block;             /* block side in pixels, ≥ 1 */
+} vem_blocks_params;
+
+/* Context for one map shape. VEM_ERR_SHAPE for bad dimensions or layout, VEM_ERR_ARGUMENT for
+ * a bad params struct. *out = NULL on failure. */
+vem_result vem_blocks_alloc(const vem_blocks_params *params, vem_blocks **out);
+void vem_blocks_free(vem_blocks *blocks);
+/* Blocks bw · bh of the level (*bw, *bh may be NULL; 0 for NULL). */
+size_t vem_blocks_count(const vem_blocks *blocks, size_t *bw, size_t *bh);
+/*
+ * The one read: rgb (W·H·3 float32 radiance, W/(m²·sr)) → sums (bw·bh × 6, caller-owned),
+ * *total (may be NULL) = Σ L·Ω over the map (W/m²). A negative, NaN or Inf channel gives
+ * VEM_ERR_NEGATIVE / VEM_ERR_NONFINITE with *bad_pixel (may be NULL) = row·W + column of the
+ * first (row-major); the context then holds no frame (bright and exclude refuse).
+ */
+vem_result vem_blocks_reduce(vem_blocks *blocks, const float *rgb, double *sums, double *total,
+                             size_t *bad_pixel);
+/*
+ * Pixels of the last reduced map rgb (the same array) with luminance L ≥ threshold, row-major,
+ * into pixels (flat index row·W + column), and their 8-connected component (joined across the
+ * seam: column 0 touches column W−1 in rows r−1 … r+1) into component, numbered 0 … k−1 in the
+ * order of each component's first pixel; *count, *components set. VEM_ERR_ARGUMENT when more
+ * than capacity pixels are bright (then *count = 0), for NULLs, a NaN threshold or no frame.
+ */
+vem_result vem_blocks_bright(vem_blocks *blocks, const float *rgb, double threshold,
+                             uint32_t *pixels, uint32_t *component, size_t capacity, size_t *count,
+                             size_t *components);
+/*
+ * Take pixels out of sums (as reduce wrote them for the same rgb): every block holding one of
+ * pixels[0 … count) is summed again from rgb without them. Reads only those blocks.
+ * VEM_ERR_ARGUMENT for an index past the map, NULLs or no frame.
+ */
+vem_result vem_blocks_exclude(vem_blocks *blocks, const float *rgb, const uint32_t *pixels,
+                              size_t count, double *sums);
+/* ==== end map blocks ==== */
 
 #ifdef __cplusplus
 }

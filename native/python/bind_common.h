@@ -36,5 +36,6 @@ extern PyMethodDef vem_bind_cluster_methods[];
 extern PyMethodDef vem_bind_sampler_methods[];
 extern PyMethodDef vem_bind_tracked_methods[];
 extern PyMethodDef vem_bind_frame_methods[];
+extern PyMethodDef vem_bind_blocks_methods[];
 
 #endif

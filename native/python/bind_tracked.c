@@ -273,6 +273,58 @@ done:
     return result;
 }
 
+/* cells_step_frame(ctx, sums (P,6) rgb·Ω and first moment per pixel (as blocks_reduce writes),
+ *                  dirs_in (m,3), iterations, soft, dirs_out (m,3), rgb_out (m,3), solid_out (m,),
+ *                  spread_out (m,)) -> None */
+static PyObject *py_cells_step_frame(PyObject *module, PyObject *args)
+{
+    PyObject *cap, *o[6];
+    unsigned long iters;
+    int soft;
+    if (!PyArg_ParseTuple(args, "OOOkpOOOO", &cap, &o[0], &o[1], &iters, &soft, &o[2], &o[3],
+                          &o[4], &o[5]))
+        return NULL;
+    cells_box *b = cells_acquire(module, cap);
+    if (!b) return NULL;
+    static const char *names[6] = {"sums", "dirs_in", "dirs_out", "rgb_out", "solid_out", "spread_out"};
+    static const int ndims[6] = {2, 2, 2, 2, 1, 1};
+    static const Py_ssize_t lasts[6] = {6, 3, 3, 3, 0, 0};
+    Py_buffer v[6];
+    int held = 0;
+    PyObject *result = NULL;
+    for (; held < 6; ++held)
+        if (vem_bind_get_array(module, o[held], &v[held], names[held], 'd', ndims[held], lasts[held],
+                               held >= 2) != 0)
+            goto done;
+    if (v[0].shape[0] != (Py_ssize_t)vem_cells_pixels(b->c)) {
+        vem_bind_error(module, "sums must have one row per pixel of the %u × %u field (%llu), got %zd",
+                       b->w, b->h, (unsigned long long)vem_cells_pixels(b->c), v[0].shape[0]);
+        goto done;
+    }
+    Py_ssize_t m;
+    uint32_t capacity;
+    if (check_step_lights(module, b, &v[1], iters, &m, &capacity) != 0) goto done;
+    const double *sums = (const double *)v[0].buf;
+    const vem_cells_frame fr = {sizeof fr, sums, sums + 3, 6, iters, soft};
+    size_t bad_light = SIZE_MAX, bad_pixel = SIZE_MAX;
+    vem_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = vem_cells_step_frame(b->c, &fr, (const double *)v[1].buf, (size_t)m, (double *)v[2].buf,
+                             (double *)v[3].buf, (double *)v[4].buf, (double *)v[5].buf, &bad_light,
+                             &bad_pixel);
+    Py_END_ALLOW_THREADS
+    if (r != VEM_OK) {
+        raise_step_error(module, b, r, bad_light == SIZE_MAX ? UINT32_MAX : (uint32_t)bad_light,
+                         bad_pixel == SIZE_MAX ? UINT64_MAX : (uint64_t)bad_pixel, m, capacity);
+        goto done;
+    }
+    result = Py_NewRef(Py_None);
+done:
+    release_all(v, held);
+    b->busy = 0;
+    return result;
+}
+
 PyMethodDef vem_bind_tracked_methods[] = {
     {"cells_new", py_cells_new, METH_VARARGS,
      "cells_new(width, height, pix, size, omega, max_lights) -> context of the tracked cells."},
@@ -286,5 +338,8 @@ PyMethodDef vem_bind_tracked_methods[] = {
      "cells_step_map(ctx, rgb, mask, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, "
      "spread_out): cells_step on the float32 (H, W, 3) radiance map, rgb·Ω and the mask (bool "
      "(H, W) or None: pixels taken out) applied in C."},
+    {"cells_step_frame", py_cells_step_frame, METH_VARARGS,
+     "cells_step_frame(ctx, sums, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, "
+     "spread_out): cells_step on (P, 6) rgb·Ω and first moments per field pixel (a block level)."},
     {NULL, NULL, 0, NULL},
 };

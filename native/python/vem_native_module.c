@@ -27,6 +27,7 @@ static PyMethodDef *const method_tables[] = {
     vem_bind_sampler_methods,
     vem_bind_frame_methods,
     vem_bind_tracked_methods,
+    vem_bind_blocks_methods,
 };
 
 static int module_exec(PyObject *module)

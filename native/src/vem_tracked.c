@@ -53,8 +53,9 @@ struct vem_cells {
     uint32_t *idx;                  /* row-major index of each slot's pixel */
     tile *coarse, *fine;
     uint32_t n_coarse, n_fine;
-    /* The frame's values per slot (0 in padding): rgb·Ω (W/m²) and its luminance. */
-    double *vr, *vg, *vb, *vl;
+    /* The frame's values per slot (0 in padding): rgb·Ω (W/m²), its luminance and the first
+     * moment (luminance × direction, or the caller's moment of the pixel's footprint). */
+    double *vr, *vg, *vb, *vl, *vx, *vy, *vz;
     /* Per-frame work, cap lights each. */
     double *lx, *ly, *lz;           /* current directions, SoA */
     double *dots;
@@ -120,6 +121,7 @@ void vem_cells_free(vem_cells *c)
     if (!c) return;
     free(c->px); free(c->py); free(c->pz); free(c->size); free(c->omega); free(c->idx);
     free(c->coarse); free(c->fine); free(c->vr); free(c->vg); free(c->vb); free(c->vl);
+    free(c->vx); free(c->vy); free(c->vz);
     free(c->lx); free(c->ly); free(c->lz); free(c->dots); free(c->clist); free(c->flist);
     free(c->cx); free(c->cy); free(c->cz); free(c->fx); free(c->fy); free(c->fz); free(c->acc); free(c->tsum); free(c->work);
     free(c->cache_tile); free(c->cache_a); free(c->cache_b); free(c->cache_w); free(c->cache_dirs);
@@ -166,6 +168,8 @@ vem_result vem_cells_alloc(uint32_t width, uint32_t height, const double *pix, c
     c->omega = malloc(ns * sizeof(double)); c->idx = malloc(ns * sizeof(uint32_t));
     c->vr = calloc(ns, sizeof(double)); c->vg = calloc(ns, sizeof(double));
     c->vb = calloc(ns, sizeof(double)); c->vl = calloc(ns, sizeof(double));
+    c->vx = calloc(ns, sizeof(double)); c->vy = calloc(ns, sizeof(double));
+    c->vz = calloc(ns, sizeof(double));
     c->coarse = malloc((size_t)c->n_coarse * sizeof(tile));
     c->fine = malloc(nft * sizeof(tile));
     c->tsum = malloc(nft * 8 * sizeof(double));
@@ -180,7 +184,7 @@ vem_result vem_cells_alloc(uint32_t width, uint32_t height, const double *pix, c
     c->cache_a = malloc(ns * sizeof(uint32_t)); c->cache_b = malloc(ns * sizeof(uint32_t));
     c->cache_w = malloc(ns * sizeof(double)); c->cache_dirs = malloc(nl * 3 * sizeof(double));
     if (!c->px || !c->py || !c->pz || !c->size || !c->omega || !c->idx || !c->coarse || !c->fine ||
-        !c->vr || !c->vg || !c->vb || !c->vl ||
+        !c->vr || !c->vg || !c->vb || !c->vl || !c->vx || !c->vy || !c->vz ||
         !c->lx || !c->ly || !c->lz || !c->dots || !c->clist || !c->flist || !c->cx || !c->cy || !c->cz || !c->fx || !c->fy ||
         !c->fz || !c->acc || !c->tsum || !c->work ||
         !c->cache_tile || !c->cache_a || !c->cache_b || !c->cache_w || !c->cache_dirs) {
@@ -389,18 +393,20 @@ static void tile_emit(vem_cells *c, uint32_t f, const uint32_t *a, const uint32_
     const uint32_t s0 = ft->begin, cnt = ft->end - ft->begin;
     const double *px = c->px + s0, *py = c->py + s0, *pz = c->pz + s0, *om = c->omega + s0;
     const double *vr = c->vr + s0, *vg = c->vg + s0, *vb = c->vb + s0, *vl = c->vl + s0;
+    const double *vx = c->vx + s0, *vy = c->vy + s0, *vz = c->vz + s0;
+    (void)px; (void)py; (void)pz;
     for (uint32_t s = 0; s < cnt; ++s) {
         const double lum = vl[s], ws = w[s], u = 1.0 - ws;
         /* b's share is added even when it is 0 (adds nothing; a branch would mispredict). */
         if (nv == 3) {
-            const double v0 = lum * px[s], v1 = lum * py[s], v2 = lum * pz[s];
+            const double v0 = vx[s], v1 = vy[s], v2 = vz[s];
             double *A = c->acc + 3 * (size_t)a[s];
             A[0] += v0 * ws; A[1] += v1 * ws; A[2] += v2 * ws;
             double *B = c->acc + 3 * (size_t)b[s];
             B[0] += v0 * u; B[1] += v1 * u; B[2] += v2 * u;
             continue;
         }
-        const double v[8] = {lum * px[s], lum * py[s], lum * pz[s], vr[s], vg[s], vb[s], om[s], lum};
+        const double v[8] = {vx[s], vy[s], vz[s], vr[s], vg[s], vb[s], om[s], lum};
         double *A = c->acc + 8 * (size_t)a[s];
         for (int e = 0; e < 8; ++e) A[e] += v[e] * ws;
         double *B = c->acc + 8 * (size_t)b[s];
@@ -503,7 +509,8 @@ vem_result vem_cells_assign(vem_cells *c, const double *dirs, uint32_t m, int so
  * adds per pixel (vec 3, rgb 3, Ω, luminance). From rgb_w (P × 3 doubles, rgb·Ω) when rgb is
  * NULL, else from rgb (P × 3 floats, radiance) × Ω with pixels where mask is nonzero read as 0.
  * Returns nonzero when some value read is negative, NaN or Inf (then nothing is used). */
-static int load_frame(vem_cells *c, const double *rgb_w, const float *rgb, const uint8_t *mask)
+static int load_frame(vem_cells *c, const double *rgb_w, const float *rgb, const uint8_t *mask,
+                      const double *moment, size_t stride)
 {
     int bad = 0;
     for (uint32_t t = 0; t < c->n_fine; ++t) {
@@ -522,14 +529,21 @@ static int load_frame(vem_cells *c, const double *rgb_w, const float *rgb, const
                 r = keep ? (double)p[0] * om : 0.0; g = keep ? (double)p[1] * om : 0.0;
                 bl = keep ? (double)p[2] * om : 0.0;
             } else {
-                const double *p = rgb_w + 3 * i;
+                const double *p = rgb_w + stride * i;
                 bad |= !(p[0] >= 0.0 && p[0] <= DBL_MAX) | !(p[1] >= 0.0 && p[1] <= DBL_MAX) |
                        !(p[2] >= 0.0 && p[2] <= DBL_MAX);
                 r = p[0]; g = p[1]; bl = p[2];
             }
             const double lum = r * LUM[0] + g * LUM[1] + bl * LUM[2];
+            double mx = lum * c->px[k], my = lum * c->py[k], mz = lum * c->pz[k];
+            if (moment) {
+                const double *q = moment + stride * i;
+                bad |= !isfinite(q[0]) | !isfinite(q[1]) | !isfinite(q[2]);
+                mx = q[0]; my = q[1]; mz = q[2];
+            }
             c->vr[k] = r; c->vg[k] = g; c->vb[k] = bl; c->vl[k] = lum;
-            v[0] += lum * c->px[k]; v[1] += lum * c->py[k]; v[2] += lum * c->pz[k];
+            c->vx[k] = mx; c->vy[k] = my; c->vz[k] = mz;
+            v[0] += mx; v[1] += my; v[2] += mz;
             v[3] += r; v[4] += g; v[5] += bl; v[6] += c->omega[k]; v[7] += lum;
         }
         memcpy(c->tsum + 8 * (size_t)t, v, sizeof v);
@@ -539,19 +553,21 @@ static int load_frame(vem_cells *c, const double *rgb_w, const float *rgb, const
 
 /* First bad pixel of the map (row-major): the error, with *bad set. */
 static vem_result first_bad(const vem_cells *c, const double *rgb_w, const float *rgb,
-                            const uint8_t *mask, uint64_t *bad)
+                            const uint8_t *mask, const double *moment, size_t stride, uint64_t *bad)
 {
     for (size_t i = 0; i < 3 * (size_t)c->n; ++i) {
-        const double v = rgb ? (double)rgb[i] : rgb_w[i];
-        if ((rgb && mask && mask[i / 3]) || (isfinite(v) && v >= 0.0)) continue;
+        const size_t at = stride * (i / 3) + i % 3;
+        const double v = rgb ? (double)rgb[i] : rgb_w[at];
+        const int mbad = moment && !isfinite(moment[at]);
+        if (!mbad && ((rgb && mask && mask[i / 3]) || (isfinite(v) && v >= 0.0))) continue;
         if (bad) *bad = i / 3;
-        return isfinite(v) ? VEM_ERR_NEGATIVE : VEM_ERR_NONFINITE;
+        return isfinite(v) && !mbad ? VEM_ERR_NEGATIVE : VEM_ERR_NONFINITE;
     }
     return VEM_ERR_NONFINITE;   /* not reached: load_frame saw one */
 }
 
 static vem_result step(vem_cells *c, const double *rgb_w, const float *rgb, const uint8_t *mask,
-                       const double *dirs_in, uint32_t m, uint32_t iterations, int soft,
+                       const double *moment, size_t stride, const double *dirs_in, uint32_t m, uint32_t iterations, int soft,
                        double *dirs_out, double *rgb_out, double *solid_out, double *spread_out,
                        uint32_t *bad_light, uint64_t *bad_pixel)
 {
@@ -561,7 +577,8 @@ static vem_result step(vem_cells *c, const double *rgb_w, const float *rgb, cons
     if ((!rgb_w && !rgb) || !dirs_out || !rgb_out || !solid_out || !spread_out ||
         iterations > VEM_CELLS_MAX_ITERATIONS)
         return VEM_ERR_ARGUMENT;
-    if (load_frame(c, rgb_w, rgb, mask)) return first_bad(c, rgb_w, rgb, mask, bad_pixel);
+    if (load_frame(c, rgb_w, rgb, mask, moment, stride))
+        return first_bad(c, rgb_w, rgb, mask, moment, stride, bad_pixel);
     double *d = c->work;
     memcpy(d, dirs_in, (size_t)m * 3 * sizeof(double));
     const pass_io io = {NULL, NULL, NULL};
@@ -600,7 +617,7 @@ vem_result vem_cells_step(vem_cells *c, const double *rgb_w, const double *dirs_
                           double *solid_out, double *spread_out, uint32_t *bad_light,
                           uint64_t *bad_pixel)
 {
-    return step(c, rgb_w, NULL, NULL, dirs_in, m, iterations, soft, dirs_out, rgb_out, solid_out,
+    return step(c, rgb_w, NULL, NULL, NULL, 3, dirs_in, m, iterations, soft, dirs_out, rgb_out, solid_out,
                 spread_out, bad_light, bad_pixel);
 }
 
@@ -609,6 +626,26 @@ vem_result vem_cells_step_map(vem_cells *c, const float *rgb, const uint8_t *mas
                               double *dirs_out, double *rgb_out, double *solid_out,
                               double *spread_out, uint32_t *bad_light, uint64_t *bad_pixel)
 {
-    return step(c, NULL, rgb, mask, dirs_in, m, iterations, soft, dirs_out, rgb_out, solid_out,
+    return step(c, NULL, rgb, mask, NULL, 3, dirs_in, m, iterations, soft, dirs_out, rgb_out, solid_out,
                 spread_out, bad_light, bad_pixel);
+}
+
+vem_result vem_cells_step_frame(vem_cells *c, const vem_cells_frame *frame, const double *dirs_in,
+                                size_t m, double *dirs_out, double *rgb_out, double *solid_out,
+                                double *spread_out, size_t *bad_light, size_t *bad_pixel)
+{
+    if (bad_light) *bad_light = SIZE_MAX;
+    if (bad_pixel) *bad_pixel = SIZE_MAX;
+    if (!frame || frame->size < sizeof(vem_cells_frame) || !frame->rgb_w) return VEM_ERR_ARGUMENT;
+    const size_t stride = frame->stride ? frame->stride : 3;
+    if (m > VEM_CELLS_MAX_LIGHTS || frame->iterations > VEM_CELLS_MAX_ITERATIONS || stride < 3)
+        return VEM_ERR_ARGUMENT;
+    uint32_t bl = UINT32_MAX;
+    uint64_t bp = UINT64_MAX;
+    const vem_result r = step(c, frame->rgb_w, NULL, NULL, frame->moment, stride, dirs_in, (uint32_t)m,
+                              (uint32_t)frame->iterations, frame->soft, dirs_out, rgb_out, solid_out,
+                              spread_out, &bl, &bp);
+    if (bad_light && bl != UINT32_MAX) *bad_light = bl;
+    if (bad_pixel && bp != UINT64_MAX) *bad_pixel = (size_t)bp;
+    return r;
 }

@@ -32,9 +32,10 @@ Directions point towards the light; rgb is W/m² at normal incidence; solid angl
 import numpy as np
 
 from ..envmap import LUMINANCE_REC709, pixel_solid_angles
-from ..pixel_pdf import validated_map
+from ..pixel_pdf import check_map, validated_map
 from ..lights import Lights
 from .estimators import pixel_centre_directions
+from .map_blocks import DEFAULT_PIXELS_PER_LIGHT, LAYOUTS as BLOCK_LAYOUTS, NativeBlocks, block_factor, block_field
 from .sun_extraction import (DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES, find_compact_sources,
                              light_spacing)
 
@@ -49,6 +50,7 @@ class _Field:
     def __init__(self, layout, w, h):
         self.w, self.h = w, h
         self.cells = None      # native_cells.NativeCells of this shape, made on first use
+        self.levels = {}       # block factor -> (NativeBlocks, NativeCells on its level)
         self.pix = pixel_centre_directions(layout, w, h)
         om = pixel_solid_angles(layout, w, h)
         self.omega = np.repeat(om, w)
@@ -92,7 +94,7 @@ class TrackedCellEstimator:
                  max_sources=DEFAULT_MAX_SOURCES, lights_per_source=DEFAULT_LIGHTS_PER_SOURCE,
                  source_id_base=DEFAULT_SOURCE_ID_BASE, source_split="moments",
                  warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS,
-                 use_native=True):
+                 use_native=True, pixels_per_light=DEFAULT_PIXELS_PER_LIGHT):
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
@@ -107,6 +109,9 @@ class TrackedCellEstimator:
         # C kernel (native_cells.py) for the Lloyd steps and cell sums when the module loads;
         # the numpy functions here stay the reference and run with use_native=False.
         self.use_native = bool(use_native)
+        # Cells on a block level of the map (map_blocks.py) with at least this many level
+        # pixels per light, read in the one pass that also finds the sources; 0 = every pixel.
+        self.pixels_per_light = int(pixels_per_light)
         self._field = None
         self.reset()
 
@@ -206,24 +211,41 @@ class TrackedCellEstimator:
 
     def step(self, rgb, n):
         """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells)."""
-        rgb, changed = validated_map(rgb, self.sanitize)
         n = int(n)
         if n < 1:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
+        level = self._level(check_map(rgb), n)
+        if level is not None and not self.sanitize:
+            rgb, changed = check_map(rgb), 0
+            try:                      # the one read; it checks the pixels as it goes
+                level[0].reduce(rgb)
+            except Exception:
+                validated_map(rgb)    # raises the error naming the first bad pixel
+                raise
+        else:
+            rgb, changed = validated_map(rgb, self.sanitize)
+            if level is not None:
+                level[0].reduce(rgb)
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
         src = find_compact_sources(rgb, n, self.layout, self.max_sources,
                                    self.lights_per_source, self.source_split,
-                                   self._counts) if self.sources else None
+                                   self._counts, scan=level[0] if level else None) if self.sources else None
         s = len(src) if src is not None else 0
-        mask = src.mask if s else None
-        cells = self._native_cells(f)
+        if level is not None:
+            if s:
+                level[0].exclude(src.pixels)
+            mask = None
+            cells = _LevelCells(level)
+        else:
+            mask = src.mask if s else None
+            cells = self._native_cells(f)
         # W/m² per pixel with the sources taken out: built here for the numpy path only; the C
         # kernel takes the float32 map and the mask (step_map) and forms rgb·Ω itself.
         def weighted():
             out = rgb.reshape(-1, 3).astype(np.float64) * f.omega[:, None]
             if s:
-                out[mask.ravel()] = 0.0
+                out[src.pixels] = 0.0
             return out
         rgb_w = weighted() if cells is None else None
 
@@ -289,6 +311,24 @@ class TrackedCellEstimator:
                            estimator="tracked", source_group=group, spread=spread)
         return lights
 
+    def _level(self, rgb, n):
+        """(NativeBlocks, NativeCells) of the block level for n lights on this map, or None
+        (numpy path, full resolution asked, or a layout without one)."""
+        if not self.use_native or self.pixels_per_light <= 0 or self.layout not in BLOCK_LAYOUTS:
+            return None
+        from .. import native
+        if not native.available():
+            return None
+        h, w = rgb.shape[:2]
+        fac = block_factor(w, h, n, self.pixels_per_light)
+        f = self._get_field(w, h)
+        if fac not in f.levels:
+            from .native_cells import NativeCells
+            pix, size, omega = block_field(self.layout, w, h, fac)
+            f.levels[fac] = (NativeBlocks(self.layout, w, h, fac),
+                             NativeCells(-(-w // fac), -(-h // fac), pix, size, omega))
+        return f.levels[fac]
+
     def _native_cells(self, f):
         """The field's C kernel (native_cells.NativeCells), or None for the numpy path."""
         if not self.use_native:
@@ -325,3 +365,13 @@ class TrackedCellEstimator:
         vec = cell_sums(first, second, wt, vals[:, :3], m)
         e = cell_sums(first, second, wt, vals[:, 3:6] @ LUMINANCE_REC709[:, None], m)[:, 0]
         return np.clip(e - np.linalg.norm(vec, axis=1), 0.0, None)
+
+
+class _LevelCells:
+    """The block level's cells behind the step_map call of the full-resolution kernel."""
+
+    def __init__(self, level):
+        self.blocks, self.cells = level
+
+    def step_map(self, rgb, mask, dirs, iterations, soft):
+        return self.cells.step_frame(self.blocks.sums, dirs, iterations, soft)

@@ -62,3 +62,14 @@ class NativeCells:
         self._mod.cells_step_map(self._ctx, np.ascontiguousarray(rgb, np.float32), msk, d,
                                  int(iterations), bool(soft), out, rgb_o, solid, spread)
         return out, rgb_o, solid, spread
+
+    def step_frame(self, sums, dirs, iterations=1, soft=True):
+        """``step`` on a block level: sums (P, 6) per field pixel, Σ rgb·Ω (W/m²) then the first
+        moment Σ L·Ω·d (W/m²), as map_blocks.NativeBlocks.sums holds them; the moments, not
+        luminance × field direction, make the centroids and spread."""
+        d = np.ascontiguousarray(dirs, np.float64)
+        self.reserve(len(d))
+        m = len(d)
+        out, rgb_o, solid, spread = np.empty((m, 3)), np.empty((m, 3)), np.empty(m), np.empty(m)
+        self._mod.cells_step_frame(self._ctx, sums, d, int(iterations), bool(soft), out, rgb_o, solid, spread)
+        return out, rgb_o, solid, spread

@@ -57,14 +57,23 @@ class CompactSources:
     """Lights of the sources of one frame, brightest source first. directions (S, 3), rgb (S, 3)
     W/m², solid_angle (S,) sr, radius (S,) rad: the RMS angle of the whole source each light
     belongs to; source (S,) int: that source's index; role (S,) int: the light's place in its
-    source's split (0 … k−1); mask (H, W) bool: pixels of any source."""
+    source's split (0 … k−1); pixels (K,) int: flat indices (row · W + column, ascending) of
+    the pixels of any source; shape (H, W) of the map. ``mask`` is the (H, W) bool image of
+    those pixels, built when asked for (a frame needs only the indices)."""
     directions: np.ndarray
     rgb: np.ndarray
     solid_angle: np.ndarray
     radius: np.ndarray
-    mask: np.ndarray
+    pixels: np.ndarray
+    shape: tuple
     source: np.ndarray
     role: np.ndarray
+
+    @property
+    def mask(self):
+        m = np.zeros(self.shape, bool)
+        m.ravel()[self.pixels] = True
+        return m
 
     def __len__(self):
         return int(self.directions.shape[0])
@@ -106,36 +115,44 @@ SPLITS = ("moments", "pixels")
 
 
 def find_compact_sources(rgb, n, layout="latlong", max_sources=DEFAULT_MAX_SOURCES,
-                         lights_per_source=DEFAULT_LIGHTS_PER_SOURCE, split="moments", keep_counts=None):
+                         lights_per_source=DEFAULT_LIGHTS_PER_SOURCE, split="moments", keep_counts=None,
+                         scan=None):
     """Compact sources (see the module docstring) of an (H, W, 3) radiance map for a budget of
     n lights; at most min(max_sources, n − 1) of them, so at least one light samples the rest,
     and at most n − 1 source lights in all. ``keep_counts`` ((K, 3) centroids, (K,) counts),
     moments split only: a source whose centroid lies within half a light spacing of one of
     them gets at least that many lights (a tracker passes last frame's sources, so a source
-    keeps its light count for its life instead of following its pixel count)."""
+    keeps its light count for its life instead of following its pixel count). ``scan``: a
+    map_blocks.NativeBlocks that has just reduced this map; the total and the bright pixels
+    then come from C (the same numbers; this numpy path is its oracle)."""
     if split not in SPLITS:
         raise ValueError(f"source split must be one of {SPLITS}, got {split!r}")
     rgb = np.asarray(rgb)
     h, w = rgb.shape[:2]
-    omega = pixel_solid_angles(layout, w, h)
-    lum = rgb.astype(np.float64) @ LUMINANCE_REC709
-    total = float((lum * omega[:, None]).sum())
+    omega = scan.row_omega if scan is not None else pixel_solid_angles(layout, w, h)
     limit = min(int(max_sources), int(n) - 1)
     empty = CompactSources(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
-                           np.zeros((h, w), bool), np.zeros(0, np.int64), np.zeros(0, np.int64))
+                           np.zeros(0, np.int64), (h, w), np.zeros(0, np.int64), np.zeros(0, np.int64))
+    if scan is not None:
+        total = scan.total
+    else:
+        lum = rgb.astype(np.float64) @ LUMINANCE_REC709
+        total = float((lum * omega[:, None]).sum())
     if total <= 0 or limit < 1:
         return empty
-    bright = lum >= n * total / FULL_SOLID_ANGLE[layout]
-    if not bright.any():
+    threshold = n * total / FULL_SOLID_ANGLE[layout]
+    if scan is not None:
+        idx, inv = scan.bright(threshold)
+    else:
+        from .map_blocks import bright_pixels
+        idx, inv = bright_pixels(rgb, threshold)
+    if not len(idx):
         return empty
-    _, lab = _seam_joined_labels(bright)
-    idx = np.flatnonzero(lab)
-    comp = lab.ravel()[idx]
     rows = idx // w
     pix = pixel_directions_at(layout, w, h, idx)   # only the bright pixels' directions
-    e = lum.ravel()[idx] * omega[rows]
-    uniq, inv = np.unique(comp, return_inverse=True)
-    k = len(uniq)
+    rgb_px = rgb.reshape(-1, 3)[idx].astype(np.float64)
+    e = (rgb_px @ LUMINANCE_REC709) * omega[rows]
+    k = int(inv.max()) + 1
     energy = np.bincount(inv, e, k)
     vec = np.stack([np.bincount(inv, e * pix[:, j], k) for j in range(3)], 1)
     norm = np.linalg.norm(vec, axis=1)
@@ -145,7 +162,7 @@ def find_compact_sources(rgb, n, layout="latlong", max_sources=DEFAULT_MAX_SOURC
     order = [c for c in np.argsort(-energy, kind="stable") if keep[c]][:limit]
     if not order:
         return empty
-    rgb_px = rgb.reshape(-1, 3)[idx].astype(np.float64) * omega[rows][:, None]
+    rgb_px = rgb_px * omega[rows][:, None]
     om_px = omega[rows]
     dirs, rgbs, sols, rads, srcs, roles = [], [], [], [], [], []
     budget = int(n) - 1
@@ -176,9 +193,9 @@ def find_compact_sources(rgb, n, layout="latlong", max_sources=DEFAULT_MAX_SOURC
         if budget < 1:
             order = order[: si + 1]
             break
-    mask = np.isin(lab, uniq[np.array(order)])
-    return CompactSources(np.array(dirs), np.array(rgbs), np.array(sols), np.array(rads), mask,
-                          np.array(srcs, np.int64), np.array(roles, np.int64))
+    pixels = idx[np.isin(inv, np.array(order))]
+    return CompactSources(np.array(dirs), np.array(rgbs), np.array(sols), np.array(rads), pixels,
+                          (h, w), np.array(srcs, np.int64), np.array(roles, np.int64))
 
 
 def _centroid(pix, e):

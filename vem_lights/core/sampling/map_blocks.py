@@ -1,0 +1,127 @@
+"""An energy-preserving block level of a map, built in the one read of the frame, for the
+tracked cells (numpy reference of native/src/vem_blocks.c, and its wrapper NativeBlocks).
+
+Why: a cell of the tracked estimator covers 4π/N sr, and its centroid, power and soft border
+are sums over its pixels; at 1024×512 and N = 64 that is 8,000 pixels a cell, so the nearest-
+light search per pixel cost 90 % of a frame. A block of f × f pixels enters the cells as one
+pixel of the level carrying the block's exact Σ rgb·Ω and its first moment Σ L·Ω·d (so a cell's
+power is exact where whole blocks fall in it, and its centroid is the pixels' centroid), placed
+at the block's solid-angle centroid with the block's Ω. Compact sources are found and taken out
+at full resolution (their blocks are summed again without their pixels), so a sun's energy
+never leaks into the blocks.
+
+Level: the largest power-of-two f that leaves at least ``pixels_per_light`` level pixels per
+light (block_factor); f = 1 is the full-resolution field.
+"""
+import numpy as np
+
+from ..envmap import LUMINANCE_REC709, pixel_solid_angles
+from .estimators import pixel_centre_directions
+
+# Level pixels per cell light: measured against the full-resolution field on the bundled maps
+# (static shadow and irradiance errors, N = 16 … 1024; tests/test_map_blocks.py).
+DEFAULT_PIXELS_PER_LIGHT = 64
+LAYOUTS = ("latlong", "polar_hemi")
+
+
+def block_factor(width, height, n, pixels_per_light=DEFAULT_PIXELS_PER_LIGHT):
+    """Largest power of two f with ⌈W/f⌉·⌈H/f⌉ ≥ pixels_per_light · n (1 when even f = 2
+    leaves fewer); pixels_per_light ≤ 0 gives 1 (full resolution)."""
+    if pixels_per_light <= 0:
+        return 1
+    need = float(pixels_per_light) * max(int(n), 1)
+    f = 1
+    while -(-width // (2 * f)) * -(-height // (2 * f)) >= need and 2 * f <= min(width, height):
+        f *= 2
+    return f
+
+
+def _block_reduce(a, f):
+    """(H, W, k) → (⌈H/f⌉, ⌈W/f⌉, k) sums over f × f blocks (edge blocks cut)."""
+    h, w = a.shape[:2]
+    a = np.add.reduceat(a, np.arange(0, h, f), axis=0)
+    return np.add.reduceat(a, np.arange(0, w, f), axis=1)
+
+
+def block_field(layout, width, height, f):
+    """(pix (B, 3) unit solid-angle centroids of the blocks, size (B,) rad = √Ω, omega (B,) sr),
+    B = ⌈W/f⌉·⌈H/f⌉ row-major: the field the cells run on."""
+    pix = pixel_centre_directions(layout, width, height).reshape(height, width, 3)
+    om = np.broadcast_to(pixel_solid_angles(layout, width, height)[:, None, None], (height, width, 1))
+    s = _block_reduce(np.concatenate([pix * om, om], axis=2), f).reshape(-1, 4)
+    d = s[:, :3] / np.linalg.norm(s[:, :3], axis=1, keepdims=True)
+    return d, np.sqrt(s[:, 3]), s[:, 3].copy()
+
+
+def block_sums(rgb, layout, f, exclude=None):
+    """(sums (B, 6): Σ r·Ω, Σ g·Ω, Σ b·Ω, Σ L·Ω·d per block (W/m²), total Σ L·Ω over the whole
+    map (W/m²)) of an (H, W, 3) radiance map; pixels at flat indices ``exclude`` count as black
+    in the sums (not in the total)."""
+    h, w = rgb.shape[:2]
+    v = rgb.astype(np.float64)
+    om = pixel_solid_angles(layout, w, h)[:, None, None]
+    lum = v @ LUMINANCE_REC709
+    total = float((lum * om[:, :, 0]).sum())
+    if exclude is not None and len(exclude):
+        v = v.reshape(-1, 3).copy()
+        v[np.asarray(exclude)] = 0.0
+        v = v.reshape(h, w, 3)
+        lum = v @ LUMINANCE_REC709
+    pix = pixel_centre_directions(layout, w, h).reshape(h, w, 3)
+    per = np.concatenate([v * om, (lum[:, :, None] * om) * pix], axis=2)
+    return _block_reduce(per, f).reshape(-1, 6), total
+
+
+def bright_pixels(rgb, threshold):
+    """(flat indices (K,) row-major of pixels with luminance ≥ threshold, their component (K,)
+    0 … k−1 numbered by each component's first pixel): 8-connected, joined across the seam."""
+    from .sun_extraction import _seam_joined_labels
+    lum = rgb.astype(np.float64) @ LUMINANCE_REC709
+    bright = lum >= threshold
+    if not bright.any():
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    _, lab = _seam_joined_labels(bright)
+    idx = np.flatnonzero(lab)
+    _, comp = np.unique(lab.ravel()[idx], return_inverse=True)
+    return idx, comp.astype(np.int64)
+
+
+class NativeBlocks:
+    """One map shape's C block level (vem_blocks_*): ``reduce`` reads a frame once (sums in
+    ``self.sums``, the total returned), ``bright`` lists its bright pixels, ``exclude`` takes
+    pixels out of the sums. Buffers are allocated here once; one thread at a time."""
+
+    def __init__(self, layout, width, height, f):
+        from .. import native
+        from ..envmap import layout_code
+        self._mod = native.load()
+        self.layout, self.width, self.height, self.f = layout, int(width), int(height), int(f)
+        self._ctx = self._mod.blocks_new(layout_code(layout), self.width, self.height, self.f)
+        self.row_omega = pixel_solid_angles(layout, self.width, self.height)   # (H,) sr
+        nb = -(-self.width // self.f) * -(-self.height // self.f)
+        self.sums = np.empty((nb, 6))
+        self._pixels = np.empty(256, np.int32)
+        self._comp = np.empty(256, np.int32)
+        self._rgb = None
+
+    def reduce(self, rgb):
+        """Total luminous irradiance (W/m²) of the (H, W, 3) float32 map; fills self.sums."""
+        self._rgb = rgb
+        self.total = self._mod.blocks_reduce(self._ctx, rgb, self.sums)
+        return self.total
+
+    def bright(self, threshold):
+        """(flat indices, component) of the last reduced map, as bright_pixels."""
+        while True:
+            try:
+                n, _ = self._mod.blocks_bright(self._ctx, self._rgb, float(threshold), self._pixels, self._comp)
+                return self._pixels[:n].astype(np.int64), self._comp[:n].astype(np.int64)
+            except self._mod.VemError:
+                if len(self._pixels) >= self.width * self.height:
+                    raise
+                k = min(4 * len(self._pixels), self.width * self.height)   # grows, then stays
+                self._pixels, self._comp = np.empty(k, np.int32), np.empty(k, np.int32)
+
+    def exclude(self, pixels):
+        """Take the pixels at flat indices out of self.sums (their blocks summed again)."""
+        self._mod.blocks_exclude(self._ctx, self._rgb, np.ascontiguousarray(pixels, np.int32), self.sums)
