@@ -6,13 +6,13 @@
  * Oracle: vem_lights/core/sampling/map_blocks.py (block_sums, bright_components).
  */
 #include "vem.h"
+#include "vem_constants.h"
 
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#define BLK_PI 3.14159265358979323846
 /* Pixels of a row reduced together (their sums stay in L1 across a block row). */
 #define CHUNK 256u
 
@@ -39,7 +39,7 @@ struct vem_blocks {
 
 static double lum_of(const float *p)
 {
-    return 0.2126 * (double)p[0] + 0.7152 * (double)p[1] + 0.0722 * (double)p[2];
+    return VEM_LUM_R * (double)p[0] + VEM_LUM_G * (double)p[1] + VEM_LUM_B * (double)p[2];
 }
 
 void vem_blocks_free(vem_blocks *b)
@@ -78,15 +78,15 @@ vem_result vem_blocks_alloc(const vem_blocks_params *p, vem_blocks **out)
         return VEM_ERR_NOMEM;
     }
     /* The numbers of envmap.pixel_solid_angles and estimators.pixel_centre_directions. */
-    const double span = p->layout == VEM_MAP_POLAR_HEMI ? 0.5 * BLK_PI : BLK_PI;
+    const double span = p->layout == VEM_MAP_POLAR_HEMI ? 0.5 * VEM_PI : VEM_PI;
     for (size_t j = 0; j < h; ++j) {
         const double t0 = span * (double)j / (double)h, t1 = span * (double)(j + 1) / (double)h;
-        b->row_omega[j] = 4.0 * BLK_PI * sin(0.5 * (t1 - t0)) * sin(0.5 * (t1 + t0)) / (double)w;
+        b->row_omega[j] = 4.0 * VEM_PI * sin(0.5 * (t1 - t0)) * sin(0.5 * (t1 + t0)) / (double)w;
         const double t = ((double)j + 0.5) / (double)h * span;
         b->row_sin[j] = sin(t); b->row_cos[j] = cos(t);
     }
     for (size_t i = 0; i < w; ++i) {
-        const double phi = 2.0 * BLK_PI * (0.5 - ((double)i + 0.5) / (double)w);
+        const double phi = 2.0 * VEM_PI * (0.5 - ((double)i + 0.5) / (double)w);
         b->col_cos[i] = cos(phi); b->col_sin[i] = sin(phi);
     }
     *out = b;
@@ -131,7 +131,7 @@ static int reduce_rows(const vem_blocks *b, const float *rgb, size_t y0, size_t 
                 const int keep = !mark || !mark[w * y + x];
                 const double r = keep ? (double)p[0] : 0.0, g = keep ? (double)p[1] : 0.0;
                 const double bl = keep ? (double)p[2] : 0.0;
-                const double l = 0.2126 * r + 0.7152 * g + 0.0722 * bl;
+                const double l = VEM_LUM_R * r + VEM_LUM_G * g + VEM_LUM_B * bl;
                 sr += r; sg += g; sb += bl; sl += l;
                 slc += l * b->col_cos[x]; sls += l * b->col_sin[x];
                 mx = l > mx ? l : mx;
@@ -196,14 +196,14 @@ static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, si
             const size_t bx = (x0 + x) / f;
             const double *r = R + 3 * x;
             const float *sa = S + 3 * x, *ca = C + 3 * x;
-            const double a = 0.2126 * (double)sa[0] + 0.7152 * (double)sa[1] + 0.0722 * (double)sa[2];
-            const double z = 0.2126 * (double)ca[0] + 0.7152 * (double)ca[1] + 0.0722 * (double)ca[2];
+            const double a = VEM_LUM_R * (double)sa[0] + VEM_LUM_G * (double)sa[1] + VEM_LUM_B * (double)sa[2];
+            const double z = VEM_LUM_R * (double)ca[0] + VEM_LUM_G * (double)ca[1] + VEM_LUM_B * (double)ca[2];
             double *o = sums + 6 * bx;
             o[0] += r[0]; o[1] += r[1]; o[2] += r[2];
             o[3] += a * b->col_cos[x0 + x]; o[4] += a * b->col_sin[x0 + x]; o[5] += z;
-            tl += 0.2126 * r[0] + 0.7152 * r[1] + 0.0722 * r[2];
+            tl += VEM_LUM_R * r[0] + VEM_LUM_G * r[1] + VEM_LUM_B * r[2];
             const float *m = M + 3 * x;
-            const double lm = 0.2126 * (double)m[0] + 0.7152 * (double)m[1] + 0.0722 * (double)m[2];
+            const double lm = VEM_LUM_R * (double)m[0] + VEM_LUM_G * (double)m[1] + VEM_LUM_B * (double)m[2];
             bmax[bx] = lm > bmax[bx] ? lm : bmax[bx];
         }
     }

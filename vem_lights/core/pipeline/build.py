@@ -57,5 +57,6 @@ def make_temporal(s, preview_budget=None):
                             warp=s.warp, sanitize=True, cluster_q=s.cluster_budget or None,
                             n_range=(min(4, n_max), n_max),
                             time_budget_s=1.0 / s.fps_budget if mode == "BUDGET" else None,
-                            tracked_options={"sources": bool(s.sun_extraction)},
+                            tracked_options={"sources": bool(s.sun_extraction),
+                                             "pixels_per_light": int(s.cell_pixels_per_light)},
                             preview_budget=preview_budget)

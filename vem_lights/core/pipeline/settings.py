@@ -22,6 +22,7 @@ class Settings:
     fir_preset: str = "NONE"
     cluster_budget: int = 0
     sun_extraction: bool = False      # compact bright sources get their own lights (tracked estimator)
+    cell_pixels_per_light: int = 64   # tracked cells on a block level with ≥ this many pixels a light; 0 = every pixel
     intensity_scale: float = 1.0
     rotation_offset: float = 0.0
     shadow_count: int = -1

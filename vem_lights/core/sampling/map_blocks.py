@@ -16,11 +16,13 @@ light (block_factor); f = 1 is the full-resolution field.
 import numpy as np
 
 from ..envmap import LUMINANCE_REC709, pixel_solid_angles
+from ..pipeline.settings import Settings
 from .estimators import pixel_centre_directions
 
-# Level pixels per cell light: measured against the full-resolution field on the bundled maps
-# (static shadow and irradiance errors, N = 16 … 1024; tests/test_map_blocks.py).
-DEFAULT_PIXELS_PER_LIGHT = 64
+# Level pixels per cell light (pipeline.settings holds the one default): measured against the
+# full-resolution field on the bundled maps (static shadow and irradiance errors, N = 16 … 1024;
+# docs/benchmarks/frame_cost.md, tests/test_map_blocks.py).
+DEFAULT_PIXELS_PER_LIGHT = Settings.cell_pixels_per_light
 LAYOUTS = ("latlong", "polar_hemi")
 
 
@@ -82,8 +84,10 @@ def bright_pixels(rgb, threshold):
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
     _, lab = _seam_joined_labels(bright)
     idx = np.flatnonzero(lab)
-    _, comp = np.unique(lab.ravel()[idx], return_inverse=True)
-    return idx, comp.astype(np.int64)
+    _, first, comp = np.unique(lab.ravel()[idx], return_index=True, return_inverse=True)
+    rank = np.empty(len(first), np.int64)
+    rank[np.argsort(first)] = np.arange(len(first))   # numbered by first pixel, row-major
+    return idx, rank[comp]
 
 
 class NativeBlocks:
