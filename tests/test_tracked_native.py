@@ -132,31 +132,41 @@ def assert_lights_close(a, b):
     assert a.meta["total_luminous_irradiance"] == pytest.approx(b.meta["total_luminous_irradiance"], rel=1e-12)
 
 
-def test_estimator_native_matches_numpy_on_a_pan():
+def used_native(est):
+    """The estimator ran a C kernel: the full-resolution one, or the block level's."""
+    f = est._field[1]
+    return f.cells is not None or any(isinstance(k, int) for k in f.levels)
+
+
+@pytest.mark.parametrize("ppl", [0, 64])     # every pixel, and the block level (map_blocks)
+def test_estimator_native_matches_numpy_on_a_pan(ppl):
     seq = camera_pan("sunset", frames=8)
-    nat, ref = et.TrackedCellEstimator(), et.TrackedCellEstimator(use_native=False)
+    nat, ref = et.TrackedCellEstimator(pixels_per_light=ppl), et.TrackedCellEstimator(use_native=False, pixels_per_light=ppl)
     for frame in seq.frames:
         a, b = nat.step(frame, 64), ref.step(frame, 64)
         assert_lights_close(a, b)
-    assert nat._field[1].cells is not None and ref._field[1].cells is None
+    assert used_native(nat) and not used_native(ref)
 
 
+@pytest.mark.parametrize("ppl", [0, 64])
 @pytest.mark.parametrize("soft", [True, False])
-def test_estimator_native_matches_numpy_on_a_polar_map(soft):
+def test_estimator_native_matches_numpy_on_a_polar_map(soft, ppl):
     """Polar-hemisphere layout, 300 lights, a map that brightens frame by frame (the tracked
     steps then reuse the last assignment in C), soft and hard cells."""
     rng = np.random.default_rng(4)
     base = (rng.random((90, 360, 3)) ** 8 * 50).astype(np.float32)
-    kw = dict(layout="polar_hemi", soft=soft, iterations=2)
+    kw = dict(layout="polar_hemi", soft=soft, iterations=2, pixels_per_light=ppl)
     nat, ref = et.TrackedCellEstimator(**kw), et.TrackedCellEstimator(use_native=False, **kw)
     for t in range(3):
         frame = base * np.float32(1 + 0.1 * t)
         assert_lights_close(nat.step(frame, 300), ref.step(frame, 300))
 
 
-def test_estimator_native_matches_numpy_through_count_changes():
+@pytest.mark.parametrize("ppl", [0, 64])
+def test_estimator_native_matches_numpy_through_count_changes(ppl):
     seq = changing_light_count("sunset", frames=4, schedule=((0, 40),), deg_per_frame=0.7)
-    nat, ref = et.TrackedCellEstimator(iterations=2), et.TrackedCellEstimator(iterations=2, use_native=False)
+    nat = et.TrackedCellEstimator(iterations=2, pixels_per_light=ppl)
+    ref = et.TrackedCellEstimator(iterations=2, use_native=False, pixels_per_light=ppl)
     for frame, n in zip(seq.frames, (40, 41, 30, 200)):
         assert_lights_close(nat.step(frame, n), ref.step(frame, n))
 
@@ -166,7 +176,7 @@ def test_estimator_falls_back_to_numpy_without_the_module(monkeypatch):
     monkeypatch.setattr(native, "available", lambda: False)
     e = et.TrackedCellEstimator()
     L = e.step(seq.frames[0], 16)
-    assert e._field[1].cells is None
+    assert not used_native(e)
     monkeypatch.undo()
     assert_lights_close(L, et.TrackedCellEstimator(use_native=False).step(seq.frames[0], 16))
 

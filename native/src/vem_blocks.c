@@ -71,7 +71,7 @@ vem_result vem_blocks_alloc(const vem_blocks_params *p, vem_blocks **out)
     b->label = calloc(w * h, sizeof(int32_t)); b->mark = calloc(w * h, 1);
     b->visit = calloc(b->bw * b->bh, 1);
     b->hot = malloc(b->bw * sizeof(uint32_t)); b->root_rank = malloc(w * h * sizeof(uint32_t));
-    b->col_acc = malloc(12 * CHUNK * sizeof(double));   /* 3 CHUNK doubles + 15 CHUNK floats */
+    b->col_acc = malloc(14 * CHUNK * sizeof(double));   /* 9 CHUNK doubles + 9 CHUNK floats */
     if (!b->row_omega || !b->row_sin || !b->row_cos || !b->col_cos || !b->col_sin || !b->bmax ||
         !b->label || !b->mark || !b->visit || !b->hot || !b->root_rank || !b->col_acc) {
         vem_blocks_free(b);
@@ -151,9 +151,8 @@ static int reduce_rows(const vem_blocks *b, const float *rgb, size_t y0, size_t 
 /*
  * One block row (pixel rows y0 … y1) of a whole map, no mask. Luminance is linear in the
  * channels, so the moment's sums over a column are taken per channel and weighted by the
- * Rec.709 weights once per column: per float of the row, three multiply-adds into Ω·v (double:
- * the energy), Ω sin θ·v and Ω cos θ·v (float over the block's ≤ f rows, then double: the
- * moment to ~1e-7 relative, which only places the centroid) and a max, over contiguous arrays (vectorised across pixels, in chunks
+ * Rec.709 weights once per column: per float of the row, three multiply-adds into Ω·v,
+ * Ω sin θ·v and Ω cos θ·v (double) and a max, over contiguous arrays (vectorised across pixels, in chunks
  * of CHUNK pixels that stay in L1 across the block row's rows). A block is hot when the
  * luminance of its per-channel maxima — an upper bound of its pixels' — reaches the threshold.
  * The same sums as reduce_rows up to the order of the additions.
@@ -163,9 +162,8 @@ static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, si
                             double *sums, double *bmax, double *total)
 {
     const size_t w = b->w, f = b->f;
-    double *R = b->col_acc;
-    float *S = (float *)(R + 3 * CHUNK), *C = S + 3 * CHUNK, *M = C + 3 * CHUNK;
-    float *MN = M + 3 * CHUNK, *NZ = MN + 3 * CHUNK;
+    double *R = b->col_acc, *S = R + 3 * CHUNK, *C = S + 3 * CHUNK;
+    float *M = (float *)(C + 3 * CHUNK), *MN = M + 3 * CHUNK, *NZ = MN + 3 * CHUNK;
     float mn = 0.0f, nz = 0.0f;
     double tl = 0.0;
     for (size_t bx = 0; bx < b->bw; ++bx) {
@@ -177,15 +175,15 @@ static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, si
     for (size_t x0 = 0; x0 < w; x0 += step) {
         const size_t nx = x0 + step < w ? step : w - x0, nk = 3 * nx;
         for (size_t k = 0; k < nk; ++k) {
-            R[k] = 0.0; S[k] = 0.0f; C[k] = 0.0f; M[k] = 0.0f; MN[k] = 0.0f; NZ[k] = 0.0f;
+            R[k] = 0.0; S[k] = 0.0; C[k] = 0.0; M[k] = 0.0f; MN[k] = 0.0f; NZ[k] = 0.0f;
         }
         for (size_t y = y0; y < y1; ++y) {
-            const double om = b->row_omega[y];
-            const float so = (float)(om * b->row_sin[y]), co = (float)(om * b->row_cos[y]);
+            const double om = b->row_omega[y], so = om * b->row_sin[y], co = om * b->row_cos[y];
             const float *v = rgb + 3 * (w * y + x0);
             for (size_t k = 0; k < nk; ++k) {
                 const float q = v[k];
-                R[k] += om * (double)q; S[k] += so * q; C[k] += co * q;
+                const double d = q;
+                R[k] += om * d; S[k] += so * d; C[k] += co * d;
                 M[k] = q > M[k] ? q : M[k];
                 MN[k] = q < MN[k] ? q : MN[k];
                 NZ[k] += q * 0.0f;               /* NaN once a value is NaN or Inf */
@@ -194,10 +192,9 @@ static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, si
         for (size_t k = 0; k < nk; ++k) { mn = MN[k] < mn ? MN[k] : mn; nz = NZ[k] != 0.0f ? 1.0f : nz; }
         for (size_t x = 0; x < nx; ++x) {
             const size_t bx = (x0 + x) / f;
-            const double *r = R + 3 * x;
-            const float *sa = S + 3 * x, *ca = C + 3 * x;
-            const double a = VEM_LUM_R * (double)sa[0] + VEM_LUM_G * (double)sa[1] + VEM_LUM_B * (double)sa[2];
-            const double z = VEM_LUM_R * (double)ca[0] + VEM_LUM_G * (double)ca[1] + VEM_LUM_B * (double)ca[2];
+            const double *r = R + 3 * x, *sa = S + 3 * x, *ca = C + 3 * x;
+            const double a = VEM_LUM_R * sa[0] + VEM_LUM_G * sa[1] + VEM_LUM_B * sa[2];
+            const double z = VEM_LUM_R * ca[0] + VEM_LUM_G * ca[1] + VEM_LUM_B * ca[2];
             double *o = sums + 6 * bx;
             o[0] += r[0]; o[1] += r[1]; o[2] += r[2];
             o[3] += a * b->col_cos[x0 + x]; o[4] += a * b->col_sin[x0 + x]; o[5] += z;

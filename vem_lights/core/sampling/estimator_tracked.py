@@ -35,7 +35,8 @@ from ..envmap import LUMINANCE_REC709, pixel_solid_angles
 from ..pixel_pdf import check_map, validated_map
 from ..lights import Lights
 from .estimators import pixel_centre_directions
-from .map_blocks import DEFAULT_PIXELS_PER_LIGHT, LAYOUTS as BLOCK_LAYOUTS, NativeBlocks, block_factor, block_field
+from .map_blocks import (DEFAULT_PIXELS_PER_LIGHT, LAYOUTS as BLOCK_LAYOUTS, NativeBlocks, block_factor,
+                         block_field, block_sums)
 from .sun_extraction import (DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES, find_compact_sources,
                              light_spacing)
 
@@ -214,9 +215,13 @@ class TrackedCellEstimator:
         n = int(n)
         if n < 1:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
-        level = self._level(check_map(rgb), n)
+        rgb = check_map(rgb)
+        h, w = rgb.shape[:2]
+        f = self._get_field(w, h)
+        fac = self._factor(w, h, n)      # block factor of the cells' level, 0: every pixel
+        level = self._level(f, fac) if fac else None
         if level is not None and not self.sanitize:
-            rgb, changed = check_map(rgb), 0
+            changed = 0
             try:                      # the one read; it checks the pixels as it goes
                 level[0].reduce(rgb)
             except Exception:
@@ -226,32 +231,37 @@ class TrackedCellEstimator:
             rgb, changed = validated_map(rgb, self.sanitize)
             if level is not None:
                 level[0].reduce(rgb)
-        h, w = rgb.shape[:2]
-        f = self._get_field(w, h)
         src = find_compact_sources(rgb, n, self.layout, self.max_sources,
                                    self.lights_per_source, self.source_split,
                                    self._counts, scan=level[0] if level else None) if self.sources else None
         s = len(src) if src is not None else 0
+        mask = src.mask if s and not fac else None     # the full-resolution kernel's input
         if level is not None:
             if s:
                 level[0].exclude(src.pixels)
-            mask = None
             cells = _LevelCells(level)
         else:
-            mask = src.mask if s else None
-            cells = self._native_cells(f)
-        # W/m² per pixel with the sources taken out: built here for the numpy path only; the C
-        # kernel takes the float32 map and the mask (step_map) and forms rgb·Ω itself.
+            cells = None if fac else self._native_cells(f)
+        cf = self._level_field(f, fac) if fac else f     # the field the cells run on
+
+        # W/m² per pixel with the sources taken out (full resolution).
         def weighted():
             out = rgb.reshape(-1, 3).astype(np.float64) * f.omega[:, None]
             if s:
                 out[src.pixels] = 0.0
             return out
-        rgb_w = weighted() if cells is None else None
 
         def sky():
             """The map the cells share (sources removed), for the warp and the cold start."""
             return (weighted() / f.omega[:, None]).reshape(h, w, 3).astype(np.float32) if s else rgb
+        vals = None            # numpy path: per field pixel moment (3), rgb·Ω (3), Ω
+        if cells is None and fac:
+            b, _ = block_sums(rgb, self.layout, fac, exclude=src.pixels if s else None)
+            vals = np.concatenate([b[:, 3:], b[:, :3], cf.omega[:, None]], axis=1)
+        elif cells is None:
+            rgb_w = weighted()
+            lum_w = rgb_w @ LUMINANCE_REC709
+            vals = np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
         m = n - s
         prev = self._dirs if self.warm else None
         if prev is None or len(prev) == 0:
@@ -260,10 +270,8 @@ class TrackedCellEstimator:
             dirs = prev.copy()
         iters = 0              # Lloyd steps left for the native final call
         if cells is None:
-            lum_w = rgb_w @ LUMINANCE_REC709
-            vals = np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
             for _ in range(self.iterations):
-                dirs = self._relax(f, dirs, vals)
+                dirs = self._relax(cf, dirs, vals)
         elif len(dirs) != m:   # relax the old set alone; the changed set is measured below
             dirs = cells.step_map(rgb, mask, dirs, self.iterations, self.soft)[0]
         else:
@@ -275,7 +283,7 @@ class TrackedCellEstimator:
             new = np.arange(len(dirs), m)
             dirs = np.concatenate([dirs, self._warped(sky(), new)], axis=0)
         if cells is None:
-            first, second, wt = self._assign(f, dirs)
+            first, second, wt = self._assign(cf, dirs)
             sums = cell_sums(first, second, wt, vals[:, 3:], m)
             rgb_out, solid = sums[:, :3], sums[:, 3]
             spread = self._spread(first, second, wt, vals, m, dirs)
@@ -311,22 +319,32 @@ class TrackedCellEstimator:
                            estimator="tracked", source_group=group, spread=spread)
         return lights
 
-    def _level(self, rgb, n):
-        """(NativeBlocks, NativeCells) of the block level for n lights on this map, or None
-        (numpy path, full resolution asked, or a layout without one)."""
-        if not self.use_native or self.pixels_per_light <= 0 or self.layout not in BLOCK_LAYOUTS:
+    def _factor(self, w, h, n):
+        """Block factor of the cells' level for n lights on a w × h map; 0 for the full-
+        resolution field (pixels_per_light ≤ 0, or a layout without a block level)."""
+        if self.pixels_per_light <= 0 or self.layout not in BLOCK_LAYOUTS:
+            return 0
+        return block_factor(w, h, n, self.pixels_per_light)
+
+    def _level_field(self, f, fac):
+        """The numpy path's field of the level: pix, size, omega of its blocks (cached)."""
+        key = ("field", fac)
+        if key not in f.levels:
+            f.levels[key] = _LevelField(*block_field(self.layout, f.w, f.h, fac))
+        return f.levels[key]
+
+    def _level(self, f, fac):
+        """(NativeBlocks, NativeCells) of the level, or None for the numpy path."""
+        if not self.use_native:
             return None
         from .. import native
         if not native.available():
             return None
-        h, w = rgb.shape[:2]
-        fac = block_factor(w, h, n, self.pixels_per_light)
-        f = self._get_field(w, h)
         if fac not in f.levels:
             from .native_cells import NativeCells
-            pix, size, omega = block_field(self.layout, w, h, fac)
-            f.levels[fac] = (NativeBlocks(self.layout, w, h, fac),
-                             NativeCells(-(-w // fac), -(-h // fac), pix, size, omega))
+            lf = self._level_field(f, fac)
+            f.levels[fac] = (NativeBlocks(self.layout, f.w, f.h, fac),
+                             NativeCells(-(-f.w // fac), -(-f.h // fac), lf.pix, lf.size, lf.omega))
         return f.levels[fac]
 
     def _native_cells(self, f):
@@ -365,6 +383,11 @@ class TrackedCellEstimator:
         vec = cell_sums(first, second, wt, vals[:, :3], m)
         e = cell_sums(first, second, wt, vals[:, 3:6] @ LUMINANCE_REC709[:, None], m)[:, 0]
         return np.clip(e - np.linalg.norm(vec, axis=1), 0.0, None)
+
+
+class _LevelField:
+    def __init__(self, pix, size, omega):
+        self.pix, self.size, self.omega = pix, size, omega
 
 
 class _LevelCells:
