@@ -5,25 +5,28 @@ the core test scene (glossy sphere on a ground square) lit by the bundled "sunri
 A frame = shadow atlas + illumination pass + read-back (the read-back makes the time include
 the GPU work). Median of REPEAT frames per configuration.
 Last section: the frame budget (issue 7) holding 2x and 4x the full-count frame rate.
-Usage: python benchmarks/bench_preview.py [--res 128] [--shadow-res 128] [--repeat 3]
+Usage (from the repository root): .venv/bin/python benchmarks/bench_preview.py [--res 128] [--shadow-res 128] [--repeat 3]
        [--budget-lights 288] [--budget-frames 30]
 Works the same on a GPU machine (larger --res is then sensible).
 """
 import argparse
 import dataclasses
+import os
 import statistics
 import sys
 import time
 
-import bpy
-import numpy as np
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from vem_lights.blender.preview.gpu_renderer import PreviewRenderer, read
-from vem_lights.core import image_io, paths
-from vem_lights.core.preview import scene as sc
-from vem_lights.core.preview.light_sets import build_light_sets, build_tables
-from vem_lights.core.preview.settings import PreviewSettings
-from vem_lights.core.sampling.sampler import sample_lights
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+
+from vem_lights.blender.preview.gpu_renderer import PreviewRenderer, read  # noqa: E402
+from vem_lights.core import image_io, paths  # noqa: E402
+from vem_lights.core.preview import scene as sc  # noqa: E402
+from vem_lights.core.preview.light_sets import build_light_sets, build_tables  # noqa: E402
+from vem_lights.core.preview.settings import PreviewSettings  # noqa: E402
+from vem_lights.core.sampling.sampler import sample_lights  # noqa: E402
 
 ARGS = None
 

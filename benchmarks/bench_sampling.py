@@ -7,6 +7,7 @@ docs/benchmarks/sampling.json and sampling.md. Targets (issue 3, 50× the paper'
 
     .venv/bin/python benchmarks/bench_sampling.py [--quick]
 """
+import argparse
 import json
 import os
 import sys
@@ -141,4 +142,6 @@ def write(results):
 
 
 if __name__ == "__main__":
-    write(main(quick="--quick" in sys.argv))
+    ap = argparse.ArgumentParser(description="sampling speed (writes docs/benchmarks/sampling.json and .md)")
+    ap.add_argument("--quick", action="store_true", help="fewer repeats")
+    write(main(quick=ap.parse_args().quick))
