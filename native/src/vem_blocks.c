@@ -16,6 +16,13 @@
 /* Pixels of a row reduced together (their sums stay in L1 across a block row). */
 #define CHUNK 256u
 
+/* Lanes of the reduce (GNU vector types: one AVX2 register, or two SSE2 ones in the baseline). */
+typedef double blk_v4d __attribute__((vector_size(32)));
+typedef float blk_v4f __attribute__((vector_size(16)));
+typedef int32_t blk_v4i __attribute__((vector_size(16)));
+/* m ? a : b per lane (a macro: a function taking vector arguments would change the ABI). */
+#define BLK_SEL(m, a, b) ((blk_v4f)(((m) & (blk_v4i)(a)) | (~(m) & (blk_v4i)(b))))
+
 /* Hot loops get an AVX2 clone picked at load time (GNU ifunc); the baseline is generic x86-64. */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__)
 #define BLK_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
@@ -26,6 +33,7 @@
 struct vem_blocks {
     size_t w, h, f, bw, bh;
     double *row_omega, *row_sin, *row_cos;  /* h: pixel Ω (sr), sin θ, cos θ of the centre */
+    double *row_so, *row_co;                /* h: Ω sin θ, Ω cos θ */
     double *col_cos, *col_sin;              /* w: cos φ, sin φ of the centre */
     double *bmax;                           /* bw · bh: largest luminance of the last reduce */
     int32_t *label;                         /* w · h: union-find parent + 1 of bright pixels, 0 elsewhere */
@@ -45,7 +53,7 @@ static double lum_of(const float *p)
 void vem_blocks_free(vem_blocks *b)
 {
     if (!b) return;
-    free(b->row_omega); free(b->row_sin); free(b->row_cos); free(b->col_cos); free(b->col_sin);
+    free(b->row_omega); free(b->row_sin); free(b->row_cos); free(b->row_so); free(b->row_co); free(b->col_cos); free(b->col_sin);
     free(b->bmax); free(b->label); free(b->mark); free(b->visit); free(b->hot); free(b->root_rank); free(b->col_acc);
     free(b);
 }
@@ -66,13 +74,14 @@ vem_result vem_blocks_alloc(const vem_blocks_params *p, vem_blocks **out)
     b->w = w; b->h = h; b->f = f;
     b->bw = (w + f - 1) / f; b->bh = (h + f - 1) / f;
     b->row_omega = malloc(h * sizeof(double)); b->row_sin = malloc(h * sizeof(double));
-    b->row_cos = malloc(h * sizeof(double)); b->col_cos = malloc(w * sizeof(double));
+    b->row_cos = malloc(h * sizeof(double));
+    b->row_so = malloc(h * sizeof(double)); b->row_co = malloc(h * sizeof(double)); b->col_cos = malloc(w * sizeof(double));
     b->col_sin = malloc(w * sizeof(double)); b->bmax = malloc(b->bw * b->bh * sizeof(double));
     b->label = calloc(w * h, sizeof(int32_t)); b->mark = calloc(w * h, 1);
     b->visit = calloc(b->bw * b->bh, 1);
     b->hot = malloc(b->bw * sizeof(uint32_t)); b->root_rank = malloc(w * h * sizeof(uint32_t));
-    b->col_acc = malloc(14 * CHUNK * sizeof(double));   /* 9 CHUNK doubles + 9 CHUNK floats */
-    if (!b->row_omega || !b->row_sin || !b->row_cos || !b->col_cos || !b->col_sin || !b->bmax ||
+    b->col_acc = malloc(11 * CHUNK * sizeof(double));   /* 9 CHUNK doubles + 3 CHUNK floats */
+    if (!b->row_omega || !b->row_sin || !b->row_cos || !b->row_so || !b->row_co || !b->col_cos || !b->col_sin || !b->bmax ||
         !b->label || !b->mark || !b->visit || !b->hot || !b->root_rank || !b->col_acc) {
         vem_blocks_free(b);
         return VEM_ERR_NOMEM;
@@ -84,6 +93,7 @@ vem_result vem_blocks_alloc(const vem_blocks_params *p, vem_blocks **out)
         b->row_omega[j] = 4.0 * VEM_PI * sin(0.5 * (t1 - t0)) * sin(0.5 * (t1 + t0)) / (double)w;
         const double t = ((double)j + 0.5) / (double)h * span;
         b->row_sin[j] = sin(t); b->row_cos[j] = cos(t);
+        b->row_so[j] = b->row_omega[j] * b->row_sin[j]; b->row_co[j] = b->row_omega[j] * b->row_cos[j];
     }
     for (size_t i = 0; i < w; ++i) {
         const double phi = 2.0 * VEM_PI * (0.5 - ((double)i + 0.5) / (double)w);
@@ -163,8 +173,10 @@ static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, si
 {
     const size_t w = b->w, f = b->f;
     double *R = b->col_acc, *S = R + 3 * CHUNK, *C = S + 3 * CHUNK;
-    float *M = (float *)(C + 3 * CHUNK), *MN = M + 3 * CHUNK, *NZ = MN + 3 * CHUNK;
-    float mn = 0.0f, nz = 0.0f;
+    float *M = (float *)(C + 3 * CHUNK);
+    const double *om_y = b->row_omega, *so_y = b->row_so, *co_y = b->row_co;
+    float mn = 0.0f;
+    int bad = 0;
     double tl = 0.0;
     for (size_t bx = 0; bx < b->bw; ++bx) {
         for (int e = 0; e < 6; ++e) sums[6 * bx + e] = 0.0;
@@ -174,38 +186,77 @@ static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, si
     const size_t step = f <= CHUNK ? CHUNK / f * f : CHUNK;
     for (size_t x0 = 0; x0 < w; x0 += step) {
         const size_t nx = x0 + step < w ? step : w - x0, nk = 3 * nx;
-        for (size_t k = 0; k < nk; ++k) {
-            R[k] = 0.0; S[k] = 0.0; C[k] = 0.0; M[k] = 0.0f; MN[k] = 0.0f; NZ[k] = 0.0f;
-        }
-        for (size_t y = y0; y < y1; ++y) {
-            const double om = b->row_omega[y], so = om * b->row_sin[y], co = om * b->row_cos[y];
-            const float *v = rgb + 3 * (w * y + x0);
-            for (size_t k = 0; k < nk; ++k) {
-                const float q = v[k];
-                const double d = q;
-                R[k] += om * d; S[k] += so * d; C[k] += co * d;
-                M[k] = q > M[k] ? q : M[k];
-                MN[k] = q < MN[k] ? q : MN[k];
-                NZ[k] += q * 0.0f;               /* NaN once a value is NaN or Inf */
+        const float *v0 = rgb + 3 * (w * y0 + x0);
+        const size_t stride = 3 * w;
+        size_t k = 0;
+        /* Eight floats at a time through the block row's rows, the sums in registers. */
+        for (; k + 8 <= nk; k += 8) {
+            blk_v4d r0 = {0}, r1 = {0}, s0 = {0}, s1 = {0}, c0 = {0}, c1 = {0};
+            blk_v4f m0 = {0}, m1 = {0}, n0 = {0}, n1 = {0};
+            const float *v = v0 + k;
+            for (size_t y = y0; y < y1; ++y, v += stride) {
+                blk_v4f q0, q1;
+                memcpy(&q0, v, sizeof q0);
+                memcpy(&q1, v + 4, sizeof q1);
+                const blk_v4d d0 = __builtin_convertvector(q0, blk_v4d), d1 = __builtin_convertvector(q1, blk_v4d);
+                const double om = om_y[y], so = so_y[y], co = co_y[y];
+                r0 += om * d0; r1 += om * d1; s0 += so * d0; s1 += so * d1; c0 += co * d0; c1 += co * d1;
+                m0 = BLK_SEL(q0 > m0, q0, m0); m1 = BLK_SEL(q1 > m1, q1, m1);
+                n0 = BLK_SEL(q0 < n0, q0, n0); n1 = BLK_SEL(q1 < n1, q1, n1);
             }
+            memcpy(R + k, &r0, sizeof r0); memcpy(R + k + 4, &r1, sizeof r1);
+            memcpy(S + k, &s0, sizeof s0); memcpy(S + k + 4, &s1, sizeof s1);
+            memcpy(C + k, &c0, sizeof c0); memcpy(C + k + 4, &c1, sizeof c1);
+            memcpy(M + k, &m0, sizeof m0); memcpy(M + k + 4, &m1, sizeof m1);
+            for (int e = 0; e < 4; ++e) { mn = n0[e] < mn ? n0[e] : mn; mn = n1[e] < mn ? n1[e] : mn; }
         }
-        for (size_t k = 0; k < nk; ++k) { mn = MN[k] < mn ? MN[k] : mn; nz = NZ[k] != 0.0f ? 1.0f : nz; }
-        for (size_t x = 0; x < nx; ++x) {
-            const size_t bx = (x0 + x) / f;
-            const double *r = R + 3 * x, *sa = S + 3 * x, *ca = C + 3 * x;
-            const double a = VEM_LUM_R * sa[0] + VEM_LUM_G * sa[1] + VEM_LUM_B * sa[2];
-            const double z = VEM_LUM_R * ca[0] + VEM_LUM_G * ca[1] + VEM_LUM_B * ca[2];
+        for (; k < nk; ++k) {
+            double r = 0, sa = 0, ca = 0;
+            float mx = 0.0f;
+            const float *v = v0 + k;
+            for (size_t y = y0; y < y1; ++y, v += stride) {
+                const float q = *v;
+                const double d = q;
+                r += om_y[y] * d; sa += so_y[y] * d; ca += co_y[y] * d;
+                mx = q > mx ? q : mx;
+                mn = q < mn ? q : mn;
+            }
+            R[k] = r; S[k] = sa; C[k] = ca; M[k] = mx;
+        }
+        /* Per block (its columns in this chunk): the column sums, the moment's column weights,
+         * and the luminance of the per-channel maxima, a bound on its pixels' luminance. */
+        for (size_t xa = 0; xa < nx;) {
+            const size_t bx = (x0 + xa) / f, xe0 = (bx + 1) * f - x0, xe = xe0 < nx ? xe0 : nx;
+            double t[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+            float mr = 0.0f, mg = 0.0f, mb = 0.0f;
+            for (size_t x = xa; x < xe; ++x) {
+                const double *r = R + 3 * x, *sa = S + 3 * x;
+                const double cx = b->col_cos[x0 + x], sx = b->col_sin[x0 + x];
+                for (int e = 0; e < 3; ++e) {
+                    t[e] += r[e]; t[3 + e] += sa[e] * cx; t[6 + e] += sa[e] * sx;
+                }
+                const float *m = M + 3 * x;
+                mr = m[0] > mr ? m[0] : mr; mg = m[1] > mg ? m[1] : mg; mb = m[2] > mb ? m[2] : mb;
+            }
+            double z = 0.0;
+            for (size_t x = xa; x < xe; ++x) {
+                const double *ca = C + 3 * x;
+                z += VEM_LUM_R * ca[0] + VEM_LUM_G * ca[1] + VEM_LUM_B * ca[2];
+            }
             double *o = sums + 6 * bx;
-            o[0] += r[0]; o[1] += r[1]; o[2] += r[2];
-            o[3] += a * b->col_cos[x0 + x]; o[4] += a * b->col_sin[x0 + x]; o[5] += z;
-            tl += VEM_LUM_R * r[0] + VEM_LUM_G * r[1] + VEM_LUM_B * r[2];
-            const float *m = M + 3 * x;
-            const double lm = VEM_LUM_R * (double)m[0] + VEM_LUM_G * (double)m[1] + VEM_LUM_B * (double)m[2];
+            o[0] += t[0]; o[1] += t[1]; o[2] += t[2];
+            o[3] += VEM_LUM_R * t[3] + VEM_LUM_G * t[4] + VEM_LUM_B * t[5];
+            o[4] += VEM_LUM_R * t[6] + VEM_LUM_G * t[7] + VEM_LUM_B * t[8];
+            o[5] += z;
+            tl += VEM_LUM_R * t[0] + VEM_LUM_G * t[1] + VEM_LUM_B * t[2];
+            bad |= !isfinite(t[0] + t[1] + t[2]);   /* NaN or Inf read (finite sums cannot overflow) */
+            const double lm = VEM_LUM_R * (double)mr + VEM_LUM_G * (double)mg + VEM_LUM_B * (double)mb;
             bmax[bx] = lm > bmax[bx] ? lm : bmax[bx];
+            xa = xe;
         }
     }
     *total += tl;
-    return !(mn >= 0.0f) || nz != 0.0f;
+    return bad || !(mn >= 0.0f);
 }
 
 /* First bad pixel (row-major) and its kind. */

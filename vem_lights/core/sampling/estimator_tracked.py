@@ -118,6 +118,7 @@ class TrackedCellEstimator:
 
     def reset(self):
         self._dirs = None          # (m, 3) cell-light directions of the last frame, ids 0 … m−1
+        self._fac = None           # block factor of the level the last frame's cells ran on
         self._src_ids = np.zeros(0, np.int64)
         self._src_dirs = np.zeros((0, 3))
         self._grp_keys = np.zeros(0, np.int64)   # tracked keys of last frame's sources
@@ -236,13 +237,9 @@ class TrackedCellEstimator:
                                    self._counts, scan=level[0] if level else None) if self.sources else None
         s = len(src) if src is not None else 0
         mask = src.mask if s and not fac else None     # the full-resolution kernel's input
-        if level is not None:
-            if s:
-                level[0].exclude(src.pixels)
-            cells = _LevelCells(level)
-        else:
-            cells = None if fac else self._native_cells(f)
-        cf = self._level_field(f, fac) if fac else f     # the field the cells run on
+        if level is not None and s:
+            level[0].exclude(src.pixels)
+        reduced = {fac} if level is not None else set()
 
         # W/m² per pixel with the sources taken out (full resolution).
         def weighted():
@@ -254,14 +251,30 @@ class TrackedCellEstimator:
         def sky():
             """The map the cells share (sources removed), for the warp and the cold start."""
             return (weighted() / f.omega[:, None]).reshape(h, w, 3).astype(np.float32) if s else rgb
-        vals = None            # numpy path: per field pixel moment (3), rgb·Ω (3), Ω
-        if cells is None and fac:
-            b, _ = block_sums(rgb, self.layout, fac, exclude=src.pixels if s else None)
-            vals = np.concatenate([b[:, 3:], b[:, :3], cf.omega[:, None]], axis=1)
-        elif cells is None:
-            rgb_w = weighted()
-            lum_w = rgb_w @ LUMINANCE_REC709
-            vals = np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
+
+        def at(k):
+            """(C kernel or None, field, numpy values: moment (3), rgb·Ω (3), Ω per field pixel)
+            of level k (0: every pixel) on this frame, sources taken out."""
+            if k == 0:
+                c = self._native_cells(f)
+                if c is not None:
+                    return c, f, None
+                rgb_w = weighted()
+                lum_w = rgb_w @ LUMINANCE_REC709
+                return None, f, np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
+            lv = self._level(f, k)
+            if lv is not None:
+                if k not in reduced:          # a count change's previous level: read again
+                    lv[0].reduce(rgb)
+                    if s:
+                        lv[0].exclude(src.pixels)
+                    reduced.add(k)
+                return _LevelCells(lv), None, None
+            lf = self._level_field(f, k)
+            b, _ = block_sums(rgb, self.layout, k, exclude=src.pixels if s else None)
+            return None, lf, np.concatenate([b[:, 3:], b[:, :3], lf.omega[:, None]], axis=1)
+
+        cells, cf, vals = at(fac)
         m = n - s
         prev = self._dirs if self.warm else None
         if prev is None or len(prev) == 0:
@@ -269,11 +282,19 @@ class TrackedCellEstimator:
         else:
             dirs = prev.copy()
         iters = 0              # Lloyd steps left for the native final call
-        if cells is None:
+        if len(dirs) != m:
+            # Relax the old set alone, on the level the last frame used (its count chose it),
+            # so that kept lights move exactly as without the change; the changed set is
+            # measured below.
+            c0, cf0, vals0 = at(fac if self._fac is None else self._fac)
+            if c0 is not None:
+                dirs = c0.step_map(rgb, mask, dirs, self.iterations, self.soft)[0]
+            else:
+                for _ in range(self.iterations):
+                    dirs = self._relax(cf0, dirs, vals0)
+        elif cells is None:
             for _ in range(self.iterations):
                 dirs = self._relax(cf, dirs, vals)
-        elif len(dirs) != m:   # relax the old set alone; the changed set is measured below
-            dirs = cells.step_map(rgb, mask, dirs, self.iterations, self.soft)[0]
         else:
             iters = self.iterations
         # Count change: drop or add only after relaxing, so kept lights do not move.
@@ -290,6 +311,7 @@ class TrackedCellEstimator:
         else:
             dirs, rgb_out, solid, spread = cells.step_map(rgb, mask, dirs, iters, self.soft)
         self._dirs = dirs
+        self._fac = fac
         ids = np.arange(m, dtype=np.int64)
         out_dirs = dirs
         group = np.full(m, -1, np.int64)
