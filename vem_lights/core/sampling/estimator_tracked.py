@@ -1,7 +1,7 @@
 """Tracked cells: the cell estimator warm-started from the previous frame, with compact sources
 taken out first (numpy, with the cells' Lloyd steps, sums and spread in C by default:
 native_cells.py, native/src/vem_tracked.c; the numpy functions here are its oracle; beyond the
-paper, issue 4 items 2 and 3).
+paper).
 
 Per frame:
 1. Compact sources (sun_extraction): each gets its own lights (up to ``lights_per_source``)
@@ -221,17 +221,16 @@ class TrackedCellEstimator:
         f = self._get_field(w, h)
         fac = self._factor(w, h, n)      # block factor of the cells' level, 0: every pixel
         level = self._level(f, fac) if fac else None
-        if level is not None and not self.sanitize:
+        if level is not None:
             changed = 0
             try:                      # the one read; it checks the pixels as it goes
                 level[0].reduce(rgb)
-            except Exception:
-                validated_map(rgb)    # raises the error naming the first bad pixel
-                raise
+            except native_error():
+                # A bad pixel: the error naming it, or (sanitize) the map with it zeroed.
+                rgb, changed = validated_map(rgb, self.sanitize)
+                level[0].reduce(rgb)
         else:
             rgb, changed = validated_map(rgb, self.sanitize)
-            if level is not None:
-                level[0].reduce(rgb)
         src = find_compact_sources(rgb, n, self.layout, self.max_sources,
                                    self.lights_per_source, self.source_split,
                                    self._counts, scan=level[0] if level else None) if self.sources else None
@@ -405,6 +404,11 @@ class TrackedCellEstimator:
         vec = cell_sums(first, second, wt, vals[:, :3], m)
         e = cell_sums(first, second, wt, vals[:, 3:6] @ LUMINANCE_REC709[:, None], m)[:, 0]
         return np.clip(e - np.linalg.norm(vec, axis=1), 0.0, None)
+
+
+def native_error():
+    from .. import native
+    return native.error_type()
 
 
 class _LevelField:
