@@ -23,11 +23,14 @@ typedef int32_t blk_v4i __attribute__((vector_size(16)));
 /* m ? a : b per lane (a macro: a function taking vector arguments would change the ABI). */
 #define BLK_SEL(m, a, b) ((blk_v4f)(((m) & (blk_v4i)(a)) | (~(m) & (blk_v4i)(b))))
 
-/* Hot loops get an AVX2 clone picked at load time (GNU ifunc); the baseline is generic x86-64. */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__)
-#define BLK_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+/* The reduce has two builds picked per context at alloc (run-time CPU check): eight floats a
+ * step in AVX2 registers (x86-64-v3), four in the baseline, whose sixteen SSE2 registers would
+ * spill the eight-wide sums. VEM_NO_CLONES (or a compiler without GNU target attributes)
+ * builds the baseline alone. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__) && !defined(VEM_NO_CLONES)
+#define BLK_V3 1
 #else
-#define BLK_CLONES
+#define BLK_V3 0
 #endif
 
 struct vem_blocks {
@@ -43,6 +46,7 @@ struct vem_blocks {
     uint32_t *root_rank;                    /* scratch for component numbering */
     double *col_acc;                        /* one chunk's column sums and maxima */
     int reduced;                            /* a reduce succeeded on this context */
+    int wide;                               /* the AVX2 (x86-64-v3) reduce runs here */
 };
 
 static double lum_of(const float *p)
@@ -99,6 +103,10 @@ vem_result vem_blocks_alloc(const vem_blocks_params *p, vem_blocks **out)
         const double phi = 2.0 * VEM_PI * (0.5 - ((double)i + 0.5) / (double)w);
         b->col_cos[i] = cos(phi); b->col_sin[i] = sin(phi);
     }
+#if BLK_V3
+    __builtin_cpu_init();
+    b->wide = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("bmi2");
+#endif
     *out = b;
     return VEM_OK;
 }
@@ -116,7 +124,6 @@ size_t vem_blocks_count(const vem_blocks *b, size_t *bw, size_t *bh)
  * is negative, NaN or Inf. Per pixel row the column sums come first, then they are weighted by
  * the row's Ω, sin θ, cos θ, so the moment costs two products a pixel.
  */
-BLK_CLONES
 static int reduce_rows(const vem_blocks *b, const float *rgb, size_t y0, size_t y1, size_t bx0,
                        size_t bx1, const uint8_t *mark, double *sums, double *bmax, double *total)
 {
@@ -167,9 +174,9 @@ static int reduce_rows(const vem_blocks *b, const float *rgb, size_t y0, size_t 
  * luminance of its per-channel maxima — an upper bound of its pixels' — reaches the threshold.
  * The same sums as reduce_rows up to the order of the additions.
  */
-BLK_CLONES
-static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, size_t y1,
-                            double *sums, double *bmax, double *total)
+static inline __attribute__((always_inline)) int
+reduce_block_row_t(const vem_blocks *b, const float *rgb, size_t y0, size_t y1, double *sums,
+                   double *bmax, double *total, const int wide)
 {
     const size_t w = b->w, f = b->f;
     double *R = b->col_acc, *S = R + 3 * CHUNK, *C = S + 3 * CHUNK;
@@ -189,8 +196,8 @@ static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, si
         const float *v0 = rgb + 3 * (w * y0 + x0);
         const size_t stride = 3 * w;
         size_t k = 0;
-        /* Eight floats at a time through the block row's rows, the sums in registers. */
-        for (; k + 8 <= nk; k += 8) {
+        /* Eight (four) floats at a time through the block row's rows, the sums in registers. */
+        for (; wide && k + 8 <= nk; k += 8) {
             blk_v4d r0 = {0}, r1 = {0}, s0 = {0}, s1 = {0}, c0 = {0}, c1 = {0};
             blk_v4f m0 = {0}, m1 = {0}, n0 = {0}, n1 = {0};
             const float *v = v0 + k;
@@ -209,6 +216,23 @@ static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, si
             memcpy(C + k, &c0, sizeof c0); memcpy(C + k + 4, &c1, sizeof c1);
             memcpy(M + k, &m0, sizeof m0); memcpy(M + k + 4, &m1, sizeof m1);
             for (int e = 0; e < 4; ++e) { mn = n0[e] < mn ? n0[e] : mn; mn = n1[e] < mn ? n1[e] : mn; }
+        }
+        for (; !wide && k + 4 <= nk; k += 4) {
+            blk_v4d r0 = {0}, s0 = {0}, c0 = {0};
+            blk_v4f m0 = {0}, n0 = {0};
+            const float *v = v0 + k;
+            for (size_t y = y0; y < y1; ++y, v += stride) {
+                blk_v4f q0;
+                memcpy(&q0, v, sizeof q0);
+                const blk_v4d d0 = __builtin_convertvector(q0, blk_v4d);
+                const double om = om_y[y], so = so_y[y], co = co_y[y];
+                r0 += om * d0; s0 += so * d0; c0 += co * d0;
+                m0 = BLK_SEL(q0 > m0, q0, m0);
+                n0 = BLK_SEL(q0 < n0, q0, n0);
+            }
+            memcpy(R + k, &r0, sizeof r0); memcpy(S + k, &s0, sizeof s0);
+            memcpy(C + k, &c0, sizeof c0); memcpy(M + k, &m0, sizeof m0);
+            for (int e = 0; e < 4; ++e) mn = n0[e] < mn ? n0[e] : mn;
         }
         for (; k < nk; ++k) {
             double r = 0, sa = 0, ca = 0;
@@ -257,6 +281,30 @@ static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, si
     }
     *total += tl;
     return bad || !(mn >= 0.0f);
+}
+
+static int reduce_block_row_base(const vem_blocks *b, const float *rgb, size_t y0, size_t y1,
+                                 double *sums, double *bmax, double *total)
+{
+    return reduce_block_row_t(b, rgb, y0, y1, sums, bmax, total, 0);
+}
+
+#if BLK_V3
+__attribute__((target("arch=x86-64-v3")))
+static int reduce_block_row_v3(const vem_blocks *b, const float *rgb, size_t y0, size_t y1,
+                               double *sums, double *bmax, double *total)
+{
+    return reduce_block_row_t(b, rgb, y0, y1, sums, bmax, total, 1);
+}
+#endif
+
+static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, size_t y1,
+                            double *sums, double *bmax, double *total)
+{
+#if BLK_V3
+    if (b->wide) return reduce_block_row_v3(b, rgb, y0, y1, sums, bmax, total);
+#endif
+    return reduce_block_row_base(b, rgb, y0, y1, sums, bmax, total);
 }
 
 /* First bad pixel (row-major) and its kind. */

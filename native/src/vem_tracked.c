@@ -29,7 +29,7 @@
 
 /* Hot loops get AVX-512 and AVX2 clones picked at load time (GNU ifunc); the baseline build
  * stays generic x86-64. The clones change no result: ISO C mode keeps FMA contraction off. */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__) && !defined(VEM_NO_CLONES)
 #define TRACK_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define TRACK_CLONES

@@ -1,0 +1,313 @@
+#!/usr/bin/env python3
+"""Cost of one frame of the default path against reading the map once, on one core.
+
+The default path is ``TemporalPipeline(n)`` with its defaults (tracked cells on the block
+level, compact sources, the FIR), stepped through a pan of the sunset map (np.roll by one
+column a frame). "Read once" is numpy's sum of the same float32 map, timed in the same run.
+Thread CPU time, best of repeats (the machine is shared). Prints and writes
+docs/benchmarks/frame_cost.json, frame_cost.md and frame_cost.png:
+  - ms per frame and its ratio to read-once for 256×128 … 4096×2048 at N = 64, with the C
+    one-read (vem_blocks_reduce) alone; a chart of time per frame against pixels with the
+    read-once line;
+  - 360×90 polar hemisphere at N = 300 (default path and the paper-style frame);
+  - N = 16 … 4096 at 1024×512; peak memory (RSS growth of a fresh process) against map size
+    and N; memory of a 12,600-frame bake (BakeJob over a 64×32 map);
+  - both builds of the C core: the SIMD clones picked at load time, and the baseline
+    (generic x86-64, built with -DVEM_NO_CLONES into a temporary folder).
+
+    .venv/bin/python benchmarks/bench_frame_cost.py [--quick] [--no-generic] [--no-memory]
+(run from the repository root; --quick: fewer sizes and repeats, nothing written)
+"""
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+SIZES = [(256, 128), (512, 256), (1024, 512), (2048, 1024), (4096, 2048)]
+NS = [16, 64, 256, 1024, 4096]
+BAKE_FRAMES = 12600
+
+
+def cpu():
+    """CPU model and the instruction-set flags that pick a SIMD path."""
+    model, flags = platform.processor() or platform.machine(), set()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name") and model in ("", platform.machine()):
+                    model = line.split(":", 1)[1].strip()
+                if line.startswith("flags"):
+                    flags = set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    isa = [k for k in ("sse4_2", "avx", "avx2", "fma", "avx512f") if k in flags]
+    return {"model": model, "isa": isa, "cores": os.cpu_count(),
+            "simd_path": "x86-64-v3 clones (AVX2/FMA)" if {"avx2", "fma", "bmi2"} <= flags else "generic"}
+
+
+def best(fn, reps):
+    b = float("inf")
+    for _ in range(reps):
+        t = time.thread_time()
+        fn()
+        b = min(b, time.thread_time() - t)
+    return b
+
+
+def sunset(w, h, layout="latlong"):
+    import cv2
+    from vem_lights.core import image_io, paths
+    full = image_io.read_rgb(paths.bundled_hdri("sunset"))
+    full[~np.isfinite(full) | (full < 0)] = 0
+    if layout == "polar_hemi":
+        full = full[: full.shape[0] // 2]
+    return np.ascontiguousarray(cv2.resize(full, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32))
+
+
+def frame_cost(w, h, n, reps, layout="latlong", frames=8, **kw):
+    """(seconds per frame of TemporalPipeline(n, **kw) on a pan, seconds to read the map once,
+    seconds of the C one-read alone or None)."""
+    from vem_lights.core.sampling.map_blocks import NativeBlocks, block_factor
+    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+    m = sunset(w, h, layout)
+    seq = [np.ascontiguousarray(np.roll(m, k, axis=1)) for k in range(frames)]
+    cap = max(4096, 2 * n + 64)
+    p = TemporalPipeline(n, layout=layout, capacity=cap, **kw)
+    for f in seq[:3]:
+        p.step(f)
+    per = best(lambda: [p.step(f) for f in seq], reps) / frames
+    read = best(lambda: m.sum(), 5 * reps)
+    nb = NativeBlocks(layout, w, h, block_factor(w, h, n))
+    red = best(lambda: nb.reduce(m), 3 * reps)
+    return per, read, red
+
+
+def speed(quick):
+    reps = 2 if quick else 4
+    sizes = SIZES[:3] if quick else SIZES
+    out = {"sizes": {}, "n": {}, "polar": {}}
+    for w, h in sizes:
+        per, read, red = frame_cost(w, h, 64, reps if w < 4096 else 2)
+        out["sizes"][f"{w}x{h}"] = {"pixels": w * h, "ms_per_frame": per * 1e3, "read_once_ms": read * 1e3,
+                                    "ratio": per / read, "c_one_read_ms": red * 1e3, "c_one_read_ratio": red / read}
+        print(f"{w}x{h} N=64: {per * 1e3:.3f} ms/frame, read once {read * 1e3:.3f} ms, ratio {per / read:.1f}; "
+              f"C one-read {red * 1e3:.3f} ms ({red / read:.1f}x)", flush=True)
+    for n in (NS[:3] if quick else NS):
+        per, read, _ = frame_cost(1024, 512, n, 2)
+        out["n"][str(n)] = {"ms_per_frame": per * 1e3, "read_once_ms": read * 1e3, "ratio": per / read}
+        print(f"1024x512 N={n}: {per * 1e3:.3f} ms/frame, ratio {per / read:.1f}", flush=True)
+    for name, kw in (("default", {}), ("paper-style (paper estimator, paper FIR)", dict(estimator="paper", filter="paper"))):
+        per, read, _ = frame_cost(360, 90, 300, reps, layout="polar_hemi", **kw)
+        out["polar"][name] = {"us_per_frame": per * 1e6, "read_once_us": read * 1e6, "ratio": per / read}
+        print(f"360x90 polar N=300 {name}: {per * 1e6:.1f} us/frame (read once {read * 1e6:.1f} us)", flush=True)
+    return out
+
+
+# --- peak memory: a fresh process per configuration --------------------------------------------
+def _child_memory(w, h, n):
+    import resource
+    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+    m = sunset(w, h)
+    seq = [np.ascontiguousarray(np.roll(m, k, axis=1)) for k in range(3)]
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    p = TemporalPipeline(n, capacity=max(4096, 2 * n + 64))
+    for _ in range(2):
+        for f in seq:
+            p.step(f)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {"map_mib": m.nbytes / 2 ** 20, "peak_growth_mib": (peak - base) / 1024.0}
+
+
+def _child_bake(frames):
+    import resource
+    from vem_lights.core.pipeline.bake_job import BakeJob
+    from vem_lights.core.pipeline.recording import SampledPipeline
+    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+
+    class Source:                       # a recording held in memory: the pan of a 64×32 map
+        fps, layout = 25.0, "latlong"
+
+        def __init__(self):
+            self.m = sunset(64, 32)
+
+        def __len__(self):
+            return frames
+
+        def read(self, i):
+            return np.roll(self.m, i % 64, axis=1)
+
+        def describe(self):
+            return {"kind": "memory", "count": frames}
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    job = BakeJob(SampledPipeline(Source(), TemporalPipeline(64)))
+    t = time.perf_counter()
+    for _ in job.steps():
+        pass
+    arrays = job.result()
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    nbytes = sum(v.nbytes for v in vars(arrays).values() if isinstance(v, np.ndarray))
+    return {"frames": frames, "lights": 64, "peak_growth_mib": (peak - base) / 1024.0,
+            "rig_arrays_mib": nbytes / 2 ** 20, "seconds": time.perf_counter() - t}
+
+
+def memory(quick):
+    def run(args):
+        r = subprocess.run([sys.executable, os.path.abspath(__file__)] + args, capture_output=True, text=True,
+                           cwd=ROOT, env=_env())
+        if r.returncode:
+            raise RuntimeError(r.stderr[-2000:])
+        return json.loads(r.stdout.strip().splitlines()[-1])
+    out = {"sizes": {}, "n": {}}
+    for w, h in (SIZES[:3] if quick else SIZES):
+        out["sizes"][f"{w}x{h}"] = run(["--child-memory", f"{w},{h},64"])
+        print(f"memory {w}x{h} N=64: {out['sizes'][f'{w}x{h}']}", flush=True)
+    for n in (NS[:2] if quick else NS):
+        out["n"][str(n)] = run(["--child-memory", f"1024,512,{n}"])
+        print(f"memory 1024x512 N={n}: {out['n'][str(n)]}", flush=True)
+    out["bake"] = run(["--child-bake", str(500 if quick else BAKE_FRAMES)])
+    print(f"bake: {out['bake']}", flush=True)
+    return out
+
+
+def _env(extra=None):
+    e = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    if extra:
+        e["PYTHONPATH"] = extra
+    return e
+
+
+def generic_build(tmp):
+    """The C core built without the SIMD clones (baseline x86-64) into tmp; its folder."""
+    lib = os.path.join(tmp, "lib")
+    env = dict(os.environ, CFLAGS="-DVEM_NO_CLONES")
+    subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--build-lib", lib, "--build-temp",
+                    os.path.join(tmp, "obj")], cwd=os.path.join(ROOT, "native"), env=env, check=True,
+                   capture_output=True)
+    return lib
+
+
+def chart(res, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for key, style in (("simd", "o-"), ("generic", "s--")):
+        if key not in res:
+            continue
+        rows = res[key]["speed"]["sizes"]
+        px = [v["pixels"] for v in rows.values()]
+        ax.loglog(px, [v["ms_per_frame"] for v in rows.values()], style, label=f"default frame ({key} C)")
+        ax.loglog(px, [v["c_one_read_ms"] for v in rows.values()], style, alpha=0.5, label=f"C one-read ({key})")
+    rows = res["simd"]["speed"]["sizes"]
+    px = [v["pixels"] for v in rows.values()]
+    read = [v["read_once_ms"] for v in rows.values()]
+    ax.loglog(px, read, "k-", label="read the map once (numpy sum)")
+    ax.loglog(px, [3 * r for r in read], "k:", label="3 × read once")
+    ax.set_xlabel("map pixels (N = 64)")
+    ax.set_ylabel("ms per frame, one core (thread CPU)")
+    ax.set_title(res["cpu"]["model"][:60], fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def write_md(res, path):
+    c = res["cpu"]
+    L = ["# Frame cost against reading the map once (benchmarks/bench_frame_cost.py)", "",
+         f"CPU: {c['model']}, {c['cores']} cores (shared by several jobs); instruction set: "
+         f"{', '.join(c['isa'])}; SIMD path at load time: {c['simd_path']}. One core, thread CPU time, "
+         "best of repeats; every ratio is to the read-once time of the same map measured in the same run "
+         "(numpy's sum of the float32 map). Default path: `TemporalPipeline(64)` on a pan of the sunset map.",
+         "", "![time per frame against pixels](frame_cost.png)", "",
+         "| map | build | ms / frame | read once ms | ratio | C one-read ms | its ratio |", "|---|---|---:|---:|---:|---:|---:|"]
+    for key in ("simd", "generic"):
+        if key not in res:
+            continue
+        for name, v in res[key]["speed"]["sizes"].items():
+            L.append(f"| {name} | {key} | {v['ms_per_frame']:.3f} | {v['read_once_ms']:.3f} | {v['ratio']:.1f} | "
+                     f"{v['c_one_read_ms']:.3f} | {v['c_one_read_ratio']:.1f} |")
+    L += ["", "N at 1024×512:", "", "| N | build | ms / frame | ratio to read once |", "|---:|---|---:|---:|"]
+    for key in ("simd", "generic"):
+        if key in res:
+            for n, v in res[key]["speed"]["n"].items():
+                L.append(f"| {n} | {key} | {v['ms_per_frame']:.3f} | {v['ratio']:.1f} |")
+    L += ["", "360×90 polar hemisphere, N = 300, through the Python API:", "",
+          "| frame | build | µs / frame | read once µs |", "|---|---|---:|---:|"]
+    for key in ("simd", "generic"):
+        if key in res:
+            for name, v in res[key]["speed"]["polar"].items():
+                L.append(f"| {name} | {key} | {v['us_per_frame']:.1f} | {v['read_once_us']:.1f} |")
+    if "memory" in res:
+        mem = res["memory"]
+        L += ["", "Peak memory (growth of a fresh process's peak RSS over stepping the pipeline; the map "
+              "itself is allocated before):", "", "| configuration | map MiB | peak growth MiB |", "|---|---:|---:|"]
+        for name, v in mem["sizes"].items():
+            L.append(f"| {name}, N = 64 | {v['map_mib']:.1f} | {v['peak_growth_mib']:.1f} |")
+        for n, v in mem["n"].items():
+            L.append(f"| 1024x512, N = {n} | {v['map_mib']:.1f} | {v['peak_growth_mib']:.1f} |")
+        b = mem["bake"]
+        L += ["", f"Bake of {b['frames']} frames (BakeJob over SampledPipeline, N = {b['lights']}, 64×32 map): "
+              f"peak growth {b['peak_growth_mib']:.0f} MiB, of which the resulting RigArrays hold "
+              f"{b['rig_arrays_mib']:.1f} MiB ({b['seconds']:.0f} s wall)."]
+    with open(path, "w") as f:
+        f.write("\n".join(L) + "\n")
+
+
+def main():
+    ap = argparse.ArgumentParser(description="frame cost against reading the map once "
+                                 "(writes docs/benchmarks/frame_cost.json, .md, .png)")
+    ap.add_argument("--quick", action="store_true", help="fewer sizes and repeats; nothing written")
+    ap.add_argument("--no-generic", action="store_true", help="skip the baseline (no-SIMD) build")
+    ap.add_argument("--no-memory", action="store_true", help="skip the memory runs")
+    ap.add_argument("--child-speed", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--child-memory", help=argparse.SUPPRESS)
+    ap.add_argument("--child-bake", type=int, help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.child_memory:
+        w, h, n = (int(v) for v in a.child_memory.split(","))
+        print(json.dumps(_child_memory(w, h, n)))
+        return
+    if a.child_bake:
+        print(json.dumps(_child_bake(a.child_bake)))
+        return
+    if a.child_speed:
+        print(json.dumps(speed(a.quick)))
+        return
+    res = {"cpu": cpu()}
+    print(f"CPU: {res['cpu']}", flush=True)
+    print("== SIMD build (clones picked at load time)", flush=True)
+    res["simd"] = {"speed": speed(a.quick)}
+    if not a.no_generic:
+        print("== baseline build (generic x86-64, -DVEM_NO_CLONES)", flush=True)
+        with tempfile.TemporaryDirectory() as tmp:
+            lib = generic_build(tmp)
+            args = [sys.executable, os.path.abspath(__file__), "--child-speed"] + (["--quick"] if a.quick else [])
+            r = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, env=_env(lib + os.pathsep + ROOT))
+            if r.returncode:
+                raise RuntimeError(r.stderr[-3000:])
+            print(r.stdout.rsplit("\n", 2)[0], flush=True)
+            res["generic"] = {"speed": json.loads(r.stdout.strip().splitlines()[-1])}
+    if not a.no_memory:
+        res["memory"] = memory(a.quick)
+    if a.quick:
+        return
+    out = os.path.join(ROOT, "docs", "benchmarks")
+    with open(os.path.join(out, "frame_cost.json"), "w") as f:
+        json.dump(res, f, indent=1)
+    chart(res, os.path.join(out, "frame_cost.png"))
+    write_md(res, os.path.join(out, "frame_cost.md"))
+    print(open(os.path.join(out, "frame_cost.md")).read())
+
+
+if __name__ == "__main__":
+    main()
