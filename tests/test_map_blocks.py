@@ -1,7 +1,8 @@
 """The block level of the tracked cells (map_blocks.py, native/src/vem_blocks.c): the C reduce,
 bright-pixel components and exclusion against their numpy oracles on seeded random maps (the
 failing seed is in the test id), compact sources from C equal to the numpy path, bad input,
-and the static accuracy of the level within 2 % of the full-resolution field."""
+and the static accuracy and stability of the default level within 2 % of the full-resolution
+field."""
 import cv2
 import numpy as np
 import pytest
@@ -10,11 +11,14 @@ from vem_lights.core import native
 from vem_lights.core.errors import MapError
 from vem_eval.metrics.error import relative_rms
 from vem_eval.metrics.irradiance import irradiance_exact, irradiance_lights
-from vem_eval.metrics.shadow import shadow_error, shadow_exact
+from vem_eval.metrics.shadow import ShadowScene, shadow_error, shadow_exact
 from vem_eval.metrics.normals import fibonacci_sphere
 from vem_lights.core.sampling import map_blocks as mb
 from vem_lights.core.sampling.estimator_tracked import TrackedCellEstimator
 from vem_lights.core.sampling.sun_extraction import find_compact_sources
+from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+from vem_eval import stability_metrics as sm
+from vem_eval.sequences import camera_pan, setting_sun
 
 pytestmark = pytest.mark.skipif(not native.available(), reason="native module not built")
 
@@ -104,21 +108,47 @@ def test_level_keeps_energy_exact(bundled_maps):
 
 
 def test_static_accuracy_within_2_percent_of_full_resolution(bundled_maps):
-    """Median over the bundled maps at 256×128 of the irradiance (256 normals) and shadow
-    errors, N = 16 … 1024: the block level within 2 % of the full-resolution field."""
+    """Median over four bundled maps at 1024×512 of the irradiance (256 normals) and shadow
+    (32² plane) errors at N = 16 and 64, where the default level is coarser than the map (block
+    factor 4 and 2; from N = 256 on it is the full field at this size): within 2 % of the
+    full-resolution field."""
     normals = fibonacci_sphere(256)
+    scene = ShadowScene(grid=32)
+    ns = (16, 64)
+    assert all(mb.block_factor(1024, 512, n) > 1 for n in ns)   # the level is in use
     errs = {}
-    for name, full in bundled_maps.items():
-        m = np.ascontiguousarray(cv2.resize(full, (256, 128), interpolation=cv2.INTER_AREA))
-        ei, es = irradiance_exact(m, normals), shadow_exact(m)
-        for n in (16, 64, 256, 1024):
+    for name in ("sunset", "city", "sunrise", "interior"):
+        m = bundled_maps[name]
+        ei, es = irradiance_exact(m, normals, subdivide=1), shadow_exact(m, scene)
+        for n in ns:
             for ppl in (0, mb.DEFAULT_PIXELS_PER_LIGHT):
                 est = TrackedCellEstimator(pixels_per_light=ppl)
                 for _ in range(2):
                     lights = est.step(m, n)
                 errs.setdefault((n, ppl), []).append(
-                    (relative_rms(irradiance_lights(lights, normals), ei), shadow_error(lights, exact=es)))
-    for n in (16, 64, 256, 1024):
+                    (relative_rms(irradiance_lights(lights, normals), ei), shadow_error(lights, exact=es, scene=scene)))
+    for n in ns:
         full = np.median(errs[(n, 0)], axis=0)
         lev = np.median(errs[(n, mb.DEFAULT_PIXELS_PER_LIGHT)], axis=0)
         assert np.all(lev <= 1.02 * full), (n, full, lev)
+
+
+@pytest.mark.parametrize("make", [lambda: camera_pan("sunset", 12, factor=1),
+                                  lambda: setting_sun("courtyard", 12, factor=1)], ids=["pan", "setting_sun"])
+def test_stability_within_2_percent_of_full_resolution(make):
+    """The default pipeline at 1024×512, N = 64 (block factor 2): irradiance flicker, light-set
+    motion and shadow error within 2 % of the same pipeline on every pixel."""
+    seq = make()
+    h, w = seq.frames[0].shape[:2]
+    assert mb.block_factor(w, h, 64) > 1
+    nrm = fibonacci_sphere(256)
+    ex = [irradiance_exact(f, nrm, subdivide=1) for f in seq.frames]
+    fig = {}
+    for ppl in (0, mb.DEFAULT_PIXELS_PER_LIGHT):
+        p = TemporalPipeline(64, tracked_options=dict(pixels_per_light=ppl))
+        st = [p.step(f) for f in seq.frames]
+        d = int(round(p.delay_frames))
+        motion, _ = sm.light_set_motion(st[d:], seq.rotation[: len(st) - d])
+        fig[ppl] = np.array([sm.irradiance_flicker(st, ex, nrm, d), motion.mean(),
+                             np.mean([relative_rms(irradiance_lights(st[t], nrm), ex[t - d]) for t in range(d, len(st))])])
+    assert np.all(fig[mb.DEFAULT_PIXELS_PER_LIGHT] <= 1.02 * fig[0] + 1e-12), fig

@@ -33,7 +33,7 @@ class Settings:
     fir_preset: str = "AUTO"          # AUTO: the FIR for source_fps; NONE: off; or a presets/fir name
     cluster_budget: int = 0           # paper 4.3 clustering to at most Q lights; 0: off
     sun_extraction: bool = True       # compact bright sources get their own lights (tracked)
-    cell_pixels_per_light: int = 64   # tracked cells on a block level with ≥ this many pixels a
+    cell_pixels_per_light: int = 1024 # tracked cells on a block level with ≥ this many pixels a
                                       # light (one read of the map; 0: every pixel)
     # --- lamps -------------------------------------------------------------------------------
     intensity_scale: float = 1.0
