@@ -135,7 +135,7 @@ def assert_lights_close(a, b):
 def used_native(est):
     """The estimator ran a C kernel: the full-resolution one, or the block level's."""
     f = est._field[1]
-    return f.cells is not None or any(isinstance(k, int) for k in f.levels)
+    return f.cells is not None or any(k[0] in ("cells", "blocks") for k in f.levels)
 
 
 @pytest.mark.parametrize("ppl", [0, 64])     # every pixel, and the block level (map_blocks)

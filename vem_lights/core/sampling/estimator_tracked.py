@@ -43,6 +43,8 @@ from .sun_extraction import (DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES, fin
 DEFAULT_TRACKED_ITERATIONS = 1
 DEFAULT_SOURCE_ID_BASE = 4095
 DEFAULT_COLD_ITERATIONS = 64
+# Block side of the one read when the cells run on every pixel (it only finds the sources then).
+SCAN_FACTOR = 8
 
 
 class _Field:
@@ -51,7 +53,8 @@ class _Field:
     def __init__(self, layout, w, h):
         self.w, self.h = w, h
         self.cells = None      # native_cells.NativeCells of this shape, made on first use
-        self.levels = {}       # block factor -> (NativeBlocks, NativeCells on its level)
+        self.levels = {}       # ("blocks" | "cells" | "field", factor) -> its context or arrays
+        self.mask = np.zeros((h, w), bool)   # source pixels for the full-resolution kernel
         self.pix = pixel_centre_directions(layout, w, h)
         om = pixel_solid_angles(layout, w, h)
         self.omega = np.repeat(om, w)
@@ -219,26 +222,33 @@ class TrackedCellEstimator:
         rgb = check_map(rgb)
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
-        fac = self._factor(w, h, n)      # block factor of the cells' level, 0: every pixel
-        level = self._level(f, fac) if fac else None
-        if level is not None:
+        fac = self._factor(w, h, n)      # block factor of the cells' level; ≤ 1: every pixel
+        # The one read: the cells' level, or (cells on every pixel) a coarse one for the sources.
+        scan_k = fac if fac > 1 else SCAN_FACTOR
+        scan = self._blocks(f, scan_k) if self.layout in BLOCK_LAYOUTS else None
+        if scan is not None:
             changed = 0
-            try:                      # the one read; it checks the pixels as it goes
-                level[0].reduce(rgb)
+            try:                      # it checks the pixels as it goes
+                scan.reduce(rgb)
             except native_error():
                 # A bad pixel: the error naming it, or (sanitize) the map with it zeroed.
                 rgb, changed = validated_map(rgb, self.sanitize)
-                level[0].reduce(rgb)
+                scan.reduce(rgb)
         else:
             rgb, changed = validated_map(rgb, self.sanitize)
         src = find_compact_sources(rgb, n, self.layout, self.max_sources,
                                    self.lights_per_source, self.source_split,
-                                   self._counts, scan=level[0] if level else None) if self.sources else None
+                                   self._counts, scan=scan) if self.sources else None
         s = len(src) if src is not None else 0
-        mask = src.mask if s and not fac else None     # the full-resolution kernel's input
-        if level is not None and s:
-            level[0].exclude(src.pixels)
-        reduced = {fac} if level is not None else set()
+        mask = None
+        if s and fac <= 1:            # the full-resolution kernel's input, in a kept buffer
+            mask = f.mask
+            mask.ravel()[src.pixels] = True
+        ready = set()                 # levels whose sums hold this frame without its sources
+        if scan is not None and fac > 1:
+            if s:
+                scan.exclude(src.pixels)
+            ready.add(fac)
 
         # W/m² per pixel with the sources taken out (full resolution).
         def weighted():
@@ -254,21 +264,22 @@ class TrackedCellEstimator:
         def at(k):
             """(C kernel or None, field, numpy values: moment (3), rgb·Ω (3), Ω per field pixel)
             of level k (0: every pixel) on this frame, sources taken out."""
-            if k == 0:
+            if k <= 1:
                 c = self._native_cells(f)
                 if c is not None:
                     return c, f, None
                 rgb_w = weighted()
                 lum_w = rgb_w @ LUMINANCE_REC709
                 return None, f, np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
-            lv = self._level(f, k)
-            if lv is not None:
-                if k not in reduced:          # a count change's previous level: read again
-                    lv[0].reduce(rgb)
+            blocks = self._blocks(f, k)
+            if blocks is not None:
+                if k not in ready:            # a count change's previous level: read again
+                    if k != scan_k:
+                        blocks.reduce(rgb)
                     if s:
-                        lv[0].exclude(src.pixels)
-                    reduced.add(k)
-                return _LevelCells(lv), None, None
+                        blocks.exclude(src.pixels)
+                    ready.add(k)
+                return _LevelCells(blocks, self._level_cells(f, k)), None, None
             lf = self._level_field(f, k)
             b, _ = block_sums(rgb, self.layout, k, exclude=src.pixels if s else None)
             return None, lf, np.concatenate([b[:, 3:], b[:, :3], lf.omega[:, None]], axis=1)
@@ -311,6 +322,8 @@ class TrackedCellEstimator:
             dirs, rgb_out, solid, spread = cells.step_map(rgb, mask, dirs, iters, self.soft)
         self._dirs = dirs
         self._fac = fac
+        if mask is not None:
+            mask.ravel()[src.pixels] = False
         ids = np.arange(m, dtype=np.int64)
         out_dirs = dirs
         group = np.full(m, -1, np.int64)
@@ -354,19 +367,27 @@ class TrackedCellEstimator:
             f.levels[key] = _LevelField(*block_field(self.layout, f.w, f.h, fac))
         return f.levels[key]
 
-    def _level(self, f, fac):
-        """(NativeBlocks, NativeCells) of the level, or None for the numpy path."""
+    def _blocks(self, f, k):
+        """The map's C block context of factor k (map_blocks.NativeBlocks), or None for the
+        numpy path."""
         if not self.use_native:
             return None
         from .. import native
         if not native.available():
             return None
-        if fac not in f.levels:
+        key = ("blocks", k)
+        if key not in f.levels:
+            f.levels[key] = NativeBlocks(self.layout, f.w, f.h, k)
+        return f.levels[key]
+
+    def _level_cells(self, f, k):
+        """The C cells kernel on the level of factor k (made on first use)."""
+        key = ("cells", k)
+        if key not in f.levels:
             from .native_cells import NativeCells
-            lf = self._level_field(f, fac)
-            f.levels[fac] = (NativeBlocks(self.layout, f.w, f.h, fac),
-                             NativeCells(-(-f.w // fac), -(-f.h // fac), lf.pix, lf.size, lf.omega))
-        return f.levels[fac]
+            lf = self._level_field(f, k)
+            f.levels[key] = NativeCells(-(-f.w // k), -(-f.h // k), lf.pix, lf.size, lf.omega)
+        return f.levels[key]
 
     def _native_cells(self, f):
         """The field's C kernel (native_cells.NativeCells), or None for the numpy path."""
@@ -419,8 +440,8 @@ class _LevelField:
 class _LevelCells:
     """The block level's cells behind the step_map call of the full-resolution kernel."""
 
-    def __init__(self, level):
-        self.blocks, self.cells = level
+    def __init__(self, blocks, cells):
+        self.blocks, self.cells = blocks, cells
 
     def step_map(self, rgb, mask, dirs, iterations, soft):
         return self.cells.step_frame(self.blocks.sums, dirs, iterations, soft)
