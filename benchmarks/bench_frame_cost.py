@@ -86,7 +86,9 @@ def frame_cost(w, h, n, reps, layout="latlong", frames=8, **kw):
         p.step(f)
     per = best(lambda: [p.step(f) for f in seq], reps) / frames
     read = best(lambda: m.sum(), 5 * reps)
-    nb = NativeBlocks(layout, w, h, block_factor(w, h, n))
+    from vem_lights.core.sampling.estimator_tracked import SCAN_FACTOR
+    fac = block_factor(w, h, n)
+    nb = NativeBlocks(layout, w, h, fac if fac > 1 else SCAN_FACTOR)   # the read the pipeline makes
     red = best(lambda: nb.reduce(m), 3 * reps)
     return per, read, red
 
@@ -113,22 +115,34 @@ def speed(quick):
 
 
 # --- peak memory: a fresh process per configuration --------------------------------------------
+def _hwm_reset():
+    """Reset the process's peak RSS (Linux: /proc/self/clear_refs) and return the current RSS, MiB."""
+    with open("/proc/self/clear_refs", "w") as f:
+        f.write("5")
+    return _status_mib("VmRSS")
+
+
+def _status_mib(key):
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(key + ":"):
+                return int(line.split()[1]) / 1024.0
+    raise RuntimeError(f"no {key} in /proc/self/status")
+
+
 def _child_memory(w, h, n):
-    import resource
     from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
     m = sunset(w, h)
     seq = [np.ascontiguousarray(np.roll(m, k, axis=1)) for k in range(3)]
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    base = _hwm_reset()
     p = TemporalPipeline(n, capacity=max(4096, 2 * n + 64))
     for _ in range(2):
         for f in seq:
             p.step(f)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return {"map_mib": m.nbytes / 2 ** 20, "peak_growth_mib": (peak - base) / 1024.0}
+    return {"map_mib": m.nbytes / 2 ** 20, "peak_growth_mib": _status_mib("VmHWM") - base}
 
 
 def _child_bake(frames):
-    import resource
     from vem_lights.core.pipeline.bake_job import BakeJob
     from vem_lights.core.pipeline.recording import SampledPipeline
     from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
@@ -147,15 +161,16 @@ def _child_bake(frames):
 
         def describe(self):
             return {"kind": "memory", "count": frames}
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    job = BakeJob(SampledPipeline(Source(), TemporalPipeline(64)))
+    src = Source()
+    base = _hwm_reset()
+    job = BakeJob(SampledPipeline(src, TemporalPipeline(64)))
     t = time.perf_counter()
     for _ in job.steps():
         pass
     arrays = job.result()
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    peak = _status_mib("VmHWM")
     nbytes = sum(v.nbytes for v in vars(arrays).values() if isinstance(v, np.ndarray))
-    return {"frames": frames, "lights": 64, "peak_growth_mib": (peak - base) / 1024.0,
+    return {"frames": frames, "lights": 64, "peak_growth_mib": peak - base,
             "rig_arrays_mib": nbytes / 2 ** 20, "seconds": time.perf_counter() - t}
 
 
@@ -228,6 +243,14 @@ def write_md(res, path):
          f"{', '.join(c['isa'])}; SIMD path at load time: {c['simd_path']}. One core, thread CPU time, "
          "best of repeats; every ratio is to the read-once time of the same map measured in the same run "
          "(numpy's sum of the float32 map). Default path: `TemporalPipeline(64)` on a pan of the sunset map.",
+         "", "What the columns are: *ms / frame* the whole default step through the Python API; *C one-read* "
+         "vem_blocks_reduce alone at the block side the pipeline reads with (the cells' level, or 8 when the "
+         "cells run on every pixel). The default keeps ≥ 1024 level pixels per light (stability within 2 % of "
+         "every pixel, docs/temporal.md), so the cells run on every pixel up to 512×256 at N = 64 and on "
+         "2×2 … 8×8 blocks above; what is left above the one read is the cells' search on the level and "
+         "≈ 1.5–2 ms of Python per frame (source split, ids, FIR split, Lights) that touches no pixel. "
+         "The machine is shared: a run under other jobs' load moves single rows by up to 2× (generic rows "
+         "below the SIMD ones are that noise, not a faster build); compare ratios within a row.",
          "", "![time per frame against pixels](frame_cost.png)", "",
          "| map | build | ms / frame | read once ms | ratio | C one-read ms | its ratio |", "|---|---|---:|---:|---:|---:|---:|"]
     for key in ("simd", "generic"):
@@ -269,6 +292,8 @@ def main():
     ap.add_argument("--quick", action="store_true", help="fewer sizes and repeats; nothing written")
     ap.add_argument("--no-generic", action="store_true", help="skip the baseline (no-SIMD) build")
     ap.add_argument("--no-memory", action="store_true", help="skip the memory runs")
+    ap.add_argument("--memory-only", action="store_true",
+                    help="redo only the memory runs, into the last frame_cost.json (and .md)")
     ap.add_argument("--child-speed", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--child-memory", help=argparse.SUPPRESS)
     ap.add_argument("--child-bake", type=int, help=argparse.SUPPRESS)
@@ -282,6 +307,15 @@ def main():
         return
     if a.child_speed:
         print(json.dumps(speed(a.quick)))
+        return
+    out = os.path.join(ROOT, "docs", "benchmarks")
+    if a.memory_only:
+        with open(os.path.join(out, "frame_cost.json")) as f:
+            res = json.load(f)
+        res["memory"] = memory(a.quick)
+        with open(os.path.join(out, "frame_cost.json"), "w") as f:
+            json.dump(res, f, indent=1)
+        write_md(res, os.path.join(out, "frame_cost.md"))
         return
     res = {"cpu": cpu()}
     print(f"CPU: {res['cpu']}", flush=True)
@@ -301,7 +335,6 @@ def main():
         res["memory"] = memory(a.quick)
     if a.quick:
         return
-    out = os.path.join(ROOT, "docs", "benchmarks")
     with open(os.path.join(out, "frame_cost.json"), "w") as f:
         json.dump(res, f, indent=1)
     chart(res, os.path.join(out, "frame_cost.png"))
