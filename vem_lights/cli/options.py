@@ -2,7 +2,21 @@
 (the one set the panel and the Python API use): ``add_light_options`` then ``light_settings``."""
 import argparse
 
-from ..core.pipeline.settings import CONFIGURATIONS, DEFAULTS, configured
+from ..core.pipeline.settings import CONFIGURATIONS, DEFAULTS, LIMITS, configured
+
+
+def limited(name, kind=int):
+    """An argparse type for a Settings option within its LIMITS (the panel's): a value outside
+    is a usage error (exit 2) before anything is opened or written."""
+    from ..core.pipeline.settings import check_limit
+
+    def parse(text):
+        try:
+            return check_limit(name, kind(text))
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc).replace(f"{name} ", "", 1)) from None
+    parse.__name__ = kind.__name__
+    return parse
 
 
 def add_light_options(p, fps=True):
@@ -12,7 +26,9 @@ def add_light_options(p, fps=True):
     p.add_argument("--config", default="default", choices=sorted(CONFIGURATIONS),
                    help="named configuration the other options start from (default: default; "
                         "paper: Havran et al.'s equal-power lights and 9-tap FIR)")
-    p.add_argument("--lights", type=int, help=f"number of lights N (default {d.light_count})")
+    lo, hi = LIMITS["light_count"]
+    p.add_argument("--lights", type=limited("light_count"),
+                   help=f"number of lights N (default {d.light_count}; {lo} … {hi})")
     p.add_argument("--layout", choices=("latlong", "polar_hemi"), help=f"map projection (default {d.projection})")
     p.add_argument("--warp", choices=("hds", "standard"),
                    help=f"point warp: hds (Havran et al.) or standard (marginal/conditional); default {d.warp}")
@@ -23,9 +39,10 @@ def add_light_options(p, fps=True):
                                  f"NONE: off; default {d.fir_preset}")
     p.add_argument("--sources", action=argparse.BooleanOptionalAction,
                    help=f"compact bright sources get their own lights (default {'on' if d.sun_extraction else 'off'})")
-    p.add_argument("--cluster", type=int, help="cluster budget Q (paper 4.3; 0: off, the default)")
+    p.add_argument("--cluster", type=limited("cluster_budget"), help="cluster budget Q (paper 4.3; 0: off, the default)")
     if fps:
-        p.add_argument("--fps", type=float, help=f"frame rate of the recording (default {d.source_fps:g})")
+        p.add_argument("--fps", type=limited("source_fps", float),
+                       help=f"frame rate of an image sequence (default {d.source_fps:g}; a video file's own rate wins)")
 
 
 def light_settings(args, **fixed):
