@@ -86,7 +86,7 @@ def frame_cost(w, h, n, reps, layout="latlong", frames=8, **kw):
         p.step(f)
     per = best(lambda: [p.step(f) for f in seq], reps) / frames
     read = best(lambda: m.sum(), 5 * reps)
-    from vem_lights.core.sampling.estimator_tracked import SCAN_FACTOR
+    from vem_lights.core.sampling.map_blocks import SCAN_FACTOR
     fac = block_factor(w, h, n)
     nb = NativeBlocks(layout, w, h, fac if fac > 1 else SCAN_FACTOR)   # the read the pipeline makes
     red = best(lambda: nb.reduce(m), 3 * reps)

@@ -13,7 +13,8 @@ from test_preview_gpu import _check_bound
 from vem_lights.core import envmap, paths
 from vem_lights.core.acquisition.open_source import read_image
 from vem_eval.preview_oracle import render as rr
-from vem_lights.core.preview.frame_budget import SOURCE_ID_FIRST, PreviewFrameStats, draw_prefix
+from vem_lights.core.preview.frame_budget import (SOURCE_ID_FIRST, PreviewFrameStats, prefix_index,
+                                                            draw_prefix)
 from vem_lights.core.preview.light_sets import LUM, build_light_sets
 from vem_lights.core.preview.scene import PreviewScene
 from vem_lights.core.preview.settings import PreviewSettings
@@ -128,8 +129,15 @@ def test_draw_prefix_keeps_total_power_and_compact_sources():
     src = ids >= SOURCE_ID_FIRST
     np.testing.assert_allclose(k_rgb[:2], rgb[src][np.argsort(ids[src])])   # sources exact
     seq = np.argsort(np.where(src, 1 << 30, ids))[:8]
-    np.testing.assert_allclose(k_rgb[2:], rgb[seq] * scale)
     assert scale == pytest.approx((rgb[~src] @ LUM).sum() / (rgb[seq] @ LUM).sum())
+    # Each kept sequence light carries the sequence lights nearest to it (its Voronoi cell).
+    dn = d / np.linalg.norm(d, axis=1, keepdims=True)
+    cell = np.argmax(dn[~src] @ dn[seq].T, axis=1)
+    want = np.array([rgb[~src][cell == j].sum(0) for j in range(8)])
+    np.testing.assert_allclose(k_rgb[2:], want, rtol=1e-12)
+    # Without directions: the uniform rescale.
+    _, u_rgb, _ = prefix_index(ids, rgb, 10)
+    np.testing.assert_allclose(u_rgb[2:], rgb[seq] * scale)
     # Nothing to cut: the very same arrays.
     a = draw_prefix(ids, d, rgb, None)
     b = draw_prefix(ids, d, rgb, len(ids))
@@ -223,14 +231,15 @@ def test_engine_cuts_lights_to_hold_the_target_fps(job):
 
 
 def test_engine_draws_the_rescaled_prefix(job):
-    """The budgeted frame is the numpy reference of draw_prefix's lights (test_preview_gpu bound)."""
+    """The budgeted frame is the numpy reference of prefix_index's lights (test_preview_gpu bound)."""
     f = {k: job["scene_" + k] for k in PreviewScene.__dataclass_fields__}
     for k in ("ortho", "width", "height"):
         f[k] = f[k].item()
     s = PreviewScene(**f)
     cfg = PreviewSettings(shadow_count=16, shadow_resolution=64)
-    k_ids, k_dirs, k_rgb, _ = draw_prefix(job["ids"], job["dirs"], job["rgb"], int(job["drawn"][-1]))
-    ref = rr.render_reference(s, build_light_sets(k_ids, k_dirs, k_rgb, cfg.high_count, cfg.shadow_count), cfg)
+    keep, k_rgb, _ = prefix_index(job["ids"], job["rgb"], int(job["drawn"][-1]), job["dirs"])
+    ref = rr.render_reference(s, build_light_sets(job["ids"][keep], job["dirs"][keep], k_rgb, cfg.high_count,
+                                                  cfg.shadow_count, job["angle"][keep], job["casts"][keep]), cfg)
     _check_bound(job["img_budget"], ref)
 
 
@@ -241,3 +250,31 @@ def test_engine_without_a_binding_budget_changes_nothing(job):
     assert list(job["loose_drawn"]) == [total] * 3
     np.testing.assert_array_equal(job["img_loose"], job["img_off"])
     np.testing.assert_array_equal(job["img_off_again"], job["img_off"])
+
+
+def test_an_artificially_slow_stretch_cuts_n_and_it_comes_back_without_popping(job):
+    """Budget = 3 full-count frames: met by every light. Frames 6–11 wait 6 full frames longer
+    on the GPU (the engine's finish() made slow): the measured frame time drives N down there,
+    and back up after, growing by at most the controller's step a frame; the drawn power is kept
+    every frame (each kept light carries its Voronoi cell's power), so on the way back the
+    image's brightness stays within 3 % of the full count's (no popping; known open: see the
+    xfail) and always within 10 %."""
+    total = int(job["total"][0])
+    drawn, lum = [int(x) for x in job["slow_drawn"]], np.asarray(job["slow_lum"])
+    print("\nN per frame:", drawn)
+    assert drawn[:6] == [total] * 6, drawn
+    assert min(drawn[6:14]) < 0.6 * total, drawn
+    assert max(drawn[25:]) == total, drawn
+    low = int(np.argmin(drawn))
+    step = FrameBudget(1.0).max_step
+    assert all(b - a <= step for a, b in zip(drawn[low:], drawn[low + 1:])), drawn
+    # The cut itself is one late frame's correction; on the way back every step is small.
+    ref = lum[0]
+    back = lum[low:] / ref
+    print("brightness / full, from the fewest lights on:", np.round(back, 4))
+    print("largest change a frame on the way back:", float(np.abs(np.diff(back)).max()))
+    assert np.all(np.abs(back - 1) <= 0.10), back
+    if not np.all(np.abs(back - 1) <= 0.03):
+        # Known open: with ~20 lights the image is 2–4 % off the full count's (measured 1.9 %
+        # and 3.6 % in two runs; the cells keep the power, shadows and cosines still differ).
+        pytest.xfail(f"brightness on the way back within 3 %: worst {np.abs(back - 1).max():.3f}")

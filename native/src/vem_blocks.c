@@ -66,7 +66,7 @@ vem_result vem_blocks_alloc(const vem_blocks_params *p, vem_blocks **out)
 {
     if (!out) return VEM_ERR_ARGUMENT;
     *out = NULL;
-    if (!p || p->size < sizeof(vem_blocks_params) || p->block < 1 || p->block > VEM_MAX_MAP_SIDE)
+    if (!p || p->struct_size != sizeof(vem_blocks_params) || p->block < 1 || p->block > VEM_MAX_MAP_SIDE)
         return VEM_ERR_ARGUMENT;
     if (p->layout != VEM_MAP_LATLONG && p->layout != VEM_MAP_POLAR_HEMI) return VEM_ERR_SHAPE;
     if (p->width < 1 || p->height < 1 || p->width > VEM_MAX_MAP_SIDE || p->height > VEM_MAX_MAP_SIDE ||
@@ -322,7 +322,7 @@ static vem_result first_bad(const vem_blocks *b, const float *rgb, size_t *bad_p
 vem_result vem_blocks_reduce(vem_blocks *b, const float *rgb, double *sums, double *total,
                              size_t *bad_pixel)
 {
-    if (bad_pixel) *bad_pixel = SIZE_MAX;
+    if (bad_pixel) *bad_pixel = VEM_NO_INDEX;
     if (!b || !rgb || !sums) return VEM_ERR_ARGUMENT;
     b->reduced = 0;
     double tot = 0.0;

@@ -180,7 +180,7 @@ static void test_bad_input(void)
     CHECK(vem_blocks_bright(b, m, 1.0, px, cp, 100, &cnt, &k) == VEM_ERR_ARGUMENT);   /* no frame */
     CHECK(vem_blocks_exclude(b, m, px, 0, s) == VEM_ERR_ARGUMENT);
     m[3 * (w * 3 + 5) + 1] = -0.0f;            /* −0 is a valid zero */
-    CHECK(vem_blocks_reduce(b, m, s, &tot, &bad) == VEM_OK && bad == SIZE_MAX);
+    CHECK(vem_blocks_reduce(b, m, s, &tot, &bad) == VEM_OK && bad == VEM_NO_INDEX);
     m[3 * (w * 1 + 2)] = NAN;
     m[3 * (w * 4 + 2)] = INFINITY;
     CHECK(vem_blocks_reduce(b, m, s, &tot, &bad) == VEM_ERR_NONFINITE && bad == w * 1 + 2);
@@ -196,9 +196,9 @@ static void test_bad_input(void)
     vem_blocks_free(NULL);
     p.block = 0;
     CHECK(vem_blocks_alloc(&p, &b) == VEM_ERR_ARGUMENT && b == NULL);
-    p.block = 2; p.size = 4;
+    p.block = 2; p.struct_size = 4;
     CHECK(vem_blocks_alloc(&p, &b) == VEM_ERR_ARGUMENT);
-    p.size = sizeof p; p.width = 0;
+    p.struct_size = sizeof p; p.width = 0;
     CHECK(vem_blocks_alloc(&p, &b) == VEM_ERR_SHAPE);
     p.width = 3; p.layout = (vem_map_layout)7;
     CHECK(vem_blocks_alloc(&p, &b) == VEM_ERR_SHAPE);
@@ -230,8 +230,9 @@ static void test_cells_step_frame(void)
         for (int c = 0; c < 3; ++c) dirs[3 * j + c] /= nr;
     }
     vem_cells *a = NULL, *b = NULL;
-    CHECK(vem_cells_alloc(w, h, pix, size, omega, m, &a, NULL) == VEM_OK);
-    CHECK(vem_cells_alloc(w, h, pix, size, omega, m, &b, NULL) == VEM_OK);
+    const vem_cells_options opt = {sizeof opt, w, h, pix, size, omega, m};
+    CHECK(vem_cells_alloc(&opt, &a, NULL) == VEM_OK);
+    CHECK(vem_cells_alloc(&opt, &b, NULL) == VEM_OK);
     double d0[21], r0[21], s0[7], p0[7], d1[21], r1[21], s1[7], p1[7], d2[21], r2[21], s2[7], p2[7];
     CHECK(vem_cells_step(a, rgbw, dirs, m, 2, 1, d0, r0, s0, p0, NULL, NULL) == VEM_OK);
     const vem_cells_frame fr = {sizeof fr, rgbw, NULL, 0, 2, 1};
@@ -239,7 +240,7 @@ static void test_cells_step_frame(void)
     CHECK(memcmp(d0, d1, sizeof d0) == 0 && memcmp(r0, r1, sizeof r0) == 0 && memcmp(p0, p1, sizeof p0) == 0);
     /* Moments equal to luminance × direction, interleaved with rgb·Ω (stride 6). */
     vem_cells *c = NULL;
-    CHECK(vem_cells_alloc(w, h, pix, size, omega, m, &c, NULL) == VEM_OK);
+    CHECK(vem_cells_alloc(&opt, &c, NULL) == VEM_OK);
     const vem_cells_frame f6 = {sizeof f6, six, six + 3, 6, 2, 1};
     CHECK(vem_cells_step_frame(c, &f6, dirs, m, d2, r2, s2, p2, NULL, NULL) == VEM_OK);
     int ok = 1;
@@ -248,9 +249,9 @@ static void test_cells_step_frame(void)
     /* A NaN moment is named at its pixel; a bad struct is refused. */
     six[6 * 37 + 4] = NAN;
     size_t bl = 0, bp = 0;
-    CHECK(vem_cells_step_frame(c, &f6, dirs, m, d2, r2, s2, p2, &bl, &bp) == VEM_ERR_NONFINITE && bp == 37 && bl == SIZE_MAX);
+    CHECK(vem_cells_step_frame(c, &f6, dirs, m, d2, r2, s2, p2, &bl, &bp) == VEM_ERR_NONFINITE && bp == 37 && bl == VEM_NO_INDEX);
     vem_cells_frame bad = f6;
-    bad.size = 8;
+    bad.struct_size = 8;
     CHECK(vem_cells_step_frame(c, &bad, dirs, m, d2, r2, s2, p2, NULL, NULL) == VEM_ERR_ARGUMENT);
     bad = f6; bad.stride = 2;
     CHECK(vem_cells_step_frame(c, &bad, dirs, m, d2, r2, s2, p2, NULL, NULL) == VEM_ERR_ARGUMENT);

@@ -28,13 +28,10 @@ def cmd_bake(args):
 
     from ..blender import bake, demo_set
     from ..core.pipeline.build import make_pipeline
-    from ..core import native
 
     if not args.out.lower().endswith(".blend"):
         raise ValueError(f"--out {args.out}: the output must be a .blend file")
     s = _settings(args)
-    if s.source_kind != "RIG":
-        native.load()
     if args.template:
         if not os.path.isfile(args.template):
             raise ValueError(f"--template {args.template}: no such file")
@@ -107,6 +104,7 @@ def parse_frames(spec, scene):
 def cmd_render(args):
     import bpy
 
+    from ..blender import compat
     from ..core.pipeline.bake_job import check_writable
 
     if not os.path.isfile(args.blend):
@@ -124,7 +122,7 @@ def cmd_render(args):
         from .. import register
 
         register()                     # the engine is the add-on's: enable it in this process
-    scene.render.engine = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH", "eevee": "BLENDER_EEVEE",
+    scene.render.engine = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH", "eevee": compat.EEVEE,
                            "vem_preview": "VEM_PREVIEW"}[args.engine]
     if args.engine == "cycles":
         scene.cycles.device = "CPU"

@@ -27,24 +27,34 @@ Per frame:
    this frame's map), and the final assignment shares power among the new set. Added lights
    relax from the next frame on.
 
+Across frames (defaults; docs/temporal.md "No switching, only fading"): sources go through
+temporal/source_tracker.py (``source_tracking='hysteresis'``: births and deaths on evidence that
+persists, a smooth window of membership, fades of a source's share of the map; the detector of
+step 1 only proposes); a change of the cells' count is a cross-fade over ``fade_frames`` of the
+old set into the new one, per id; after each Lloyd step the cells' common rigid turn is kept
+whole and the rest of each move scaled by ``residual_gain``. State (for a checkpoint): _dirs,
+_old_dirs, _old_weights, _turn, _turn_vec, the tracker's arrays, and the per-frame tracking of
+the 'per_frame' mode (_src_ids, _src_dirs, _grp_keys, _grp_dirs, _next_key, _slots, _counts).
+
 Directions point towards the light; rgb is W/m² at normal incidence; solid angle sr.
 """
 import numpy as np
 
 from ..envmap import LUMINANCE_REC709, pixel_solid_angles
-from ..pixel_pdf import check_map, validated_map
+from ..pixel_pdf import validated_map
 from ..lights import Lights
 from .estimators import pixel_centre_directions
-from .map_blocks import (DEFAULT_PIXELS_PER_LIGHT, LAYOUTS as BLOCK_LAYOUTS, NativeBlocks, block_factor,
-                         block_field, block_sums)
 from .sun_extraction import (DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES, find_compact_sources,
                              light_spacing)
+from ..temporal.source_tracker import DEFAULT_CONFIRM_FRAMES, DEFAULT_FADE_FRAMES, SourceTracker
+
+SOURCE_TRACKING = ("hysteresis", "per_frame")
 
 DEFAULT_TRACKED_ITERATIONS = 1
 DEFAULT_SOURCE_ID_BASE = 4095
 DEFAULT_COLD_ITERATIONS = 64
-# Block side of the one read when the cells run on every pixel (it only finds the sources then).
-SCAN_FACTOR = 8
+DEFAULT_CHANGE_ITERATIONS = 16
+DEFAULT_RESIDUAL_GAIN = 0.5
 
 
 class _Field:
@@ -53,8 +63,6 @@ class _Field:
     def __init__(self, layout, w, h):
         self.layout, self.w, self.h = layout, w, h
         self.cells = None      # native_cells.NativeCells of this shape, made on first use
-        self.levels = {}       # ("blocks" | "cells" | "field", factor) -> its context or arrays
-        self.mask = np.zeros((h, w), bool)   # source pixels for the full-resolution kernel
         self.pix = pixel_centre_directions(layout, w, h)
         om = pixel_solid_angles(layout, w, h)
         self.omega = np.repeat(om, w)
@@ -94,6 +102,53 @@ def soft_assign(pix, size, dirs):
     return first, second, wt
 
 
+def rotation_vector(r):
+    """(3,) axis × angle (rad) of rotation matrix r."""
+    ang = np.arccos(np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0))
+    if ang < 1e-12:
+        return np.zeros(3)
+    k = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / (2.0 * np.sin(ang))
+    return k * ang
+
+
+def rotation_from_vector(v):
+    """Rotation matrix of axis × angle v (Rodrigues)."""
+    ang = float(np.linalg.norm(v))
+    if ang < 1e-12:
+        return np.eye(3)
+    k = v / ang
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(ang) * kx + (1 - np.cos(ang)) * (kx @ kx)
+
+
+def scaled_turn(r, f):
+    """The rotation about r's axis by f × r's angle (Rodrigues)."""
+    c = np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0)
+    ang = np.arccos(c)
+    if ang < 1e-12:
+        return np.eye(3)
+    k = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / (2.0 * np.sin(ang))
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    a = f * ang
+    return np.eye(3) + np.sin(a) * kx + (1 - np.cos(a)) * (kx @ kx)
+
+
+def damped(start, moved, weight, gain):
+    """Directions that take the rigid rotation best matching start → moved (weighted Kabsch,
+    the map's own turn as the cells see it) in full and the rest of each light's move times
+    ``gain``."""
+    w = np.clip(np.asarray(weight, float), 0.0, None)
+    if w.sum() <= 0:
+        return moved, np.eye(3)
+    h = (start * w[:, None]).T @ moved
+    u, _, vt = np.linalg.svd(h)
+    dsign = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
+    r = vt.T @ np.diag([1.0, 1.0, dsign]) @ u.T
+    rigid = start @ r.T
+    out = rigid + gain * (moved - rigid)
+    return out / np.linalg.norm(out, axis=1, keepdims=True), r
+
+
 def cell_sums(first, second, wt, values, m):
     """(m, k) sums of per-pixel values (P, k) shared between the two lights by weight."""
     out = np.empty((m, values.shape[1]))
@@ -110,7 +165,10 @@ class TrackedCellEstimator:
                  max_sources=DEFAULT_MAX_SOURCES, lights_per_source=DEFAULT_LIGHTS_PER_SOURCE,
                  source_id_base=DEFAULT_SOURCE_ID_BASE, source_split="moments",
                  warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS,
-                 use_native=True, pixels_per_light=DEFAULT_PIXELS_PER_LIGHT):
+                 use_native=True, source_tracking="hysteresis", fade_frames=DEFAULT_FADE_FRAMES,
+                 confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=DEFAULT_RESIDUAL_GAIN, predict=0.0,
+                 turn_smoothing=0.0,
+                 change_iterations=DEFAULT_CHANGE_ITERATIONS):
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
@@ -125,15 +183,36 @@ class TrackedCellEstimator:
         # C kernel (native_cells.py) for the Lloyd steps and cell sums when the module loads;
         # the numpy functions here stay the reference and run with use_native=False.
         self.use_native = bool(use_native)
-        # Cells on a block level of the map (map_blocks.py) with at least this many level
-        # pixels per light, read in the one pass that also finds the sources; 0 = every pixel.
-        self.pixels_per_light = int(pixels_per_light)
+        # Sources across frames (temporal/source_tracker.py): 'hysteresis' (default) births and
+        # deaths on persisting evidence, soft membership, fades; 'per_frame': the detector's
+        # decision of each frame (session 2), sources switching with their pixels.
+        if source_tracking not in SOURCE_TRACKING:
+            raise ValueError(f"source_tracking must be one of {SOURCE_TRACKING}, got {source_tracking!r}")
+        self.source_tracking = source_tracking
+        # A change of the cells' count (N, or a source born or gone) is a cross-fade over
+        # fade_frames (1: a switch within the frame).
+        self.fade_frames = max(int(fade_frames), 1)
+        self.confirm_frames = int(confirm_frames)
+        self.residual_gain = float(residual_gain)
+        self.change_iterations = int(change_iterations)
+        self.predict = float(predict)
+        self.turn_smoothing = float(turn_smoothing)
+        self._tracker = SourceTracker(layout, self.max_sources, self.lights_per_source, self.source_id_base,
+                                      confirm_frames, self.fade_frames) \
+            if self.sources and source_tracking == "hysteresis" else None
         self._field = None
         self.reset()
 
     def reset(self):
         self._dirs = None          # (m, 3) cell-light directions of the last frame, ids 0 … m−1
-        self._fac = None           # block factor of the level the last frame's cells ran on
+        # Cross-fade of cell counts: earlier sets still fading out, [(m_k, 3) directions] and
+        # their weights (the current set _dirs holds 1 − their sum).
+        self._turn = None          # (3, 3) the cells' rigid turn per frame, smoothed (predict)
+        self._turn_vec = None      # (3,) its rotation vector (axis × angle, rad)
+        self._old_dirs = []
+        self._old_weights = np.zeros(0)
+        if getattr(self, "_tracker", None):
+            self._tracker.reset()
         self._src_ids = np.zeros(0, np.int64)
         self._src_dirs = np.zeros((0, 3))
         self._grp_keys = np.zeros(0, np.int64)   # tracked keys of last frame's sources
@@ -228,118 +307,130 @@ class TrackedCellEstimator:
 
     def step(self, rgb, n):
         """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells)."""
+        rgb, changed = validated_map(rgb, self.sanitize)
         n = int(n)
         if n < 1:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
-        rgb = check_map(rgb)
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
-        fac = self._factor(w, h, n)      # block factor of the cells' level; ≤ 1: every pixel
-        # The one read: the cells' level, or (cells on every pixel) a coarse one for the sources.
-        scan_k = fac if fac > 1 else SCAN_FACTOR
-        scan = self._blocks(f, scan_k) if self.layout in BLOCK_LAYOUTS else None
-        if scan is not None:
-            changed = 0
-            try:                      # it checks the pixels as it goes
-                scan.reduce(rgb)
-            except native_error():
-                # A bad pixel: the error naming it, or (sanitize) the map with it zeroed.
-                rgb, changed = validated_map(rgb, self.sanitize)
-                scan.reduce(rgb)
-        else:
-            rgb, changed = validated_map(rgb, self.sanitize)
-        src = find_compact_sources(rgb, n, self.layout, self.max_sources,
-                                   self.lights_per_source, self.source_split,
-                                   self._counts, scan=scan) if self.sources else None
-        s = len(src) if src is not None else 0
+        src = ts = None
         mask = None
-        if s and fac <= 1:            # the full-resolution kernel's input, in a kept buffer
-            mask = f.mask
-            mask.ravel()[src.pixels] = True
-        ready = set()                 # levels whose sums hold this frame without its sources
-        if scan is not None and fac > 1:
-            if s:
-                scan.exclude(src.pixels)
-            ready.add(fac)
+        cell_map = rgb
+        if self.sources:
+            cand = find_compact_sources(rgb, n, self.layout, self.max_sources, self.lights_per_source,
+                                        self.source_split, None if self._tracker else self._counts)
+            if self._tracker:
+                ts = self._tracker.step(rgb, n, cand)
+                s = len(ts)
+                if s:      # the cells share what the sources do not hold of each pixel
+                    cell_map = (rgb * (1.0 - ts.weight)[..., None]).astype(np.float32)
+            else:
+                src = cand
+                s = len(src)
+                mask = src.mask if s else None
+        else:
+            s = 0
+        cells = self._native_cells(f)
+        vals_cache = []
 
-        # W/m² per pixel with the sources taken out (full resolution).
         def weighted():
-            out = rgb.reshape(-1, 3).astype(np.float64) * f.omega[:, None]
-            if s:
-                out[src.pixels] = 0.0
+            """rgb·Ω per pixel (W/m²) of the map the cells share (numpy path and the warp)."""
+            out = cell_map.reshape(-1, 3).astype(np.float64) * f.omega[:, None]
+            if mask is not None:
+                out[mask.ravel()] = 0.0
             return out
+
+        def vals():
+            if not vals_cache:
+                rgb_w = weighted()
+                lum_w = rgb_w @ LUMINANCE_REC709
+                vals_cache.append(np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1))
+            return vals_cache[0]
 
         def sky():
             """The map the cells share (sources removed), for the warp and the cold start."""
-            return (weighted() / f.omega[:, None]).reshape(h, w, 3).astype(np.float32) if s else rgb
+            if mask is None:
+                return cell_map
+            return (weighted() / f.omega[:, None]).reshape(h, w, 3).astype(np.float32)
 
-        def at(k):
-            """(C kernel or None, field, numpy values: moment (3), rgb·Ω (3), Ω per field pixel)
-            of level k (0: every pixel) on this frame, sources taken out."""
-            if k <= 1:
-                c = self._native_cells(f)
-                if c is not None:
-                    return c, f, None
-                rgb_w = weighted()
-                lum_w = rgb_w @ LUMINANCE_REC709
-                return None, f, np.concatenate([lum_w[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
-            blocks = self._blocks(f, k)
-            if blocks is not None:
-                if k not in ready:            # a count change's previous level: read again
-                    if k != scan_k:
-                        blocks.reduce(rgb)
-                    if s:
-                        blocks.exclude(src.pixels)
-                    ready.add(k)
-                return _LevelCells(blocks, self._level_cells(f, k)), None, None
-            lf = self._level_field(f, k)
-            b, _ = block_sums(rgb, self.layout, k, exclude=src.pixels if s else None)
-            return None, lf, np.concatenate([b[:, 3:], b[:, :3], lf.omega[:, None]], axis=1)
+        def run(dirs, iters):
+            """(dirs, rgb W/m², solid angle sr, spread W/m²) of one cell set after iters
+            Lloyd steps and the final assignment."""
+            if cells is None:
+                v = vals()
+                for _ in range(iters):
+                    dirs = self._relax(f, dirs, v)
+                first, second, wt = self._assign(f, dirs)
+                sums = cell_sums(first, second, wt, v[:, 3:], len(dirs))
+                return dirs, sums[:, :3], sums[:, 3], self._spread(first, second, wt, v, len(dirs), dirs)
+            return cells.step_map(cell_map, mask, dirs, iters, self.soft)
 
-        cells, cf, vals = at(fac)
+        damp = (self.residual_gain < 1.0 or self.predict) and self.iterations > 0
+
+        def relax(d, main=False):
+            """One tracking step of a cell set (run()'s tuple): ``iterations`` Lloyd steps —
+            from last frame's turn applied again when predicting — and the part of each
+            light's move beyond the cells' common rigid turn scaled by residual_gain."""
+            if not damp or len(d) <= 2:
+                if main:
+                    self._turn, self._turn_vec = None, None
+                return run(d, self.iterations)
+            x = d @ scaled_turn(self._turn, self.predict).T if main and self.predict and self._turn is not None else d
+            r = run(x, self.iterations)
+            nd, turn = damped(d, r[0], r[1] @ LUMINANCE_REC709, self.residual_gain)
+            if main:   # the turn per frame, smoothed (a pan's speed is steady, one estimate is not)
+                w = rotation_vector(turn)
+                self._turn_vec = w if self._turn_vec is None else \
+                    self.turn_smoothing * self._turn_vec + (1.0 - self.turn_smoothing) * w
+                self._turn = rotation_from_vector(self._turn_vec)
+            return run(nd, 0)
+
         m = n - s
         prev = self._dirs if self.warm else None
+        fresh = 0              # old sets made this frame (already relaxed)
         if prev is None or len(prev) == 0:
-            dirs = self._cold_start(sky(), m)
-        else:
-            dirs = prev.copy()
-        iters = 0              # Lloyd steps left for the native final call
-        if len(dirs) != m:
-            # Relax the old set alone, on the level the last frame used (its count chose it),
-            # so that kept lights move exactly as without the change; the changed set is
-            # measured below.
-            c0, cf0, vals0 = at(fac if self._fac is None else self._fac)
-            if c0 is not None:
-                dirs = c0.step_map(rgb, mask, dirs, self.iterations, self.soft)[0]
+            self._old_dirs, self._old_weights = [], np.zeros(0)
+            result = run(self._cold_start(sky(), m), self.iterations)
+        elif len(prev) != m:   # relax the old set alone; the changed set is measured below
+            dirs = relax(prev, main=True)[0] if self.iterations else prev.copy()
+            if self.fade_frames > 1 and self.warm:
+                self._old_dirs.append(dirs.copy())
+                self._old_weights = np.append(self._old_weights, 1.0 - self._old_weights.sum())
+                fresh = 1
+            # Count change: drop or add only after relaxing, so kept lights do not move.
+            if len(dirs) > m:
+                dirs = dirs[:m]
             else:
-                for _ in range(self.iterations):
-                    dirs = self._relax(cf0, dirs, vals0)
-        elif cells is None:
-            for _ in range(self.iterations):
-                dirs = self._relax(cf, dirs, vals)
+                new = np.arange(len(dirs), m)
+                add = self._warped(sky(), new)
+                # Ids still fading out of an earlier set come back where they are, not at the warp.
+                for d in self._old_dirs[:-fresh or None]:
+                    k = min(len(d), m) - len(dirs)
+                    if k > 0:
+                        add[:k] = d[len(dirs):len(dirs) + k]
+                dirs = np.concatenate([dirs, add], axis=0)
+            # The new set starts under the old one's weight (1/fade_frames): it can settle at
+            # once (its kept lights blend towards where it puts them over the fade).
+            result = run(dirs, self.change_iterations if fresh else 0)
         else:
-            iters = self.iterations
-        # Count change: drop or add only after relaxing, so kept lights do not move.
-        if len(dirs) > m:
-            dirs = dirs[:m]
-        elif len(dirs) < m:
-            new = np.arange(len(dirs), m)
-            dirs = np.concatenate([dirs, self._warped(sky(), new)], axis=0)
-        if cells is None:
-            first, second, wt = self._assign(cf, dirs)
-            sums = cell_sums(first, second, wt, vals[:, 3:], m)
-            rgb_out, solid = sums[:, :3], sums[:, 3]
-            spread = self._spread(first, second, wt, vals, m, dirs)
-        else:
-            dirs, rgb_out, solid, spread = cells.step_map(rgb, mask, dirs, iters, self.soft)
+            result = relax(prev, main=True)
+        dirs, rgb_out, solid, spread = result
         self._dirs = dirs
-        self._fac = fac
-        if mask is not None:
-            mask.ravel()[src.pixels] = False
-        ids = np.arange(m, dtype=np.int64)
+        if len(self._old_dirs):
+            dirs, rgb_out, solid, spread = self._cross_fade(run, relax, fresh, dirs, rgb_out, solid, spread)
+        m_out = len(dirs)
+        ids = np.arange(m_out, dtype=np.int64)
         out_dirs = dirs
-        group = np.full(m, -1, np.int64)
-        if s:
+        group = np.full(m_out, -1, np.int64)
+        if ts is not None:
+            if s:
+                ids = np.concatenate([ids, ts.ids])
+                group = np.concatenate([group, ts.group])
+                out_dirs = np.concatenate([dirs, ts.directions])
+                rgb_out = np.concatenate([rgb_out, ts.rgb])
+                solid = np.concatenate([solid, ts.solid_angle])
+            radius = ts.radius.copy()
+        elif s:
             if self.source_split == "moments":
                 keys = self._track_groups(src, n)
                 sid = self._role_ids(keys, src.role)
@@ -354,52 +445,52 @@ class TrackedCellEstimator:
             out_dirs = np.concatenate([dirs, src.directions])
             rgb_out = np.concatenate([rgb_out, src.rgb])
             solid = np.concatenate([solid, src.solid_angle])
+            radius = src.radius.copy()
         else:
             self._src_ids, self._src_dirs = np.zeros(0, np.int64), np.zeros((0, 3))
             self._grp_keys, self._grp_dirs = np.zeros(0, np.int64), np.zeros((0, 3))
             self._counts = None
+            radius = np.zeros(0)
         black = bool(rgb_out.sum() <= 0)
         lights = Lights(ids, out_dirs.copy(), rgb_out, solid, black=black)
-        lights.meta.update(sanitized=changed, sources=s, source_radius_rad=(src.radius.copy() if s else np.zeros(0)),
+        lights.meta.update(sanitized=changed, sources=s, source_radius_rad=radius,
                            total_luminous_irradiance=float((rgb_out @ LUMINANCE_REC709).sum()),
                            estimator="tracked", source_group=group, spread=spread)
         return lights
 
-    def _factor(self, w, h, n):
-        """Block factor of the cells' level for n lights on a w × h map; 0 for the full-
-        resolution field (pixels_per_light ≤ 0, or a layout without a block level)."""
-        if self.pixels_per_light <= 0 or self.layout not in BLOCK_LAYOUTS:
-            return 0
-        return block_factor(w, h, n, self.pixels_per_light)
-
-    def _level_field(self, f, fac):
-        """The numpy path's field of the level: pix, size, omega of its blocks (cached)."""
-        key = ("field", fac)
-        if key not in f.levels:
-            f.levels[key] = _LevelField(*block_field(self.layout, f.w, f.h, fac))
-        return f.levels[key]
-
-    def _blocks(self, f, k):
-        """The map's C block context of factor k (map_blocks.NativeBlocks), or None for the
-        numpy path."""
-        if not self.use_native:
-            return None
-        from .. import native
-        if not native.available():
-            return None
-        key = ("blocks", k)
-        if key not in f.levels:
-            f.levels[key] = NativeBlocks(self.layout, f.w, f.h, k)
-        return f.levels[key]
-
-    def _level_cells(self, f, k):
-        """The C cells kernel on the level of factor k (made on first use)."""
-        key = ("cells", k)
-        if key not in f.levels:
-            from .native_cells import NativeCells
-            lf = self._level_field(f, k)
-            f.levels[key] = NativeCells(-(-f.w // k), -(-f.h // k), lf.pix, lf.size, lf.omega)
-        return f.levels[key]
+    def _cross_fade(self, run, relax, fresh, dirs, rgb, solid, spread):
+        """Blend the current cell set with the sets still fading out, per id: power, solid
+        angle and spread weighted by each set's weight, direction the power-weighted mean
+        (what two coinciding lights sum to for every normal that sees both). Each old set
+        relaxes on this frame's map like the current one; their weights fall by
+        1/fade_frames per frame and the current set's rises by as much."""
+        total = self._old_weights.sum()
+        self._old_weights *= max(total - 1.0 / self.fade_frames, 0.0) / total
+        sets = []
+        for k, d in enumerate(self._old_dirs):
+            r = run(d, 0) if k >= len(self._old_dirs) - fresh else relax(d)
+            self._old_dirs[k] = r[0]
+            sets.append((self._old_weights[k],) + tuple(r))
+        keep = self._old_weights > 1e-12
+        self._old_dirs = [d for d, k in zip(self._old_dirs, keep) if k]
+        self._old_weights = self._old_weights[keep]
+        sets.append((1.0 - sum(x[0] for x in sets),) + (dirs, rgb, solid, spread))
+        size = max(len(x[1]) for x in sets)
+        vec, col, sol, spr = np.zeros((size, 3)), np.zeros((size, 3)), np.zeros(size), np.zeros(size)
+        best_w, fallback = np.full(size, -1.0), np.zeros((size, 3))
+        for wt, d, c, so, sp in sets:
+            k = len(d)
+            lum = c @ LUMINANCE_REC709
+            vec[:k] += wt * lum[:, None] * d
+            col[:k] += wt * c
+            sol[:k] += wt * so
+            spr[:k] += wt * sp
+            better = wt > best_w[:k]
+            fallback[:k][better] = d[better]
+            best_w[:k][better] = wt
+        norm = np.linalg.norm(vec, axis=1)
+        out = np.where(norm[:, None] > 0, vec / np.where(norm > 0, norm, 1.0)[:, None], fallback)
+        return out, col, sol, spr
 
     def _native_cells(self, f):
         """The field's C kernel (native_cells.NativeCells), or None for the numpy path."""
@@ -437,23 +528,3 @@ class TrackedCellEstimator:
         vec = cell_sums(first, second, wt, vals[:, :3], m)
         e = cell_sums(first, second, wt, vals[:, 3:6] @ LUMINANCE_REC709[:, None], m)[:, 0]
         return np.clip(e - np.linalg.norm(vec, axis=1), 0.0, None)
-
-
-def native_error():
-    from .. import native
-    return native.error_type()
-
-
-class _LevelField:
-    def __init__(self, pix, size, omega):
-        self.pix, self.size, self.omega = pix, size, omega
-
-
-class _LevelCells:
-    """The block level's cells behind the step_map call of the full-resolution kernel."""
-
-    def __init__(self, blocks, cells):
-        self.blocks, self.cells = blocks, cells
-
-    def step_map(self, rgb, mask, dirs, iterations, soft):
-        return self.cells.step_frame(self.blocks.sums, dirs, iterations, soft)

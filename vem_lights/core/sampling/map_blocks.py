@@ -16,13 +16,13 @@ light (block_factor); f = 1 is the full-resolution field.
 import numpy as np
 
 from ..envmap import LUMINANCE_REC709, pixel_solid_angles
-from ..pipeline.settings import Settings
 from .estimators import pixel_centre_directions
 
-# Level pixels per cell light (pipeline.settings holds the one default): measured against the
-# full-resolution field on the bundled maps (static shadow and irradiance errors, N = 16 … 1024;
-# docs/benchmarks/frame_cost.md, tests/test_map_blocks.py).
-DEFAULT_PIXELS_PER_LIGHT = Settings.cell_pixels_per_light
+# Level pixels per cell light that kept the stability figures within 2 % of every pixel
+# (docs/temporal.md, "One read and a block level").
+DEFAULT_PIXELS_PER_LIGHT = 1024
+# Block side of the one read when the cells run on every pixel (it only finds the sources then).
+SCAN_FACTOR = 8
 LAYOUTS = ("latlong", "polar_hemi")
 
 
