@@ -107,4 +107,7 @@ def main():
 
 
 if __name__ == "__main__":
+    import argparse
+    argparse.ArgumentParser(description="binding cost (ctypes vs CPython extension) and the numpy "
+                            "fallback per frame; prints only").parse_args()
     main()
