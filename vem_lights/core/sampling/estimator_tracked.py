@@ -26,6 +26,14 @@ Per frame:
    only then are lights dropped (ids ≥ m) or added (id i at the warp of sequence point i on
    this frame's map), and the final assignment shares power among the new set. Added lights
    relax from the next frame on.
+5. The Sun each cell light renders as (``sun_cone='moments'``, default): a Blender Sun of
+   Strength E and angular diameter 2a is a cone of uniform radiance; on a normal n that sees
+   all of it, it gives E (1 + cos a)/2 (n·d). The cell gives |E c| (n·ĉ) (c its energy-weighted
+   mean direction), so the cone with (1 + cos a)/2 = |c| renders the cell's exact irradiance
+   there and is as wide as the cell's light, not as its area: solid_angle = 2π(1 − cos a) =
+   4π (1 − |c|) = 4π spread/E (``cone_solid_angle``). A cell holding a bright patch in a dim
+   sky gets a narrow cone (a sharp shadow), an even cell the cap of its own area. With
+   ``sun_cone='region'`` solid_angle is the cell's area Σ Ω, as the other estimators report.
 
 Directions point towards the light; rgb is W/m² at normal incidence; solid angle sr.
 """
@@ -41,6 +49,17 @@ from .sun_extraction import (DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES, fin
 DEFAULT_TRACKED_ITERATIONS = 1
 DEFAULT_SOURCE_ID_BASE = 4095
 DEFAULT_COLD_ITERATIONS = 64
+SUN_CONES = ("moments", "region")
+
+
+def cone_solid_angle(energy, spread, region):
+    """(m,) sr: solid angle of the uniform cone whose mean-direction length is the cell's,
+    Ω = 4π spread/E (spread = E (1 − |c|), both luminance W/m²); a cell without energy keeps
+    its region's solid angle."""
+    e = np.asarray(energy, dtype=np.float64)
+    ok = e > 0
+    ratio = np.clip(np.asarray(spread, dtype=np.float64) / np.where(ok, e, 1.0), 0.0, 1.0)
+    return np.where(ok, 4.0 * np.pi * ratio, np.asarray(region, dtype=np.float64))
 
 
 class _Field:
@@ -92,7 +111,10 @@ class TrackedCellEstimator:
                  max_sources=DEFAULT_MAX_SOURCES, lights_per_source=DEFAULT_LIGHTS_PER_SOURCE,
                  source_id_base=DEFAULT_SOURCE_ID_BASE, source_split="moments",
                  warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS,
-                 use_native=True):
+                 use_native=True, sun_cone="moments"):
+        if sun_cone not in SUN_CONES:
+            raise ValueError(f"sun_cone must be one of {SUN_CONES}, got {sun_cone!r}")
+        self.sun_cone = sun_cone
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
@@ -260,6 +282,8 @@ class TrackedCellEstimator:
         else:
             dirs, rgb_out, solid, spread = cells.step_map(rgb, mask, dirs, iters, self.soft)
         self._dirs = dirs
+        if self.sun_cone == "moments":
+            solid = cone_solid_angle(rgb_out @ LUMINANCE_REC709, spread, solid)
         ids = np.arange(m, dtype=np.int64)
         out_dirs = dirs
         group = np.full(m, -1, np.int64)
