@@ -47,7 +47,6 @@ from cycles_accuracy import image_io_read_rgba  # noqa: E402
 from vem_lights.blender import lamp_pool  # noqa: E402
 from vem_lights.core import metrics  # noqa: E402
 from vem_lights.core.metrics import shadow_disk  # noqa: E402
-from vem_lights.core.metrics.pixel_moments import MapQuadrature  # noqa: E402
 
 LUM = np.array([0.2126, 0.7152, 0.0722])
 
@@ -197,7 +196,7 @@ def run(hdris, counts, method_names, samples, out_json=None, log=print):
         set_world(sc, exr)
         lamp_pool.clear(sc)
         w1, w2 = render_irradiance(sc, 1), render_irradiance(sc, 2)
-        exact = metrics.shadow_exact(MapQuadrature(m), scene_def)
+        exact = shadow_disk.shadow_exact_fine(m, scene_def)
         ex_lum = (exact @ LUM).reshape(scene_def.grid, scene_def.grid)
         nf = compare(w2, w1, w2)
         per = {"noise_floor": nf["rel_rms"], "noise_floor_block": nf["rel_rms_block"],

@@ -49,14 +49,15 @@ def test_cap_directions_tile_the_cap(seed):
     assert np.all(off_axis <= 2e-2 * np.sin(half)), f"seed {seed}: mean off the axis {off_axis}"
 
 
-def test_unshadowed_disk_delivers_cos_times_mean_of_the_cap():
+def test_unshadowed_disk_delivers_its_strength_times_cos():
+    """Cycles normalises a Sun's radiance by the cone's projected solid angle: a cone wholly
+    above the horizon gives Strength · cos θ whatever its angle."""
     far = metrics.ShadowScene(radius=1e-9)            # no occluder in effect
     for theta, a in ((0.3, 0.05), (0.8, 0.4), (0.2, 0.9)):
         light = _light([np.sin(theta), 0.0, np.cos(theta)], [2.0, 1.0, 0.5], 2 * np.pi * (1 - np.cos(a)))
         np.testing.assert_allclose(light.angle, 2 * a)
         e = shadow_disk.shadow_disk_lights(light, far, samples=256)
-        np.testing.assert_allclose(e, np.cos(theta) * (1 + np.cos(a)) / 2 * light.rgb.repeat(len(e), 0),
-                                   rtol=2e-3)
+        np.testing.assert_allclose(e, np.cos(theta) * light.rgb.repeat(len(e), 0), rtol=2e-3)
 
 
 def test_zero_angle_is_the_point_light():
@@ -67,10 +68,11 @@ def test_zero_angle_is_the_point_light():
 @pytest.mark.parametrize("axis,half", [((1.0, 0.4, 1.2), 0.17), ((-0.5, 0.8, 0.6), 0.3)])
 def test_an_area_source_in_the_map_is_one_disk_light(axis, half):
     """A uniform cap in the map (a round area light) casts a penumbra; one Sun of the cap's
-    angle and power renders it to the quadrature's accuracy, the point light does not."""
+    angle whose Strength is the cap's irradiance at normal incidence (L π sin² a = L Ω (1 + cos a)/2)
+    renders it to the quadrature's accuracy, the point light does not."""
     m, omega = _cap_map(axis, half, (10.0, 8.0, 6.0))
     exact = metrics.shadow_exact(m)
-    light = _light(axis, np.asarray([10.0, 8.0, 6.0]) * omega, omega)
+    light = _light(axis, np.asarray([10.0, 8.0, 6.0]) * omega * (1 + np.cos(half)) / 2, omega)
     disk = shadow_disk.shadow_disk_error(light, exact=exact)
     point = metrics.relative_rms(metrics.shadow_lights(light), exact)
     print(f"cap half-angle {np.degrees(half):.1f}°: disk {100 * disk:.2f} %, point {100 * point:.2f} %")
@@ -98,3 +100,27 @@ def test_cone_solid_angle_edges():
                                [np.pi, 7.0, 4 * np.pi])
     with pytest.raises(ValueError, match="sun_cone"):
         TrackedCellEstimator(sun_cone="area")
+
+
+def test_fine_exact_field_agrees_with_subdivided_quadrature_and_softens_a_one_pixel_sun():
+    m = np.full((32, 64, 3), 0.05, np.float32)
+    m[9, 20] = (4000.0, 3000.0, 2000.0)                # a one-pixel sun, 45° up
+    scene = metrics.ShadowScene(grid=32)
+    fine = shadow_disk.shadow_exact_fine(m, scene, bright=4, subdivide=8)
+    ref = metrics.shadow_exact(metrics.pixel_moments.MapQuadrature(m, subdivide=8), scene)
+    assert metrics.relative_rms(fine, ref) < 0.01
+    coarse = metrics.shadow_exact(m, scene)
+    assert metrics.relative_rms(coarse, ref) > 3 * metrics.relative_rms(fine, ref)
+
+
+def test_irradiance_of_disks_matches_the_cone_integral():
+    """Normals that see the whole cone get Strength·(n·d); the sphere average is the cone's
+    energy Strength · 2/(1 + cos a) · π / (4π) per unit normal density."""
+    a = 0.4
+    light = _light([0.0, 0.6, 0.8], [2.0, 2.0, 2.0], 2 * np.pi * (1 - np.cos(a)))
+    n = metrics.fibonacci_sphere(4096)
+    e = shadow_disk.irradiance_disk_lights(light, n, samples=256)[:, 0]
+    cos = n @ light.directions[0]
+    full = cos > np.sin(a) + 1e-9                      # sees all of the cone
+    np.testing.assert_allclose(e[full], 2.0 * cos[full], rtol=2e-3)
+    assert e.mean() == pytest.approx(2.0 * 2 / (1 + np.cos(a)) / 4, rel=5e-3)

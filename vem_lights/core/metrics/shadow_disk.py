@@ -2,12 +2,15 @@
 ``angle`` around its direction, instead of a point.
 
 A Sun of Strength S (W/m², rgb per channel) and angular diameter 2a is, in Cycles, a cone of
-half-angle a of uniform radiance S / Ω_a, Ω_a = 2π(1 − cos a) (the distant light samples the cone
-uniformly in solid angle). At a plane point p with normal +Z it gives
-  E(p) = S · (1/Ω_a) ∫_cone V(p, ω) max(0, ω·z) dω,
-which for an unshadowed cone above the horizon is S · cos θ · (1 + cos a)/2 (θ the axis' polar
-angle): a wide lamp delivers less than its Strength at normal incidence and casts a penumbra as
-wide as its cone. The cone integral is a quadrature over ``samples`` directions that tile the cap
+half-angle a of uniform radiance S / (π sin² a) (the distant light samples the cone uniformly in
+solid angle; its radiance is normalised by the cone's projected solid angle, so that S stays the
+irradiance at normal incidence for any angle — measured: a 120° Sun gives 1.33 = 2/(1 + cos 60°)
+times what a radiance of S/Ω_a would, and the same irradiance as a 10° one). At a plane point p
+with normal +Z it gives
+  E(p) = S · (1/(π sin² a)) ∫_cone V(p, ω) max(0, ω·z) dω
+       = S · 2/(1 + cos a) · mean over the cone of V max(0, ω·z),
+which for an unshadowed cone above the horizon is S cos θ (θ the axis' polar angle); its
+penumbra is as wide as the cone. The cone integral is a quadrature over ``samples`` directions that tile the cap
 in equal solid angles (a Fibonacci spiral in (1 − cos, azimuth): stratified, deterministic), each
 tested against the sphere exactly (shadow.ShadowScene.visible). With 64 directions the penumbra
 is resolved in 1/64 steps of the lamp's power; the unshadowed part is exact to the quadrature of
@@ -53,8 +56,9 @@ def shadow_disk_lights(lights, scene=ShadowScene(), samples=DEFAULT_DISK_SAMPLES
     ang = lights.angle if angle is None else np.asarray(angle, dtype=np.float64)
     half = 0.5 * np.minimum(np.nan_to_num(np.asarray(ang, dtype=np.float64)), np.pi)
     dirs = cap_directions(d, half, samples).reshape(-1, 3)
+    norm = np.repeat(2.0 / (1.0 + np.cos(half)), samples)      # Ω_a / (π sin² a)
     w = (np.repeat(np.asarray(lights.rgb, dtype=np.float64), samples, axis=0)
-         * (np.clip(dirs[:, 2], 0.0, None) / samples)[:, None])
+         * (norm * np.clip(dirs[:, 2], 0.0, None) / samples)[:, None])
     keep = w.any(axis=1)                              # below the horizon or black: no light
     dirs, w = dirs[keep], w[keep]
     pts = scene.points()
@@ -73,3 +77,58 @@ def shadow_disk_error(lights, rgb=None, scene=ShadowScene(), layout="latlong", e
             raise ValueError("shadow_disk_error needs the map (rgb) or a precomputed exact field")
         exact = shadow_exact(rgb, scene, layout)
     return relative_rms(shadow_disk_lights(lights, scene, samples, angle), exact)
+
+
+def shadow_exact_fine(rgb, scene=ShadowScene(), layout="latlong", bright=1024, subdivide=8):
+    """shadow_exact with the ``bright`` most energetic pixels (L·Ω by luminance) each split into
+    subdivide × subdivide cells, visibility at every cell's centre: a sun a pixel or two wide
+    then casts the penumbra of its square pixels (as Cycles renders an Environment Texture with
+    closest lookup) instead of the hard shadow of its pixel centres. The rest as shadow_exact."""
+    from ..envmap import LUMINANCE_REC709, check_map, pixel_solid_angles, row_theta_edges
+
+    rgb = np.asarray(check_map(rgb), dtype=np.float64)
+    h, w = rgb.shape[:2]
+    lum = rgb @ LUMINANCE_REC709
+    energy = (lum * pixel_solid_angles(layout, w, h)[:, None]).ravel()
+    k = min(int(bright), int((energy > 0).sum()))
+    if k == 0:
+        return shadow_exact(rgb.astype(np.float32), scene, layout)
+    top = np.argpartition(-energy, k - 1)[:k]
+    rows, cols = top // w, top % w
+    rest = rgb.copy()
+    rest[rows, cols] = 0.0
+    out = shadow_exact(rest.astype(np.float32), scene, layout)
+    s = int(subdivide)
+    t = row_theta_edges(layout, h)
+    f = (np.arange(s) + 0.5) / s
+    fe = np.arange(s + 1) / s
+    th = t[rows][:, None] + f[None, :] * (t[rows + 1] - t[rows])[:, None]               # (k, s)
+    te = t[rows][:, None] + fe[None, :] * (t[rows + 1] - t[rows])[:, None]
+    om_row = (np.cos(te[:, :-1]) - np.cos(te[:, 1:])) * (2.0 * np.pi / (w * s))         # (k, s) sr
+    u = (cols[:, None] + f[None, :]) / w
+    phi = 2.0 * np.pi * (0.5 - u)                                                        # (k, s)
+    st, ct = np.sin(th)[:, :, None], np.cos(th)[:, :, None]
+    dirs = np.stack([st * np.cos(phi)[:, None, :], st * np.sin(phi)[:, None, :],
+                     np.broadcast_to(ct, (k, s, s))], axis=-1).reshape(-1, 3)
+    weight = (np.repeat(rgb[rows, cols], s * s, axis=0)
+              * (np.repeat(om_row, s, axis=1).reshape(-1) * np.clip(dirs[:, 2], 0.0, None))[:, None])
+    up = dirs[:, 2] > 0
+    pts = scene.points()
+    for c in range(0, int(up.sum()), 1 << 15):
+        out += scene.visible(pts, dirs[up][c:c + (1 << 15)]) @ weight[up][c:c + (1 << 15)]
+    return out
+
+
+def irradiance_disk_lights(lights, normals=None, samples=DEFAULT_DISK_SAMPLES, angle=None):
+    """Unshadowed irradiance (M, 3) W/m² on unit normals of the lights rendered as Sun cones
+    (radiance Strength/(π sin² a) over the cone, as Cycles renders them; default normals: the
+    256 Fibonacci normals of metrics.irradiance)."""
+    from .normals import fibonacci_sphere
+
+    n = fibonacci_sphere(256) if normals is None else np.asarray(normals, dtype=np.float64)
+    d = np.asarray(lights.directions, dtype=np.float64).reshape(-1, 3)
+    ang = lights.angle if angle is None else np.asarray(angle, dtype=np.float64)
+    half = 0.5 * np.minimum(np.nan_to_num(np.asarray(ang, dtype=np.float64)), np.pi)
+    dirs = cap_directions(d, half, samples)                                  # (N, K, 3)
+    cos = np.clip(np.einsum("mj,nkj->mnk", n, dirs), 0.0, None).mean(axis=2)  # (M, N)
+    return (cos * (2.0 / (1.0 + np.cos(half)))[None, :]) @ np.asarray(lights.rgb, dtype=np.float64)

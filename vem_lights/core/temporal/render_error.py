@@ -1,0 +1,115 @@
+"""The rendered error of one frame's lights against its own map, cheap enough for every frame:
+what the error-targeted light count (light_count.AutoLightCount) steers by.
+
+The scene is the one the accuracy metric renders (a Lambertian plane z = 0 under a sphere of
+radius 1 centred 1.5 above it, points on [−4, 4]²): diffuse shading and a shadow with its
+penumbra, the two things a Sun rig must get right on a set. Each light is rendered as the Blender
+Sun it becomes (a uniform cone of its ``angle`` of radiance Strength/(π sin² a), as Cycles
+renders it; a few directions tiling the cap in equal solid angles); the map is integrated exactly at reduced resolution. The estimate is the relative RMS
+over the plane points, sqrt(Σ(E_lights − E_map)²) / sqrt(Σ E_map²), on luminance.
+
+Cost control (all fixed, nothing depends on the map's content):
+  points    a ``grid`` × ``grid`` tiling of the plane (16 × 16 = 256 points: an RMS over a
+            smooth field, the 64 × 64 of the benchmark metric changes it by a few %);
+  map       box-filtered by ``factor`` (energy kept), except its ``bright`` most energetic
+            pixels at full resolution, taken out before the filter: a sun or a lamp keeps its
+            size (a blurred sun would cast a softer shadow than the map's own and read as error);
+  lights    ``samples`` directions per Sun cone.
+numpy, about 1 M sphere tests at N = 256 (a few ms); see docs/temporal.md for the figures.
+"""
+import numpy as np
+
+from ..envmap import LUMINANCE_REC709, box_downsample, pixel_solid_angles
+from ..sampling.estimators import pixel_centre_directions
+
+_GOLDEN = np.pi * (3.0 - np.sqrt(5.0))
+RADIUS, CENTRE_HEIGHT, HALF_EXTENT = 1.0, 1.5, 4.0
+
+
+def cone_directions(axes, half_angle, samples):
+    """(N·K, 3) directions tiling each cone (axis (N, 3), half-angle (N,) rad) in K equal solid
+    angles (a Fibonacci spiral in 1 − cos and azimuth)."""
+    axes = np.asarray(axes, dtype=np.float64).reshape(-1, 3)
+    a = np.clip(np.asarray(half_angle, dtype=np.float64).reshape(-1), 0.0, np.pi)
+    k = np.arange(samples)
+    cz = 1.0 - ((k + 0.5) / samples)[None, :] * (1.0 - np.cos(a))[:, None]
+    sz = np.sqrt(np.clip(1.0 - cz * cz, 0.0, None))
+    phi = k * _GOLDEN
+    x, y, z = axes[:, 0], axes[:, 1], axes[:, 2]
+    s = np.where(z >= 0.0, 1.0, -1.0)          # orthonormal frame about each axis (Duff et al.)
+    p = -1.0 / (s + z)
+    q = x * y * p
+    u = np.stack([1.0 + s * x * x * p, s * q, -s * x], axis=1)
+    v = np.stack([q, s + y * y * p, -y], axis=1)
+    d = (sz[..., None] * (np.cos(phi)[None, :, None] * u[:, None] + np.sin(phi)[None, :, None] * v[:, None])
+         + cz[..., None] * axes[:, None])
+    return d.reshape(-1, 3)
+
+
+class RenderErrorEstimate:
+    """``estimate(rgb, lights)`` → the relative RMS rendered error (dimensionless) of the lights
+    on the frame's own (H, W, 3) map (see the module docstring)."""
+
+    def __init__(self, layout="latlong", grid=16, factor=4, bright=512, samples=8):
+        if layout != "latlong":
+            # The polar hemisphere maps' pixel directions differ; the estimate needs its grid.
+            raise ValueError(f"the rendered error estimate supports the latlong layout, got {layout!r}")
+        self.layout, self.factor, self.bright, self.samples = layout, int(factor), int(bright), int(samples)
+        e = HALF_EXTENT
+        c = -e + (np.arange(grid) + 0.5) * (2.0 * e / grid)
+        x, y = np.meshgrid(c, c, indexing="xy")
+        self.q = np.stack([-x.ravel(), -y.ravel(), np.full(x.size, CENTRE_HEIGHT)], axis=1)  # point → centre
+        self.c2 = np.sum(self.q * self.q, axis=1)[:, None] - RADIUS ** 2
+        self._fields = {}
+
+    def _visible(self, dirs):
+        b = self.q @ dirs.T
+        return ~((b > 0.0) & (b * b > self.c2))
+
+    def _field(self, w, h):
+        key = (w, h)
+        if key not in self._fields:
+            f = self.factor if (w % self.factor == 0 and h % self.factor == 0) else 1
+            self._fields[key] = (f, pixel_centre_directions(self.layout, w, h),
+                                 np.repeat(pixel_solid_angles(self.layout, w, h), w),
+                                 pixel_centre_directions(self.layout, w // f, h // f),
+                                 np.repeat(pixel_solid_angles(self.layout, w // f, h // f), w // f))
+        return self._fields[key]
+
+    def map_field(self, rgb):
+        """(P,) exact luminance irradiance W/m² of the map at the plane points."""
+        h, w = rgb.shape[:2]
+        f, pix, om, cpix, com = self._field(w, h)
+        lum = np.asarray(rgb, dtype=np.float64).reshape(-1, 3) @ LUMINANCE_REC709
+        energy = lum * om
+        k = min(self.bright, energy.size)
+        top = np.argpartition(-energy, k - 1)[:k] if k else np.zeros(0, np.int64)
+        top = top[(energy[top] > 0) & (pix[top, 2] > 0)]
+        rest = lum.copy()
+        rest[top] = 0.0
+        coarse = box_downsample(rest.reshape(h, w, 1).repeat(3, axis=2), f, self.layout)[..., 0].ravel() if f > 1 else rest
+        dirs = np.concatenate([pix[top], cpix])
+        wt = np.concatenate([energy[top], coarse * com]) * np.clip(dirs[:, 2], 0.0, None)
+        keep = wt > 0
+        return self._visible(dirs[keep]) @ wt[keep]
+
+    def lights_field(self, lights):
+        """(P,) luminance irradiance W/m² of the lights rendered as Sun cones."""
+        d = np.asarray(lights.directions, dtype=np.float64).reshape(-1, 3)
+        if len(d) == 0:
+            return np.zeros(len(self.q))
+        half = 0.5 * np.minimum(np.nan_to_num(lights.angle), np.pi)
+        dirs = cone_directions(d, half, self.samples)
+        wt = np.repeat(np.asarray(lights.rgb, dtype=np.float64) @ LUMINANCE_REC709, self.samples)
+        # Cycles' Sun radiance is S/(π sin² a): Ω_a/(π sin² a) = 2/(1 + cos a) times a cone mean.
+        wt = wt * np.repeat(2.0 / (1.0 + np.cos(half)), self.samples) * np.clip(dirs[:, 2], 0.0, None) / self.samples
+        keep = wt > 0
+        return self._visible(dirs[keep]) @ wt[keep]
+
+    def estimate(self, rgb, lights, exact=None):
+        """Relative RMS rendered error; ``exact`` (map_field of this map) reuses the map's part."""
+        ex = self.map_field(rgb) if exact is None else exact
+        den = float(np.sqrt(np.sum(ex * ex)))
+        if den == 0.0:
+            return 0.0
+        return float(np.sqrt(np.sum((self.lights_field(lights) - ex) ** 2)) / den)
