@@ -13,7 +13,9 @@ orthographic camera whose G×G pixels are the metric's G×G plane cells. Direct 
 (b) the rig: each method's N lights as Sun lamps (lamp_pool.apply_lights: Strength, colour,
     angle from the light's solid angle as the add-on sets them), black world.
 
-Reported per HDRI, method and N (luminance of the plane):
+Reported per HDRI, method and N (RGB irradiance of the plane, over pixels and channels as the
+metric measures; luminance alone as lum_rel_rms — a sunset's cells carry one colour for glow and
+sky, so most of their error there is colour):
   rel_rms       sqrt(Σ(rig − world)²)/sqrt(Σ world²) per pixel, the metric's measure
   rel_rms_block the same on 4×4-pixel means (noise averages out, bias does not)
   noise floor   the same measures between the two world renders (seed 1 against seed 2)
@@ -145,28 +147,31 @@ def set_world(sc, exr_path):
 
 
 def render_irradiance(sc, seed):
-    """(G, G) luminance irradiance W/m² on the plane, rows from y = −e up (the metric's order)."""
+    """(G·G, 3) RGB irradiance W/m² on the plane, rows from y = −e up (the metric's point order)."""
     sc.cycles.seed = seed
     with tempfile.TemporaryDirectory() as tmp:
         sc.render.filepath = os.path.join(tmp, "r.exr")
         sc.render.use_compositing = False
         bpy.ops.render.render(write_still=True)
         img = image_io_read_rgba(os.path.join(tmp, "r.exr"))
-    return np.pi * (img[::-1, :, :3] @ LUM)       # file rows top-down → y increasing
+    return np.pi * img[::-1, :, :3].reshape(-1, 3)     # file rows top-down → y increasing
 
 
 def compare(rig, w1, w2, rig2=None, block=4):
-    """Measures of one render against the world's (see the module docstring); ``rig2`` (another
-    seed of the rig) makes the cross term free of the rig's noise too."""
-    g = w1.shape[0] // block * block
+    """Measures of one render (G·G, 3) against the world's, over pixels and RGB like the metric
+    (see the module docstring); ``rig2`` (another seed of the rig) makes the cross term free of
+    the rig's noise too. ``lum_rel_rms``: the per-pixel measure on luminance alone."""
+    g = int(round(np.sqrt(w1.shape[0])))
 
     def blocks(a):
-        return a[:g, :g].reshape(g // block, block, g // block, block).mean(axis=(1, 3))
+        a = a.reshape(g, g, 3)[:g // block * block, :g // block * block]
+        return a.reshape(g // block, block, g // block, block, 3).mean(axis=(1, 3))
     cross = float(np.sum((rig - w1) * ((rig if rig2 is None else rig2) - w2)))
     return {"rel_rms": metrics.relative_rms(rig, w1),
             "rel_rms_block": metrics.relative_rms(blocks(rig), blocks(w1)),
             "rel_rms_unbiased": math.sqrt(max(cross, 0.0) / float(np.sum(w1 * w2))),
-            "ratio": float(rig.sum() / w1.sum())}
+            "lum_rel_rms": metrics.relative_rms(rig @ LUM, w1 @ LUM),
+            "ratio": float((rig @ LUM).sum() / (w1 @ LUM).sum())}
 
 
 def write_exr(path, rgb):
@@ -197,11 +202,10 @@ def run(hdris, counts, method_names, samples, out_json=None, log=print):
         lamp_pool.clear(sc)
         w1, w2 = render_irradiance(sc, 1), render_irradiance(sc, 2)
         exact = shadow_disk.shadow_exact_fine(m, scene_def)
-        ex_lum = (exact @ LUM).reshape(scene_def.grid, scene_def.grid)
         nf = compare(w2, w1, w2)
         per = {"noise_floor": nf["rel_rms"], "noise_floor_block": nf["rel_rms_block"],
-               "world_vs_exact": metrics.relative_rms(w1, ex_lum),
-               "world_vs_exact_block": compare(w1, ex_lum, ex_lum)["rel_rms_block"], "methods": {}}
+               "world_vs_exact": metrics.relative_rms(w1, exact),
+               "world_vs_exact_block": compare(w1, exact, exact)["rel_rms_block"], "methods": {}}
         log(f"{name}: noise floor {100 * nf['rel_rms']:.2f} % (block {100 * nf['rel_rms_block']:.2f} %), "
             f"world vs exact field {100 * per['world_vs_exact']:.2f} % (block "
             f"{100 * per['world_vs_exact_block']:.2f} %)", flush=True)

@@ -49,7 +49,7 @@ def test_keys_follow_frame_rate_and_delay():
         sc.frame_set(int(np.floor(f)), subframe=float(f - np.floor(f)))
         p = lamp_pool.read_params(sc)
         err = max(err, float(np.abs(sp.euler_to_direction(p.euler) - arr.directions[k]).max()),
-                  float(np.abs(p.energy[:, None] * p.color - arr.rgb[k]).max()))
+                  float(np.abs(p.energy[:, None] * p.color / sp.cone_factor(p.angle)[:, None] - arr.rgb[k]).max()))
     fc = act.layers[0].strips[0].channelbags[0].fcurves[0]
     out = {"x2": float(x[2]), "x9": float(x[9]), "err": err, "interp": fc.keyframe_points[0].interpolation,
            "n_keys": len(fc.keyframe_points), "range": [sc.frame_start, sc.frame_end],

@@ -49,15 +49,16 @@ def test_cap_directions_tile_the_cap(seed):
     assert np.all(off_axis <= 2e-2 * np.sin(half)), f"seed {seed}: mean off the axis {off_axis}"
 
 
-def test_unshadowed_disk_delivers_its_strength_times_cos():
-    """Cycles normalises a Sun's radiance by the cone's projected solid angle: a cone wholly
-    above the horizon gives Strength · cos θ whatever its angle."""
+def test_unshadowed_disk_delivers_its_power_times_cos_times_the_cone_mean():
+    """The rig's Sun spreads the light's power over its cone: wholly above the horizon it gives
+    rgb · cos θ · (1 + cos a)/2 (= its Strength · cos θ)."""
     far = metrics.ShadowScene(radius=1e-9)            # no occluder in effect
     for theta, a in ((0.3, 0.05), (0.8, 0.4), (0.2, 0.9)):
         light = _light([np.sin(theta), 0.0, np.cos(theta)], [2.0, 1.0, 0.5], 2 * np.pi * (1 - np.cos(a)))
         np.testing.assert_allclose(light.angle, 2 * a)
         e = shadow_disk.shadow_disk_lights(light, far, samples=256)
-        np.testing.assert_allclose(e, np.cos(theta) * light.rgb.repeat(len(e), 0), rtol=2e-3)
+        np.testing.assert_allclose(e, np.cos(theta) * (1 + np.cos(a)) / 2 * light.rgb.repeat(len(e), 0),
+                                   rtol=2e-3)
 
 
 def test_zero_angle_is_the_point_light():
@@ -67,12 +68,12 @@ def test_zero_angle_is_the_point_light():
 
 @pytest.mark.parametrize("axis,half", [((1.0, 0.4, 1.2), 0.17), ((-0.5, 0.8, 0.6), 0.3)])
 def test_an_area_source_in_the_map_is_one_disk_light(axis, half):
-    """A uniform cap in the map (a round area light) casts a penumbra; one Sun of the cap's
-    angle whose Strength is the cap's irradiance at normal incidence (L π sin² a = L Ω (1 + cos a)/2)
-    renders it to the quadrature's accuracy, the point light does not."""
+    """A uniform cap in the map (a round area light) casts a penumbra; one light of the cap's
+    power and solid angle, rendered as the rig's Sun, reproduces it to the quadrature's
+    accuracy, the point light does not."""
     m, omega = _cap_map(axis, half, (10.0, 8.0, 6.0))
     exact = metrics.shadow_exact(m)
-    light = _light(axis, np.asarray([10.0, 8.0, 6.0]) * omega * (1 + np.cos(half)) / 2, omega)
+    light = _light(axis, np.asarray([10.0, 8.0, 6.0]) * omega, omega)
     disk = shadow_disk.shadow_disk_error(light, exact=exact)
     point = metrics.relative_rms(metrics.shadow_lights(light), exact)
     print(f"cap half-angle {np.degrees(half):.1f}°: disk {100 * disk:.2f} %, point {100 * point:.2f} %")
@@ -114,13 +115,13 @@ def test_fine_exact_field_agrees_with_subdivided_quadrature_and_softens_a_one_pi
 
 
 def test_irradiance_of_disks_matches_the_cone_integral():
-    """Normals that see the whole cone get Strength·(n·d); the sphere average is the cone's
-    energy Strength · 2/(1 + cos a) · π / (4π) per unit normal density."""
+    """Normals that see the whole cone get rgb (1 + cos a)/2 (n·d); the mean over all normals
+    is the light's energy / 4."""
     a = 0.4
     light = _light([0.0, 0.6, 0.8], [2.0, 2.0, 2.0], 2 * np.pi * (1 - np.cos(a)))
     n = metrics.fibonacci_sphere(4096)
     e = shadow_disk.irradiance_disk_lights(light, n, samples=256)[:, 0]
     cos = n @ light.directions[0]
     full = cos > np.sin(a) + 1e-9                      # sees all of the cone
-    np.testing.assert_allclose(e[full], 2.0 * cos[full], rtol=2e-3)
-    assert e.mean() == pytest.approx(2.0 * 2 / (1 + np.cos(a)) / 4, rel=5e-3)
+    np.testing.assert_allclose(e[full], 2.0 * (1 + np.cos(a)) / 2 * cos[full], rtol=2e-3)
+    assert e.mean() == pytest.approx(2.0 / 4, rel=5e-3)

@@ -58,9 +58,10 @@ def test_usdlux_convention_round_trip_and_values(tmp_path):
     rig_io_usd.write_usd(p, arr, [10.0, 11.0], 24.0, convention="usdlux")
     stage = Usd.Stage.Open(p)
     light = UsdLux.DistantLight(stage.GetPrimAtPath("/VEMLights/VEM_Sun_0003"))
-    peak = arr.rgb[0, 1].max()
-    assert light.GetIntensityAttr().Get(10.0) == pytest.approx(peak, rel=1e-6)
     diam = np.degrees(2 * np.arccos(1 - arr.solid_angle[0, 1] / (2 * np.pi)))
+    # The Sun's Strength (= USD intensity here): the light's power spread over its cone.
+    peak = arr.rgb[0, 1].max() * (1 + np.cos(np.radians(diam) / 2)) / 2
+    assert light.GetIntensityAttr().Get(10.0) == pytest.approx(peak, rel=1e-6)
     assert light.GetAngleAttr().Get(10.0) == pytest.approx(diam, rel=1e-5)
     back, tc, tcps = rig_io_usd.read_usd(p)
     assert tcps == 24.0 and np.abs(back.rgb - arr.rgb).max() < 1e-5
@@ -124,8 +125,10 @@ def test_blender_imports_our_usd_and_exports_what_we_read(tmp_path):
             assert np.allclose(z, arr.directions[k, j], atol=1e-4), "direction after Blender's USD import"
             if k > 0:
                 continue
-            assert np.allclose(rgb, arr.rgb[k, j], rtol=1e-4, atol=1e-5), "strength × colour after Blender's USD import"
             want = 2 * np.arccos(1 - arr.solid_angle[k, j] / (2 * np.pi))
+            # Strength = the light's power spread over its cone (sun_params.sun_strength)
+            assert np.allclose(rgb, arr.rgb[k, j] * (1 + np.cos(want / 2)) / 2, rtol=1e-4, atol=1e-5), \
+                "strength × colour after Blender's USD import"
             assert angle == pytest.approx(want, rel=1e-4)
     back, tc, _ = rig_io_usd.read_usd(theirs)
     assert len(back.ids) == 3 and tc[0] == 1 and tc[-1] == 4

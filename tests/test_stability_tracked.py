@@ -8,7 +8,7 @@ from vem_lights.core.lights import Lights
 from vem_lights.core.sampling.estimator_tracked import TrackedCellEstimator
 from vem_lights.core.sequences import camera_pan, changing_light_count, setting_sun
 from vem_lights.core.temporal import stability_metrics as sm
-from vem_lights.core.temporal.light_count import AutoLightCount, TimeBudget, relative_spread
+from vem_lights.core.temporal.light_count import AutoLightCount, TimeBudget
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 
 
@@ -62,33 +62,16 @@ def test_n_change_leaves_kept_lights_bit_identical():
         np.testing.assert_allclose(rb[2].rgb.sum(0), map_power(seq.frames[2]), rtol=1e-9)
 
 
-def test_auto_count_needs_few_lights_when_a_sun_dominates():
-    from vem_lights.core.sequences.map_ops import add_disc
-    h, w = 64, 128
-    u = np.linspace(0, 1, h)[:, None, None]
-    sky = np.broadcast_to((1.0 + 0.5 * np.cos(np.pi * u)).astype(np.float32), (h, w, 3)).copy()
-    sunny = add_disc(sky, (0.5, 0.2, 0.6), 1.0, [9 * map_power(sky)[1]] * 3)
-    out = {}
-    for name, m in (("sky", sky), ("sunny", sunny)):
-        p = TemporalPipeline("auto", filter=None, n_range=(4, 256), auto_target=2e-2)
-        for _ in range(16):
-            o = p.step(m)
-        out[name] = o
-    # The sun carries 90 % of the power with its own light: the sky's cells matter 10× less.
-    assert out["sunny"].meta["n"] <= 16 and out["sunny"].meta["n_next"] == out["sunny"].meta["n"]
-    assert relative_spread(out["sunny"].meta["raw"]) <= 2e-2
-    assert out["sky"].meta["n"] >= 40
-
-
 def test_controllers_step_limits_and_hysteresis():
-    c = AutoLightCount(target=1e-3, n_min=4, n_max=100, max_step=4)
-    lights = Lights(np.arange(2), np.eye(3)[:2], np.ones((2, 3)), np.ones(2), meta={"spread": np.array([0.01, 0.01])})
-    # estimate = 0.02 / 2 = 0.01, ten times the target: grow by at most 4
-    assert c.next_n(10, lights) == 14
-    lights.meta["spread"] = np.array([9e-4, 0.0])    # estimate 4.5e-4 → want 5 for n = 10: shrink by 4
-    assert c.next_n(10, lights) == 6
-    lights.meta["spread"] = np.array([1.7e-3, 0.0])   # estimate 8.5e-4 → want 9: inside the band, hold
+    c = AutoLightCount(target=0.01, n_min=4, n_max=100, max_step=4, max_rate=0.0)
+    lights = Lights(np.arange(2), np.eye(3)[:2], np.ones((2, 3)), np.ones(2), meta={"render_error": 0.1})
+    assert c.next_n(10, lights) == 14          # ten times the target: grow by at most 4
+    lights.meta["render_error"] = 0.004        # p = log(25)/log(1.4) → clipped to 2: want ~9
+    assert c.next_n(14, lights) == 10
+    lights.meta["render_error"] = 0.0095       # under the target, want inside the band: hold
     assert c.next_n(10, lights) == 10
+    with pytest.raises(ValueError, match="render_error"):
+        c.next_n(10, Lights(np.arange(1), np.eye(3)[:1], np.ones((1, 3)), np.ones(1)))
     b = TimeBudget(0.010, n_min=4, n_max=500, max_step=8, smoothing=1.0)
     assert b.next_n(100, 0.020) == 92          # over budget: shrink at once, max_step
     assert b.next_n(50, 0.0025) == 58          # well under: grow

@@ -75,10 +75,7 @@ def bake_arrays(scene, arr, frame_start=1, time_offset=0.0, compensate_delay=Tru
     euler = sp.direction_to_euler(arr.directions.reshape(-1, 3), rotation_offset).reshape(F, L, 3)
     theta = euler[..., 1]
     phi = np.unwrap(euler[..., 2], axis=0)
-    energy, color = sp.split_rgb(arr.rgb.reshape(-1, 3), intensity_scale)
-    energy, color = energy.reshape(F, L), color.reshape(F, L, 3)
-    angle = np.minimum(np.nan_to_num((2.0 * np.arccos(np.clip(1.0 - arr.solid_angle / (2 * np.pi), -1, 1)))),
-                       sp.MAX_SUN_ANGLE)
+    energy, color, angle = sp.sun_strength(arr.rgb, arr.solid_angle, intensity_scale)
     shadow = None
     if shadow_count >= 0:
         lum = arr.rgb @ np.array([0.2126, 0.7152, 0.0722])

@@ -75,10 +75,8 @@ def write_usd(path, arr, time_codes, time_codes_per_second, intensity_scale=1.0,
     euler = sp.direction_to_euler(arr.directions.reshape(-1, 3), rotation_offset).reshape(F, L, 3)
     theta = np.degrees(euler[..., 1])
     phi = np.degrees(np.unwrap(euler[..., 2], axis=0))
-    energy, color = sp.split_rgb(arr.rgb.reshape(-1, 3), intensity_scale)
-    energy, color = energy.reshape(F, L), color.reshape(F, L, 3)
-    angle = np.degrees(np.minimum(2.0 * np.arccos(np.clip(1.0 - arr.solid_angle / (2 * np.pi), -1, 1)),
-                                  sp.MAX_SUN_ANGLE)) / k_ang
+    energy, color, angle = sp.sun_strength(arr.rgb, arr.solid_angle, intensity_scale)
+    angle = np.degrees(angle) / k_ang
 
     path = os.path.abspath(path)
     folder = os.path.dirname(path)
@@ -180,10 +178,11 @@ def read_usd(path, convention=None):
             expo = l.GetExposureAttr().Get(code) or 0.0
             c = l.GetColorAttr().Get(code)
             c = np.array(c if c is not None else (1.0, 1.0, 1.0))
-            rgb[f, col] = (1.0 if inten is None else inten) * k_int * 2.0 ** expo * c
             ang = l.GetAngleAttr().Get(code)
             half = np.radians(0.53 / k_ang if ang is None else ang) * k_ang / 2.0
             solid[f, col] = 2 * np.pi * (1 - np.cos(half))
+            # The Strength holds the light's power × the cone factor (sun_params.sun_strength).
+            rgb[f, col] = (1.0 if inten is None else inten) * k_int * 2.0 ** expo * c / sp.cone_factor(2.0 * half)
     fps = tcps
     delay = 0.0
     if root:

@@ -4,9 +4,16 @@ Per light k (units as Blender means them):
   euler   (N, 3) XYZ Euler radians (0, θ, φ): rotates the lamp's local +Z onto the direction
           towards the light, so the Sun shines along −Z, towards the scene. θ is the polar angle
           from +Z, φ the azimuth atan2(y, x) plus the rotation offset about world Z.
-  energy  (N,) W/m², the Sun's Strength: the largest channel of rgb × intensity scale, so that
-  color   (N, 3) stays in [0, 1] with energy × color = rgb × scale (docs/rig-format.md).
-  angle   (N,) Sun angular diameter in radians, from the light's solid angle, ≤ π.
+  energy  (N,) W/m², the Sun's Strength: the largest channel of rgb × intensity scale × the
+          cone factor (1 + cos a)/2, so that
+  color   (N, 3) stays in [0, 1] with energy × color = rgb × scale × (1 + cos a)/2.
+  angle   (N,) Sun angular diameter 2a in radians, from the light's solid angle, ≤ π.
+Why the cone factor: Cycles gives a Sun of Strength S and half-angle a the radiance
+S/(π sin² a) over its cone (S stays the irradiance at normal incidence whatever the angle). A
+light is the power rgb of a region of solid angle Ω = 2π(1 − cos a); spread evenly over the cone
+(radiance rgb/Ω) its irradiance at normal incidence is rgb · π sin² a/Ω = rgb (1 + cos a)/2. A
+Strength of rgb would make each wide lamp 2/(1 + cos a) too bright (7 % for a 60° cone, the size
+of a light among 16) and the rig brighter than the world it stands for.
   shadow  (N,) bool: cast shadows (all, or only the K strongest by luminous strength).
 """
 from dataclasses import dataclass
@@ -75,10 +82,31 @@ def shadow_mask(strength, shadow_count=-1):
     return mask
 
 
+def sun_angle(solid_angle):
+    """(…) Sun angular diameter (radians, ≤ π) of the cone of the given solid angle (sr)."""
+    cos_a = np.clip(1.0 - np.asarray(solid_angle, dtype=np.float64) / (2.0 * np.pi), -1.0, 1.0)
+    return np.minimum(np.nan_to_num(2.0 * np.arccos(cos_a)), MAX_SUN_ANGLE)
+
+
+def cone_factor(angle):
+    """(1 + cos a)/2 for an angular diameter 2a: the Strength of a Sun that spreads a power of 1
+    evenly over its cone (see the module docstring)."""
+    return 0.5 * (1.0 + np.cos(0.5 * np.asarray(angle, dtype=np.float64)))
+
+
+def sun_strength(rgb, solid_angle, intensity_scale=1.0):
+    """(energy (…), color (…, 3), angle (…)) of Suns for lights of power rgb (…, 3) W/m² and
+    solid angle (…) sr."""
+    rgb = np.asarray(rgb, dtype=np.float64)
+    angle = sun_angle(solid_angle)
+    energy, color = split_rgb(rgb.reshape(-1, 3), intensity_scale)
+    energy = energy * cone_factor(angle).reshape(-1)
+    return energy.reshape(rgb.shape[:-1]), color.reshape(rgb.shape), angle
+
+
 def sun_params(lights, intensity_scale=1.0, rotation_offset=0.0, shadow_count=-1):
     """SunParams for one frame of core.lights.Lights."""
-    energy, color = split_rgb(lights.rgb, intensity_scale)
-    angle = np.minimum(np.nan_to_num(lights.angle), MAX_SUN_ANGLE)
+    energy, color, angle = sun_strength(lights.rgb, lights.solid_angle, intensity_scale)
     n = len(energy)
     shadow = np.ones(n, dtype=bool) if shadow_count < 0 else shadow_mask(lights.strength, shadow_count)
     return SunParams(np.asarray(lights.ids, dtype=np.int64),

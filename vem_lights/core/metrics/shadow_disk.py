@@ -1,16 +1,14 @@
 """The shadow scene lit by each light as a Blender Sun renders it: a uniform disk of the lamp's
 ``angle`` around its direction, instead of a point.
 
-A Sun of Strength S (W/m², rgb per channel) and angular diameter 2a is, in Cycles, a cone of
-half-angle a of uniform radiance S / (π sin² a) (the distant light samples the cone uniformly in
-solid angle; its radiance is normalised by the cone's projected solid angle, so that S stays the
-irradiance at normal incidence for any angle — measured: a 120° Sun gives 1.33 = 2/(1 + cos 60°)
-times what a radiance of S/Ω_a would, and the same irradiance as a 10° one). At a plane point p
-with normal +Z it gives
-  E(p) = S · (1/(π sin² a)) ∫_cone V(p, ω) max(0, ω·z) dω
-       = S · 2/(1 + cos a) · mean over the cone of V max(0, ω·z),
-which for an unshadowed cone above the horizon is S cos θ (θ the axis' polar angle); its
-penumbra is as wide as the cone. The cone integral is a quadrature over ``samples`` directions that tile the cap
+Cycles renders a Sun of Strength S and angular diameter 2a as a cone of half-angle a of uniform
+radiance S / (π sin² a) (measured: a 120° Sun gives the same irradiance as a 10° one, S cos θ).
+The rig makes a light of power E (rgb, W/m²) and solid angle Ω a Sun of Strength
+E (1 + cos a)/2, Ω = 2π(1 − cos a) (sun_params.sun_strength): radiance E/Ω over the cone, the
+light's energy spread evenly over its cone. At a plane point p with normal +Z it gives
+  E(p) = E · mean over the cone of V(p, ω) max(0, ω·z),
+which for an unshadowed cone above the horizon is E cos θ (1 + cos a)/2 (θ the axis' polar
+angle); its penumbra is as wide as the cone. The cone integral is a quadrature over ``samples`` directions that tile the cap
 in equal solid angles (a Fibonacci spiral in (1 − cos, azimuth): stratified, deterministic), each
 tested against the sphere exactly (shadow.ShadowScene.visible). With 64 directions the penumbra
 is resolved in 1/64 steps of the lamp's power; the unshadowed part is exact to the quadrature of
@@ -56,9 +54,8 @@ def shadow_disk_lights(lights, scene=ShadowScene(), samples=DEFAULT_DISK_SAMPLES
     ang = lights.angle if angle is None else np.asarray(angle, dtype=np.float64)
     half = 0.5 * np.minimum(np.nan_to_num(np.asarray(ang, dtype=np.float64)), np.pi)
     dirs = cap_directions(d, half, samples).reshape(-1, 3)
-    norm = np.repeat(2.0 / (1.0 + np.cos(half)), samples)      # Ω_a / (π sin² a)
     w = (np.repeat(np.asarray(lights.rgb, dtype=np.float64), samples, axis=0)
-         * (norm * np.clip(dirs[:, 2], 0.0, None) / samples)[:, None])
+         * (np.clip(dirs[:, 2], 0.0, None) / samples)[:, None])
     keep = w.any(axis=1)                              # below the horizon or black: no light
     dirs, w = dirs[keep], w[keep]
     pts = scene.points()
@@ -120,9 +117,9 @@ def shadow_exact_fine(rgb, scene=ShadowScene(), layout="latlong", bright=1024, s
 
 
 def irradiance_disk_lights(lights, normals=None, samples=DEFAULT_DISK_SAMPLES, angle=None):
-    """Unshadowed irradiance (M, 3) W/m² on unit normals of the lights rendered as Sun cones
-    (radiance Strength/(π sin² a) over the cone, as Cycles renders them; default normals: the
-    256 Fibonacci normals of metrics.irradiance)."""
+    """Unshadowed irradiance (M, 3) W/m² on unit normals of the lights rendered as the rig's Sun
+    cones (radiance rgb/Ω over the cone; default normals: the 256 Fibonacci normals of
+    metrics.irradiance)."""
     from .normals import fibonacci_sphere
 
     n = fibonacci_sphere(256) if normals is None else np.asarray(normals, dtype=np.float64)
@@ -131,4 +128,4 @@ def irradiance_disk_lights(lights, normals=None, samples=DEFAULT_DISK_SAMPLES, a
     half = 0.5 * np.minimum(np.nan_to_num(np.asarray(ang, dtype=np.float64)), np.pi)
     dirs = cap_directions(d, half, samples)                                  # (N, K, 3)
     cos = np.clip(np.einsum("mj,nkj->mnk", n, dirs), 0.0, None).mean(axis=2)  # (M, N)
-    return (cos * (2.0 / (1.0 + np.cos(half)))[None, :]) @ np.asarray(lights.rgb, dtype=np.float64)
+    return cos @ np.asarray(lights.rgb, dtype=np.float64)

@@ -26,16 +26,17 @@ Per frame:
    only then are lights dropped (ids ≥ m) or added (id i at the warp of sequence point i on
    this frame's map), and the final assignment shares power among the new set. Added lights
    relax from the next frame on.
-5. The Sun each cell light renders as (``sun_cone='moments'``, default). Cycles renders a Sun
-   of Strength S and angular diameter 2a as a cone of uniform radiance S/(π sin² a): on a normal
-   n that sees all of it, S (n·d) whatever a. The cell gives |E c| (n·ĉ), E its energy and c its
-   energy-weighted mean direction. So the light's rgb is the cell's E |c| (its irradiance at
-   normal incidence: a Sun of Strength E would be 1/|c| too bright on every diffuse surface),
-   and the cone is the one whose own mean-direction length (1 + cos a)/2 is |c| — as wide as
-   the cell's light, not as its area: solid_angle = 2π(1 − cos a) = 4π (1 − |c|) = 4π spread/E
+5. The Sun each cell light renders as (``sun_cone='moments'``, default). A light of power E
+   (rgb, W/m²) and solid angle Ω becomes a Sun that spreads E evenly over a cone of half-angle
+   a, Ω = 2π(1 − cos a) (sun_params.sun_strength: Strength E (1 + cos a)/2). On a normal n that
+   sees all of it that gives E (1 + cos a)/2 (n·d); the cell gives |E c| (n·ĉ), c its
+   energy-weighted mean direction. So the cone is the one whose mean-direction length
+   (1 + cos a)/2 is the cell's |c|: it renders the cell's exact irradiance there, and is as
+   wide as the cell's light, not as its area: solid_angle = 4π (1 − |c|) = 4π spread/E
    (``cone_solid_angle``). A cell holding a bright patch in a dim sky gets a narrow cone (a
-   sharp shadow), an even round cell the cap of its own area. With ``sun_cone='region'`` rgb is
-   the cell's energy and solid_angle its area Σ Ω, as the other estimators report.
+   sharp shadow), an even round cell the cap of its own area. With ``sun_cone='region'``
+   solid_angle is the cell's area Σ Ω, as the other estimators report. rgb is the cell's
+   energy either way (the partition of the map's energy stays exact).
 
 Directions point towards the light; rgb is W/m² at normal incidence; solid angle sr.
 """
@@ -285,9 +286,7 @@ class TrackedCellEstimator:
             dirs, rgb_out, solid, spread = cells.step_map(rgb, mask, dirs, iters, self.soft)
         self._dirs = dirs
         if self.sun_cone == "moments":
-            e = rgb_out @ LUMINANCE_REC709
-            solid = cone_solid_angle(e, spread, solid)
-            rgb_out = rgb_out * (1.0 - np.clip(spread / np.where(e > 0, e, 1.0), 0.0, 1.0))[:, None]
+            solid = cone_solid_angle(rgb_out @ LUMINANCE_REC709, spread, solid)
         ids = np.arange(m, dtype=np.int64)
         out_dirs = dirs
         group = np.full(m, -1, np.int64)

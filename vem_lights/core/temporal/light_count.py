@@ -1,18 +1,24 @@
-"""Adaptive light count (issue 4 item 3): 'auto' N from the frame's own error estimate, and a
-controller that holds a time budget. Both only propose the next frame's N; with the tracked
-estimator a change of N moves no existing light (ids 0 … N−1 stay, the newest go or come).
+"""Adaptive light count (issue 4 item 3): the smallest N whose rendered error meets a target,
+and controllers that hold a time budget. All only propose the next frame's N (``next_n(n, …)``);
+with the tracked estimator a change of N moves no existing light (ids 0 … N−1 stay, the newest
+go or come), and the temporal filter makes the change fade.
 
-Error estimate (from the frame itself, no exact integral): the tracked estimator reports per
-cell E_i (1 − |c_i|) (meta['spread'], W/m²), E_i its energy and c_i its energy-weighted mean
-direction; 1 − |c| ≈ σ²/2 for RMS angular radius σ. It is the light's irradiance error on any
-normal that sees its whole cell (the cell gives n·Σ L ω⃗ Ω = |E c| (n·ĉ), the light E (n·ĉ)).
-``relative_spread`` = Σ spread / total power. Compact sources with their own lights add power
-and no spread, so a sunny sky needs the sun plus few cells; a sky without one needs cells small
-enough on their own (the estimate measures cell size, so smooth and busy skies without a sun
-need similar N).
-For cells of equal area on a smooth map σ² ∝ 1/N, so the N that meets a target is ≈
-N · estimate / target; the controller moves towards it by at most ``max_step`` per frame with
-a 25 % hysteresis band (no oscillation between neighbouring N on a static map).
+Error target (``AutoLightCount``): the user gives the error a render may have instead of N. The
+error is the frame's rendered error of its own lights against its own map
+(render_error.RenderErrorEstimate, meta['render_error'] of the raw lights: the plane-under-a-
+sphere scene with each light as the Blender Sun it becomes, relative RMS over points and RGB).
+Default ``DEFAULT_TARGET`` = 1 %: the eye's threshold for a difference of luminance over a
+large, smooth area is about 1–2 % (Weber fraction at photopic levels), and a rig's error is
+smooth over the image (shading, penumbrae), so at 1 % RMS a side-by-side with the world-lit
+render shows no difference. Per frame the controller knows the error e at the N it drew;
+error falls as a power of N, e(N′) ≈ e(N)·(N/N′)^p, with p measured between the last two
+counts it drew (1 until it has two, clipped to [0.5, 2]), so the N that meets the target is
+≈ N·(e/target)^(1/p). Stability rules: N moves towards it by at most max(max_step,
+``max_rate``·N) lights per frame; it grows whenever the error is over the target, shrinks only
+when the predicted count is below N/HYSTERESIS (25 % band: no oscillation on a static map, and
+a settled N at most 1.25× the smallest that meets the target).
+A sunny sky gets a sharp sun (its own light) plus few cells; an overcast one few cells with
+wide, soft Suns; a busy one more.
 ``TimeBudget`` holds the sampling time (cost ∝ N); ``FrameBudget`` holds a measured frame time
 with an affine cost model (the preview's frame rate: docs/preview.md); both step through
 ``budget_step``.
@@ -23,8 +29,9 @@ import numpy as np
 
 from ..envmap import LUMINANCE_REC709
 
-DEFAULT_TARGET = 2e-3
+DEFAULT_TARGET = 0.01
 HYSTERESIS = 1.25
+SLOPE_RANGE = (0.5, 2.0)
 
 
 def relative_spread(lights):
@@ -44,16 +51,50 @@ def _towards(n, want, max_step, n_min, n_max):
 
 
 class AutoLightCount:
-    """Smallest N whose estimate is below ``target``, approached max_step lights per frame."""
+    """Smallest N whose rendered error (meta['render_error'] of the frame's raw lights) is at
+    most ``target`` (a fraction: 0.01 = 1 % relative RMS), approached within the stability
+    rules of the module docstring. ``error`` and ``wanted`` hold the last frame's figures (the
+    panel shows them)."""
 
-    def __init__(self, target=DEFAULT_TARGET, n_min=4, n_max=256, max_step=4):
+    def __init__(self, target=DEFAULT_TARGET, n_min=4, n_max=256, max_step=4, max_rate=0.125):
         if not target > 0:
-            raise ValueError(f"auto light count needs a positive target, got {target!r}")
+            raise ValueError(f"auto light count needs a positive error target, got {target!r}")
         self.target, self.n_min, self.n_max, self.max_step = float(target), int(n_min), int(n_max), int(max_step)
+        self.max_rate = float(max_rate)
+        self.error = None
+        self.wanted = None
+        self._seen = {}            # n → error measured there (latest)
+        self._order = []           # counts in the order last drawn
+
+    def slope(self):
+        """Exponent p of e ∝ N^−p between the two counts drawn last (1 before there are two)."""
+        if len(self._order) < 2:
+            return 1.0
+        a, b = self._order[-2], self._order[-1]
+        ea, eb = self._seen[a], self._seen[b]
+        if ea <= 0 or eb <= 0:
+            return 1.0
+        return float(np.clip(math.log(ea / eb) / math.log(b / a), *SLOPE_RANGE))
 
     def next_n(self, n, lights):
-        est = relative_spread(lights)
-        return _towards(n, math.ceil(n * est / self.target), self.max_step, self.n_min, self.n_max)
+        e = lights.meta.get("render_error")
+        if e is None:
+            raise ValueError("the error-targeted light count needs meta['render_error'] "
+                             "(TemporalPipeline('auto') computes it)")
+        n, e = int(n), float(e)
+        self.error = e
+        if n in self._order:
+            self._order.remove(n)
+        self._order.append(n)
+        self._seen[n] = e
+        if e <= 0:
+            want = self.n_min
+        else:
+            want = math.ceil(n * (e / self.target) ** (1.0 / self.slope()))
+        if e > self.target:
+            want = max(want, n + 1)      # over the target: always grow
+        self.wanted = min(max(want, self.n_min), self.n_max)
+        return _towards(n, want, max(self.max_step, math.ceil(self.max_rate * n)), self.n_min, self.n_max)
 
 
 def budget_step(n, fit, room, max_step, n_min, shrink_to=None, max_shrink=None):

@@ -4,16 +4,20 @@ what the error-targeted light count (light_count.AutoLightCount) steers by.
 The scene is the one the accuracy metric renders (a Lambertian plane z = 0 under a sphere of
 radius 1 centred 1.5 above it, points on [−4, 4]²): diffuse shading and a shadow with its
 penumbra, the two things a Sun rig must get right on a set. Each light is rendered as the Blender
-Sun it becomes (a uniform cone of its ``angle`` of radiance Strength/(π sin² a), as Cycles
-renders it; a few directions tiling the cap in equal solid angles); the map is integrated exactly at reduced resolution. The estimate is the relative RMS
-over the plane points, sqrt(Σ(E_lights − E_map)²) / sqrt(Σ E_map²), on luminance.
+Sun it becomes (its power spread evenly over a cone of its ``angle``, as sun_params makes it
+and Cycles renders it; a few directions tiling the cap in equal solid angles); the map is integrated exactly at reduced resolution. The estimate is the relative RMS
+over the plane points and RGB, sqrt(Σ(E_lights − E_map)²) / sqrt(Σ E_map²) — the accuracy metric's
+measure (on a sunset sky most of it is colour: one light per cell carries one colour for an
+orange sun's glow and blue sky alike, so luminance alone reads 3–4× lower there).
 
 Cost control (all fixed, nothing depends on the map's content):
   points    a ``grid`` × ``grid`` tiling of the plane (16 × 16 = 256 points: an RMS over a
             smooth field, the 64 × 64 of the benchmark metric changes it by a few %);
   map       box-filtered by ``factor`` (energy kept), except its ``bright`` most energetic
-            pixels at full resolution, taken out before the filter: a sun or a lamp keeps its
-            size (a blurred sun would cast a softer shadow than the map's own and read as error);
+            pixels at full resolution, taken out before the filter and each split into
+            ``subdivide``² cells: a sun or a lamp keeps its size and square pixels (a blurred sun
+            would cast a softer shadow than the map's own, a pixel-centre one a harder one, and
+            either would read as error);
   lights    ``samples`` directions per Sun cone.
 numpy, about 1 M sphere tests at N = 256 (a few ms); see docs/temporal.md for the figures.
 """
@@ -50,11 +54,12 @@ class RenderErrorEstimate:
     """``estimate(rgb, lights)`` → the relative RMS rendered error (dimensionless) of the lights
     on the frame's own (H, W, 3) map (see the module docstring)."""
 
-    def __init__(self, layout="latlong", grid=16, factor=4, bright=512, samples=8):
+    def __init__(self, layout="latlong", grid=16, factor=4, bright=256, subdivide=3, samples=8):
         if layout != "latlong":
             # The polar hemisphere maps' pixel directions differ; the estimate needs its grid.
             raise ValueError(f"the rendered error estimate supports the latlong layout, got {layout!r}")
         self.layout, self.factor, self.bright, self.samples = layout, int(factor), int(bright), int(samples)
+        self.subdivide = int(subdivide)
         e = HALF_EXTENT
         c = -e + (np.arange(grid) + 0.5) * (2.0 * e / grid)
         x, y = np.meshgrid(c, c, indexing="xy")
@@ -77,33 +82,53 @@ class RenderErrorEstimate:
         return self._fields[key]
 
     def map_field(self, rgb):
-        """(P,) exact luminance irradiance W/m² of the map at the plane points."""
+        """(P, 3) exact irradiance W/m² of the map at the plane points."""
         h, w = rgb.shape[:2]
         f, pix, om, cpix, com = self._field(w, h)
-        lum = np.asarray(rgb, dtype=np.float64).reshape(-1, 3) @ LUMINANCE_REC709
-        energy = lum * om
+        rad = np.asarray(rgb, dtype=np.float64).reshape(-1, 3)
+        energy = (rad @ LUMINANCE_REC709) * om
         k = min(self.bright, energy.size)
         top = np.argpartition(-energy, k - 1)[:k] if k else np.zeros(0, np.int64)
         top = top[(energy[top] > 0) & (pix[top, 2] > 0)]
-        rest = lum.copy()
+        rest = rad.copy()
         rest[top] = 0.0
-        coarse = box_downsample(rest.reshape(h, w, 1).repeat(3, axis=2), f, self.layout)[..., 0].ravel() if f > 1 else rest
-        dirs = np.concatenate([pix[top], cpix])
-        wt = np.concatenate([energy[top], coarse * com]) * np.clip(dirs[:, 2], 0.0, None)
-        keep = wt > 0
+        coarse = box_downsample(rest.reshape(h, w, 3), f, self.layout).reshape(-1, 3) if f > 1 else rest
+        sd, share = self._split(top, w, h)
+        dirs = np.concatenate([sd, cpix])
+        wt = np.concatenate([np.repeat(rad[top] * om[top, None], self.subdivide ** 2, axis=0) * share[:, None],
+                             coarse * com[:, None]]) * np.clip(dirs[:, 2:3], 0.0, None)
+        keep = wt.any(axis=1)
         return self._visible(dirs[keep]) @ wt[keep]
 
+    def _split(self, idx, w, h):
+        """Directions (k·s², 3) of the s × s cells of pixels idx and each cell's share of its
+        pixel's solid angle."""
+        s = self.subdivide
+        rows, cols = idx // w, idx % w
+        f = (np.arange(s) + 0.5) / s
+        dt = np.pi / h
+        t0 = rows * dt
+        th = t0[:, None] + f[None, :] * dt                                   # (k, s)
+        fe = np.arange(s + 1) / s
+        cz = np.cos(t0[:, None] + fe[None, :] * dt)
+        share = (cz[:, :-1] - cz[:, 1:]) / (cz[:, :1] - cz[:, -1:])         # (k, s) of the pixel's Ω
+        phi = 2.0 * np.pi * (0.5 - (cols[:, None] + f[None, :]) / w)         # (k, s)
+        st, ct = np.sin(th)[:, :, None], np.cos(th)[:, :, None]
+        d = np.stack([st * np.cos(phi)[:, None, :], st * np.sin(phi)[:, None, :],
+                      np.broadcast_to(ct, (len(idx), s, s))], axis=-1).reshape(-1, 3)
+        return d, (share[:, :, None] / s * np.ones((1, 1, s))).reshape(-1)
+
     def lights_field(self, lights):
-        """(P,) luminance irradiance W/m² of the lights rendered as Sun cones."""
+        """(P, 3) irradiance W/m² of the lights rendered as Sun cones."""
         d = np.asarray(lights.directions, dtype=np.float64).reshape(-1, 3)
         if len(d) == 0:
-            return np.zeros(len(self.q))
+            return np.zeros((len(self.q), 3))
         half = 0.5 * np.minimum(np.nan_to_num(lights.angle), np.pi)
         dirs = cone_directions(d, half, self.samples)
-        wt = np.repeat(np.asarray(lights.rgb, dtype=np.float64) @ LUMINANCE_REC709, self.samples)
-        # Cycles' Sun radiance is S/(π sin² a): Ω_a/(π sin² a) = 2/(1 + cos a) times a cone mean.
-        wt = wt * np.repeat(2.0 / (1.0 + np.cos(half)), self.samples) * np.clip(dirs[:, 2], 0.0, None) / self.samples
-        keep = wt > 0
+        # The rig's Sun spreads rgb evenly over its cone (sun_params.sun_strength): a cone mean.
+        f = np.clip(dirs[:, 2], 0.0, None) / self.samples
+        wt = np.repeat(np.asarray(lights.rgb, dtype=np.float64), self.samples, axis=0) * f[:, None]
+        keep = wt.any(axis=1)
         return self._visible(dirs[keep]) @ wt[keep]
 
     def estimate(self, rgb, lights, exact=None):

@@ -39,11 +39,16 @@ from ..envmap import LUMINANCE_REC709
 from ..sampling.sampler import sample_lights
 from .clustering import Clusterer
 from ..lights import Lights
+from ..pixel_pdf import validated_map
 from .light_count import AutoLightCount, TimeBudget
+from .render_error import RenderErrorEstimate
 from .filter_design import load_preset
 from .light_filter import DEFAULT_CAPACITY, LightFilter
 from .source_filter import SourceFilter
 from .share_filter import CellShareFilter
+
+
+AUTO_START = 64
 
 
 def default_restart_deg(n):
@@ -60,7 +65,8 @@ class TemporalPipeline:
                  source_filter="fir", preview_budget=None, native_frame=True, source_offsets=True,
                  cell_filter="shares"):
         self.auto = n == "auto"
-        self.n = int(n_range[0] if self.auto else n)
+        # 'auto' starts from the usual count (64, within the range) and moves to the target.
+        self.n = int(min(max(AUTO_START, n_range[0]), n_range[1]) if self.auto else n)
         self.layout = layout
         self.tracker = None
         if estimator == "tracked":
@@ -73,6 +79,8 @@ class TemporalPipeline:
         lo, hi = n_range
         self.count = AutoLightCount(auto_target, lo, hi) if self.auto and auto_target else (
             AutoLightCount(n_min=lo, n_max=hi) if self.auto else None)
+        # The error the count steers by: the frame's own lights rendered against its own map.
+        self.render_error = RenderErrorEstimate(layout) if self.auto else None
         self.budget = TimeBudget(time_budget_s, lo, hi) if time_budget_s else None
         # The preview's frame budget (preview_reference/frame_budget.PreviewFrameStats, or any
         # object with .limit: lights the preview can draw, None = no limit): N never exceeds it,
@@ -195,6 +203,7 @@ class TemporalPipeline:
         seconds = time.perf_counter() - t0
         n_next = n
         if self.count:
+            raw.meta["render_error"] = self.render_error.estimate(validated_map(rgb, True)[0], raw)
             n_next = self.count.next_n(n, raw)
         if self.budget:
             n_next = min(n_next, self.budget.next_n(n, seconds))
