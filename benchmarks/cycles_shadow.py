@@ -47,8 +47,8 @@ import numpy as np  # noqa: E402
 from common import bundled_maps, machine  # noqa: E402
 from cycles_accuracy import image_io_read_rgba  # noqa: E402
 from vem_lights.blender import lamp_pool  # noqa: E402
-from vem_lights.core import metrics  # noqa: E402
-from vem_lights.core.metrics import shadow_disk  # noqa: E402
+from vem_eval import metrics  # noqa: E402
+from vem_eval.metrics import shadow_disk  # noqa: E402
 
 LUM = np.array([0.2126, 0.7152, 0.0722])
 
@@ -56,7 +56,7 @@ LUM = np.array([0.2126, 0.7152, 0.0722])
 def rig_methods():
     """name → f(map, n) → Lights: the rig the add-on bakes (the temporal pipeline's estimator on a
     still map, settled), the sampler's default and the baselines."""
-    from vem_lights.core.baselines import median_cut, variance_minimisation
+    from vem_eval.baselines import median_cut, variance_minimisation
     from vem_lights.core.sampling import sampler
     from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 

@@ -4,9 +4,10 @@ matched to the cell's moments."""
 import numpy as np
 import pytest
 
-from vem_lights.core import envmap, metrics
+from vem_lights.core import envmap
+from vem_eval import metrics
 from vem_lights.core.lights import Lights
-from vem_lights.core.metrics import shadow_disk
+from vem_eval.metrics import shadow_disk
 from vem_lights.core.sampling.estimator_tracked import TrackedCellEstimator, cone_solid_angle
 
 

@@ -6,8 +6,8 @@ import pytest
 from vem_lights.core.envmap import LUMINANCE_REC709, pixel_solid_angles
 from vem_lights.core.lights import Lights
 from vem_lights.core.sampling.estimator_tracked import TrackedCellEstimator
-from vem_lights.core.sequences import camera_pan, changing_light_count, setting_sun
-from vem_lights.core.temporal import stability_metrics as sm
+from vem_eval.sequences import camera_pan, changing_light_count, setting_sun
+from vem_eval import stability_metrics as sm
 from vem_lights.core.temporal.light_count import AutoLightCount, TimeBudget
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 

@@ -13,7 +13,8 @@ a light crossing φ = ±π does not spin round between keys.
 import bpy
 import numpy as np
 
-from ..core import frame_map, sun_params as sp
+from ..core.envmap import LUMINANCE_REC709
+from ..core.rig import timing as frame_map, sun_params as sp
 from . import lamp_pool
 
 ACTION = "VEM Rig"
@@ -61,7 +62,7 @@ def bake_arrays(scene, arr, frame_start=1, time_offset=0.0, compensate_delay=Tru
     """Keyframe every lamp for every frame of core.rig_arrays.RigArrays; returns the action.
 
     progress(done_lamps, total_lamps) is called as lamps are written."""
-    from ..blender.settings import scene_fps
+    from .settings import scene_fps
 
     F, L = arr.rgb.shape[:2]
     if F == 0:
@@ -78,7 +79,7 @@ def bake_arrays(scene, arr, frame_start=1, time_offset=0.0, compensate_delay=Tru
     energy, color, angle = sp.sun_strength(arr.rgb, arr.solid_angle, intensity_scale)
     shadow = None
     if shadow_count >= 0:
-        lum = arr.rgb @ np.array([0.2126, 0.7152, 0.0722])
+        lum = arr.rgb @ LUMINANCE_REC709
         shadow = np.stack([sp.shadow_mask(lum[f], shadow_count) for f in range(F)]).astype(np.float32)
 
     act = bpy.data.actions.new(ACTION)

@@ -39,6 +39,7 @@ from ..envmap import LUMINANCE_REC709
 from ..sampling.sampler import sample_lights
 from .clustering import Clusterer
 from ..lights import Lights
+from ..pipeline.settings import DEFAULTS
 from ..pixel_pdf import validated_map
 from .light_count import AutoLightCount, TimeBudget
 from .render_error import RenderErrorEstimate
@@ -58,12 +59,20 @@ def default_restart_deg(n):
 
 
 class TemporalPipeline:
-    def __init__(self, n=64, filter="paper", cluster_q=None, c_f=1.85, layout="latlong",
-                 warp="hds", estimator="tracked", sanitize=False, restart_deg="auto",
+    """sample → restarts → filter → cluster, one frame per ``step``. Every default is the one
+    set in core/pipeline/settings.py (DEFAULTS), so ``TemporalPipeline()`` is what the panel's
+    buttons and the CLI run; pipeline/build.make_temporal builds one from a Settings."""
+
+    def __init__(self, n=DEFAULTS.light_count, filter=DEFAULTS.filter_name(), cluster_q=None, c_f=1.85,
+                 layout=DEFAULTS.projection, warp=DEFAULTS.warp, estimator=DEFAULTS.estimator,
+                 sanitize=True, restart_deg="auto",
                  restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True,
                  tracked_options=None, auto_target=None, n_range=(4, 256), time_budget_s=None,
                  source_filter="fir", preview_budget=None, native_frame=True, source_offsets=True,
                  cell_filter="shares"):
+        # What identifies this pipeline's output (a bake's checkpoint refuses another's).
+        self.config = {k: getattr(v, "name", v) for k, v in locals().items()
+                       if k not in ("self", "preview_budget")}
         self.auto = n == "auto"
         # 'auto' starts from the usual count (64, within the range) and moves to the target.
         self.n = int(min(max(AUTO_START, n_range[0]), n_range[1]) if self.auto else n)
@@ -71,7 +80,7 @@ class TemporalPipeline:
         self.tracker = None
         if estimator == "tracked":
             from ..sampling.estimator_tracked import TrackedCellEstimator
-            opts = dict(source_id_base=int(capacity) - 1)
+            opts = dict(source_id_base=int(capacity) - 1, sources=DEFAULTS.sun_extraction)
             opts.update(tracked_options or {})
             self.tracker = TrackedCellEstimator(layout, sanitize=sanitize, **opts)
         elif self.auto:
