@@ -46,33 +46,12 @@ import numpy as np  # noqa: E402
 
 from common import bundled_maps, machine  # noqa: E402
 from cycles_accuracy import image_io_read_rgba  # noqa: E402
+from cycles_shadow_methods import rig_methods  # noqa: E402
 from vem_lights.blender import lamp_pool  # noqa: E402
 from vem_eval import metrics  # noqa: E402
 from vem_eval.metrics import shadow_disk  # noqa: E402
 
 LUM = np.array([0.2126, 0.7152, 0.0722])
-
-
-def rig_methods():
-    """name → f(map, n) → Lights: the rig the add-on bakes (the temporal pipeline's estimator on a
-    still map, settled), the sampler's default and the baselines."""
-    from vem_eval.baselines import median_cut, variance_minimisation
-    from vem_lights.core.sampling import sampler
-    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
-
-    def ours(m, n, **kw):
-        tp = TemporalPipeline(n, sanitize=True, **kw)
-        for _ in range(int(math.ceil(tp.delay_frames)) + 2):
-            lights = tp.step(m)
-        return lights
-
-    def ours_region(m, n):      # the cells' Suns as wide as their areas (the former rig)
-        return ours(m, n, tracked_options={"sun_cone": "region"})
-
-    return {"ours": ours,
-            "ours:region": lambda m, n: ours_region(m, n),
-            "ours:sampler": lambda m, n: sampler.sample_lights(m, n, sanitize=True),
-            "median_cut": median_cut, "variance_min": variance_minimisation}
 
 
 def build_scene(scene_def, samples):

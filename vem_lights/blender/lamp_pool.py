@@ -75,6 +75,9 @@ def ensure(scene, ids):
         obj = bpy.data.objects.new(name, data)
         obj[ID_PROP] = lid
         obj.rotation_mode = "XYZ"
+        if getattr(getattr(scene, "vem_lights", None), "world_reflections", False):
+            from . import world_reflections
+            world_reflections.lamp(obj, True)
         coll.objects.link(obj)
         have[lid] = obj
     _CACHE.clear()
@@ -191,8 +194,19 @@ def apply_params(scene, params, tag=True):
 
 
 def apply_lights(scene, lights, intensity_scale=1.0, rotation_offset=0.0, shadow_count=-1):
-    """Make the pool show one frame of core.lights.Lights."""
+    """Make the pool show one frame of core.lights.Lights (and the panel its count and, when the
+    pipeline measured it, its rendered error)."""
+    show_count(scene, lights)
     return apply_params(scene, sp.sun_params(lights, intensity_scale, rotation_offset, shadow_count))
+
+
+def show_count(scene, lights):
+    p = getattr(scene, "vem_lights", None)
+    if p is None:
+        return
+    err = lights.meta.get("raw", lights).meta.get("render_error") if lights.meta else None
+    p.chosen_lights = len(lights)
+    p.estimated_error_pct = -1.0 if err is None else 100.0 * float(err)
 
 
 def apply_lights_naive(scene, lights, intensity_scale=1.0, rotation_offset=0.0, shadow_count=-1):

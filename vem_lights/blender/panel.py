@@ -52,11 +52,17 @@ class VEM_PT_lights(_Base, bpy.types.Panel):
         col.prop(s, "light_count")
         if s.light_count_mode == "BUDGET":
             col.prop(s, "fps_budget")
+        if s.light_count_mode == "AUTO":
+            col.prop(s, "error_target_pct")
+        if s.chosen_lights > 0:
+            err = f", estimated error {s.estimated_error_pct:.2f} %" if s.estimated_error_pct >= 0 else ""
+            col.label(text=f"Chosen N {s.chosen_lights}{err}")
         col.prop(s, "estimator")
         col.prop(s, "warp")
         col.prop(s, "fir_preset")
         col.prop(s, "cluster_budget")
         col.prop(s, "sun_extraction")
+        col.prop(s, "world_reflections")
         col.prop(s, "intensity_scale")
         col.prop(s, "rotation_offset")
         col.prop(s, "shadow_count")

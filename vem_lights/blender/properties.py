@@ -8,6 +8,11 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, St
 from ..core.pipeline.settings import DEFAULTS as D
 
 
+def _world_reflections(scene, on):
+    from . import world_reflections
+    world_reflections.apply(scene, on)
+
+
 def _fir_items(self, context):
     # AUTO first: a dynamic enum's default is its first item (Settings.fir_preset).
     items = [("AUTO", "Auto", "The FIR designed for the source's frame rate (presets/fir/fir_<fps>fps)"),
@@ -67,6 +72,10 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
         name="Lights", default=D.light_count, min=1, max=4096, soft_max=1024,
         description="Number of sun lamps (N); lamp i is the same light for every N")
     fps_budget: FloatProperty(name="Target FPS", default=D.fps_budget, min=1.0, max=240.0)
+    error_target_pct: FloatProperty(
+        name="Error target (%)", default=D.error_target_pct, min=0.05, max=20.0,
+        description="Auto: the fewest lights whose rendered error (diffuse shading and shadows, RMS) "
+                    "stays under this; 1 % is about what the eye can see on smooth shading")
     warp: EnumProperty(
         name="Warp", default=D.warp,
         items=[("hds", "HDS (paper)", "Havran et al.'s warp: concentric disk, interpolated CDFs, equal-area sphere"),
@@ -115,5 +124,14 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
     live_status: StringProperty(name="Status", default="", options={"SKIP_SAVE"})
     live_fps: FloatProperty(name="FPS", default=0.0, options={"SKIP_SAVE"})
     live_latency_ms: FloatProperty(name="Latency (ms)", default=0.0, options={"SKIP_SAVE"})
+    world_reflections: BoolProperty(
+        name="Reflections from the world", default=D.world_reflections,
+        update=lambda self, context: _world_reflections(context.scene, self.world_reflections),
+        description="The world (the environment map) is seen by glossy rays only and the lamps by "
+                    "all others: reflections show the real environment, diffuse light and shadows "
+                    "come from the lamps (Cycles; EEVEE: the lamps' specular is off)")
+    # --- the count the last frame drew (Auto shows it with its estimated error) -----------
+    chosen_lights: IntProperty(name="Chosen N", default=0, options={"SKIP_SAVE"})
+    estimated_error_pct: FloatProperty(name="Estimated error (%)", default=-1.0, options={"SKIP_SAVE"})
     # --- last result ---------------------------------------------------------------------
     last_report: StringProperty(name="Last", default="", options={"SKIP_SAVE"})

@@ -37,7 +37,8 @@ def make_temporal(s, preview_budget=None, sanitize=True):
     """core/temporal's per-frame pipeline (sample → filter → cluster, adaptive N) for Settings:
     the estimator, warp and filter preset they name (filter_name: AUTO is the FIR for the
     source's frame rate), a cluster budget Q, the light-count mode. AUTO: the smallest N (≥ 4,
-    ≤ light_count) whose per-frame error estimate meets the target; BUDGET: the largest N
+    ≤ light_count) whose rendered error (the frame's own lights against its own map) is at most
+    error_target_pct; BUDGET: the largest N
     (≤ light_count) whose measured sampling time fits 1 / fps_budget. preview_budget (the VEM
     Preview's frame_budget.PreviewFrameStats, live mode): N also stays within the lights the
     preview's frame budget lets it draw. sanitize=False: a non-finite or negative pixel is an
@@ -53,6 +54,7 @@ def make_temporal(s, preview_budget=None, sanitize=True):
                             layout=s.projection, warp=s.warp, estimator=s.estimator, sanitize=sanitize,
                             cluster_q=s.cluster_budget or None, n_range=(min(4, n_max), n_max),
                             time_budget_s=1.0 / s.fps_budget if mode == "BUDGET" else None,
+                            auto_target=s.error_target_pct / 100.0 if mode == "AUTO" else None,
                             tracked_options={"sources": bool(s.sun_extraction)},
                             preview_budget=preview_budget)
 

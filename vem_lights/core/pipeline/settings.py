@@ -28,6 +28,8 @@ class Settings:
     light_count: int = 64
     light_count_mode: str = "FIXED"   # FIXED | AUTO (adaptive N, up to light_count) | BUDGET
     fps_budget: float = 25.0          # BUDGET: frames per second the sampling must keep
+    error_target_pct: float = 1.0     # AUTO: rendered error (% RMS) the count keeps under: 1 % is
+                                      # about the eye's threshold for smooth luminance differences
     estimator: str = "tracked"        # tracked (stateful cells) | cell (stateless) | paper (equal power)
     warp: str = "hds"                 # hds (Havran et al.) | standard (marginal/conditional)
     fir_preset: str = "AUTO"          # AUTO: the FIR for source_fps; NONE: off; or a presets/fir name
@@ -37,6 +39,7 @@ class Settings:
     intensity_scale: float = 1.0
     rotation_offset: float = 0.0
     shadow_count: int = -1            # only the K strongest lamps cast shadows; -1: all
+    world_reflections: bool = False   # the world lights glossy rays only, the lamps the rest
     # --- playback / bake ---------------------------------------------------------------------
     frame_mapping: str = "nearest"    # nearest | hold | linear
     time_offset: float = 0.0

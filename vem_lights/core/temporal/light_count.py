@@ -15,8 +15,9 @@ error falls as a power of N, e(N′) ≈ e(N)·(N/N′)^p, with p measured betwe
 counts it drew (1 until it has two, clipped to [0.5, 2]), so the N that meets the target is
 ≈ N·(e/target)^(1/p). Stability rules: N moves towards it by at most max(max_step,
 ``max_rate``·N) lights per frame; it grows whenever the error is over the target, shrinks only
-when the predicted count is below N/HYSTERESIS (25 % band: no oscillation on a static map, and
-a settled N at most 1.25× the smallest that meets the target).
+when the predicted count is below N/TARGET_BAND (10 %: a settled N at most 1.1× the smallest the
+estimate lets meet the target, and no oscillation: the estimate of a still map is the same every
+frame, and p is only re-measured between counts ≥ 10 % apart).
 A sunny sky gets a sharp sun (its own light) plus few cells; an overcast one few cells with
 wide, soft Suns; a busy one more.
 ``TimeBudget`` holds the sampling time (cost ∝ N); ``FrameBudget`` holds a measured frame time
@@ -31,6 +32,7 @@ from ..envmap import LUMINANCE_REC709
 
 DEFAULT_TARGET = 0.01
 HYSTERESIS = 1.25
+TARGET_BAND = 1.1
 SLOPE_RANGE = (0.5, 2.0)
 
 
@@ -41,11 +43,11 @@ def relative_spread(lights):
     return float(spread.sum() / total) if total > 0 and spread.size else 0.0
 
 
-def _towards(n, want, max_step, n_min, n_max):
+def _towards(n, want, max_step, n_min, n_max, band=HYSTERESIS):
     want = min(max(int(want), n_min), n_max)
     if want > n:
         return min(n + max_step, want)
-    if want * HYSTERESIS < n:
+    if want * band < n:
         return max(n - max_step, want)
     return n
 
@@ -67,10 +69,15 @@ class AutoLightCount:
         self._order = []           # counts in the order last drawn
 
     def slope(self):
-        """Exponent p of e ∝ N^−p between the two counts drawn last (1 before there are two)."""
-        if len(self._order) < 2:
+        """Exponent p of e ∝ N^−p between the newest count and the latest one drawn at least 10 %
+        away from it (1 before there is one)."""
+        if not self._order:
             return 1.0
-        a, b = self._order[-2], self._order[-1]
+        b = self._order[-1]
+        far = [a for a in self._order[:-1] if max(a, b) >= TARGET_BAND * min(a, b)]
+        if not far:
+            return 1.0
+        a = far[-1]
         ea, eb = self._seen[a], self._seen[b]
         if ea <= 0 or eb <= 0:
             return 1.0
@@ -94,7 +101,8 @@ class AutoLightCount:
         if e > self.target:
             want = max(want, n + 1)      # over the target: always grow
         self.wanted = min(max(want, self.n_min), self.n_max)
-        return _towards(n, want, max(self.max_step, math.ceil(self.max_rate * n)), self.n_min, self.n_max)
+        return _towards(n, want, max(self.max_step, math.ceil(self.max_rate * n)), self.n_min, self.n_max,
+                        TARGET_BAND)
 
 
 def budget_step(n, fit, room, max_step, n_min, shrink_to=None, max_shrink=None):

@@ -18,7 +18,9 @@ Cost control (all fixed, nothing depends on the map's content):
             ``subdivide``² cells: a sun or a lamp keeps its size and square pixels (a blurred sun
             would cast a softer shadow than the map's own, a pixel-centre one a harder one, and
             either would read as error);
-  lights    ``samples`` directions per Sun cone.
+  lights    ``samples`` directions per Sun cone (16: with 8 the cone's penumbra comes in 8
+            steps, which reads as error — 0.71 % against the metric's 0.39 % on courtyard at
+            N = 128; 16 give 0.56 %, never below the metric on the bundled maps).
 numpy, about 1 M sphere tests at N = 256 (a few ms); see docs/temporal.md for the figures.
 """
 import numpy as np
@@ -54,7 +56,7 @@ class RenderErrorEstimate:
     """``estimate(rgb, lights)`` → the relative RMS rendered error (dimensionless) of the lights
     on the frame's own (H, W, 3) map (see the module docstring)."""
 
-    def __init__(self, layout="latlong", grid=16, factor=4, bright=256, subdivide=3, samples=8):
+    def __init__(self, layout="latlong", grid=16, factor=4, bright=256, subdivide=3, samples=16):
         if layout != "latlong":
             # The polar hemisphere maps' pixel directions differ; the estimate needs its grid.
             raise ValueError(f"the rendered error estimate supports the latlong layout, got {layout!r}")

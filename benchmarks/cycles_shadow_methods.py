@@ -1,0 +1,24 @@
+"""The light sets benchmarks/cycles_shadow.py renders (no bpy: the tests recompute them)."""
+import math
+
+
+def rig_methods():
+    """name → f(map, n) → Lights: the rig the add-on bakes (the temporal pipeline's estimator on a
+    still map, settled), the sampler's default and the baselines."""
+    from vem_eval.baselines import median_cut, variance_minimisation
+    from vem_lights.core.sampling import sampler
+    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+
+    def ours(m, n, **kw):
+        tp = TemporalPipeline(n, sanitize=True, **kw)
+        for _ in range(int(math.ceil(tp.delay_frames)) + 2):
+            lights = tp.step(m)
+        return lights
+
+    def ours_region(m, n):      # the cells' Suns as wide as their areas (the former rig)
+        return ours(m, n, tracked_options={"sun_cone": "region"})
+
+    return {"ours": ours,
+            "ours:region": lambda m, n: ours_region(m, n),
+            "ours:sampler": lambda m, n: sampler.sample_lights(m, n, sanitize=True),
+            "median_cut": median_cut, "variance_min": variance_minimisation}
