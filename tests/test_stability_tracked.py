@@ -66,10 +66,10 @@ def test_controllers_step_limits_and_hysteresis():
     c = AutoLightCount(target=0.01, n_min=4, n_max=100, max_step=4, max_rate=0.0)
     lights = Lights(np.arange(2), np.eye(3)[:2], np.ones((2, 3)), np.ones(2), meta={"render_error": 0.1})
     assert c.next_n(10, lights) == 14          # ten times the target: grow by at most 4
-    lights.meta["render_error"] = 0.004        # p = log(25)/log(1.4) → clipped to 2: want ~9
-    assert c.next_n(14, lights) == 10
+    lights.meta["render_error"] = 0.004        # p = log(25)/log(1.4) → clipped to 2: want ~9, but
+    assert c.next_n(14, lights) == 11          # never onto 10, measured over the target
     lights.meta["render_error"] = 0.0095       # under the target, want inside the band: hold
-    assert c.next_n(10, lights) == 10
+    assert c.next_n(11, lights) == 11
     with pytest.raises(ValueError, match="render_error"):
         c.next_n(10, Lights(np.arange(1), np.eye(3)[:1], np.ones((1, 3)), np.ones(1)))
     b = TimeBudget(0.010, n_min=4, n_max=500, max_step=8, smoothing=1.0)

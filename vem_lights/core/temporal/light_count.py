@@ -17,7 +17,8 @@ counts it drew (1 until it has two, clipped to [0.5, 2]), so the N that meets th
 ``max_rate``·N) lights per frame; it grows whenever the error is over the target, shrinks only
 when the predicted count is below N/TARGET_BAND (10 %: a settled N at most 1.1× the smallest the
 estimate lets meet the target, and no oscillation: the estimate of a still map is the same every
-frame, and p is only re-measured between counts ≥ 10 % apart).
+frame, and p is only re-measured between counts ≥ 10 % apart); it never shrinks onto a count
+it measured over the target within the last ``memory`` frames (2 s at 25 fps).
 A sunny sky gets a sharp sun (its own light) plus few cells; an overcast one few cells with
 wide, soft Suns; a busy one more.
 ``TimeBudget`` holds the sampling time (cost ∝ N); ``FrameBudget`` holds a measured frame time
@@ -58,14 +59,16 @@ class AutoLightCount:
     rules of the module docstring. ``error`` and ``wanted`` hold the last frame's figures (the
     panel shows them)."""
 
-    def __init__(self, target=DEFAULT_TARGET, n_min=4, n_max=256, max_step=4, max_rate=0.125):
+    def __init__(self, target=DEFAULT_TARGET, n_min=4, n_max=256, max_step=4, max_rate=0.125, memory=50):
         if not target > 0:
             raise ValueError(f"auto light count needs a positive error target, got {target!r}")
         self.target, self.n_min, self.n_max, self.max_step = float(target), int(n_min), int(n_max), int(max_step)
-        self.max_rate = float(max_rate)
+        self.max_rate, self.memory = float(max_rate), int(memory)
         self.error = None
         self.wanted = None
         self._seen = {}            # n → error measured there (latest)
+        self._over = {}            # n → (error, frame) of counts measured over the target
+        self._frame = 0
         self._order = []           # counts in the order last drawn
 
     def slope(self):
@@ -100,6 +103,17 @@ class AutoLightCount:
             want = math.ceil(n * (e / self.target) ** (1.0 / self.slope()))
         if e > self.target:
             want = max(want, n + 1)      # over the target: always grow
+        # Never shrink onto a count measured over the target within the last ``memory`` frames:
+        # the tracked cells keep relaxing on a still map, so the error near the target wobbles,
+        # and a prediction from a steep local slope would otherwise swing between two counts.
+        self._frame += 1
+        over = [m for m, (em, f) in self._over.items() if self._frame - f <= self.memory and m < n]
+        if want < n and over:
+            want = max(want, max(over) + 1)
+        if e > self.target:
+            self._over[n] = (e, self._frame)
+        else:
+            self._over.pop(n, None)
         self.wanted = min(max(want, self.n_min), self.n_max)
         return _towards(n, want, max(self.max_step, math.ceil(self.max_rate * n)), self.n_min, self.n_max,
                         TARGET_BAND)
