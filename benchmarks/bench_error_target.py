@@ -26,7 +26,7 @@ from vem_lights.core import paths  # noqa: E402
 from vem_lights.core.temporal.light_count import DEFAULT_TARGET  # noqa: E402
 
 
-def run(names, target, frames, log=print):
+def run(names, target, frames, sequences=True, log=print):
     maps, _ = bundled_maps(4, names)
     res = {"meta": {"target": target, "machine": machine(), "date": time.strftime("%Y-%m-%d %H:%M")},
            "still": {}, "sequences": {}}
@@ -38,8 +38,10 @@ def run(names, target, frames, log=print):
         log(f"{name:10s} chosen {r['chosen']:4d} (held {r['held']}) oracle {r['oracle']:4d} "
             f"ratio {r['chosen'] / r['oracle']:.2f} | true {100 * r['true']:.3f} % estimate "
             f"{100 * r['estimate']:.3f} % | sources {r['sources']}", flush=True)
-    for label, seq in (("setting-sun-courtyard", setting_sun("courtyard", frames=frames)),
-                       ("pan-sunset", camera_pan("sunset", frames=frames))):
+    seqs = (("setting-sun-courtyard", lambda: setting_sun("courtyard", frames=frames)),
+            ("pan-sunset", lambda: camera_pan("sunset", frames=frames))) if sequences else ()
+    for label, make in seqs:
+        seq = make()
         rows, trace = et.check_sequence(list(seq.frames), target)
         res["sequences"][label] = {"rows": rows, "trace": trace}
         for r in rows:
@@ -110,9 +112,10 @@ def main():
     ap.add_argument("--target", type=float, default=DEFAULT_TARGET)
     ap.add_argument("--maps", nargs="+", default=list(paths.BUNDLED_HDRI_NAMES))
     ap.add_argument("--frames", type=int, default=48)
+    ap.add_argument("--no-sequences", action="store_true", help="still maps only")
     ap.add_argument("--out", default=DOCS)
     a = ap.parse_args()
-    write(run(a.maps, a.target, a.frames), a.out)
+    write(run(a.maps, a.target, a.frames, not a.no_sequences), a.out)
 
 
 if __name__ == "__main__":
