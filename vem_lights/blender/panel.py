@@ -66,6 +66,9 @@ class VEM_PT_lights(_Base, bpy.types.Panel):
         col.prop(s, "intensity_scale")
         col.prop(s, "rotation_offset")
         col.prop(s, "shadow_count")
+        if s.shadow_count < 0 and context.scene.render.engine.startswith("BLENDER_EEVEE"):
+            col.prop(s, "eevee_shadow_count")
+            col.label(text=f"EEVEE: the {s.eevee_shadow_count} strongest cast shadows (Cycles: all)", icon="INFO")
 
 
 class VEM_PT_bake(_Base, bpy.types.Panel):
@@ -78,6 +81,7 @@ class VEM_PT_bake(_Base, bpy.types.Panel):
         col.prop(s, "frame_mapping")
         col.prop(s, "time_offset")
         col.prop(s, "compensate_delay")
+        col.prop(s, "interpolation")
         col.prop(s, "bake_blend_path")
         col.prop(s, "bake_resume")
         col.operator("vem.bake", icon="REC")
@@ -101,11 +105,12 @@ class VEM_PT_live(_Base, bpy.types.Panel):
             col.operator("vem.live_stop", icon="PAUSE")
             col.label(text=f"{s.live_fps:.1f} fps   latency {s.live_latency_ms:.0f} ms")
             box = col.box()
-            box.alert = s.live_status.startswith("lost")
+            box.alert = s.live_status.startswith(("reconnecting", "ended"))
             for line in _wrap(s.live_status or "starting", 40):
                 box.label(text=line)
         else:
             col.operator("vem.live_start", icon="PLAY")
+            col.prop(s, "live_loop")
             if s.live_status:
                 col.label(text=s.live_status)
 

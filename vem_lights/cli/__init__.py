@@ -10,16 +10,19 @@ import time
 
 
 def _cmd_sample(args):
-    from ..core import image_io
+    from ..core.acquisition.open_source import read_image_report
     from ..core.pipeline.build import sample_image
     from ..core.rig import format as rig_format
     from .options import light_settings
 
     s = light_settings(args, source_kind="IMAGE", source_path=os.path.abspath(args.input))
-    rgb = image_io.read_rgb(args.input)
-    lights = sample_image(rgb, s, sanitize=args.sanitize)
-    if lights.meta.get("sanitized"):
-        print(f"{args.input}: sanitized {lights.meta['sanitized']} bad channels", file=sys.stderr)
+    # The one pixel policy of every source: a few bad pixels (the tiny negatives of lossy EXR
+    # compression) are repaired and counted; more are refused unless --sanitize.
+    rgb, counts = read_image_report(args.input, sanitize=args.sanitize)
+    if counts:
+        print(f"{args.input}: repaired {', '.join(f'{v} {k}' for k, v in counts.items())} pixels "
+              "(set to 0; +Inf to the largest finite value)", file=sys.stderr)
+    lights = sample_image(rgb, s)
     rig_format.write_rig(args.json, [(0, 0.0, lights)],
                          source={"input": s.source_path, "layout": s.projection, "warp": s.warp,
                                  "estimator": s.estimator, "sources": s.sun_extraction,
@@ -33,7 +36,8 @@ def _cmd_demo(args):
     """The README's main job: bundled HDRI → lights → rig JSON + PNG of lights over the map."""
     import numpy as np
 
-    from ..core import image_io, light_plot, paths
+    from ..core import light_plot, paths
+    from ..core.acquisition.open_source import read_image_report
     from ..core.pipeline.build import sample_image
     from ..core.rig import format as rig_format
     from .options import light_settings
@@ -41,10 +45,10 @@ def _cmd_demo(args):
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
     src = paths.bundled_hdri(args.hdri)
-    rgb = image_io.read_rgb(src)
-    t0 = time.perf_counter()
     # The bundled HDRIs hold a few tiny negative values (lossy EXR compression): zero and count them.
     s = light_settings(args, source_kind="IMAGE", source_path=src)
+    rgb, counts = read_image_report(src)
+    t0 = time.perf_counter()
     lights = sample_image(rgb, s)
     dt = time.perf_counter() - t0
     rig_path = os.path.join(out, "lights.json")
@@ -56,7 +60,7 @@ def _cmd_demo(args):
     light_plot.write_png(png_path, img)
     total = float(np.sum(lights.strength))
     print(f"{args.hdri}: {len(lights)} lights, total {total:.4g} W/m^2 luminous irradiance, "
-          f"sampled in {dt * 1e3:.2f} ms; {lights.meta['sanitized']} negative/non-finite channels zeroed")
+          f"sampled in {dt * 1e3:.2f} ms; {sum(counts.values())} negative/non-finite pixels repaired")
     print(f"wrote {rig_path}\nwrote {png_path}")
     print(f"output folder: {out}")
     return 0
@@ -68,11 +72,13 @@ def build_parser():
     p = argparse.ArgumentParser(prog="python -m vem_lights",
                                 description="Directional light rigs from HDR environment maps.")
     sub = p.add_subparsers(dest="command", required=True)
+    from . import blender_verbs   # bake, render (they import bpy when run, not when parsed)
 
     s = sub.add_parser("sample", help="lights for one HDR image, written as a rig JSON")
     s.add_argument("input", help="HDR image (EXR, HDR, float TIFF)")
     add_light_options(s, fps=False)
-    s.add_argument("--sanitize", action="store_true", help="zero NaN/Inf/negative pixels instead of failing")
+    s.add_argument("--sanitize", action="store_true",
+                   help="repair any number of NaN/Inf/negative pixels (without it, more than 1%% are refused)")
     s.add_argument("--json", required=True, help="output rig file")
     s.set_defaults(func=_cmd_sample)
 
@@ -81,8 +87,6 @@ def build_parser():
     add_light_options(d, fps=False)
     d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     d.set_defaults(func=_cmd_demo)
-
-    from . import blender_verbs   # bake, render (they import bpy when run, not when parsed)
 
     blender_verbs.add_parsers(sub)
     return p

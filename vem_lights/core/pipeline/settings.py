@@ -15,6 +15,24 @@ from dataclasses import dataclass, fields, replace
 # Frame rates the shipped FIR presets are designed for (presets/fir/fir_<r>fps.json).
 FIR_RATES = (24, 25, 30, 50, 60)
 
+# Bounds every entry point enforces (the panel's min/max, the CLI's argument checks): beyond
+# them a bake runs for hours or a rig no longer fits the filter's id range.
+LIMITS = {
+    "light_count": (1, 4096),
+    "cluster_budget": (0, 4096),
+    "shadow_count": (-1, 4096),
+    "eevee_shadow_count": (0, 4096),
+    "source_fps": (0.1, 1000.0),
+}
+
+
+def check_limit(name, value, flag=None):
+    """``value`` if it lies within LIMITS[name]; else ValueError naming the option and the range."""
+    lo, hi = LIMITS[name]
+    if not lo <= value <= hi:
+        raise ValueError(f"{flag or name} {value}: must be {lo} … {hi}")
+    return value
+
 
 @dataclass
 class Settings:
@@ -38,7 +56,9 @@ class Settings:
     # --- lamps -------------------------------------------------------------------------------
     intensity_scale: float = 1.0
     rotation_offset: float = 0.0
-    shadow_count: int = -1            # only the K strongest lamps cast shadows; -1: all
+    shadow_count: int = -1            # only the K strongest lamps cast shadows; -1: all (EEVEE: below)
+    eevee_shadow_count: int = 16      # with shadow_count -1 under EEVEE: the K strongest (its shadow
+                                      # buffer fills with dozens of shadowed suns; benchmarks/bench_eevee_shadows.py)
     world_reflections: bool = False   # the world lights glossy rays only, the lamps the rest
     # --- playback / bake ---------------------------------------------------------------------
     frame_mapping: str = "nearest"    # nearest | hold | linear
@@ -48,6 +68,14 @@ class Settings:
     bake_resume: bool = True
     interpolation: str = "LINEAR"     # LINEAR | CONSTANT
     frame_start: int = 1
+    live_loop: bool = True            # a recording used as the live probe starts again at its end
+
+    def shadow_lamps(self, engine):
+        """The shadow budget in effect for a render engine: Shadow Lamps when set (≥ 0); −1 is
+        every lamp, except under EEVEE, where it is the eevee_shadow_count strongest."""
+        if self.shadow_count < 0 and str(engine).startswith("BLENDER_EEVEE"):
+            return int(self.eevee_shadow_count)
+        return int(self.shadow_count)
 
     def filter_name(self):
         """The temporal filter preset these settings run (None: unfiltered). AUTO picks the FIR
