@@ -112,7 +112,7 @@ def test_blender_entry_points_agree(sequence, reference, tmp_path):
         scene.frame_set(int(np.floor(x)), subframe=float(x - np.floor(x)))
         p = lamp_pool.read_params(scene)
         return {{"ids": p.ids.tolist(), "dir": sp.euler_to_direction(p.euler).tolist(),
-                 "rgb": (p.energy[:, None] * p.color).tolist()}}
+                 "rgb": (p.energy[:, None] * p.color / sp.cone_factor(p.angle)[:, None]).tolist()}}
 
     def baked(scene):
         act = bpy.data.actions[keyframes.ACTION]
