@@ -27,7 +27,8 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import cycles_accuracy as ca  # noqa: E402  (imports bpy)
 from common import machine  # noqa: E402
 from vem_lights.blender import lamp_pool, world_reflections  # noqa: E402
-from vem_lights.core import image_io, paths  # noqa: E402
+from vem_lights.core import paths  # noqa: E402
+from vem_lights.core.acquisition.open_source import read_image  # noqa: E402
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline  # noqa: E402
 
 
@@ -53,7 +54,7 @@ def run(hdris, counts, res, samples, out_json=None, log=print):
     for name in hdris:
         t0 = time.perf_counter()
         path = paths.bundled_hdri(name)
-        rgb = image_io.read_rgb(path)
+        rgb = read_image(path)
         lamp_pool.clear(sc)
         ca.set_world(sc, path)
         world_reflections.apply(sc, False)

@@ -9,7 +9,8 @@ from blender_helpers import run_blender
 from vem_eval.metrics import shadow_disk
 from vem_eval.sequences.map_ops import add_disc
 from vem_lights.core.envmap import box_downsample, pixel_solid_angles
-from vem_lights.core import image_io, paths
+from vem_lights.core import paths
+from vem_lights.core.acquisition.open_source import read_image
 from vem_lights.core.temporal.render_error import RenderErrorEstimate
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 
@@ -26,7 +27,7 @@ def test_estimate_tracks_the_exact_disk_metric(name, seed):
     """On a bundled map, seeded random counts: the cheap estimate of the raw lights' rendered
     error is within [0.8, 2] × the exact metric's (measured 0.9–1.8: it errs high, so a count
     that meets the target by the estimate meets it by the truth)."""
-    m = box_downsample(image_io.read_rgb(paths.bundled_hdri(name)), 4).astype(np.float32)
+    m = box_downsample(read_image(paths.bundled_hdri(name)), 4).astype(np.float32)
     m[~np.isfinite(m) | (m < 0)] = 0.0
     exact = shadow_disk.shadow_exact_fine(m)
     est = RenderErrorEstimate()
