@@ -35,6 +35,7 @@ from collections import deque
 
 import numpy as np
 
+from .. import native
 from ..envmap import LUMINANCE_REC709
 from ..sampling.sampler import sample_lights
 from .clustering import Clusterer
@@ -81,6 +82,9 @@ class TemporalPipeline:
         if estimator == "tracked":
             from ..sampling.estimator_tracked import TrackedCellEstimator
             opts = dict(source_id_base=int(capacity) - 1, sources=DEFAULTS.sun_extraction)
+            if filter:   # structural changes fade over the filter's length
+                design = load_preset(filter) if isinstance(filter, str) else filter
+                opts["fade_frames"] = max(len(np.atleast_1d(design.b)), 1)
             opts.update(tracked_options or {})
             self.tracker = TrackedCellEstimator(layout, sanitize=sanitize, **opts)
         elif self.auto:
@@ -91,7 +95,7 @@ class TemporalPipeline:
         # The error the count steers by: the frame's own lights rendered against its own map.
         self.render_error = RenderErrorEstimate(layout) if self.auto else None
         self.budget = TimeBudget(time_budget_s, lo, hi) if time_budget_s else None
-        # The preview's frame budget (preview_reference/frame_budget.PreviewFrameStats, or any
+        # The preview's frame budget (preview/frame_budget.PreviewFrameStats, or any
         # object with .limit: lights the preview can draw, None = no limit): N never exceeds it,
         # so no more lights are sampled than the preview draws; with n fixed, n is the maximum.
         self.preview_budget = preview_budget
@@ -129,7 +133,7 @@ class TemporalPipeline:
         self._prev = None     # raw lights of the previous input
         self.t = 0
         self._native = None
-        if use_native and native_frame and estimator in ("paper", "cell"):
+        if native.wanted(use_native) and native_frame and estimator in ("paper", "cell"):
             from .native_frame import NativeFrame
             self._native = NativeFrame(self.filter.design if self.filter else None, self.capacity, layout,
                                        warp, estimator, sanitize, restart_deg, restart_power_ratio,

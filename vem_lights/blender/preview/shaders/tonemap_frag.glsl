@@ -1,5 +1,5 @@
 /* Global Reinhard operator as a separate pass (paper 5.1); L̄_w and key come smoothed from the
- * CPU. Mirrors core/preview_reference/tonemap.py apply. Output: linear display values. */
+ * CPU. Mirrors core/preview/tonemap.py apply. Output: linear display values. */
 void main()
 {
   vec4 h = texelFetch(hdr, ivec2(gl_FragCoord.xy), 0);
