@@ -43,6 +43,11 @@ PIP_PLATFORMS = {
 }
 PYTHONS = ["3.11", "3.13"]
 THIRD_PARTY = ["OpenEXR", "opencv-contrib-python-headless"]
+# Render on Farm (vem_lights/farm): dask, distributed and everything they import, at the pins;
+# pure-Python wheels except psutil, msgpack, PyYAML, MarkupSafe and tornado.
+THIRD_PARTY += ["dask", "distributed", "click", "cloudpickle", "fsspec", "importlib_metadata", "Jinja2",
+                "lazy-importer", "locket", "packaging", "partd", "sortedcontainers", "tblib", "toolz",
+                "zict", "zipp", "psutil", "msgpack", "PyYAML", "MarkupSafe", "tornado"]
 CFLAGS = ["-std=c99", "-O3", "-Wall", "-Wextra", "-Werror", "-fno-strict-aliasing",
           "-fvisibility=hidden", "-DVEM_BUILD_SHARED", "-Iinclude", "-shared"]
 

@@ -140,6 +140,17 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
                               description="Continue a stopped bake from its checkpoint")
     live_loop: BoolProperty(name="Loop Recording", default=D.live_loop,
                             description="A recording used as the live probe starts again when it ends")
+    # --- render on farm (operators_farm.py) ----------------------------------------------
+    farm_address: StringProperty(
+        name="Farm", default=D.farm_address,
+        description="Dask scheduler (tcp://HOST:8786) or Flamenco Manager URL (http://HOST:8080)")
+    farm_output: StringProperty(name="Frames Folder", default=D.farm_output, subtype="DIR_PATH",
+                                description="Where the farm writes frame_NNNNN.png (shared storage)")
+    farm_chunk: IntProperty(name="Chunk", default=D.farm_chunk, min=1, max=10000,
+                            description="Frames per farm task (the .blend is loaded once per chunk)")
+    farm_samples: IntProperty(name="Samples", default=D.farm_samples, min=1, max=65536,
+                              description="Cycles samples per pixel of the farm render")
+    farm_status: StringProperty(name="Farm Status", default="", options={"SKIP_SAVE"})
     # --- live status (written by the live timer, shown in the panel) ---------------------
     # Run-time state: live_running is read from the live session (never stored in the .blend);
     # the other three are reset when a file loads (live.py's load_post handler).

@@ -69,6 +69,11 @@ class Settings:
     interpolation: str = "LINEAR"     # LINEAR | CONSTANT
     frame_start: int = 1
     live_loop: bool = True            # a recording used as the live probe starts again at its end
+    # --- render farm (vem_lights/farm) -------------------------------------------------------
+    farm_address: str = ""            # tcp://HOST:8786 (Dask scheduler), http://HOST:8080 (Flamenco); "": none
+    farm_chunk: int = 10              # frames per chunk: one .blend load per chunk
+    farm_samples: int = 16            # Cycles samples of a farm render
+    farm_output: str = "//frames/"    # output folder (blend-relative in the add-on)
 
     def shadow_lamps(self, engine):
         """The shadow budget in effect for a render engine: Shadow Lamps when set (≥ 0); −1 is
