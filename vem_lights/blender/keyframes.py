@@ -14,7 +14,6 @@ import bpy
 import numpy as np
 
 from ..core.envmap import LUMINANCE_REC709
-from ..core.lights import cone_angle
 from ..core.rig import timing as frame_map, sun_params as sp
 from . import lamp_pool
 
@@ -77,9 +76,7 @@ def bake_arrays(scene, arr, frame_start=1, time_offset=0.0, compensate_delay=Tru
     euler = sp.direction_to_euler(arr.directions.reshape(-1, 3), rotation_offset).reshape(F, L, 3)
     theta = euler[..., 1]
     phi = np.unwrap(euler[..., 2], axis=0)
-    energy, color = sp.split_rgb(arr.rgb.reshape(-1, 3), intensity_scale)
-    energy, color = energy.reshape(F, L), color.reshape(F, L, 3)
-    angle = np.minimum(np.nan_to_num(cone_angle(arr.solid_angle)), sp.MAX_SUN_ANGLE)
+    energy, color, angle = sp.sun_strength(arr.rgb, arr.solid_angle, intensity_scale)
     shadow = None
     if shadow_count >= 0:
         lum = arr.rgb @ LUMINANCE_REC709

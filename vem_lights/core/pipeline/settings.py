@@ -46,6 +46,8 @@ class Settings:
     light_count: int = 64
     light_count_mode: str = "FIXED"   # FIXED | AUTO (adaptive N, up to light_count) | BUDGET
     fps_budget: float = 25.0          # BUDGET: frames per second the sampling must keep
+    error_target_pct: float = 1.0     # AUTO: rendered error (% RMS) the count keeps under: 1 % is
+                                      # about the eye's threshold for smooth luminance differences
     estimator: str = "tracked"        # tracked (stateful cells) | cell (stateless) | paper (equal power)
     warp: str = "hds"                 # hds (Havran et al.) | standard (marginal/conditional)
     fir_preset: str = "AUTO"          # AUTO: the FIR for source_fps; NONE: off; or a presets/fir name
@@ -57,6 +59,7 @@ class Settings:
     shadow_count: int = -1            # only the K strongest lamps cast shadows; -1: all (EEVEE: below)
     eevee_shadow_count: int = 16      # with shadow_count -1 under EEVEE: the K strongest (its shadow
                                       # buffer fills with dozens of shadowed suns; benchmarks/bench_eevee_shadows.py)
+    world_reflections: bool = False   # the world lights glossy rays only, the lamps the rest
     # --- playback / bake ---------------------------------------------------------------------
     frame_mapping: str = "nearest"    # nearest | hold | linear
     time_offset: float = 0.0

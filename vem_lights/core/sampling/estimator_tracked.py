@@ -26,6 +26,17 @@ Per frame:
    only then are lights dropped (ids ≥ m) or added (id i at the warp of sequence point i on
    this frame's map), and the final assignment shares power among the new set. Added lights
    relax from the next frame on.
+5. The Sun each cell light renders as (``sun_cone='moments'``, default). A light of power E
+   (rgb, W/m²) and solid angle Ω becomes a Sun that spreads E evenly over a cone of half-angle
+   a, Ω = 2π(1 − cos a) (sun_params.sun_strength: Strength E (1 + cos a)/2). On a normal n that
+   sees all of it that gives E (1 + cos a)/2 (n·d); the cell gives |E c| (n·ĉ), c its
+   energy-weighted mean direction. So the cone is the one whose mean-direction length
+   (1 + cos a)/2 is the cell's |c|: it renders the cell's exact irradiance there, and is as
+   wide as the cell's light, not as its area: solid_angle = 4π (1 − |c|) = 4π spread/E
+   (``cone_solid_angle``). A cell holding a bright patch in a dim sky gets a narrow cone (a
+   sharp shadow), an even round cell the cap of its own area. With ``sun_cone='region'``
+   solid_angle is the cell's area Σ Ω, as the other estimators report. rgb is the cell's
+   energy either way (the partition of the map's energy stays exact).
 
 Across frames (defaults; docs/temporal.md "No switching, only fading"): sources go through
 temporal/source_tracker.py (``source_tracking='hysteresis'``: births and deaths on evidence that
@@ -55,6 +66,17 @@ DEFAULT_SOURCE_ID_BASE = 4095
 DEFAULT_COLD_ITERATIONS = 64
 DEFAULT_CHANGE_ITERATIONS = 16
 DEFAULT_RESIDUAL_GAIN = 0.5
+SUN_CONES = ("moments", "region")
+
+
+def cone_solid_angle(energy, spread, region):
+    """(m,) sr: solid angle of the uniform cone whose mean-direction length is the cell's,
+    Ω = 4π spread/E (spread = E (1 − |c|), both luminance W/m²); a cell without energy keeps
+    its region's solid angle."""
+    e = np.asarray(energy, dtype=np.float64)
+    ok = e > 0
+    ratio = np.clip(np.asarray(spread, dtype=np.float64) / np.where(ok, e, 1.0), 0.0, 1.0)
+    return np.where(ok, 4.0 * np.pi * ratio, np.asarray(region, dtype=np.float64))
 
 
 class _Field:
@@ -168,7 +190,10 @@ class TrackedCellEstimator:
                  use_native=True, source_tracking="hysteresis", fade_frames=DEFAULT_FADE_FRAMES,
                  confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=DEFAULT_RESIDUAL_GAIN, predict=0.0,
                  turn_smoothing=0.0,
-                 change_iterations=DEFAULT_CHANGE_ITERATIONS):
+                 change_iterations=DEFAULT_CHANGE_ITERATIONS, sun_cone="moments"):
+        if sun_cone not in SUN_CONES:
+            raise ValueError(f"sun_cone must be one of {SUN_CONES}, got {sun_cone!r}")
+        self.sun_cone = sun_cone
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
@@ -418,6 +443,8 @@ class TrackedCellEstimator:
         self._dirs = dirs
         if len(self._old_dirs):
             dirs, rgb_out, solid, spread = self._cross_fade(run, relax, fresh, dirs, rgb_out, solid, spread)
+        if self.sun_cone == "moments":
+            solid = cone_solid_angle(rgb_out @ LUMINANCE_REC709, spread, solid)
         m_out = len(dirs)
         ids = np.arange(m_out, dtype=np.int64)
         out_dirs = dirs

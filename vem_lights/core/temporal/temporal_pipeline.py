@@ -41,11 +41,16 @@ from ..sampling.sampler import sample_lights
 from .clustering import Clusterer
 from ..lights import Lights
 from ..pipeline.settings import DEFAULTS
+from ..pixel_pdf import validated_map
 from .light_count import AutoLightCount, TimeBudget
+from .render_error import RenderErrorEstimate
 from .filter_design import load_preset
 from .light_filter import DEFAULT_CAPACITY, LightFilter
 from .source_filter import SourceFilter
 from .share_filter import CellShareFilter
+
+
+AUTO_START = 64
 
 
 def default_restart_deg(n):
@@ -70,7 +75,8 @@ class TemporalPipeline:
         self.config = {k: getattr(v, "name", v) for k, v in locals().items()
                        if k not in ("self", "preview_budget")}
         self.auto = n == "auto"
-        self.n = int(n_range[0] if self.auto else n)
+        # 'auto' starts from the usual count (64, within the range) and moves to the target.
+        self.n = int(min(max(AUTO_START, n_range[0]), n_range[1]) if self.auto else n)
         self.layout = layout
         self.tracker = None
         if estimator == "tracked":
@@ -86,6 +92,8 @@ class TemporalPipeline:
         lo, hi = n_range
         self.count = AutoLightCount(auto_target, lo, hi) if self.auto and auto_target else (
             AutoLightCount(n_min=lo, n_max=hi) if self.auto else None)
+        # The error the count steers by: the frame's own lights rendered against its own map.
+        self.render_error = RenderErrorEstimate(layout) if self.auto else None
         self.budget = TimeBudget(time_budget_s, lo, hi) if time_budget_s else None
         # The preview's frame budget (preview/frame_budget.PreviewFrameStats, or any
         # object with .limit: lights the preview can draw, None = no limit): N never exceeds it,
@@ -208,6 +216,7 @@ class TemporalPipeline:
         seconds = time.perf_counter() - t0
         n_next = n
         if self.count:
+            raw.meta["render_error"] = self.render_error.estimate(validated_map(rgb, True)[0], raw)
             n_next = self.count.next_n(n, raw)
         if self.budget:
             n_next = min(n_next, self.budget.next_n(n, seconds))
