@@ -38,9 +38,6 @@ def test_estimate_tracks_the_exact_disk_metric(name, seed):
         assert 0.8 * t <= e <= 2.0 * t, f"seed {seed}, {name}, N={n}: estimate {e}, exact {t}"
 
 
-@pytest.mark.xfail(strict=True, reason="since the merge of main at 40447e3 the sun's source light carries a "
-                   "12.8° cone for this 2° sun (2.6° before), so its shadow is too soft for any N "
-                   "(estimated error 3.6 % at N = 256); remove when the source's solid angle is its own")
 def test_sunny_sky_gets_a_sharp_sun_and_fewer_lights_than_overcast():
     h, w = 64, 128
     u = np.linspace(0, 1, h)[:, None, None]

@@ -296,10 +296,18 @@ class SourceTracker:
             dirs = moment_lights(pix[sel], e[sel], c, 4 if cnt >= 4 else (2 if cnt >= 2 else 1))
             if len(dirs) < cnt:         # a count of 3 (budget) repeats the centroid
                 dirs = np.concatenate([dirs, np.repeat(c[None], cnt - len(dirs), 0)])
-            r = np.sqrt(2.0 * max(1.0 - float(np.linalg.norm(v)) / float(e[sel].sum()), 0.0))
+            spread = max(1.0 - float(np.linalg.norm(v)) / float(e[sel].sum()), 0.0)
+            r = np.sqrt(2.0 * spread)
+            # The lamps' cone is the source's own, from its energy moments (a uniform cone whose
+            # mean direction is as long as the source's: Ω = 4π(1 − |v|/E)), each pixel counted
+            # with its own extent (a uniform square pixel of Ω_p shortens the mean by Ω_p/12), not
+            # the window's area: the smooth window reaches well past a small sun and would soften
+            # its shadow.
+            within = float(e[sel] @ om[idx[sel] // w]) / (12.0 * float(e[sel].sum()))
+            cone = min(4.0 * np.pi * (spread + within), float(omega[sel].sum()))
             ids = self.id_base - int(self.slots[j]) * self.lights_per_source - np.arange(cnt)
             lights.append((dirs, np.tile(a * col[sel].sum(0) / cnt, (cnt, 1)),
-                           np.full(cnt, omega[sel].sum() / cnt), np.full(cnt, r), ids,
+                           np.full(cnt, cone / cnt), np.full(cnt, r), ids,
                            np.full(cnt, int(self.keys[j]))))
         if not lights:
             return TrackedSources(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
