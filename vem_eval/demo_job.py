@@ -89,7 +89,7 @@ def run(out, hdri="courtyard", frames=75, lights=64, fir="AUTO", render_frames=4
                                                             "bake_and_save": t_bake, "render": t_render}}
     with open(os.path.join(out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=1)
-    log(f"{frames} frames × {lights} lights ({fir}, delay {pipe.delay_frames:g} frames compensated), "
+    log(f"{frames} frames × {lights} lights ({summary['filter']}, delay {pipe.delay_frames:g} frames compensated), "
         f"sampled+filtered in {t_sample:.1f} s, baked+saved in {t_bake:.2f} s, "
         f"{len(images)} frames rendered in {t_render:.1f} s")
     for p in [blend, *images, chart]:

@@ -1,4 +1,4 @@
-"""Adaptive light count (issue 4 item 3): the smallest N whose rendered error meets a target,
+"""Adaptive light count: the smallest N whose rendered error meets a target,
 and controllers that hold a time budget. All only propose the next frame's N (``next_n(n, …)``);
 with the tracked estimator a change of N moves no existing light (ids 0 … N−1 stay, the newest
 go or come), and the temporal filter makes the change fade.
