@@ -140,7 +140,7 @@ def markdown(res, ns, meta):
              "HDRIs, sanitized (" + ", ".join(f"{k} {v}" for k, v in meta["sanitized"].items()) +
              " channels zeroed), box-filtered to 256×128.",
              "Errors: relative RMS, sqrt(Σ(E_lights − E_exact)²)/sqrt(Σ E_exact²) over the evaluation",
-             "points and RGB channels (`vem_lights/core/metrics`). Irradiance: 256 Fibonacci normals, exact",
+             "points and RGB channels (`vem_eval/metrics`). Irradiance: 256 Fibonacci normals, exact",
              "per pixel via its vector solid angle. Shadow: plane z = 0 under a sphere r = 1 at height 1.5,",
              "64×64 points on [−4, 4]², visibility at pixel centres. Glossy: normalised Phong lobe, exponent 32.",
              "Each cell is the median over the eight maps; ms = mean time per call on this shared 2-core",

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Stability per sequence and method (issue 8 items 3–5): the test sequences of core/sequences,
+"""Stability per sequence and method (issue 8 items 3–5): the test sequences of vem_eval/sequences,
 every method run frame by frame through the same delay-compensated metrics.
 
 Methods

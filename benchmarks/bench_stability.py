@@ -148,8 +148,8 @@ def chart(r, path):
 def write_md(r, path):
     lines = ["# Stability beyond the paper (issue 4 items 2, 3, 6)", "",
              f"Machine: {r['machine']}. N = {r['n']}, {r['frames']} frames per sequence, 256×128 maps. "
-             "Metrics delay compensated (core/temporal/stability_metrics.py); shadow error = "
-             "core/metrics/shadow.py, 32×32 plane grid, every aligned frame. Written by "
+             "Metrics delay compensated (vem_eval/stability_metrics.py); shadow error = "
+             "vem_eval/metrics/shadow.py, 32×32 plane grid, every aligned frame. Written by "
              "benchmarks/bench_stability.py; chart stability.png.", ""]
     for seq_name, res in r["stability"].items():
         lines += [f"## {seq_name}", "", "| variant | irradiance flicker % | set motion / map | largest step ° | "
