@@ -46,7 +46,7 @@ import numpy as np  # noqa: E402
 
 from common import bundled_maps, machine  # noqa: E402
 from cycles_accuracy import image_io_read_rgba  # noqa: E402
-from cycles_shadow_methods import rig_methods  # noqa: E402
+from vem_eval.rig_methods import rig_methods  # noqa: E402
 from vem_lights.blender import lamp_pool  # noqa: E402
 from vem_eval import metrics  # noqa: E402
 from vem_eval.metrics import shadow_disk  # noqa: E402

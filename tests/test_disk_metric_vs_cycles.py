@@ -38,7 +38,7 @@ def test_disk_metric_orders_methods_as_cycles():
     from common import bundled_maps
     from vem_eval import metrics
     from vem_eval.metrics import shadow_disk
-    import cycles_shadow_methods as csm
+    from vem_eval import rig_methods as csm
 
     data = json.load(open(CYCLES))["hdris"]
     if len(data) < 4:

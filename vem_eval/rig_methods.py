@@ -1,4 +1,5 @@
-"""The light sets benchmarks/cycles_shadow.py renders (no bpy: the tests recompute them)."""
+"""The light sets benchmarks/cycles_shadow.py renders and the tests recompute (no bpy): the rig
+the add-on bakes, the sampler's default and the baselines."""
 import math
 
 
