@@ -39,7 +39,8 @@ def test_pool_grow_shrink_bulk_and_evaluated():
     c, s = np.cos(0.3), np.sin(0.3)
     rot = np.stack([c*dirs[:,0]-s*dirs[:,1], s*dirs[:,0]+c*dirs[:,1], dirs[:,2]], 1)
     out["eval_dir_err"] = float(np.abs(z - rot).max())
-    e = np.array([o.data.energy * np.array(o.data.color) for o in ev])
+    # Strength × colour is the power × intensity × the cone factor (1 + cos a)/2 of the Sun's angle
+    e = np.array([o.data.energy * np.array(o.data.color) / sp.cone_factor(o.data.angle) for o in ev])
     out["eval_rgb_err"] = float(np.abs(e - 2.0 * l1.rgb[order]).max())
     # Shadow budget: only the 2 strongest.
     lamp_pool.apply_lights(sc, l1, shadow_count=2)

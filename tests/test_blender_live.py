@@ -111,14 +111,19 @@ def test_live_mode_with_fake_queue_device():
     out["after_unregister"] = [th2.is_alive(), any(t.name == "vem-probe" and t.is_alive() for t in threading.enumerate())]
     done(out)
     """)
-    assert res["energy_after_3"] == [3.0, 3.0]
+    # a Sun's Strength is the power times the cone factor of its angle (solid angle 0.01 sr)
+    from vem_lights.core.rig import sun_params as sp
+
+    k = float(sp.cone_factor(sp.sun_angle(0.01)))
+    res = {key: ([v / k for v in val] if key.startswith("energy") else val) for key, val in res.items()}
+    assert res["energy_after_3"] == pytest.approx([3.0, 3.0])
     assert res["status1"] == "running"
-    assert res["energy_after_bad"] == [5.0, 5.0] and res["bad_frames"] == 1
+    assert res["energy_after_bad"] == pytest.approx([5.0, 5.0]) and res["bad_frames"] == 1
     assert 40.0 <= res["latency_ms"] < 1000.0
     assert res["status_lost"].startswith("reconnecting") and \
         ("USB disconnect" in res["status_lost"] or "probe unplugged" in res["status_lost"])
-    assert res["energy_while_lost"] == [5.0, 5.0], "lamps keep their last values while the device is gone"
-    assert res["status_back"] == "running" and res["energy_back"] == [7.0, 7.0] and res["opened"] == 2
+    assert res["energy_while_lost"] == pytest.approx([5.0, 5.0]), "lamps keep their last values while the device is gone"
+    assert res["status_back"] == "running" and res["energy_back"] == pytest.approx([7.0, 7.0]) and res["opened"] == 2
     assert res["fps"] > 0 and res["main_thread_only"]
     assert res["stopped"] == [False, False, False, False, "stopped"] and res["closed"] >= 2
     assert res["running_flag"] is True and res["reopened"] == [False, "", True]
