@@ -43,9 +43,11 @@ def test_handler_maps_frames_with_rate_conversion_and_delay(tmp_path):
     done(got)
     """)
     # Scene frame f (25 fps) is plate time (f−1)/25 s → rig step 2(f−1) + 3 (delay); energy = step + 1.
-    assert res["nearest1"] == [4.0] and res["nearest2"] == [6.0] and res["nearest4"] == [10.0]
-    assert res["linear2"] == [6.0]
-    assert res["nodelay2.25"] == [pytest.approx(3.5)]   # linear: step 2.5 → between 3 and 4
+    # Strength = power × the cone factor of the lamp's angle (1 − 8e-6 for 1e-4 sr)
+    near = lambda v: pytest.approx([v], rel=1e-4)   # noqa: E731
+    assert res["nearest1"] == near(4.0) and res["nearest2"] == near(6.0) and res["nearest4"] == near(10.0)
+    assert res["linear2"] == near(6.0)
+    assert res["nodelay2.25"] == near(3.5)   # linear: step 2.5 → between 3 and 4
     assert res["lock"] is True
     assert res["unlinked"] == res["nodelay2.25"], "unlinked: the handler no longer writes"
 
