@@ -538,7 +538,7 @@ static int load_frame(vem_cells *c, const double *rgb_w, const float *rgb, const
             double mx = lum * c->px[k], my = lum * c->py[k], mz = lum * c->pz[k];
             if (moment) {
                 const double *q = moment + stride * i;
-                bad |= !isfinite(q[0]) | !isfinite(q[1]) | !isfinite(q[2]);
+                bad |= (int)!isfinite(q[0]) | (int)!isfinite(q[1]) | (int)!isfinite(q[2]);
                 mx = q[0]; my = q[1]; mz = q[2];
             }
             c->vr[k] = r; c->vg[k] = g; c->vb[k] = bl; c->vl[k] = lum;
