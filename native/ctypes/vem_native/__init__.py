@@ -89,6 +89,15 @@ class _CellsOptions(_C.Structure):
                 ("omega", _P), ("max_lights", _Z)]
 
 
+class _CellsFrame(_C.Structure):
+    _fields_ = [("struct_size", _Z), ("rgb_w", _P), ("moment", _P), ("stride", _Z),
+                ("iterations", _Z), ("soft", _I)]
+
+
+class _BlocksParams(_C.Structure):
+    _fields_ = [("struct_size", _Z), ("layout", _I), ("width", _Z), ("height", _Z), ("block", _Z)]
+
+
 class _FrameParams(_C.Structure):
     _fields_ = [("struct_size", _Z), ("layout", _I), ("warp", _I), ("estimator", _I),
                 ("sanitize", _I), ("iterations", _Z), ("restart", _I), ("restart_deg", _D),
@@ -141,6 +150,13 @@ _SIGNATURES = {
     "vem_cells_assign": (_I, [_P, _P, _Z, _I, _P, _P, _P, _ZP]),
     "vem_cells_step": (_I, [_P, _P, _P, _Z, _Z, _I, _P, _P, _P, _P, _ZP, _ZP]),
     "vem_cells_step_map": (_I, [_P, _P, _P, _P, _Z, _Z, _I, _P, _P, _P, _P, _ZP, _ZP]),
+    "vem_cells_step_frame": (_I, [_P, _C.POINTER(_CellsFrame), _P, _Z, _P, _P, _P, _P, _ZP, _ZP]),
+    "vem_blocks_alloc": (_I, [_C.POINTER(_BlocksParams), _C.POINTER(_P)]),
+    "vem_blocks_free": (None, [_P]),
+    "vem_blocks_count": (_Z, [_P, _ZP, _ZP]),
+    "vem_blocks_reduce": (_I, [_P, _P, _P, _C.POINTER(_D), _ZP]),
+    "vem_blocks_bright": (_I, [_P, _P, _D, _P, _P, _Z, _ZP, _ZP]),
+    "vem_blocks_exclude": (_I, [_P, _P, _P, _Z, _P]),
 }
 for _name, (_res, _args) in _SIGNATURES.items():
     _fn = getattr(_lib, _name)
@@ -226,6 +242,10 @@ class _FilterBank(_Context):
 
 class _Clusterer(_Context):
     __slots__ = ()
+
+
+class _Blocks(_Context):
+    __slots__ = ("nb",)
 
 
 def _acquire(ctx, cls, what, maker):
@@ -802,5 +822,107 @@ def cells_step_map(ctx, rgb, mask, dirs_in, iterations, soft, dirs_out, rgb_out,
                                     *ptrs[1:], bl, bp)
         if r:
             _step_error(b, r, bl.value, bp.value, m, cap)
+    finally:
+        b.release()
+
+
+def cells_step_frame(ctx, sums, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, spread_out):
+    """cells_step_frame(ctx, sums, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out,
+    spread_out): cells_step on (P, 6) rgb·Ω and first moments per field pixel (a block level)."""
+    b = _acquire(ctx, _Cells, "cells", "cells_new")
+    try:
+        sm, psm = _array(sums, "sums", "d", 2, 6)
+        lights, ptrs = _light_arrays(dirs_in, (dirs_out, rgb_out, solid_out, spread_out))
+        n = _lib.vem_cells_pixels(b._ptr)
+        if sm.shape[0] != n:
+            raise VemError("sums must have one row per pixel of the %d × %d field (%d), got %d"
+                           % (b.w, b.h, n, sm.shape[0]))
+        m, cap = _step_lights(b, lights, iterations)
+        fr = _CellsFrame(_C.sizeof(_CellsFrame), psm, psm + 3 * 8, 6, iterations, 1 if soft else 0)
+        bl, bp = _index(), _index()
+        r = _lib.vem_cells_step_frame(b._ptr, _C.byref(fr), ptrs[0], m, *ptrs[1:], bl, bp)
+        if r:
+            _step_error(b, r, bl.value, bp.value, m, cap)
+    finally:
+        b.release()
+
+
+# ---- the map's block level (bind_blocks.c) ----
+
+def blocks_new(layout, width, height, block):
+    """blocks_new(layout, width, height, block) -> context of a map's block level."""
+    p = _BlocksParams(_C.sizeof(_BlocksParams), _layout(layout), width, height, block)
+    h = _new_handle()
+    r = _lib.vem_blocks_alloc(_C.byref(p), _C.byref(h))
+    if r:
+        _raise(r, "blocks: map must be 1 … 65536 per side" if r == 2   # VEM_ERR_SHAPE
+               else ("blocks: block side must be 1 … 65536" if r == 1 else None))   # VEM_ERR_ARGUMENT
+    ctx = _Blocks(h.value, _lib.vem_blocks_free)
+    ctx.w, ctx.h = int(width), int(height)
+    ctx.nb = int(_lib.vem_blocks_count(h.value, None, None))
+    return ctx
+
+
+def _blocks_map(b, rgb):
+    m, pm = _array(rgb, "rgb", "f", 3, 3)
+    if m.shape[0] != b.h or m.shape[1] != b.w:
+        raise VemError("rgb must be %d × %d × 3 (the context's map), got %d × %d × 3"
+                       % (b.h, b.w, m.shape[0], m.shape[1]))
+    return pm
+
+
+def _blocks_sums(b, sums):
+    s, ps = _array(sums, "sums", "d", 2, 6, True)
+    if s.shape[0] != b.nb:
+        raise VemError("sums must have one row per block (%d), got %d" % (b.nb, s.shape[0]))
+    return ps
+
+
+def blocks_reduce(ctx, rgb, sums):
+    """blocks_reduce(ctx, rgb, sums) -> total: one read of the map into per-block rgb·Ω and first moments."""
+    b = _acquire(ctx, _Blocks, "blocks", "blocks_new")
+    try:
+        pm, ps = _blocks_map(b, rgb), _blocks_sums(b, sums)
+        total, bad = _D(0.0), _index()
+        r = _lib.vem_blocks_reduce(b._ptr, pm, ps, _C.byref(total), _C.byref(bad))
+        if r:
+            if bad.value != _NO_INDEX:
+                _raise_pixel(r, b.w, bad.value)
+            _raise(r)
+        return total.value
+    finally:
+        b.release()
+
+
+def blocks_bright(ctx, rgb, threshold, pixels, component):
+    """blocks_bright(ctx, rgb, threshold, pixels, component) -> (count, components): bright pixels
+    of the last reduced map and their connected components."""
+    b = _acquire(ctx, _Blocks, "blocks", "blocks_new")
+    try:
+        pm = _blocks_map(b, rgb)
+        px, ppx = _array(pixels, "pixels", "i", 1, 0, True)
+        cp, pcp = _array(component, "component", "i", 1, 0, True)
+        if px.shape[0] != cp.shape[0]:
+            raise VemError("pixels and component need the same length")
+        n, k = _C.c_size_t(0), _C.c_size_t(0)
+        r = _lib.vem_blocks_bright(b._ptr, pm, float(threshold), ppx, pcp, px.shape[0], _C.byref(n), _C.byref(k))
+        if r:
+            raise VemError("blocks_bright: no reduced frame, a NaN threshold or more than %d "
+                           "bright pixels" % px.shape[0])
+        return n.value, k.value
+    finally:
+        b.release()
+
+
+def blocks_exclude(ctx, rgb, pixels, sums):
+    """blocks_exclude(ctx, rgb, pixels, sums): the blocks holding pixels summed again without them."""
+    b = _acquire(ctx, _Blocks, "blocks", "blocks_new")
+    try:
+        pm = _blocks_map(b, rgb)
+        px, ppx = _array(pixels, "pixels", "i", 1)
+        ps = _blocks_sums(b, sums)
+        r = _lib.vem_blocks_exclude(b._ptr, pm, ppx, px.shape[0], ps)
+        if r:
+            raise VemError("blocks_exclude: no reduced frame or a pixel index past the map")
     finally:
         b.release()
