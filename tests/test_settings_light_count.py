@@ -28,7 +28,9 @@ def test_auto_mode_adapts_n_within_the_user_maximum(sunset):
     for _ in range(6):
         out = tp.step(sunset)
         ns.append(out.meta["n"])
-    assert all(4 <= n <= 24 for n in ns) and len(set(ns)) > 1   # it moved from its start
+    # the default error target (1 %) needs more than 24 lights on the setting sun: the user's
+    # maximum holds (the controller itself: tests/test_error_target.py)
+    assert all(4 <= n <= 24 for n in ns) and ns[-1] == 24
 
 
 def test_budget_mode_shrinks_n_to_fit_an_impossible_budget(sunset):

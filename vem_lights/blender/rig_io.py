@@ -41,7 +41,7 @@ def scene_arrays(scene):
     if act is None:
         p = lamp_pool.read_params(scene)
         d = sp.euler_to_direction(p.euler)[None]
-        rgb = (p.energy[:, None] * p.color)[None]
+        rgb = (p.energy[:, None] * p.color / sp.cone_factor(p.angle)[:, None])[None]   # Strength → power
         solid = (2 * np.pi * (1 - np.cos(p.angle / 2)))[None]
         arr = rig_arrays.RigArrays(p.ids, d, rgb, solid, np.ones(solid.shape, bool),
                                    np.array([0]), np.array([0.0]), np.array([False]), fps, 0.0)
@@ -64,7 +64,7 @@ def scene_arrays(scene):
     d, rgb, solid = np.zeros((F, L, 3)), np.zeros((F, L, 3)), np.zeros((F, L))
     for j, (theta, phi, energy, color, angle) in cols.items():
         d[:, j] = sp.euler_to_direction(np.stack([np.zeros(F), theta, phi], axis=1))
-        rgb[:, j] = energy[:, None] * color
+        rgb[:, j] = energy[:, None] * color / sp.cone_factor(angle)[:, None]   # Strength → power
         solid[:, j] = 2 * np.pi * (1 - np.cos(angle / 2))
     vem_fps = float(act.get("vem_fps", fps))
     delay = float(act.get("vem_delay_frames", 0.0))
