@@ -96,7 +96,7 @@ def main(out):
         res[f"{src}_ids"], res[f"{src}_dirs"], res[f"{src}_rgb"] = lm.ids, lm.directions, lm.rgb
         res[f"{src}_angle"], res[f"{src}_casts"] = lm.angle, lm.casts
     res["pool_ids"], res["pool_dirs"], res["pool_rgb"] = lights.ids, lights.directions, lights.rgb
-    res["pool_angle"] = lights.angle
+    res["pool_angle"], res["pool_solid"] = lights.angle, lights.solid_angle
     np.savez(out, **res)
     vem_lights.unregister()
     print("JOB OK")

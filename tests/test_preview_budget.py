@@ -182,6 +182,11 @@ def test_pipeline_n_follows_the_preview_limit(sunset):
     lim.limit = 12
     assert tp.step(sunset).meta["n_next"] == 12
     out = tp.step(sunset)
+    assert out.meta["n"] == 12
+    # the change of N cross-fades the old set into the new one (the preview draws its own prefix
+    # meanwhile); once the fade is over only the 12 remain
+    for _ in range(tp.tracker.fade_frames + 1):
+        out = tp.step(sunset)
     assert out.meta["n"] == 12 and len(out) == 12
     lim.limit = None                                        # the preview allows all again
     assert tp.step(sunset).meta["n_next"] == 32

@@ -60,7 +60,11 @@ def test_engine_reads_the_vem_lamp_pool(job):
     order = np.argsort(job["pool_ids"])
     assert list(job["VEM_ids"]) == list(job["pool_ids"][order])
     np.testing.assert_allclose(job["VEM_dirs"], job["pool_dirs"][order], atol=1e-6)
-    np.testing.assert_allclose(job["VEM_rgb"], job["pool_rgb"][order], rtol=1e-5, atol=1e-9)
+    # what the lamps deliver at normal incidence: the power times the cone factor of the angle
+    from vem_lights.core.rig.sun_params import cone_factor, sun_angle
+
+    k = cone_factor(sun_angle(job["pool_solid"][order]))[:, None]
+    np.testing.assert_allclose(job["VEM_rgb"], job["pool_rgb"][order] * k, rtol=1e-5, atol=1e-9)
     # The lamps' angles come along (the penumbra) and all of them cast shadows.
     np.testing.assert_allclose(job["VEM_angle"], np.minimum(job["pool_angle"][order], np.pi), rtol=1e-5)
     assert job["VEM_casts"].all()

@@ -225,7 +225,10 @@ class TemporalPipeline:
                 n_next = self.n_user          # a fixed n comes back once the preview allows it
             limit = self.preview_budget.limit
             if limit is not None:             # the preview's count holds the sources' lights too
-                n_next = min(n_next, max(int(limit) - (len(raw) - n), self.n_min))
+                # (only those: the old cells of a cross-fade in progress are not part of N)
+                n_src = int(np.count_nonzero(raw.ids >= self.capacity - self.tracker.max_sources
+                                             * self.tracker.lights_per_source)) if self.tracker else 0
+                n_next = min(n_next, max(int(limit) - n_src, self.n_min))
         if self.count or self.budget or self.preview_budget is not None:
             self.n = n_next
         if self._native:
