@@ -6,7 +6,9 @@ Still maps (the eight bundled HDRIs, 256×128): the count the pipeline settles o
 the true error of what it draws (vem_eval.error_target: the disk-shadow metric against the fine
 exact field), and the oracle N — the smallest N whose settled rig meets the target, found by
 bisection with the exact metric. Sequences: a setting sun over courtyard and a 0.7°/frame pan of
-sunset; every 8th output (delay compensated) against its own frame's oracle.
+sunset; every 8th output (delay compensated) against its own frame's oracle. Held-out maps
+(vem_eval.error_target.held_out_map: bundled maps turned, re-exposed, with random suns): the
+estimate's calibration against the exact metric, and the count against the oracle.
 Claims: chosen N ≤ 1.3 × oracle N and true error ≤ target.
 
     .venv/bin/python benchmarks/bench_error_target.py [--target 0.01] [--maps city forest …]
@@ -17,6 +19,8 @@ import os
 import sys
 import time
 
+import numpy as np
+
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import DOCS, bundled_maps, machine  # noqa: E402
 
@@ -26,7 +30,7 @@ from vem_lights.core import paths  # noqa: E402
 from vem_lights.core.temporal.light_count import DEFAULT_TARGET  # noqa: E402
 
 
-def run(names, target, frames, sequences=True, log=print):
+def run(names, target, frames, sequences=True, held_out=8, held_out_auto=4, log=print):
     maps, _ = bundled_maps(4, names)
     res = {"meta": {"target": target, "machine": machine(), "date": time.strftime("%Y-%m-%d %H:%M")},
            "still": {}, "sequences": {}}
@@ -38,6 +42,21 @@ def run(names, target, frames, sequences=True, log=print):
         log(f"{name:10s} chosen {r['chosen']:4d} (held {r['held']}) oracle {r['oracle']:4d} "
             f"ratio {r['chosen'] / r['oracle']:.2f} | true {100 * r['true']:.3f} % estimate "
             f"{100 * r['estimate']:.3f} % | sources {r['sources']}", flush=True)
+    if held_out:
+        base = bundled_maps(4)[0]
+        # Seeds 1000+: not the maps (nor the seeds) the count was developed on.
+        res["calibration"] = et.estimate_calibration(range(1000, 1000 + held_out), base)
+        r = [x["true"] / x["estimate"] for x in res["calibration"]]
+        log(f"held-out estimate calibration: true / estimate median {np.median(r):.3f}, "
+            f"90 % {np.quantile(r, 0.9):.3f}, max {max(r):.3f} over {len(r)}", flush=True)
+        res["held_out"] = {}
+        for sd in range(2000, 2000 + held_out_auto):
+            label, m = et.held_out_map(sd, base)
+            r = et.check_still(m, target)
+            res["held_out"][f"{sd}: {label}"] = r
+            log(f"held-out {sd} {label}: chosen {r['chosen']} oracle {r['oracle']} ratio "
+                f"{r['chosen'] / r['oracle']:.2f} | true {100 * r['true']:.3f} % estimate {100 * r['estimate']:.3f} %",
+                flush=True)
     seqs = (("setting-sun-courtyard", lambda: setting_sun("courtyard", frames=frames)),
             ("pan-sunset", lambda: camera_pan("sunset", frames=frames))) if sequences else ()
     for label, make in seqs:
@@ -66,6 +85,20 @@ def write(res, out):
         ok = r["chosen"] <= 1.3 * r["oracle"] and r["true"] <= t
         lines.append(f"| {name} | {r['chosen']} | {r['oracle']} | {r['chosen'] / r['oracle']:.2f} | "
                      f"{100 * r['true']:.3f} | {100 * r['estimate']:.3f} | {r['sources']} | {'yes' if ok else '**no**'} |")
+    if res.get("calibration"):
+        r = np.array([x["true"] / x["estimate"] for x in res["calibration"]])
+        lines += ["", "## Held-out maps", "",
+                  "Bundled maps turned about random axes (10–60°), re-exposed (2^±3) and half with a random disc "
+                  "sun (vem_eval.error_target.held_out_map, seeds 1000+ and 2000+). The estimate against the exact "
+                  f"metric at random N: true / estimate median {np.median(r):.3f}, 90th percentile "
+                  f"{np.quantile(r, 0.9):.3f}, max {r.max():.3f} over {len(r)} rigs (the count holds the estimate "
+                  "to target / ESTIMATE_MARGIN).", "",
+                  "| map | chosen N | oracle N | chosen / oracle | true error % | estimate % | met |",
+                  "|---|---:|---:|---:|---:|---:|---|"]
+        for label, x in res.get("held_out", {}).items():
+            ok = x["chosen"] <= 1.3 * x["oracle"] and x["true"] <= t
+            lines.append(f"| {label} | {x['chosen']} | {x['oracle']} | {x['chosen'] / x['oracle']:.2f} | "
+                         f"{100 * x['true']:.3f} | {100 * x['estimate']:.3f} | {'yes' if ok else '**no**'} |")
     for label, s in res["sequences"].items():
         lines += ["", f"## {label}", "", "| frame | chosen N | oracle N | true error % | estimate % | met |",
                   "|---:|---:|---:|---:|---:|---|"]
@@ -88,6 +121,10 @@ def chart(res, path):
     for name, r in res["still"].items():
         ax.scatter(r["oracle"], r["chosen"], color="C0")
         ax.annotate(name, (r["oracle"], r["chosen"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    ho = res.get("held_out", {})
+    if ho:
+        ax.scatter([r["oracle"] for r in ho.values()], [r["chosen"] for r in ho.values()], marker="s",
+                   facecolors="none", edgecolors="C5", label="held-out maps")
     for k, (label, s) in enumerate(res["sequences"].items()):
         ax.scatter([r["oracle"] for r in s["rows"]], [r["chosen"] for r in s["rows"]], marker="x",
                    color=f"C{k + 1}", label=label)
@@ -113,9 +150,11 @@ def main():
     ap.add_argument("--maps", nargs="+", default=list(paths.BUNDLED_HDRI_NAMES))
     ap.add_argument("--frames", type=int, default=48)
     ap.add_argument("--no-sequences", action="store_true", help="still maps only")
+    ap.add_argument("--held-out", type=int, default=8, help="held-out maps for the estimate's calibration")
+    ap.add_argument("--held-out-auto", type=int, default=4, help="held-out maps the count is checked on")
     ap.add_argument("--out", default=DOCS)
     a = ap.parse_args()
-    write(run(a.maps, a.target, a.frames, not a.no_sequences), a.out)
+    write(run(a.maps, a.target, a.frames, not a.no_sequences, a.held_out, a.held_out_auto), a.out)
 
 
 if __name__ == "__main__":

@@ -61,9 +61,10 @@ def exact_field(rgb):
     return shadow_disk.shadow_exact_fine(rgb)
 
 
-def check_still(rgb, target, frames=40, n_range=(4, 256)):
-    """Auto count on a still map: the chosen n, the estimate, the true error at it, the oracle n.
-    The chosen n is the count of the last output once the count has held for the filter's length."""
+def check_still(rgb, target, frames=80, n_range=(4, 256)):
+    """Auto count on a still map (``frames``: 3.2 s at 25 fps; the count changes at most once per
+    cross-fade): the chosen n, the estimate, the true error at it, the oracle n. The chosen n is
+    the count of the last output; ``held`` says it no longer moves."""
     outs, tp = auto_run([rgb] * frames, target, n_range)
     last = outs[-1]
     exact = exact_field(rgb)
@@ -73,6 +74,34 @@ def check_still(rgb, target, frames=40, n_range=(4, 256)):
             "oracle": int(n_or), "oracle_table": {int(k): float(v) for k, v in sorted(table.items())},
             "sources": int(last.meta["raw"].meta.get("sources", 0)),
             "trace": [int(o.meta["n"]) for o in outs]}
+
+
+def held_out_map(seed, base_maps):
+    """(label, (H, W, 3) map) of a family the count was not developed on: a bundled map (from
+    ``base_maps``, name → map) turned by a random rotation (any axis, up to 60°: its horizon
+    tilts), its exposure scaled by 2^U(−3, 3), and with probability ½ a random disc sun
+    (0.3–4° radius, 1–20× the map's own power, 5–80° above the horizon) added."""
+    from vem_lights.core.envmap import LUMINANCE_REC709, pixel_solid_angles
+    from .sequences.map_ops import add_disc, rotate_general
+    from .sequences.random_motion import rotation_axis_angle
+
+    rng = np.random.default_rng(seed)
+    names = sorted(base_maps)
+    name = names[int(rng.integers(len(names)))]
+    axis = rng.normal(size=3)
+    deg = float(rng.uniform(10.0, 60.0))
+    m = rotate_general(base_maps[name], rotation_axis_angle(axis / np.linalg.norm(axis), deg))
+    m = (m * 2.0 ** rng.uniform(-3.0, 3.0)).astype(np.float32)
+    label = f"{name} turned {deg:.0f}°"
+    if rng.random() < 0.5:
+        h, w = m.shape[:2]
+        power = float(((m.astype(np.float64) @ LUMINANCE_REC709) * pixel_solid_angles("latlong", w, h)[:, None]).sum())
+        el, az = np.radians(rng.uniform(5.0, 80.0)), rng.uniform(0.0, 2 * np.pi)
+        d = (np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el))
+        r, k = float(rng.uniform(0.3, 4.0)), float(rng.uniform(1.0, 20.0))
+        m = add_disc(m, d, r, [k * power] * 3)
+        label += f" + {r:.1f}° sun ×{k:.0f}"
+    return label, m
 
 
 def check_sequence(frames, target, every=8, n_range=(4, 256)):
@@ -89,3 +118,20 @@ def check_sequence(frames, target, every=8, n_range=(4, 256)):
         rows.append({"frame": t - d, "chosen": int(outs[t].meta["n"]), "true": true_error(outs[t], exact),
                      "estimate": float(outs[t].meta["raw"].meta["render_error"]), "oracle": int(n_or)})
     return rows, [int(o.meta["n"]) for o in outs]
+
+
+def estimate_calibration(seeds, base_maps, counts=2):
+    """Rows (label, n, true, estimate) of the rendered-error estimate against the exact metric on
+    held_out_map(seed) at ``counts`` seeded random n in [8, 128) each (settled fixed-n rigs)."""
+    from vem_lights.core.temporal.render_error import RenderErrorEstimate
+
+    est = RenderErrorEstimate()
+    rows = []
+    for sd in seeds:
+        label, m = held_out_map(sd, base_maps)
+        exact = exact_field(m)
+        for n in np.random.default_rng(sd).integers(8, 128, counts):
+            raw = settled(m, int(n)).meta["raw"]
+            rows.append({"seed": int(sd), "map": label, "n": int(n), "true": true_error(raw, exact),
+                         "estimate": float(est.estimate(m, raw))})
+    return rows

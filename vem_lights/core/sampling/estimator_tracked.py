@@ -482,7 +482,8 @@ class TrackedCellEstimator:
         lights = Lights(ids, out_dirs.copy(), rgb_out, solid, black=black)
         lights.meta.update(sanitized=changed, sources=s, source_radius_rad=radius,
                            total_luminous_irradiance=float((rgb_out @ LUMINANCE_REC709).sum()),
-                           estimator="tracked", source_group=group, spread=spread)
+                           estimator="tracked", source_group=group, spread=spread,
+                           fading_sets=len(self._old_dirs) + (self._tracker.fading() if self._tracker else 0))
         return lights
 
     def _cross_fade(self, run, relax, fresh, dirs, rgb, solid, spread):

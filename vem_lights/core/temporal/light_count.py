@@ -13,8 +13,12 @@ smooth over the image (shading, penumbrae), so at 1 % RMS a side-by-side with th
 render shows no difference. Per frame the controller knows the error e at the N it drew;
 error falls as a power of N, e(N′) ≈ e(N)·(N/N′)^p, with p measured between the last two
 counts it drew (1 until it has two, clipped to [0.5, 2]), so the N that meets the target is
-≈ N·(e/target)^(1/p). Stability rules: N moves towards it by at most max(max_step,
-``max_rate``·N) lights per frame; it grows whenever the error is over the target, shrinks only
+≈ N·(e/target)^(1/p). Stability rules: one change at a time — while the last change of N is
+still cross-fading (meta['fading_sets'] of the tracked lights: cell sets and source shares
+still fading; the lights measured are then partly the old set's, so their error is not the new
+count's, and steering on it overshoots both ways) the count holds; then N moves towards the prediction by at most max(max_step, ``max_rate``·N)
+lights (default max_rate 1: growth at most doubles N per change, a shrink goes to the
+prediction); it grows whenever the error is over the target, shrinks only
 when the predicted count is below N/TARGET_BAND (10 %: a settled N at most 1.1× the smallest the
 estimate lets meet the target, and no oscillation: the estimate of a still map is the same every
 frame, and p is only re-measured between counts ≥ 10 % apart); it never shrinks onto a count
@@ -32,6 +36,10 @@ import numpy as np
 from ..envmap import LUMINANCE_REC709
 
 DEFAULT_TARGET = 0.01
+# The estimate read up to 5 % under the exact metric (truth / estimate 0.47–1.05, median 0.86,
+# on held-out maps: bundled maps turned about random axes, re-exposed, with random suns;
+# benchmarks/bench_error_target.py measures it), so the count steers to target / 1.05.
+ESTIMATE_MARGIN = 1.05
 HYSTERESIS = 1.25
 TARGET_BAND = 1.1
 SLOPE_RANGE = (0.5, 2.0)
@@ -59,9 +67,11 @@ class AutoLightCount:
     rules of the module docstring. ``error`` and ``wanted`` hold the last frame's figures (the
     panel shows them)."""
 
-    def __init__(self, target=DEFAULT_TARGET, n_min=4, n_max=256, max_step=4, max_rate=0.125, memory=50):
+    def __init__(self, target=DEFAULT_TARGET, n_min=4, n_max=256, max_step=4, max_rate=1.0, memory=50,
+                 margin=ESTIMATE_MARGIN):
         if not target > 0:
             raise ValueError(f"auto light count needs a positive error target, got {target!r}")
+        self.goal = float(target) / float(margin)      # what the estimate must meet
         self.target, self.n_min, self.n_max, self.max_step = float(target), int(n_min), int(n_max), int(max_step)
         self.max_rate, self.memory = float(max_rate), int(memory)
         self.error = None
@@ -93,6 +103,9 @@ class AutoLightCount:
                              "(TemporalPipeline('auto') computes it)")
         n, e = int(n), float(e)
         self.error = e
+        self._frame += 1
+        if lights.meta.get("fading_sets", 0):
+            return n                     # the last change is still fading in: hold, judge it after
         if n in self._order:
             self._order.remove(n)
         self._order.append(n)
@@ -100,17 +113,16 @@ class AutoLightCount:
         if e <= 0:
             want = self.n_min
         else:
-            want = math.ceil(n * (e / self.target) ** (1.0 / self.slope()))
-        if e > self.target:
+            want = math.ceil(n * (e / self.goal) ** (1.0 / self.slope()))
+        if e > self.goal:
             want = max(want, n + 1)      # over the target: always grow
         # Never shrink onto a count measured over the target within the last ``memory`` frames:
         # the tracked cells keep relaxing on a still map, so the error near the target wobbles,
         # and a prediction from a steep local slope would otherwise swing between two counts.
-        self._frame += 1
         over = [m for m, (em, f) in self._over.items() if self._frame - f <= self.memory and m < n]
         if want < n and over:
             want = max(want, max(over) + 1)
-        if e > self.target:
+        if e > self.goal:
             self._over[n] = (e, self._frame)
         else:
             self._over.pop(n, None)
