@@ -86,3 +86,30 @@ def test_reflections_option_sets_ray_visibility():
     assert res["new"] is False                       # a lamp added while on gets the option too
     assert res["off"][0] is True and all(v == [True, 1.0] for v in res["off"][1])
     assert res["chosen"] == 3 and res["err"] == -1.0  # no estimate without the error target
+
+
+def test_panel_shows_the_chosen_count_and_its_estimated_error():
+    """The Lights panel's count line after frames of the error-targeted pipeline: the count it
+    drew (not the lamps of a change still fading out) and the estimate it steered by."""
+    res = run_blender("""
+    from vem_lights.blender import lamp_pool, panel
+    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+    import numpy as np
+    sc = bpy.context.scene
+    h, w = 32, 64
+    v = np.linspace(0, 1, h)[:, None, None]
+    sky = np.broadcast_to((1.0 + 0.5 * np.cos(np.pi * v)).astype(np.float32), (h, w, 3)).copy()
+    tp = TemporalPipeline("auto")
+    rows = []
+    for t in range(14):
+        out = tp.step(sky)
+        lamp_pool.apply_lights(sc, out)
+        rows.append([int(out.meta["n"]), len(out), float(out.meta["raw"].meta["render_error"]),
+                     sc.vem_lights.chosen_lights, panel.count_label(sc.vem_lights)])
+    done(rows)
+    """)
+    assert any(r[1] != r[0] for r in res)            # a change's fade was drawn too
+    for n, drawn, err, chosen, label in res:
+        print(n, drawn, label)
+        assert chosen == n
+        assert label == f"Chosen N {n}, estimated error {100 * err:.2f} %"

@@ -13,13 +13,22 @@ from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
 
 from .metrics import shadow_disk
 
+SETTLE_FRAMES = 16
 
-def settled(rgb, n, steps=None, **kw):
-    """The rig the pipeline draws at a fixed n on a still map, once its filter has filled."""
+
+def settled(rgb, n, steps=None, max_steps=64, **kw):
+    """The rig the pipeline draws at a fixed n on a still map once its filter has filled, the
+    cells have tracked away from their cold start (they relax one step a frame, and the output
+    shows the partition of the frame ``delay`` back) and nothing fades any more (a source the
+    tracker confirms a few frames in fades in over the filter's length): ``steps`` frames if
+    given, else at least delay + SETTLE_FRAMES and until nothing fades (at most ``max_steps``).
+    Measured on courtyard at N = 16: 3.45 % at frame 6, 4.06 % at 11, 4.067 % from 20 on."""
     tp = TemporalPipeline(int(n), **kw)
-    steps = int(math.ceil(tp.delay_frames)) + 3 if steps is None else steps
-    for _ in range(steps):
+    least = int(math.ceil(tp.delay_frames)) + SETTLE_FRAMES
+    for t in range(steps if steps is not None else max_steps):
         out = tp.step(rgb)
+        if steps is None and t + 1 >= least and not out.meta["raw"].meta.get("fading_sets", 0):
+            break
     return out
 
 

@@ -1,20 +1,16 @@
 """The light sets benchmarks/cycles_shadow.py renders and the tests recompute (no bpy): the rig
 the add-on bakes, the sampler's default and the baselines."""
-import math
 
 
 def rig_methods():
-    """name → f(map, n) → Lights: the rig the add-on bakes (the temporal pipeline's estimator on a
-    still map, settled), the sampler's default and the baselines."""
+    """name → f(map, n) → Lights: the rig the add-on bakes (the temporal pipeline on a still map,
+    settled: error_target.settled), the sampler's default and the baselines."""
     from vem_eval.baselines import median_cut, variance_minimisation
     from vem_lights.core.sampling import sampler
-    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+    from vem_eval.error_target import settled
 
     def ours(m, n, **kw):
-        tp = TemporalPipeline(n, sanitize=True, **kw)
-        for _ in range(int(math.ceil(tp.delay_frames)) + 2):
-            lights = tp.step(m)
-        return lights
+        return settled(m, n, sanitize=True, **kw)
 
     def ours_region(m, n):      # the cells' Suns as wide as their areas (the former rig)
         return ours(m, n, tracked_options={"sun_cone": "region"})

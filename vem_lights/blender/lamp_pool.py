@@ -205,7 +205,9 @@ def show_count(scene, lights):
     if p is None:
         return
     err = lights.meta.get("raw", lights).meta.get("render_error") if lights.meta else None
-    p.chosen_lights = len(lights)
+    # The count the pipeline drew (meta['n']): during a change's cross-fade the pool also holds
+    # the old set's fading lamps, which are not part of it.
+    p.chosen_lights = int(lights.meta.get("n", len(lights))) if lights.meta else len(lights)
     p.estimated_error_pct = -1.0 if err is None else 100.0 * float(err)
 
 

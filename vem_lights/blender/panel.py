@@ -4,6 +4,13 @@ import bpy
 from ..core import native
 
 
+def count_label(s):
+    """The Lights panel's line for the count the last frame drew: 'Chosen N 23, estimated error
+    0.84 %' (the error only where the pipeline estimated it: the error target)."""
+    err = f", estimated error {s.estimated_error_pct:.2f} %" if s.estimated_error_pct >= 0 else ""
+    return f"Chosen N {s.chosen_lights}{err}"
+
+
 class _Base:
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
@@ -55,8 +62,7 @@ class VEM_PT_lights(_Base, bpy.types.Panel):
         if s.light_count_mode == "AUTO":
             col.prop(s, "error_target_pct")
         if s.chosen_lights > 0:
-            err = f", estimated error {s.estimated_error_pct:.2f} %" if s.estimated_error_pct >= 0 else ""
-            col.label(text=f"Chosen N {s.chosen_lights}{err}")
+            col.label(text=count_label(s))
         col.prop(s, "estimator")
         col.prop(s, "warp")
         col.prop(s, "fir_preset")
