@@ -483,8 +483,13 @@ class TrackedCellEstimator:
         lights.meta.update(sanitized=changed, sources=s, source_radius_rad=radius,
                            total_luminous_irradiance=float((rgb_out @ LUMINANCE_REC709).sum()),
                            estimator="tracked", source_group=group, spread=spread,
-                           fading_sets=len(self._old_dirs) + (self._tracker.fading() if self._tracker else 0))
+                           fading_sets=len(self._old_dirs) + self._sources_fading())
         return lights
+
+    def _sources_fading(self):
+        """Live tracked sources whose share of the map is still fading in or out (0 < α < 1)."""
+        t = self._tracker
+        return 0 if t is None else int(np.count_nonzero(t.live & (t.alpha > 0.0) & (t.alpha < 1.0)))
 
     def _cross_fade(self, run, relax, fresh, dirs, rgb, solid, spread):
         """Blend the current cell set with the sets still fading out, per id: power, solid

@@ -113,10 +113,6 @@ class SourceTracker:
         self.next_key = 0
         self.frames = 0           # steps since reset: the first frame has no history to fade from
 
-    def fading(self):
-        """Live tracks whose share is still fading in or out (0 < α < 1)."""
-        return int(np.count_nonzero(self.live & (self.alpha > 0.0) & (self.alpha < 1.0)))
-
     def _keep(self, sel):
         for name in ("keys", "centroids", "alpha", "support", "live", "counts", "slots", "r_in", "energy_prev", "sudden"):
             setattr(self, name, getattr(self, name)[sel])
