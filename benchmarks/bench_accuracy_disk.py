@@ -93,6 +93,27 @@ def write(res, out, cycles=None):
             lines.append(f"| {name} | {n} | " + " | ".join(
                 f"{100 * per[k][str(n)]['irradiance_disk']:.2f} ({100 * per[k][str(n)]['irradiance_point']:.2f})"
                 for k in METHODS) + " |")
+    if cycles:
+        lines += ["", "## Cycles (the same scene rendered: `cycles_shadow.md`)", "",
+                  "Error % = the noise-free cross term of two seeds each (rig against world), beside the noise floor "
+                  "(world against world, the other seed) per pixel and on 4 × 4 blocks; the cross term resolves "
+                  "differences down to about √(σ²/√P) (σ one render's pixel noise, P pixels). The disk metric of "
+                  "the same light sets beside.", "",
+                  "| HDRI | N | samples | floor pixel / block % | ours % | median cut % | variance min % | "
+                  "ours / median cut | disk metric ours / median cut |", "|---|---:|---:|---|---:|---:|---:|---:|---:|"]
+        for name, per in cycles.get("hdris", {}).items():
+            ms = per["methods"]
+            for n in counts:
+                row = {k: ms.get(k, {}).get(str(n)) for k in ("ours", "median_cut", "variance_min")}
+                if not (row["ours"] and row["median_cut"]):
+                    continue
+                c = {k: (f"{100 * v['rel_rms_unbiased']:.2f}" if v else "–") for k, v in row.items()}
+                mc_c = row["median_cut"]["rel_rms_unbiased"]
+                ratio = f"{row['ours']['rel_rms_unbiased'] / mc_c:.2f}" if mc_c > 0 else "below resolution"
+                lines.append(f"| {name} | {n} | {per.get('samples', cycles['meta'].get('samples', '–'))} | "
+                             f"{100 * per['noise_floor']:.2f} / {100 * per['noise_floor_block']:.2f} | {c['ours']} | "
+                             f"{c['median_cut']} | {c['variance_min']} | {ratio} | "
+                             f"{row['ours']['disk_metric'] / row['median_cut']['disk_metric']:.2f} |")
     lines += ["", "Chart: `accuracy_disk.png` (per HDRI: metric solid, Cycles dashed where rendered)."]
     with open(os.path.join(out, "accuracy_disk.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")

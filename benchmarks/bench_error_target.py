@@ -31,7 +31,7 @@ from vem_lights.core.temporal.light_count import DEFAULT_TARGET  # noqa: E402
 
 
 def run(names, target, frames, sequences=True, held_out=8, held_out_auto=4, log=print):
-    maps, _ = bundled_maps(4, names)
+    maps = bundled_maps(4, names)[0] if names else {}
     res = {"meta": {"target": target, "machine": machine(), "date": time.strftime("%Y-%m-%d %H:%M")},
            "still": {}, "sequences": {}}
     for name, m in maps.items():
@@ -147,14 +147,27 @@ def chart(res, path):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--target", type=float, default=DEFAULT_TARGET)
-    ap.add_argument("--maps", nargs="+", default=list(paths.BUNDLED_HDRI_NAMES))
+    ap.add_argument("--maps", nargs="+", default=list(paths.BUNDLED_HDRI_NAMES), help="'none': no still maps")
     ap.add_argument("--frames", type=int, default=48)
     ap.add_argument("--no-sequences", action="store_true", help="still maps only")
     ap.add_argument("--held-out", type=int, default=8, help="held-out maps for the estimate's calibration")
     ap.add_argument("--held-out-auto", type=int, default=4, help="held-out maps the count is checked on")
+    ap.add_argument("--merge", nargs="+", metavar="JSON",
+                    help="write OUT's tables and chart from these runs' error_target.json (parts run apart)")
     ap.add_argument("--out", default=DOCS)
     a = ap.parse_args()
-    write(run(a.maps, a.target, a.frames, not a.no_sequences, a.held_out, a.held_out_auto), a.out)
+    if a.merge:
+        res = {"still": {}, "sequences": {}, "calibration": [], "held_out": {}}
+        for path in a.merge:
+            part = json.load(open(path))
+            res["meta"] = part["meta"]
+            for k in ("still", "sequences", "held_out"):
+                res[k].update(part.get(k, {}))
+            res["calibration"] += part.get("calibration", [])
+        write(res, a.out)
+        return
+    names = [] if a.maps == ["none"] else a.maps
+    write(run(names, a.target, a.frames, not a.no_sequences, a.held_out, a.held_out_auto), a.out)
 
 
 if __name__ == "__main__":
