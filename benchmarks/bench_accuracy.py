@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Accuracy of every light extractor against exact integrals over the map (issue 3 item 8,
-issue 8 items 1–2), written to docs/benchmarks/accuracy.{json,md} and accuracy_*.png.
+"""Accuracy of every light extractor against exact integrals over the map (the
+accuracy targets and the median-cut ratio), written to docs/benchmarks/accuracy.{json,md} and accuracy_*.png.
 
 Maps: the eight bundled HDRIs, sanitized, box-filtered to 256×128 (energy kept).
 Errors (vem_eval.metrics, relative RMS normalised by the RMS of the exact field):
@@ -33,7 +33,7 @@ from vem_lights.core.sampling import halton, pointset, sampler  # noqa: E402
 
 METRICS = ("irradiance", "shadow", "glossy")
 TARGETS = {64: {"irradiance": 0.006, "shadow": 0.013}, 256: {"irradiance": 0.0010, "shadow": 0.0045}}
-QUOTED = {  # issue 3 item 8, "for scale"
+QUOTED = {  # published figures of other methods, "for scale"
     "median_cut": {64: (0.0100, 0.0246), 256: (0.0017, 0.0060)},
     "standard inversion": {64: (0.0499, 0.0429), 256: (0.0189, 0.0151)},
 }
@@ -157,7 +157,7 @@ def markdown(res, ns, meta):
                 cells.append(f"{100 * c['median'][metric]:.3f}" if "median" in c else "failed")
             lines.append(f"| {meth} | " + " | ".join(cells) + " |")
         lines.append("")
-    lines += ["## Targets (issue 3 item 8), best of ours", "",
+    lines += ["## Targets, best of ours", "",
               "| N | metric | target | best of ours | method | met |", "|---|---|---:|---:|---|---|"]
     for n, t in TARGETS.items():
         if n not in ns:
@@ -166,14 +166,14 @@ def markdown(res, ns, meta):
             k, e = best_ours(res, n, metric)
             lines.append(f"| {n} | {metric} | {100 * goal:.2f} % | {100 * e:.3f} % | {k} | "
                          f"{'yes' if e <= goal else '**no**'} |")
-    lines += ["", "## Ratio best-of-ours / median cut (issue 8 claim: ≤ 0.7 at every N ≥ 16)", "",
+    lines += ["", "## Ratio best-of-ours / median cut (claim: ≤ 0.7 at every N ≥ 16)", "",
               "| N | irradiance | shadow |", "|---|---:|---:|"]
     for n in ns:
         if n < 16 or "median" not in res.get("median_cut", {}).get(n, {}):
             continue
         r = [best_ours(res, n, m)[1] / res["median_cut"][n]["median"][m] for m in ("irradiance", "shadow")]
         lines.append(f"| {n} | {r[0]:.2f}{'' if r[0] <= 0.7 else ' (fails)'} | {r[1]:.2f}{'' if r[1] <= 0.7 else ' (fails)'} |")
-    lines += ["", "## Against the figures quoted in issue 3 (irradiance / shadow, %)", "",
+    lines += ["", "## Against the published figures (irradiance / shadow, %)", "",
               "| method | N | quoted | measured here |", "|---|---|---|---|"]
     ours_std = "ours:standard/paper/relaxed"
     for label, key in (("median_cut", "median_cut"), ("standard inversion", ours_std)):

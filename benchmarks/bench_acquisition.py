@@ -1,4 +1,4 @@
-"""Acquisition speed and accuracy (issue 5 item 6).
+"""Acquisition speed and accuracy.
 
   1. decode + remap of 1024×512 EXR frames (a sequence written from the bundled HDRIs, per
      compression and pixel type), sequential and with the 2-thread prefetch;
@@ -143,7 +143,7 @@ def write_docs(exr_rows, fish_rows, video_fps, args):
     L = ["# Acquisition speed and accuracy (benchmarks/bench_acquisition.py)", "",
          f"Shared {os.cpu_count()}-core machine (load average at the end of the run: "
          f"{os.getloadavg()[0]:.1f}, i.e. other engineers' jobs competing for the cores); frames/s "
-         f"over {args.frames} frames, best of 3, all in one run. Targets (issue 5): decode + remap of a 1024×512 EXR ≥ 60 frames/s; "
+         f"over {args.frames} frames, best of 3, all in one run. Targets: decode + remap of a 1024×512 EXR ≥ 60 frames/s; "
          "fisheye 1920×1080 → 360×90 polar ≥ 200 frames/s.", "",
          "## 1024×512 EXR sequence: decode, and decode + remap", "",
          "Sequence written from the bundled HDRIs (ZIP/PIZ/DWAB/none; half/float). 'prefetch 2' "

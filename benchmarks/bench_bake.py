@@ -1,6 +1,6 @@
 """Bake cost: keyframing a whole recording onto the lamp pool, frame decoding excluded.
 
-Default: 12,600 frames (10 min at 21 Hz) × 64 lights (issue 6 target: ≤ 10 s). The lights are
+Default: 12,600 frames (10 min at 21 Hz) × 64 lights (target: ≤ 10 s). The lights are
 made up (random, seeded) and stacked into RigArrays beforehand; the timed part is
 blender/keyframes.bake_arrays (layered action, bulk keyframe API) and, separately, the atomic
 .blend save. Prints the figures and checks a few evaluated frames against the input.

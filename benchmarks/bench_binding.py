@@ -83,7 +83,8 @@ def cases(mod, rgb):
 def main():
     from vem_lights.core import envmap, paths
     from vem_lights.core.acquisition.open_source import read_image
-    from vem_lights.core.sampling.sampler import sample_lights, sample_lights_reference
+    from vem_lights.core.sampling.sampler import sample_lights
+    from vem_lights.core.sampling.sampler_reference import sample_lights_reference
 
     print("CPU:", cpu())
     ext, ct = load_ctypes_binding()

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The error-targeted light count (TemporalPipeline('auto'), light_count.AutoLightCount) against
+"""The error-targeted light count (TemporalSampler.from_options('auto'), light_count.AutoLightCount) against
 the truth, written to docs/benchmarks/error_target.{json,md} and error_target.png.
 
 Still maps (the eight bundled HDRIs, 256×128): the count the pipeline settles on after 40 frames,

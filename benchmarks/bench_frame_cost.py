@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Cost of one frame of the default path against reading the map once, on one core.
 
-The default path is ``TemporalPipeline(n)`` with its defaults (tracked cells on the block
+The default path is ``TemporalSampler.from_options(n)`` with its defaults (tracked cells on the block
 level, compact sources, the FIR), stepped through a pan of the sunset map (np.roll by one
 column a frame). "Read once" is numpy's sum of the same float32 map, timed in the same run.
 Thread CPU time, best of repeats (the machine is shared). Prints and writes
@@ -74,14 +74,14 @@ def sunset(w, h, layout="latlong"):
 
 
 def frame_cost(w, h, n, reps, layout="latlong", frames=8, **kw):
-    """(seconds per frame of TemporalPipeline(n, **kw) on a pan, seconds to read the map once,
+    """(seconds per frame of TemporalSampler.from_options(n, **kw) on a pan, seconds to read the map once,
     seconds of the C one-read alone or None)."""
     from vem_lights.core.sampling.map_blocks import NativeBlocks, block_factor
-    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+    from vem_lights.core.temporal.temporal_sampler import TemporalSampler
     m = sunset(w, h, layout)
     seq = [np.ascontiguousarray(np.roll(m, k, axis=1)) for k in range(frames)]
     cap = max(4096, 2 * n + 64)
-    p = TemporalPipeline(n, layout=layout, capacity=cap, **kw)
+    p = TemporalSampler.from_options(n, layout=layout, capacity=cap, **kw)
     for f in seq[:3]:
         p.step(f)
     per = best(lambda: [p.step(f) for f in seq], reps) / frames
@@ -131,11 +131,11 @@ def _status_mib(key):
 
 
 def _child_memory(w, h, n):
-    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+    from vem_lights.core.temporal.temporal_sampler import TemporalSampler
     m = sunset(w, h)
     seq = [np.ascontiguousarray(np.roll(m, k, axis=1)) for k in range(3)]
     base = _hwm_reset()
-    p = TemporalPipeline(n, capacity=max(4096, 2 * n + 64))
+    p = TemporalSampler.from_options(n, capacity=max(4096, 2 * n + 64))
     for _ in range(2):
         for f in seq:
             p.step(f)
@@ -144,8 +144,8 @@ def _child_memory(w, h, n):
 
 def _child_bake(frames):
     from vem_lights.core.pipeline.bake_job import BakeJob
-    from vem_lights.core.pipeline.recording import SampledPipeline
-    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+    from vem_lights.core.pipeline.light_stream import SourceLightStream
+    from vem_lights.core.temporal.temporal_sampler import TemporalSampler
 
     class Source:                       # a recording held in memory: the pan of a 64×32 map
         fps, layout = 25.0, "latlong"
@@ -163,7 +163,7 @@ def _child_bake(frames):
             return {"kind": "memory", "count": frames}
     src = Source()
     base = _hwm_reset()
-    job = BakeJob(SampledPipeline(src, TemporalPipeline(64)))
+    job = BakeJob(SourceLightStream(src, TemporalSampler.from_options(64)))
     t = time.perf_counter()
     for _ in job.steps():
         pass
@@ -242,7 +242,7 @@ def write_md(res, path):
          f"CPU: {c['model']}, {c['cores']} cores (shared by several jobs); instruction set: "
          f"{', '.join(c['isa'])}; SIMD path at load time: {c['simd_path']}. One core, thread CPU time, "
          "best of repeats; every ratio is to the read-once time of the same map measured in the same run "
-         "(numpy's sum of the float32 map). Default path: `TemporalPipeline(64)` on a pan of the sunset map.",
+         "(numpy's sum of the float32 map). Default path: `TemporalSampler.from_options(64)` on a pan of the sunset map.",
          "", "What the columns are: *ms / frame* the whole default step through the Python API; *C one-read* "
          "vem_blocks_reduce alone at the block side the pipeline reads with (the cells' level, or 8 when the "
          "cells run on every pixel). The default keeps ≥ 1024 level pixels per light (stability within 2 % of "
@@ -279,7 +279,7 @@ def write_md(res, path):
         for n, v in mem["n"].items():
             L.append(f"| 1024x512, N = {n} | {v['map_mib']:.1f} | {v['peak_growth_mib']:.1f} |")
         b = mem["bake"]
-        L += ["", f"Bake of {b['frames']} frames (BakeJob over SampledPipeline, N = {b['lights']}, 64×32 map): "
+        L += ["", f"Bake of {b['frames']} frames (BakeJob over SourceLightStream, N = {b['lights']}, 64×32 map): "
               f"peak growth {b['peak_growth_mib']:.0f} MiB, of which the resulting RigArrays hold "
               f"{b['rig_arrays_mib']:.1f} MiB ({b['seconds']:.0f} s wall)."]
     with open(path, "w") as f:

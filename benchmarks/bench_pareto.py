@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Speed against accuracy (issue 8 item 4): every method's error against its time per frame, with
+"""Speed against accuracy: every method's error against its time per frame, with
 the physical limit of reading the map once, all measured in one run on the same maps.
 
 Methods: ours = every warp × estimator the sampler offers (sampler.WARPS × ESTIMATORS; the
@@ -30,7 +30,7 @@ import bench_accuracy  # noqa: E402
 from vem_eval import metrics  # noqa: E402
 from vem_eval.baselines import BASELINES  # noqa: E402
 from vem_lights.core.sampling import sampler  # noqa: E402
-from vem_lights.core.temporal import temporal_pipeline  # noqa: E402
+from vem_lights.core.temporal import temporal_sampler  # noqa: E402
 
 PARETO_METRICS = ("irradiance", "shadow")
 OURS = "ours"                  # the sampler's default warp/estimator
@@ -51,7 +51,7 @@ def sampler_methods():
 def pipeline_frame(m, n, reps):
     """The temporal pipeline (run-time defaults) stepping on a still frame: (fastest step s,
     lights once the filter has settled, description)."""
-    p = temporal_pipeline.TemporalPipeline(n)
+    p = temporal_sampler.TemporalSampler.from_options(n)
     warm = int(np.ceil(p.delay_frames)) + 2
     for _ in range(warm):
         lights = p.step(m)
@@ -200,7 +200,7 @@ def markdown(doc):
 
 def pipeline_defaults():
     import inspect
-    sig = inspect.signature(temporal_pipeline.TemporalPipeline.__init__)
+    sig = inspect.signature(temporal_sampler.TemporalSampler.__init__)
     keep = [f"{k}={p.default!r}" for k, p in sig.parameters.items()
             if k not in ("self", "n") and p.default is not inspect.Parameter.empty
             and k not in ("capacity", "use_native", "sanitize", "layout")]

@@ -4,7 +4,7 @@ Runs the VEM Preview GPU passes (Blender's gpu module, inside a RenderEngine's G
 the core test scene (glossy sphere on a ground square) lit by the bundled "sunrise" map.
 A frame = shadow atlas + illumination pass + read-back (the read-back makes the time include
 the GPU work). Median of REPEAT frames per configuration.
-Last section: the frame budget (issue 7) holding 2x and 4x the full-count frame rate.
+Last section: the frame budget holding 2x and 4x the full-count frame rate.
 Usage (from the repository root): .venv/bin/python benchmarks/bench_preview.py [--res 128] [--shadow-res 128] [--repeat 3]
        [--budget-lights 288] [--budget-frames 30]
 Works the same on a GPU machine (larger --res is then sensible).
@@ -106,7 +106,7 @@ def run():
 
 
 def frame_budget_section(r, scene, lights, a):
-    """Frame Budget (issue 7): the engine's own draw_hdr (timed: tables + shadow atlas +
+    """Frame Budget: the engine's own draw_hdr (timed: tables + shadow atlas +
     illumination + GPU finish) with the controller on, for targets of 2x and 4x the full-count
     frame rate; every light drawn is a bright (H) light, K = 32. Full count measured first
     (median of REPEAT frames, budget off), then FRAMES frames per target."""

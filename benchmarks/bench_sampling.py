@@ -2,7 +2,7 @@
 
 CDF build and lights for 360×90 (polar hemisphere, the paper's size) and 1024×512 (lat-long)
 maps: native HDS, native standard inversion, numpy reference. Writes
-docs/benchmarks/sampling.json and sampling.md. Targets (issue 3, 50× the paper's Pentium 4):
+docs/benchmarks/sampling.json and sampling.md. Targets (50× the paper's Pentium 4):
 360×90 CDF ≤ 40 µs, ≥ 20,000 lights/ms, 1024×512 CDF ≤ 1 ms.
 
     .venv/bin/python benchmarks/bench_sampling.py [--quick]
@@ -20,9 +20,9 @@ sys.path.insert(0, ROOT)
 
 from vem_lights.core import envmap, native, paths  # noqa: E402
 from vem_lights.core.acquisition.open_source import read_image  # noqa: E402
-from vem_lights.core.pixel_pdf import pixel_pdf_reference  # noqa: E402
-from vem_lights.core.sampling import estimators, halton  # noqa: E402
-from vem_lights.core.sampling.warp import WarpReference  # noqa: E402
+from vem_lights.core.pixel_pdf_reference import pixel_pdf_reference  # noqa: E402
+from vem_lights.core.sampling import estimators_reference, halton  # noqa: E402
+from vem_lights.core.sampling.warp_reference import WarpReference  # noqa: E402
 
 
 def best_time(fn, repeat, inner=1):
@@ -98,7 +98,7 @@ def main(quick=False):
             pdf = pixel_pdf_reference(rgb, layout)
             cdf = best_time(lambda: WarpReference(pixel_pdf_reference(rgb, layout).weights, layout, warp), max(2, rep // 5))
             ref = WarpReference(pdf.weights, layout, warp)
-            paper_t = best_time(lambda: estimators.paper(pdf, ref, pts, np.arange(n_lights)), 2)
+            paper_t = best_time(lambda: estimators_reference.paper(pdf, ref, pts, np.arange(n_lights)), 2)
             r[f"numpy_{warp}"] = {"cdf_us": cdf * 1e6, "paper_lights_per_ms": n_lights / (paper_t * 1e3)}
         nh, ns, ph = r["native_hds"], r["native_standard"], r["numpy_hds"]
         r["ratios"] = {"cdf_numpy_over_native_hds": ph["cdf_us"] / nh["cdf_us"],

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Stability per sequence and method (issue 8 items 3–5): the test sequences of vem_eval/sequences,
+"""Stability per sequence and method: the test sequences of vem_eval/sequences,
 every method run frame by frame through the same delay-compensated metrics.
 
 Methods
@@ -49,7 +49,7 @@ from vem_eval.metrics.shadow import ShadowScene, shadow_error, shadow_exact  # n
 from vem_lights.core.sampling import sampler  # noqa: E402
 from vem_eval.sequences import camera_pan, camera_shake, changing_light_count, fluorescent_flicker, light_switched_on, setting_sun
 from vem_eval import stability_metrics as sm  # noqa: E402
-from vem_lights.core.temporal import temporal_pipeline  # noqa: E402
+from vem_lights.core.temporal import temporal_sampler  # noqa: E402
 from vem_lights.core.temporal.filter_design import preset_names  # noqa: E402
 
 OURS = "ours"
@@ -63,7 +63,7 @@ PAPER_KWARGS = dict(filter="paper", warp="hds", estimator="paper", restart_deg=N
 
 
 def _params():
-    sig = inspect.signature(temporal_pipeline.TemporalPipeline.__init__)
+    sig = inspect.signature(temporal_sampler.TemporalSampler.__init__)
     return {k: p.default for k, p in sig.parameters.items() if k != "self"}
 
 
@@ -71,7 +71,7 @@ def pipeline_variants():
     """(variants {name: kwargs}, paper kwargs, notes): discovered at run time from the module."""
     found = {}
     for attr in ("VARIANTS", "NAMED_VARIANTS", "PRESETS"):
-        v = getattr(temporal_pipeline, attr, None)
+        v = getattr(temporal_sampler, attr, None)
         if isinstance(v, dict):
             found = {str(k): dict(kw) for k, kw in v.items() if isinstance(kw, dict)}
             break
@@ -109,7 +109,7 @@ class PipelineMethod:
         default_filter = kw.get("filter", _params().get("filter"))
         if "filter" in _params():
             kw["filter"] = filter_for_fps(default_filter, seq.fps)
-        p = temporal_pipeline.TemporalPipeline(int(ns[0]), **kw)
+        p = temporal_sampler.TemporalSampler.from_options(int(ns[0]), **kw)
         out, secs = [], []
         for f, n in zip(seq.frames, ns):
             t0 = time.perf_counter()

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Stability beyond the paper (issue 4 items 2, 3, 6): every estimator / filter variant on the
+"""Stability beyond the paper: every estimator / filter variant on the
 test sequences, with the stability metrics (delay compensated) and the per-frame shadow error.
 
 Writes docs/benchmarks/stability.json, stability.md and stability.png. Usage:
@@ -22,7 +22,7 @@ from vem_eval.metrics.normals import fibonacci_sphere  # noqa: E402
 from vem_eval.metrics.shadow import ShadowScene, shadow_error, shadow_exact  # noqa: E402
 from vem_eval.sequences import camera_pan, changing_light_count, fluorescent_flicker, light_switched_on, setting_sun
 from vem_eval import stability_metrics as sm  # noqa: E402
-from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline  # noqa: E402
+from vem_lights.core.temporal.temporal_sampler import TemporalSampler  # noqa: E402
 
 VARIANTS = {
     "paper estimator + paper FIR (old default)": dict(estimator="paper", filter="paper"),
@@ -53,7 +53,7 @@ def stability(seq, n):
     rigid_map = seq.map_motion_deg().sum() > 0
     res = {}
     for name, cfg in VARIANTS.items():
-        p = TemporalPipeline(n, **cfg)
+        p = TemporalSampler.from_options(n, **cfg)
         t0 = time.perf_counter()
         st = [p.step(f) for f in seq.frames]
         sec = (time.perf_counter() - t0) / len(st)
@@ -80,7 +80,7 @@ def stability(seq, n):
 def flicker_attenuation(fps, frames=80, **cfg):
     seq = fluorescent_flicker(frames=frames, fps=fps)
     preset = {25.0: "fir_25fps", 30.0: "fir_30fps"}[fps]
-    p = TemporalPipeline(32, filter=preset, **cfg)
+    p = TemporalSampler.from_options(32, filter=preset, **cfg)
     st = [p.step(f) for f in seq.frames]
     raw = [s.meta["raw"].strength.sum() for s in st]
     filt = [s.strength.sum() for s in st]
@@ -91,7 +91,7 @@ def flicker_attenuation(fps, frames=80, **cfg):
 
 def switch_on(frames=20, on=5):
     seq = light_switched_on(frames=frames, on_frame=on)
-    p = TemporalPipeline(64, filter="paper")
+    p = TemporalSampler.from_options(64, filter="paper")
     tot = [p.step(f).strength.sum() for f in seq.frames]
     b, a = tot[0], tot[-1]
     reach = next(t for t, v in enumerate(tot) if v >= b + 0.9 * (a - b))
@@ -106,7 +106,7 @@ def n_change(frames=12):
     ns = seq.truth["n"]
     worst = 0.0
     for t0 in (4, 7, 10):
-        a, b = TemporalPipeline(64, filter=None), TemporalPipeline(64, filter=None)
+        a, b = TemporalSampler.from_options(64, filter=None), TemporalSampler.from_options(64, filter=None)
         for t in range(t0 + 1):
             la = a.step(seq.frames[t], ns[t - 1] if t == t0 else ns[t])
             lb = b.step(seq.frames[t], ns[t])
@@ -120,7 +120,7 @@ def auto_n(frames=24):
     """'auto' N on the two sequences (default target), N per frame."""
     out = {}
     for label, seq in (("pan sunset", camera_pan("sunset", frames)), ("setting sun", setting_sun("courtyard", frames))):
-        p = TemporalPipeline("auto", filter="paper")
+        p = TemporalSampler.from_options("auto", filter="paper")
         out[label] = [int(p.step(f).meta["n"]) for f in seq.frames]
     return out
 
@@ -146,7 +146,7 @@ def chart(r, path):
 
 
 def write_md(r, path):
-    lines = ["# Stability beyond the paper (issue 4 items 2, 3, 6)", "",
+    lines = ["# Stability beyond the paper", "",
              f"Machine: {r['machine']}. N = {r['n']}, {r['frames']} frames per sequence, 256×128 maps. "
              "Metrics delay compensated (vem_eval/stability_metrics.py); shadow error = "
              "vem_eval/metrics/shadow.py, 32×32 plane grid, every aligned frame. Written by "

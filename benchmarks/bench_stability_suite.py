@@ -76,7 +76,7 @@ def main():
     lines = ["# Randomized stability suite", "",
              f"Machine: {doc['machine']}. N = {args.n}, {args.frames} frames, 256×128 (turns interpolated at "
              f"{args.oversample}× and box-reduced), shadow every {args.shadow_every} frames on a 16×16 grid, "
-             "TemporalPipeline defaults. "
+             "TemporalSampler defaults. "
              "Written by benchmarks/bench_stability_suite.py (vem_eval/stability_suite.py: floor and bounds); "
              "chart stability_suite.png. Rerun a case: run_case(kind, map, seed).", "",
              "| kind | map | seed | interp. | px/frame | flicker % | floor % | ratio | motion/map | largest step ° | "

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The stability targets at N = 64 on every bundled HDRI (256×128, TemporalPipeline defaults):
+"""The stability targets at N = 64 on every bundled HDRI (256×128, TemporalSampler defaults):
 
   pan          the map turning about +Z at 0.5 px/frame, resampled bilinearly at the output
                resolution (a compact source's peak pixel changes by ≈ 2× frame to frame), and
@@ -33,7 +33,7 @@ from vem_eval.metrics.shadow import ShadowScene, shadow_error, shadow_exact  # n
 from vem_eval.sequences import setting_sun  # noqa: E402
 from vem_eval.stability_suite import run_case  # noqa: E402
 from vem_lights.core.paths import BUNDLED_HDRI_NAMES  # noqa: E402
-from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline  # noqa: E402
+from vem_lights.core.temporal.temporal_sampler import TemporalSampler  # noqa: E402
 
 TARGETS = {"pan_flicker_pct": 0.06, "pan_motion": 1.1, "pan_step_deg": 1.5, "pan_shadow_pct": 1.0,
            "sun_flicker_pct": 0.002, "sun_shadow_median_pct": 0.01, "sun_shadow_max_pct": 0.5}
@@ -43,7 +43,7 @@ def sunset(name, frames, n=64, pipeline=None):
     seq = setting_sun(name, frames)
     nrm = fibonacci_sphere(256)
     ex = [irradiance_exact(f, nrm, subdivide=1) for f in seq.frames]
-    p = TemporalPipeline(n, **(pipeline or {}))
+    p = TemporalSampler.from_options(n, **(pipeline or {}))
     st = [p.step(f) for f in seq.frames]
     d = int(round(p.delay_frames))
     scene = ShadowScene(grid=32)
@@ -56,7 +56,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=24)
     ap.add_argument("--maps", type=int, default=len(BUNDLED_HDRI_NAMES))
-    ap.add_argument("--pipeline", default="{}", help="TemporalPipeline keywords (a Python dict) to measure a variant")
+    ap.add_argument("--pipeline", default="{}", help="TemporalSampler keywords (a Python dict) to measure a variant")
     ap.add_argument("--out", default=DOCS)
     ap.add_argument("--tag", default="")
     ap.add_argument("--shadow-every", type=int, default=2)
@@ -95,7 +95,7 @@ def write_md(doc, path):
     rows = doc["rows"]
     axis = all("axis" in r for r in rows)
     lines = ["# Stability targets at N = 64, every bundled HDRI", "",
-             f"Machine: {doc['machine']}. {doc['frames']} frames, 256×128, TemporalPipeline({doc['pipeline']}). "
+             f"Machine: {doc['machine']}. {doc['frames']} frames, 256×128, TemporalSampler.from_options({doc['pipeline']}). "
              "Written by benchmarks/bench_stability_targets.py. Pan: +Z at 0.5 px/frame, bilinear at the output "
              "resolution" + ("; axis pan: a random axis at 1.3 px/frame, bicubic (4× oversampled)" if axis else "") +
              ". Floor: frame-0 lights turned with the map, same run. Shadow: max over the frames scored; static: "

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Temporal benchmark: speed of the FIR bank, clustering and a whole 360×90 frame (one core,
 min of repeats, ratios to the numpy references taken in the same run), and stability of the
-light stream on the test sequences (issue 4 items 6 and 7).
+light stream on the test sequences.
 
 Writes docs/benchmarks/temporal.json and temporal.md. Usage:
   python benchmarks/bench_temporal.py [--frames 24] [--quick] [--tracked]
@@ -32,7 +32,7 @@ from vem_lights.core.temporal.filter_bank import FilterBank  # noqa: E402
 from vem_lights.core.temporal.filter_bank_reference import FilterBankReference  # noqa: E402
 from vem_lights.core.temporal.filter_design import load_preset  # noqa: E402
 from vem_lights.core.temporal.light_filter import LightFilter  # noqa: E402
-from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline  # noqa: E402
+from vem_lights.core.temporal.temporal_sampler import TemporalSampler  # noqa: E402
 
 
 def best_us(fn, reps=2000, rounds=1):
@@ -103,7 +103,7 @@ def speed():
     # The whole frame: one native call (native_frame.NativeFrame) against the Python glue around
     # the C pieces, same settings, alternated in one run; and the bare C call through the binding.
     kw = dict(n=300, filter="paper", cluster_q=64, layout="polar_hemi", estimator="paper")
-    pn, pp = TemporalPipeline(**kw), TemporalPipeline(native_frame=False, **kw)
+    pn, pp = TemporalSampler.from_options(**kw), TemporalSampler.from_options(native_frame=False, **kw)
     def fa():
         pn.step(rgb_map)
 
@@ -133,7 +133,7 @@ def _numpy_tracked_step(est, f, rgb_w, dirs):
     """The numpy reference of what vem_cells_step does in TrackedCellEstimator.step: its
     Lloyd steps, then the final assignment's cell sums and spread."""
     from vem_lights.core.envmap import LUMINANCE_REC709
-    from vem_lights.core.sampling.estimator_tracked import cell_sums
+    from vem_lights.core.sampling.cells_reference import cell_sums
     lum = rgb_w @ LUMINANCE_REC709
     vals = np.concatenate([lum[:, None] * f.pix, rgb_w, f.omega[:, None]], axis=1)
     for _ in range(est.iterations):
@@ -147,9 +147,9 @@ def tracked_speed(rgb_map):
     """The tracked estimator's kernel (iterations = 1, soft cells), numpy against C on the same
     lights, alternated call by call (thread CPU µs, one core), at 256×128 N = 64 (bundled
     sunset, lat-long) and 360×90 N = 300 (the frame rows' map, polar hemisphere); then the whole
-    tracked frame TemporalPipeline(300).step at 360×90, C kernel against numpy kernel."""
+    tracked frame TemporalSampler.from_options(300).step at 360×90, C kernel against numpy kernel."""
     from vem_lights.core.sampling.estimator_tracked import TrackedCellEstimator, _Field
-    from vem_lights.core.sampling.native_cells import NativeCells
+    from vem_lights.core.sampling.cells import NativeCells
     from common import bundled_maps
     sunset = bundled_maps(4, ("sunset",))[0]["sunset"]
     out = {}
@@ -191,8 +191,8 @@ def tracked_speed(rgb_map):
         out[f"tracked_step_{tag}_c_wall_us"] = a
         out[f"tracked_step_{tag}_max_dir_diff"] = err
     kw = dict(n=300, filter="paper", cluster_q=64, layout="polar_hemi")
-    pn = TemporalPipeline(**kw)
-    pp = TemporalPipeline(tracked_options={"use_native": False}, **kw)
+    pn = TemporalSampler.from_options(**kw)
+    pp = TemporalSampler.from_options(tracked_options={"use_native": False}, **kw)
     pn.step(rgb_map), pp.step(rgb_map)                # cold starts out of the timing
     a, b, ca, cb = best_pair_us(lambda: pn.step(rgb_map), lambda: pp.step(rgb_map), reps=8)
     out.update(tracked_frame_360x90_300_c_cpu_us=ca, tracked_frame_360x90_300_numpy_cpu_us=cb,
@@ -214,7 +214,7 @@ def stability(seq, n=64, warp="hds", shadow_every=1):
     sx = {t: shadow_exact(f, scene) for t, f in enumerate(seq.frames) if t % shadow_every == 0}
     res = {}
     for name, cfg in CONFIGS.items():
-        p = TemporalPipeline(n, warp=warp, **cfg)
+        p = TemporalSampler.from_options(n, warp=warp, **cfg)
         st = [p.step(f) for f in seq.frames]
         dly = int(round(p.delay_frames))
         live = st[dly:]
@@ -236,7 +236,7 @@ def stability(seq, n=64, warp="hds", shadow_every=1):
 def flicker_attenuation(fps, frames):
     seq = fluorescent_flicker(frames=frames, fps=fps)
     preset = {25.0: "fir_25fps", 30.0: "fir_30fps"}[fps]
-    p = TemporalPipeline(32, filter=preset)
+    p = TemporalSampler.from_options(32, filter=preset)
     st = [p.step(f) for f in seq.frames]
     raw = [s.meta["raw"].strength.sum() for s in st]
     filt = [s.strength.sum() for s in st]
@@ -246,7 +246,7 @@ def flicker_attenuation(fps, frames):
 
 def switch_on(frames=20, on=5):
     seq = light_switched_on(frames=frames, on_frame=on)
-    p = TemporalPipeline(64, filter="paper")
+    p = TemporalSampler.from_options(64, filter="paper")
     tot = [p.step(f).strength.sum() for f in seq.frames]
     b, a = tot[0], tot[-1]
     reach = next(t for t, v in enumerate(tot) if v >= b + 0.9 * (a - b))
@@ -265,7 +265,7 @@ def write_md(r, path):
              f"| clustering 300 lights, Q = 64 | {s['cluster_300_q64_us']:.1f} µs | ≤ 20 µs | "
              f"{s['cluster_300_reference_us']:.0f} µs | {s['cluster_300_reference_us'] / s['cluster_300_q64_us']:.0f}× |",
              f"| sample_lights 360×90, 300 lights (paper estimator) | {s['sample_360x90_300_paper_us']:.0f} µs | | | |",
-             f"| whole frame 360×90: sample 300 + FIR + cluster Q 64 (TemporalPipeline.step, one native call) "
+             f"| whole frame 360×90: sample 300 + FIR + cluster Q 64 (TemporalSampler.step, one native call) "
              f"| {s['whole_frame_360x90_300_us']:.0f} µs (thread CPU {s['whole_frame_360x90_300_cpu_us']:.0f} µs) | ≤ 100 µs "
              f"| Python glue around the C pieces: {s['whole_frame_360x90_300_python_us']:.0f} µs "
              f"| {s['whole_frame_360x90_300_python_us'] / s['whole_frame_360x90_300_us']:.1f}× |",
@@ -279,7 +279,7 @@ def write_md(r, path):
                      f"from last frame's lights; {u:.0f} µs from other lights) "
                      f"| {c:.0f} µs thread CPU | | {p:.0f} µs | {p / c:.0f}× |")
     c, p = s["tracked_frame_360x90_300_c_cpu_us"], s["tracked_frame_360x90_300_numpy_cpu_us"]
-    lines += [f"| whole tracked frame 360×90, N = 300 (TemporalPipeline.step, estimator 'tracked', C kernel) "
+    lines += [f"| whole tracked frame 360×90, N = 300 (TemporalSampler.step, estimator 'tracked', C kernel) "
               f"| {c:.0f} µs thread CPU | ≤ 100 µs | numpy kernel: {p:.0f} µs | {p / c:.1f}× |", ""]
     for seq_name, res in r["stability"].items():
         lines += [f"## {seq_name}", "", "| config | irradiance flicker % | set motion / map motion | "

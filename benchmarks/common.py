@@ -28,7 +28,7 @@ def bundled_maps(factor=4, names=paths.BUNDLED_HDRI_NAMES):
     return maps, sanitized
 
 
-# --- shared by run_all / bench_pareto / bench_sequences (issue 8 items 4–5) -------------------
+# --- shared by run_all / bench_pareto / bench_sequences -------------------------------------
 
 import json  # noqa: E402
 import math  # noqa: E402
@@ -49,14 +49,14 @@ NATIVE_ESTIMATORS = ("cell", "paper")     # what native/src/vem_sampler_lights.c
 
 
 def pipeline_implementation(kwargs=None):
-    """Label of a TemporalPipeline built with kwargs (its run-time defaults for the rest): one
+    """Label of a TemporalSampler built with kwargs (its run-time defaults for the rest): one
     native call per frame for the stateless estimators the native module has; otherwise the C
     FIR bank with the C sampler, the tracked estimator (its cells in C) or a numpy estimator, in
     Python glue."""
     import inspect
 
-    from vem_lights.core.temporal import temporal_pipeline
-    params = {k: p.default for k, p in inspect.signature(temporal_pipeline.TemporalPipeline.__init__).parameters.items()}
+    from vem_lights.core.temporal import temporal_sampler
+    params = {k: p.default for k, p in inspect.signature(temporal_sampler.TemporalSampler.__init__).parameters.items()}
     params.update(kwargs or {})
     est = params.get("estimator")
     if est in NATIVE_ESTIMATORS and params.get("use_native") and params.get("native_frame", True):

@@ -1,4 +1,4 @@
-"""Cycles accuracy of the rig (issue 6, item 8): world-lit vs rig-lit renders of one scene.
+"""Cycles accuracy of the rig: world-lit vs rig-lit renders of one scene.
 
 Scene: a diffuse sphere (albedo 0.8) and a glossy sphere (metallic, GGX roughness 0.3) on a
 diffuse plane (albedo 0.5), seen from above at an angle. Rendered with Cycles, fixed seed,

@@ -4,7 +4,7 @@ Cycles on the set of benchmarks/cycles_accuracy.py (diffuse sphere, glossy metal
 diffuse plane; 4 bounces, film transparent).
 
 Per HDRI: the world-lit render (seeds 1 and 2: the noise floor), and for N = 64, 256 the rig the
-add-on bakes (TemporalPipeline, settled on the still map)
+add-on bakes (TemporalSampler, settled on the still map)
   rig      lamps only, black world (the rig as before);
   option   lamps + the same world, the world invisible to diffuse and scatter rays, the lamps
            invisible to glossy rays.
@@ -29,11 +29,11 @@ from common import machine  # noqa: E402
 from vem_lights.blender import lamp_pool, world_reflections  # noqa: E402
 from vem_lights.core import paths  # noqa: E402
 from vem_lights.core.acquisition.open_source import read_image  # noqa: E402
-from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline  # noqa: E402
+from vem_lights.core.temporal.temporal_sampler import TemporalSampler  # noqa: E402
 
 
 def rig(rgb, n):
-    tp = TemporalPipeline(n, sanitize=True)
+    tp = TemporalSampler.from_options(n, sanitize=True)
     for _ in range(int(math.ceil(tp.delay_frames)) + 3):
         out = tp.step(rgb)
     return out

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate docs/benchmarks/ (issue 8 items 4–5): error against N for every method, error against
+# Regenerate docs/benchmarks/: error against N for every method, error against
 # time per frame (Pareto, with the physical limit of reading the map once), stability per
 # sequence and method, and the claims measured in the same run; rewrites README's Results block.
 #   bash scripts/benchmarks.sh            # full run (tens of minutes on a shared 2-core machine)

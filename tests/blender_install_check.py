@@ -1,7 +1,7 @@
 """Run in a fresh process with BLENDER_USER_RESOURCES pointing at an empty folder:
 installs the built extension zip with Blender's installer, enables it, checks what it
 registered, disables and removes it, and checks that nothing is left behind.
-Prints one JSON line with the findings (tests/test_extension_install.py asserts on it)."""
+Prints one JSON line with the findings (tests/blender/test_extension_install.py asserts on it)."""
 import json
 import os
 import sys

@@ -5,13 +5,17 @@ import sys
 
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# Tests live in per-domain folders (tests/core/sampling/, tests/blender/, …); the shared helpers
+# (conftest, blender_helpers, hide_native) stay here, importable from every folder.
+TESTS = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(TESTS)
 sys.path.insert(0, ROOT)
+sys.path.insert(0, TESTS)
 
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "needs_native: checks the native binding itself (skipped "
-                            "where tests/test_native_missing.py runs the suite with vem_native hidden)")
+                            "where tests/native/test_native_missing.py runs the suite with vem_native hidden)")
 
 
 @pytest.fixture(scope="session")

@@ -34,7 +34,7 @@ def run(out, hdri="courtyard", frames=75, lights=64, fir="AUTO", render_frames=4
 
     from vem_lights.blender import bake, demo_set
     from vem_lights.cli.progress import Progress
-    from vem_lights.core.pipeline import recording as pipeline
+    from vem_lights.core.pipeline import light_stream as pipeline
     from vem_lights.core.pipeline.bake_job import BakeJob
     from vem_lights.core.pipeline.build import make_temporal
     from vem_lights.core.pipeline.settings import Settings, configured
@@ -45,7 +45,7 @@ def run(out, hdri="courtyard", frames=75, lights=64, fir="AUTO", render_frames=4
     maps, truth = make_sequence(hdri, frames)
     t_seq = time.perf_counter() - t0
     temporal = make_temporal(configured(light_count=lights, fir_preset=fir or "NONE"))
-    pipe = pipeline.MapListPipeline(maps, lights, fps=25.0, name=f"pan+sunset+flicker:{hdri}", temporal=temporal)
+    pipe = pipeline.MapLightStream(maps, lights, fps=25.0, name=f"pan+sunset+flicker:{hdri}", temporal=temporal)
     job = BakeJob(pipe)
     t0 = time.perf_counter()
     job.run(progress=Progress("sampling"))

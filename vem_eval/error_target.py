@@ -9,14 +9,14 @@ import math
 
 import numpy as np
 
-from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+from vem_lights.core.temporal.temporal_sampler import TemporalSampler
 
 from .metrics import shadow_disk
 
 
 def settled(rgb, n, steps=None, **kw):
     """The rig the pipeline draws at a fixed n on a still map, once its filter has filled."""
-    tp = TemporalPipeline(int(n), **kw)
+    tp = TemporalSampler.from_options(int(n), **kw)
     steps = int(math.ceil(tp.delay_frames)) + 3 if steps is None else steps
     for _ in range(steps):
         out = tp.step(rgb)
@@ -52,8 +52,8 @@ def oracle_n(rgb, target, exact, lo=4, hi=256, **kw):
 
 
 def auto_run(frames, target, n_range=(4, 256), **kw):
-    """Outputs of TemporalPipeline('auto') stepped over ``frames`` (a list of maps)."""
-    tp = TemporalPipeline("auto", auto_target=target, n_range=n_range, **kw)
+    """Outputs of TemporalSampler.from_options('auto') stepped over ``frames`` (a list of maps)."""
+    tp = TemporalSampler.from_options("auto", auto_target=target, n_range=n_range, **kw)
     return [tp.step(m) for m in frames], tp
 
 

@@ -6,12 +6,13 @@ import math
 def rig_methods():
     """name → f(map, n) → Lights: the rig the add-on bakes (the temporal pipeline's estimator on a
     still map, settled), the sampler's default and the baselines."""
-    from vem_eval.baselines import median_cut, variance_minimisation
+    from vem_eval.baselines import (light_probe_sampling_median_cut_Debevec2005,
+                                    light_probe_sampling_variance_minimisation_Viriyothai2009)
     from vem_lights.core.sampling import sampler
-    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+    from vem_lights.core.temporal.temporal_sampler import TemporalSampler
 
     def ours(m, n, **kw):
-        tp = TemporalPipeline(n, sanitize=True, **kw)
+        tp = TemporalSampler.from_options(n, sanitize=True, **kw)
         for _ in range(int(math.ceil(tp.delay_frames)) + 2):
             lights = tp.step(m)
         return lights
@@ -22,4 +23,5 @@ def rig_methods():
     return {"ours": ours,
             "ours:region": lambda m, n: ours_region(m, n),
             "ours:sampler": lambda m, n: sampler.sample_lights(m, n, sanitize=True),
-            "median_cut": median_cut, "variance_min": variance_minimisation}
+            "median_cut": light_probe_sampling_median_cut_Debevec2005,
+            "variance_min": light_probe_sampling_variance_minimisation_Viriyothai2009}

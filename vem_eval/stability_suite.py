@@ -20,7 +20,7 @@ Bounds (``BOUNDS``) per run:
 import numpy as np
 
 from vem_lights.core.lights import Lights
-from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+from vem_lights.core.temporal.temporal_sampler import TemporalSampler
 from .metrics.irradiance import irradiance_exact
 from .metrics.normals import fibonacci_sphere
 from .metrics.shadow import ShadowScene, shadow_error, shadow_exact
@@ -44,7 +44,7 @@ def _with(lights, d, p, lid=-7):
 
 def static_lights(frame, n, **kw):
     """The estimator's answer on one frame alone (fresh pipeline, no filter)."""
-    return TemporalPipeline(int(n), filter=None, **kw).step(frame)
+    return TemporalSampler.from_options(int(n), filter=None, **kw).step(frame)
 
 
 def floor_stream(seq, n, **kw):
@@ -65,7 +65,7 @@ def floor_stream(seq, n, **kw):
 
 
 def run_case(kind, name, seed, n=64, frames=32, shadow_every=4, pipeline=None, grid=24, **sequence):
-    """Metrics of one seeded case for TemporalPipeline(n, **pipeline): flicker and its floor,
+    """Metrics of one seeded case for TemporalSampler.from_options(n, **pipeline): flicker and its floor,
     motion ratio, blinks, per-frame shadow error against the static error, and which bounds
     hold (``pass``). ``sequence``: keywords of random_sequence (axis, px_per_frame, …)."""
     pipeline = dict(pipeline or {})
@@ -73,7 +73,7 @@ def run_case(kind, name, seed, n=64, frames=32, shadow_every=4, pipeline=None, g
     ns = np.asarray(seq.truth.get("n", np.full(len(seq), n)))
     nrm = fibonacci_sphere(256)
     ex = [irradiance_exact(f, nrm, subdivide=1) for f in seq.frames]
-    p = TemporalPipeline(int(ns[0]), **pipeline)
+    p = TemporalSampler.from_options(int(ns[0]), **pipeline)
     st = [p.step(f, int(k)) for f, k in zip(seq.frames, ns)]
     d = int(round(p.delay_frames))
     est_kw = {k: v for k, v in pipeline.items() if k in ("estimator", "tracked_options", "layout")}

@@ -2,7 +2,7 @@
 no bpy. Needs only numpy + moderngl (+ this repo).
 
 1. check: a tiny sphere-on-plane frame (64², 72 shadow maps of 64², 144 lights) against the numpy
-   reference renderer (core/preview) with the bound of tests/test_preview_gpu.py;
+   reference renderer (core/preview) with the bound of tests/blender/test_preview_gpu.py;
    culling vs brute force; the tone-map pass vs numpy.
 2. bench (unless --check-only): frame time (shadow atlas + illumination + read-back, median of
    --repeat after one warm-up) against light count |H| and shadow count K, each with culling on

@@ -307,7 +307,7 @@ VEM_API vem_result vem_sampler_lights(vem_sampler *sampler, const float *rgb, ve
  * the map → n lights (ids 0 … n−1, the first n points of the progressive set) → restart
  * detection against the previous frame's raw lights of the same id → the FIR/IIR bank over
  * power, direction, colour and solid angle plus a second bank over the frame's total power →
- * optional greedy clustering. It computes what vem_lights.core.temporal.TemporalPipeline does
+ * optional greedy clustering. It computes what vem_lights.core.temporal.TemporalSampler does
  * for the 'paper' and 'cell' estimators (that Python code is the oracle):
  *   restart     light i (seen last frame) restarts when its raw direction turned by more than
  *               the limit (VEM_RESTART_AUTO: the spacing √(4π/n) rad of n lights, in degrees as
@@ -528,8 +528,8 @@ VEM_API vem_result vem_cells_step_frame(vem_cells *cells, const vem_cells_frame 
 /* ==== map blocks ==== */
 /*
  * One read of a frame for the tracked estimator (numpy reference:
- * vem_lights/core/sampling/map_blocks.py): the map's luminous total, an energy-preserving level
- * of block × block pixel blocks (edge blocks cut at the map's edge), and the bright pixels of
+ * vem_lights/core/sampling/map_blocks_reference.py): the map's luminous total, an
+ * energy-preserving level of block × block pixel blocks (edge blocks cut at the map's edge), and the bright pixels of
  * compact sources, found by revisiting only the blocks whose largest luminance reaches the
  * threshold. Per block k (row-major over bw × bh blocks), sums[6k … 6k + 5] are Σ r·Ω, Σ g·Ω,
  * Σ b·Ω (W/m²) and the first moment Σ L·Ω·d (W/m², d the pixel-centre direction, L the Rec.709

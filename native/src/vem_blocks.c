@@ -3,7 +3,7 @@
  * block level (per block Σ rgb·Ω and the first moment Σ L·Ω·direction) and each block's largest
  * luminance, so that the bright pixels of compact sources are found by revisiting only the
  * blocks that can hold one, and taken out of the level by re-reading those blocks alone.
- * Oracle: vem_lights/core/sampling/map_blocks.py (block_sums, bright_components).
+ * Oracle: vem_lights/core/sampling/map_blocks_reference.py (block_sums, bright_pixels).
  */
 #include "vem.h"
 #include "vem_constants.h"

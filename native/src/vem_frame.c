@@ -1,6 +1,6 @@
 /* One frame of the paper's pipeline (vem.h, "frame"): sampler → restart detection → filter
  * banks → clustering, with every buffer owned by the context. The numbers follow
- * vem_lights/core/temporal/temporal_pipeline.py and light_filter.py operation for operation,
+ * vem_lights/core/temporal/temporal_sampler.py and light_filter.py operation for operation,
  * so that the Python pipeline stays the oracle within rounding. */
 #include "vem.h"
 #include "vem_constants.h"
@@ -195,7 +195,7 @@ static int params_ok(const vem_frame_params *p)
     return 1;
 }
 
-/* TemporalPipeline.restart_mask: lights seen last frame (ids < prev_n) whose raw direction
+/* TemporalSampler.restart_mask: lights seen last frame (ids < prev_n) whose raw direction
  * turned past the limit or whose power changed by more than the ratio. Returns the count. */
 static uint32_t restart_mask(vem_frame *f, const vem_frame_params *p, uint32_t n, const double *lum)
 {

@@ -1,6 +1,6 @@
 /* Lights from points: the paper's equal-power estimator and the cell estimator (exact RGB power
  * and energy centroid of the pixels nearest to each light, refined by power-weighted Lloyd
- * steps on the sphere). Mirrors vem_lights/core/sampling/estimators.py. */
+ * steps on the sphere). Mirrors vem_lights/core/sampling/estimators_reference.py. */
 #include "vem_sampler_internal.h"
 
 #include <math.h>

@@ -1,5 +1,7 @@
-"""Median cut light extraction (Debevec, "A Median Cut Algorithm for Light Probe Sampling",
-SIGGRAPH 2005 poster/sketch).
+"""Debevec (2005) median cut light probe sampling: ``light_probe_sampling_median_cut_Debevec2005``.
+
+Reference: Debevec, P. (2005). A Median Cut Algorithm for Light Probe Sampling. SIGGRAPH 2005
+Posters.
 
 Regions are split along their longer *angular* dimension (width scaled by sin θ, so a strip near
 the pole is not mistaken for a wide one) at the pixel boundary that best halves the region's
@@ -26,7 +28,7 @@ class _MedianCut(RegionSplitter):
         return self.energy(reg)
 
 
-def median_cut(rgb, n, layout="latlong", sanitize=False):
+def light_probe_sampling_median_cut_Debevec2005(rgb, n, layout="latlong", sanitize=False):
     """N lights (core.lights.Lights) by median cut; ids 0 … N−1 in region order (top-left first)."""
     n = check_count(n)
     f = PixelField(rgb, layout, sanitize)

@@ -1,6 +1,8 @@
 """Recursive rectangle splitting of a lat-long/polar map, shared by median cut and variance
 minimisation. Regions are pixel rectangles [r0, r1) × [c0, c1); sums come from summed-area tables
-(Crow 1984), so each split costs O(height + width) of the region."""
+(Crow 1984), so each split costs O(height + width) of the region.
+
+Reference: Crow, F. C. (1984). Summed-Area Tables for Texture Mapping. SIGGRAPH 1984."""
 import heapq
 
 import numpy as np

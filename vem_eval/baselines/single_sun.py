@@ -1,4 +1,6 @@
-"""An EEVEE-like single-sun extraction (Blender 4.2+ World ▸ Sun ▸ Threshold).
+"""Single-sun threshold light probe sampling: ``light_probe_sampling_single_sun_threshold``, an
+EEVEE-like sun extraction (Blender 4.2+ World ▸ Sun ▸ Threshold). No paper describes it: it is
+modelled on what Blender's EEVEE does, so the name carries the method only.
 
 EEVEE keeps the world clamped at a threshold in its light probe and turns the excess into one
 sun. Here the excess luminance over the threshold, per pixel L·max(0, 1 − t/Y), becomes one sun
@@ -14,7 +16,7 @@ from ..metrics.normals import fibonacci_sphere
 from ._map import PixelField, check_count, lights_from_sums
 
 
-def single_sun(rgb, n, layout="latlong", sanitize=False, threshold=None):
+def light_probe_sampling_single_sun_threshold(rgb, n, layout="latlong", sanitize=False, threshold=None):
     """Lights (core.lights.Lights): id 0 the sun, ids 1 … N−1 the ambient cells.
     ``threshold``: luminance radiance W/(m²·sr) above which light goes to the sun."""
     n = check_count(n)

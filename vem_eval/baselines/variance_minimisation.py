@@ -1,5 +1,8 @@
-"""Variance-minimisation light extraction (Viriyothai & Debevec, "Variance Minimization Light
-Probe Sampling", SIGGRAPH 2009 poster).
+"""Viriyothai (2009) variance minimisation light probe sampling:
+``light_probe_sampling_variance_minimisation_Viriyothai2009``.
+
+Reference: Viriyothai, K., & Debevec, P. (2009). Variance Minimization Light Probe Sampling.
+SIGGRAPH 2009 Posters.
 
 Like median cut, but the cut along the region's longer angular dimension is placed where the
 summed energy-weighted variance of the two parts is least. The variance is measured on the
@@ -36,7 +39,7 @@ class _VarianceMin(RegionSplitter):
         return max(e - float(d @ d) / e, 0.0)
 
 
-def variance_minimisation(rgb, n, layout="latlong", sanitize=False):
+def light_probe_sampling_variance_minimisation_Viriyothai2009(rgb, n, layout="latlong", sanitize=False):
     """N lights (core.lights.Lights) by variance minimisation; ids in region order."""
     n = check_count(n)
     f = PixelField(rgb, layout, sanitize)

@@ -1,7 +1,7 @@
 """Unshadowed irradiance on M normals: the exact integral over the map against the lights.
 
 E(n) = ∫ L(ω) max(0, n·ω) dω (W/m² per RGB channel), exact per pixel through the pixel's vector
-solid angle (pixel_moments); lights give Σ_i rgb_i max(0, n·d_i). Issue 3 item 8.
+solid angle (pixel_moments); lights give Σ_i rgb_i max(0, n·d_i).
 """
 import numpy as np
 

@@ -3,7 +3,7 @@
 ``blender/preview/shaders.py`` builds each shader from a GPUShaderCreateInfo; the standalone
 harness (``benchmarks/gpu_harness``) compiles the same .glsl files with plain OpenGL and needs
 the declarations that create-info generates. Both follow this table: a test
-(tests/test_preview_harness.py) records the create-info calls of shaders.py and compares them
+(tests/blender/test_preview_harness.py) records the create-info calls of shaders.py and compares them
 with it, so the two cannot drift apart.
 
 Per shader: vertex_in [(type, name)] at locations 0…; push_constants [(type, name)] (plain

@@ -9,7 +9,7 @@ renders an animation and calls the handler the UI cannot edit the data being wri
 handler runs on ``frame_change_pre`` — before the depsgraph evaluates the new frame — so what
 it writes is what the frame renders with (Blender's documentation: data changed in
 frame_change_post is not guaranteed to be evaluated for that frame);
-tests/test_blender_playback.py renders an animation and checks each frame's brightness.
+tests/blender/test_blender_playback.py renders an animation and checks each frame's brightness.
 A baked rig needs none of this: its keyframes already carry the mapping (keyframes.py).
 """
 import os

@@ -65,13 +65,13 @@ def _image_list(args):
 
 
 def _pipeline(args):
-    from ..core.pipeline import build, recording
+    from ..core.pipeline import build, light_stream
     from .options import light_settings
 
     files = _image_list(args)
     if files is not None:
         s = light_settings(args)
-        return s, recording.SampledPipeline(ImageList(files, s.source_fps), build.make_temporal(s))
+        return s, light_stream.SourceLightStream(ImageList(files, s.source_fps), build.make_temporal(s))
     path = args.sequence[0]
     kind = "VIDEO" if path.lower().endswith(VIDEO_EXTENSIONS) else "SEQUENCE"
     s = light_settings(args, source_kind=kind, source_path=path)

@@ -1,8 +1,8 @@
 """Sampling weight of each map pixel: luminance × exact solid angle (W/m² per pixel).
 
-``pixel_pdf_reference`` is the numpy oracle; ``pixel_pdf`` runs the native core and must
-agree with it (tests/test_pixel_pdf.py). Both validate pixels the same way: NaN, ±Inf or
-negative channels are an error naming the first bad pixel, unless ``sanitize=True``, which
+``pixel_pdf`` runs the native core; ``pixel_pdf_reference`` (pixel_pdf_reference.py) is its
+numpy oracle, and the two must agree (tests/core/sampling/test_pixel_pdf.py). Both validate pixels the same
+way: NaN, ±Inf or negative channels are an error naming the first bad pixel, unless ``sanitize=True``, which
 sets them to zero (on a copy) and reports how many channels it changed.
 """
 from dataclasses import dataclass
@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import native
-from .envmap import LUMINANCE_REC709, check_map, layout_code, pixel_solid_angles
+from .envmap import check_map, layout_code
 from .errors import MapError
 
 
@@ -62,20 +62,11 @@ def validated_map(rgb, sanitize=False):
     return rgb, 0
 
 
-def pixel_pdf_reference(rgb, layout="latlong", sanitize=False):
-    """Numpy reference. rgb: (H, W, 3) float32 radiance W/(m²·sr). Returns PixelPdf."""
-    layout_code(layout)
-    rgb, changed = validated_map(rgb, sanitize)
-    h, w = rgb.shape[:2]
-    lum = rgb.astype(np.float64) @ LUMINANCE_REC709
-    weights = lum * pixel_solid_angles(layout, w, h)[:, None]
-    return PixelPdf(weights, float(weights.sum()), changed, rgb)
-
-
 def pixel_pdf(rgb, layout="latlong", sanitize=False):
     """Native version of pixel_pdf_reference (same contract, same errors); the reference itself
     when the native module is missing."""
     if not native.available():
+        from .pixel_pdf_reference import pixel_pdf_reference
         return pixel_pdf_reference(rgb, layout, sanitize)
     mod = native.load()
     rgb = check_map(rgb)

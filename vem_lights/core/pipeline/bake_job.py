@@ -8,11 +8,11 @@
 
 The checkpoint (an .npz written atomically every ``checkpoint_every_s`` seconds and when the
 job stops) holds the frames collected so far, the pipeline's signature and the pipeline's whole
-temporal state at that frame (filter histories, tracked cells, source records: recording.py
+temporal state at that frame (filter histories, tracked cells, source records: light_stream.py
 ``state()``, temporal/snapshot.py), so a resumed bake reads no frame twice and is bit-identical
 to an uninterrupted one. resume() refuses a checkpoint made by another pipeline. A checkpoint
 written after the pipeline itself failed mid-frame holds no state; resuming it replays the done
-frames through the filter (exact, slower). Bad frames are held (recording.py) and listed in
+frames through the filter (exact, slower). Bad frames are held (light_stream.py) and listed in
 ``errors``, frames used with a remark (repaired pixels, all black) in ``notes``; neither stops
 the job, but a bake in which every frame failed fails. ``preflight()`` finds an unwritable
 checkpoint folder before the first frame is sampled.

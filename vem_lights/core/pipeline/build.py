@@ -1,4 +1,4 @@
-"""Sources and light pipelines made from a Settings (settings.py): the one place where an
+"""Sources, temporal samplers and light streams made from a Settings (settings.py): the one place where an
 entry point's options become core objects."""
 
 # The sampler's map size for a calibrated camera's remapped frames, per layout.
@@ -6,11 +6,11 @@ MAP_SIZES = {"latlong": (512, 256), "polar_hemi": (360, 90)}
 
 
 def make_pipeline(s):
-    """The light pipeline for a recording/rig source (recording.py), from Settings."""
-    from . import recording as pipeline
+    """The light stream for a recording/rig source (light_stream.py), from Settings."""
+    from . import light_stream as pipeline
 
     if s.source_kind == "RIG" or s.source_path.lower().endswith(".json"):
-        return pipeline.RigPipeline(s.source_path)
+        return pipeline.RigLightStream(s.source_path)
     src = make_source(s)
     if getattr(src, "frame_count", 1) is None:
         raise ValueError(f"{s.source_path}: a live source (camera or stream) cannot be baked; "
@@ -20,7 +20,7 @@ def make_pipeline(s):
         from dataclasses import replace
 
         s = replace(s, source_fps=float(src.fps))
-    return pipeline.SampledPipeline(src, make_temporal(s))
+    return pipeline.SourceLightStream(src, make_temporal(s))
 
 
 def make_source(s, allow_network=False):
@@ -48,7 +48,7 @@ def make_source(s, allow_network=False):
 
 
 def make_temporal(s, preview_budget=None, sanitize=True):
-    """core/temporal's per-frame pipeline (sample → filter → cluster, adaptive N) for Settings:
+    """core/temporal's TemporalSampler (sample → filter → cluster, adaptive N) for Settings:
     the estimator, warp and filter preset they name (filter_name: AUTO is the FIR for the
     source's frame rate), a cluster budget Q, the light-count mode. AUTO: the smallest N (≥ 4,
     ≤ light_count) whose rendered error (the frame's own lights against its own map) is at most
@@ -61,16 +61,19 @@ def make_temporal(s, preview_budget=None, sanitize=True):
     mode = s.light_count_mode
     if mode not in ("FIXED", "AUTO", "BUDGET"):
         raise ValueError(f"unknown light count mode {mode!r}; expected FIXED, AUTO or BUDGET")
-    from ..temporal.temporal_pipeline import TemporalPipeline
+    from ..temporal.temporal_sampler import (Clustering, CountControl, Filtering, Sampling,
+                                             TemporalSampler, TrackedTuning)
 
     n_max = int(s.light_count)
-    return TemporalPipeline("auto" if mode == "AUTO" else n_max, filter=s.filter_name(),
-                            layout=s.projection, warp=s.warp, estimator=s.estimator, sanitize=sanitize,
-                            cluster_q=s.cluster_budget or None, n_range=(min(4, n_max), n_max),
-                            time_budget_s=1.0 / s.fps_budget if mode == "BUDGET" else None,
-                            auto_target=s.error_target_pct / 100.0 if mode == "AUTO" else None,
-                            tracked_options={"sources": bool(s.sun_extraction)},
-                            preview_budget=preview_budget)
+    return TemporalSampler(
+        Sampling(n_max, estimator=s.estimator, warp=s.warp, layout=s.projection, sanitize=sanitize),
+        Filtering(design=s.filter_name()),
+        CountControl(auto=mode == "AUTO", n_range=(min(4, n_max), n_max),
+                     target=s.error_target_pct / 100.0 if mode == "AUTO" else None,
+                     time_budget_s=1.0 / s.fps_budget if mode == "BUDGET" else None),
+        TrackedTuning(sources=bool(s.sun_extraction)),
+        Clustering(q=s.cluster_budget or None),
+        preview_budget=preview_budget)
 
 
 def sample_image(rgb, s, sanitize=True):

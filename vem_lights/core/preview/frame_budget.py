@@ -4,7 +4,7 @@
 drawn of those there are, shadow maps, drawn power) and, with a target frame rate, the
 light_count.FrameBudget that picks how many lights the next frame draws (``limit``). One
 object per (scene, viewport|render) in a registry (``stats_for``): the engine writes it on the
-main thread, the panel reads it, and live mode's TemporalPipeline reads ``limit`` from its
+main thread, the panel reads it, and live mode's TemporalSampler reads ``limit`` from its
 worker thread (``preview_budget``), so the sampled N follows what the preview can draw.
 
 ``draw_prefix`` is the cut: the first k lights by id (a prefix of the progressive sequence is

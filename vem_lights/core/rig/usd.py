@@ -11,7 +11,7 @@ Layout written (Z up, metres):
          inputs:angle               from the Sun angle (angular diameter), degrees
 Conventions (``convention=``, recorded in the root's customData ``vem:convention``):
   ``blender`` (default) what Blender 5.0's own USD importer and exporter do, measured both
-             ways in tests/test_rig_usd.py: Sun Strength = 4 × intensity, Sun angle (diameter)
+             ways in tests/core/rig/test_rig_usd.py: Sun Strength = 4 × intensity, Sun angle (diameter)
              = 2 × inputs:angle. Files open in Blender as baked; Blender's exports read right.
   ``usdlux`` intensity = Strength (W/m²) and inputs:angle = the angular diameter, as the UsdLux
              schema's example reads (the Sun ≈ 0.53°).

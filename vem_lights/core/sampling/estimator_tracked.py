@@ -1,7 +1,7 @@
 """Tracked cells: the cell estimator warm-started from the previous frame, with compact sources
 taken out first (numpy, with the cells' Lloyd steps, sums and spread in C by default:
-native_cells.py, native/src/vem_tracked.c; the numpy functions here are its oracle; beyond the
-paper).
+cells.py, native/src/vem_tracked.c; its numpy oracle is cells_reference.py with _relax and
+_spread here; beyond the paper).
 
 Per frame:
 1. Compact sources (sun_extraction): each gets its own lights (up to ``lights_per_source``)
@@ -54,6 +54,7 @@ import numpy as np
 from ..envmap import LUMINANCE_REC709, pixel_solid_angles
 from ..pixel_pdf import validated_map
 from ..lights import Lights
+from .cells_reference import cell_sums, soft_assign
 from .estimators import pixel_centre_directions
 from .sun_extraction import (DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES, find_compact_sources,
                              light_spacing)
@@ -84,7 +85,7 @@ class _Field:
 
     def __init__(self, layout, w, h):
         self.layout, self.w, self.h = layout, w, h
-        self.cells = None      # native_cells.NativeCells of this shape, made on first use
+        self.cells = None      # cells.NativeCells of this shape, made on first use
         self.pix = pixel_centre_directions(layout, w, h)
         om = pixel_solid_angles(layout, w, h)
         self.omega = np.repeat(om, w)
@@ -99,29 +100,8 @@ class _Field:
     def __setstate__(self, st):
         self.__init__(st["layout"], st["w"], st["h"])
         if st["cells_room"] is not None:
-            from .native_cells import NativeCells
+            from .cells import NativeCells
             self.cells = NativeCells(self.w, self.h, self.pix, self.size, self.omega, st["cells_room"])
-
-
-def soft_assign(pix, size, dirs):
-    """(first, second, weight_first) per pixel: its two nearest lights (largest dot, lowest
-    index on ties) and the share of the first, ½ … 1, ramping over one pixel size (rad) from the
-    bisector. With a single light every pixel is wholly its."""
-    dots = pix @ dirs.T
-    first = np.argmax(dots, axis=1)
-    if dirs.shape[0] == 1:
-        return first, first, np.ones(len(pix))
-    rows = np.arange(len(pix))
-    d1 = dots[rows, first]
-    dots[rows, first] = -np.inf
-    second = np.argmax(dots, axis=1)
-    d2 = dots[rows, second]
-    sep = np.linalg.norm(dirs[first] - dirs[second], axis=1)
-    # sin of the angle from the bisector plane (normal (a − b)/|a − b|).
-    dist = (d1 - d2) / np.where(sep > 0, sep, 1.0)
-    wt = np.clip(0.5 + dist / size, 0.5, 1.0)
-    wt[sep <= 0] = 1.0
-    return first, second, wt
 
 
 def rotation_vector(r):
@@ -171,15 +151,6 @@ def damped(start, moved, weight, gain):
     return out / np.linalg.norm(out, axis=1, keepdims=True), r
 
 
-def cell_sums(first, second, wt, values, m):
-    """(m, k) sums of per-pixel values (P, k) shared between the two lights by weight."""
-    out = np.empty((m, values.shape[1]))
-    for j in range(values.shape[1]):
-        v = values[:, j]
-        out[:, j] = np.bincount(first, v * wt, m) + np.bincount(second, v * (1.0 - wt), m)
-    return out
-
-
 class TrackedCellEstimator:
     """Stateful per-stream estimator; ``step(rgb, n)`` returns the frame's Lights."""
 
@@ -205,7 +176,7 @@ class TrackedCellEstimator:
         self.warm = bool(warm)
         self.soft = bool(soft)
         self.sanitize = bool(sanitize)
-        # C kernel (native_cells.py) for the Lloyd steps and cell sums when the module loads;
+        # C kernel (cells.py) for the Lloyd steps and cell sums when the module loads;
         # the numpy functions here stay the reference and run with use_native=False.
         self.use_native = bool(use_native)
         # Sources across frames (temporal/source_tracker.py): 'hysteresis' (default) births and
@@ -520,14 +491,14 @@ class TrackedCellEstimator:
         return out, col, sol, spr
 
     def _native_cells(self, f):
-        """The field's C kernel (native_cells.NativeCells), or None for the numpy path."""
+        """The field's C kernel (cells.NativeCells), or None for the numpy path."""
         if not self.use_native:
             return None
         if f.cells is None:
             from .. import native
             if not native.available():
                 return None
-            from .native_cells import NativeCells
+            from .cells import NativeCells
             f.cells = NativeCells(f.w, f.h, f.pix, f.size, f.omega)
         return f.cells
 

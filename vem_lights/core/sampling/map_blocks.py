@@ -1,5 +1,6 @@
 """An energy-preserving block level of a map, built in the one read of the frame, for the
-tracked cells (numpy reference of native/src/vem_blocks.c, and its wrapper NativeBlocks).
+tracked cells: the level's geometry and NativeBlocks, the wrapper of native/src/vem_blocks.c
+(its numpy reference is map_blocks_reference.py).
 
 Why: a cell of the tracked estimator covers 4π/N sr, and its centroid, power and soft border
 are sums over its pixels; at 1024×512 and N = 64 that is 8,000 pixels a cell, so the nearest-
@@ -15,7 +16,7 @@ light (block_factor); f = 1 is the full-resolution field.
 """
 import numpy as np
 
-from ..envmap import LUMINANCE_REC709, pixel_solid_angles
+from ..envmap import pixel_solid_angles
 from .estimators import pixel_centre_directions
 
 # Level pixels per cell light that kept the stability figures within 2 % of every pixel
@@ -53,41 +54,6 @@ def block_field(layout, width, height, f):
     s = _block_reduce(np.concatenate([pix * om, om], axis=2), f).reshape(-1, 4)
     d = s[:, :3] / np.linalg.norm(s[:, :3], axis=1, keepdims=True)
     return d, np.sqrt(s[:, 3]), s[:, 3].copy()
-
-
-def block_sums(rgb, layout, f, exclude=None):
-    """(sums (B, 6): Σ r·Ω, Σ g·Ω, Σ b·Ω, Σ L·Ω·d per block (W/m²), total Σ L·Ω over the whole
-    map (W/m²)) of an (H, W, 3) radiance map; pixels at flat indices ``exclude`` count as black
-    in the sums (not in the total)."""
-    h, w = rgb.shape[:2]
-    v = rgb.astype(np.float64)
-    om = pixel_solid_angles(layout, w, h)[:, None, None]
-    lum = v @ LUMINANCE_REC709
-    total = float((lum * om[:, :, 0]).sum())
-    if exclude is not None and len(exclude):
-        v = v.reshape(-1, 3).copy()
-        v[np.asarray(exclude)] = 0.0
-        v = v.reshape(h, w, 3)
-        lum = v @ LUMINANCE_REC709
-    pix = pixel_centre_directions(layout, w, h).reshape(h, w, 3)
-    per = np.concatenate([v * om, (lum[:, :, None] * om) * pix], axis=2)
-    return _block_reduce(per, f).reshape(-1, 6), total
-
-
-def bright_pixels(rgb, threshold):
-    """(flat indices (K,) row-major of pixels with luminance ≥ threshold, their component (K,)
-    0 … k−1 numbered by each component's first pixel): 8-connected, joined across the seam."""
-    from .sun_extraction import _seam_joined_labels
-    lum = rgb.astype(np.float64) @ LUMINANCE_REC709
-    bright = lum >= threshold
-    if not bright.any():
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    _, lab = _seam_joined_labels(bright)
-    idx = np.flatnonzero(lab)
-    _, first, comp = np.unique(lab.ravel()[idx], return_index=True, return_inverse=True)
-    rank = np.empty(len(first), np.int64)
-    rank[np.argsort(first)] = np.arange(len(first))   # numbered by first pixel, row-major
-    return idx, rank[comp]
 
 
 class NativeBlocks:

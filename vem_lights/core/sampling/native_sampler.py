@@ -1,5 +1,5 @@
 """The native sampler context (C, vem_sampler_*) behind the same contract as the numpy
-reference (warp.WarpReference + estimators): build a frame's tables, warp, invert, lights.
+reference (warp_reference.WarpReference + estimators_reference): build a frame's tables, warp, invert, lights.
 
 One ``NativeSampler`` preallocates for its largest map and light count and allocates nothing
 per frame; it grows (reallocates) only when a bigger map or more lights arrive. One thread at a

@@ -9,15 +9,14 @@ compact cells, the default — it measures far more accurate, docs/benchmarks/sa
 import numpy as np
 
 from .. import native
-from ..pixel_pdf import pixel_pdf_reference
 from . import estimators, halton
 from .estimators import DEFAULT_CELL_ITERATIONS, ESTIMATORS
-from .warp import WARPS, WarpReference, check_points, check_warp
+from .warp import WARPS, check_points, check_warp
 
 DEFAULT_WARP = "hds"
 DEFAULT_ESTIMATOR = "cell"
 
-__all__ = ["sample_lights", "sample_lights_reference", "default_points", "WARPS", "ESTIMATORS"]
+__all__ = ["sample_lights", "default_points", "WARPS", "ESTIMATORS"]
 
 
 def default_points(n):
@@ -38,22 +37,6 @@ def _check(n, warp, estimator, points):
     return pts
 
 
-def sample_lights_reference(rgb, n, layout="latlong", warp=DEFAULT_WARP, estimator=DEFAULT_ESTIMATOR,
-                            sanitize=False, points=None, iterations=DEFAULT_CELL_ITERATIONS):
-    """Numpy reference of sample_lights (same contract); the tests' oracle."""
-    pts = _check(n, warp, estimator, points)
-    pdf = pixel_pdf_reference(rgb, layout, sanitize)
-    ref = WarpReference(pdf.weights, layout, warp)
-    ids = np.arange(len(pts))
-    if estimator == "paper":
-        lights = estimators.paper(pdf, ref, pts, ids)
-    else:
-        lights = estimators.cell(pdf, ref, pts, ids, iterations)
-    lights.meta.update(sanitized=pdf.sanitized, total_luminous_irradiance=pdf.total,
-                       warp=warp, estimator=estimator)
-    return lights
-
-
 def sample_lights(rgb, n, layout="latlong", warp=DEFAULT_WARP, estimator=DEFAULT_ESTIMATOR,
                   sanitize=False, use_native=True, points=None, iterations=DEFAULT_CELL_ITERATIONS):
     """Lights for one (H, W, 3) float32 radiance map (W/(m²·sr)).
@@ -64,6 +47,7 @@ def sample_lights(rgb, n, layout="latlong", warp=DEFAULT_WARP, estimator=DEFAULT
     Returns core.lights.Lights (rgb W/m² at normal incidence, solid angle sr, ids = point
     indices) with meta['sanitized'] = channels zeroed and meta['total_luminous_irradiance']."""
     if not native.wanted(use_native):
+        from .sampler_reference import sample_lights_reference
         return sample_lights_reference(rgb, n, layout, warp, estimator, sanitize, points, iterations)
     from .native_sampler import thread_sampler
 

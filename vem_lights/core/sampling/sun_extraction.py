@@ -144,7 +144,7 @@ def find_compact_sources(rgb, n, layout="latlong", max_sources=DEFAULT_MAX_SOURC
     if scan is not None:
         idx, inv = scan.bright(threshold)
     else:
-        from .map_blocks import bright_pixels
+        from .map_blocks_reference import bright_pixels
         idx, inv = bright_pixels(rgb, threshold)
     if not len(idx):
         return empty

@@ -90,7 +90,7 @@ class AutoLightCount:
         e = lights.meta.get("render_error")
         if e is None:
             raise ValueError("the error-targeted light count needs meta['render_error'] "
-                             "(TemporalPipeline('auto') computes it)")
+                             "(TemporalSampler.from_options('auto') computes it)")
         n, e = int(n), float(e)
         self.error = e
         if n in self._order:

@@ -1,9 +1,9 @@
 """The whole per-frame pipeline in one native call (C, vem_frame_*): CDF tables, N lights from
 the progressive point set, restart detection, the filter banks, clustering.
 
-``NativeFrame.step(rgb, n)`` computes what TemporalPipeline's Python glue computes for the
+``NativeFrame.step(rgb, n)`` computes what TemporalSampler's Python glue computes for the
 stateless 'paper' and 'cell' estimators (sample_lights → restart_mask → LightFilter.step →
-Clusterer.cluster; that code stays the oracle, tests/test_frame_native.py) and returns the
+Clusterer.cluster; that code stays the oracle, tests/core/temporal/test_frame_native.py) and returns the
 same Lights and meta keys. The context is allocated at the first frame for its map size and
 light count and grows (keeping the filter state) when a larger map or more lights arrive;
 nothing is allocated per frame on the C side. One thread at a time per instance.
@@ -95,7 +95,7 @@ class NativeFrame:
     def step(self, rgb, n):
         """(output Lights, raw Lights, restarted count) of one (H, W, 3) float32 frame with n
         lights (ids 0…n−1).
-        Meta as TemporalPipeline's before its own keys: raw {sanitized,
+        Meta as TemporalSampler's before its own keys: raw {sanitized,
         total_luminous_irradiance, warp, estimator}; output adds delay_frames and
         filtered_total_power (filtered), labels and eps_rad (clustered)."""
         rgb = check_map(rgb)

@@ -1,7 +1,7 @@
 """Temporal filter of the tracked cells by their total: the output holds the partition of the
 frame it describes (each cell's share of the power and its colour, on a pure delay), its summed
 power is the FIR-filtered total, and each cell's direction goes through the FIR per id
-(``cell_filter='shares'`` of TemporalPipeline, the default).
+(``cell_filter='shares'`` of TemporalSampler, the default).
 
 Why not a filter per cell power (LightFilter, ``cell_filter='power'``): the tracked cells
 partition the map exactly in every frame, so a cell's power and its direction change together

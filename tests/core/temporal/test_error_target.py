@@ -1,0 +1,88 @@
+"""The error-targeted light count: its per-frame estimate against the exact disk metric, what
+the count settles on for a sunny and an overcast sky, and the reflections option's ray
+visibility in Blender. The figures against the oracle N on the eight HDRIs and on sequences are
+benchmarks/bench_error_target.py's (docs/benchmarks/error_target.md)."""
+import numpy as np
+import pytest
+
+from blender_helpers import run_blender
+from vem_eval.metrics import shadow_disk
+from vem_eval.sequences.map_ops import add_disc
+from vem_lights.core.envmap import box_downsample, pixel_solid_angles
+from vem_lights.core import paths
+from vem_lights.core.acquisition.open_source import read_image
+from vem_lights.core.temporal.render_error import RenderErrorEstimate
+from vem_lights.core.temporal.temporal_sampler import TemporalSampler
+
+
+def _settled(m, n):
+    tp = TemporalSampler.from_options(n)
+    for _ in range(7):
+        out = tp.step(m)
+    return out
+
+
+@pytest.mark.parametrize("name,seed", [("courtyard", 0), ("interior", 1), ("sunset", 2)])
+def test_estimate_tracks_the_exact_disk_metric(name, seed):
+    """On a bundled map, seeded random counts: the cheap estimate of the raw lights' rendered
+    error is within [0.8, 2] × the exact metric's (measured 0.9–1.8: it errs high, so a count
+    that meets the target by the estimate meets it by the truth)."""
+    m = box_downsample(read_image(paths.bundled_hdri(name)), 4).astype(np.float32)
+    m[~np.isfinite(m) | (m < 0)] = 0.0
+    exact = shadow_disk.shadow_exact_fine(m)
+    est = RenderErrorEstimate()
+    for n in np.random.default_rng(seed).integers(12, 160, 2):
+        raw = _settled(m, int(n)).meta["raw"]
+        e, t = est.estimate(m, raw), shadow_disk.shadow_disk_error(raw, exact=exact)
+        print(f"{name} N={n}: estimate {100 * e:.3f} %, exact {100 * t:.3f} %")
+        assert 0.8 * t <= e <= 2.0 * t, f"seed {seed}, {name}, N={n}: estimate {e}, exact {t}"
+
+
+def test_sunny_sky_gets_a_sharp_sun_and_fewer_lights_than_overcast():
+    h, w = 64, 128
+    u = np.linspace(0, 1, h)[:, None, None]
+    sky = np.broadcast_to((1.0 + 0.5 * np.cos(np.pi * u)).astype(np.float32), (h, w, 3)).copy()
+    power = float((sky[..., 1] * pixel_solid_angles("latlong", w, h)[:, None]).sum())
+    sunny = add_disc(sky, (0.5, 0.2, 0.6), 1.0, [9 * power] * 3)
+    out = {}
+    for label, m in (("overcast", sky), ("sunny", sunny)):
+        p = TemporalSampler.from_options("auto")
+        trace = []
+        for _ in range(60):
+            o = p.step(m)
+            trace.append(o.meta["n"])
+        out[label] = o
+        raw = o.meta["raw"]
+        print(f"{label}: N = {o.meta['n']}, estimated error {100 * raw.meta['render_error']:.2f} %, "
+              f"sources {raw.meta['sources']}, counts {trace[::3]}")
+        assert o.meta["n_next"] == o.meta["n"], label                   # settled
+        assert raw.meta["render_error"] <= p.count.target, label
+    sun = out["sunny"].meta["raw"]
+    assert sun.meta["sources"] >= 1 and np.degrees(sun.angle[-1]) < 3.0      # the sun: sharp
+    assert out["sunny"].meta["n"] <= out["overcast"].meta["n"] / 4
+
+
+def test_reflections_option_sets_ray_visibility():
+    res = run_blender("""
+    from vem_lights.blender import lamp_pool, world_reflections
+    from vem_lights.core.lights import Lights
+    import numpy as np
+    sc = bpy.context.scene
+    world_reflections.set_world_image(sc, bpy.data.images.new("env", 8, 4, float_buffer=True))
+    lamp_pool.apply_lights(sc, Lights(np.arange(2), np.eye(3)[1:], np.ones((2, 3)), np.full(2, 0.01)))
+    sc.vem_lights.world_reflections = True
+    on = [sc.world.cycles_visibility.diffuse, sc.world.cycles_visibility.glossy,
+          [(o.visible_glossy, o.visible_diffuse, o.data.specular_factor) for o in lamp_pool.lamps(sc).values()]]
+    lamp_pool.apply_lights(sc, Lights(np.arange(3), np.eye(3), np.ones((3, 3)), np.full(3, 0.01)))
+    new = lamp_pool.lamps(sc)[2].visible_glossy
+    sc.vem_lights.world_reflections = False
+    off = [sc.world.cycles_visibility.diffuse,
+           [(o.visible_glossy, o.data.specular_factor) for o in lamp_pool.lamps(sc).values()]]
+    done({"on": on, "new": new, "off": off,
+          "chosen": sc.vem_lights.chosen_lights, "err": sc.vem_lights.estimated_error_pct})
+    """)
+    assert res["on"][0] is False and res["on"][1] is True
+    assert all(v == [False, True, 0.0] for v in res["on"][2])
+    assert res["new"] is False                       # a lamp added while on gets the option too
+    assert res["off"][0] is True and all(v == [True, 1.0] for v in res["off"][1])
+    assert res["chosen"] == 3 and res["err"] == -1.0  # no estimate without the error target
