@@ -7,7 +7,8 @@ import sys
 import bpy
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:0] = [HERE, os.path.dirname(HERE)]   # this folder's tests, and tests/ (conftest)
 from test_preview_clip import near_lights, near_scene, near_settings  # noqa: E402
 
 from vem_lights.blender.preview.engine import draw_hdr  # noqa: E402
