@@ -16,6 +16,8 @@ sys.path.insert(0, TESTS)
 def pytest_configure(config):
     config.addinivalue_line("markers", "needs_native: checks the native binding itself (skipped "
                             "where tests/native/test_native_missing.py runs the suite with vem_native hidden)")
+    config.addinivalue_line("markers", "fault: the fault-injection suite (docs/fault-injection.md); "
+                                       "run alone with `bash scripts/test.sh -m fault`")
 
 
 @pytest.fixture(scope="session")
@@ -48,7 +50,3 @@ def run_py(args, env=None, timeout=600, cwd=ROOT):
     return subprocess.run([sys.executable] + list(args), capture_output=True, text=True,
                           env=e, timeout=timeout, cwd=cwd)
 
-
-def pytest_configure(config):
-    config.addinivalue_line("markers", "fault: the fault-injection suite (docs/fault-injection.md); "
-                                       "run alone with `bash scripts/test.sh -m fault`")
