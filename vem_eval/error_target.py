@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+from vem_lights.core.temporal.temporal_sampler import TemporalSampler
 
 from .metrics import shadow_disk
 
@@ -23,7 +23,7 @@ def settled(rgb, n, steps=None, max_steps=64, **kw):
     tracker confirms a few frames in fades in over the filter's length): ``steps`` frames if
     given, else at least delay + SETTLE_FRAMES and until nothing fades (at most ``max_steps``).
     Measured on courtyard at N = 16: 3.45 % at frame 6, 4.06 % at 11, 4.067 % from 20 on."""
-    tp = TemporalPipeline(int(n), **kw)
+    tp = TemporalSampler.from_options(int(n), **kw)
     least = int(math.ceil(tp.delay_frames)) + SETTLE_FRAMES
     for t in range(steps if steps is not None else max_steps):
         out = tp.step(rgb)
@@ -61,8 +61,8 @@ def oracle_n(rgb, target, exact, lo=4, hi=256, **kw):
 
 
 def auto_run(frames, target, n_range=(4, 256), **kw):
-    """Outputs of TemporalPipeline('auto') stepped over ``frames`` (a list of maps)."""
-    tp = TemporalPipeline("auto", auto_target=target, n_range=n_range, **kw)
+    """Outputs of TemporalSampler.from_options('auto') stepped over ``frames`` (a list of maps)."""
+    tp = TemporalSampler.from_options("auto", auto_target=target, n_range=n_range, **kw)
     return [tp.step(m) for m in frames], tp
 
 

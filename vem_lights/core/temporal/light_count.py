@@ -100,7 +100,7 @@ class AutoLightCount:
         e = lights.meta.get("render_error")
         if e is None:
             raise ValueError("the error-targeted light count needs meta['render_error'] "
-                             "(TemporalPipeline('auto') computes it)")
+                             "(TemporalSampler.from_options('auto') computes it)")
         n, e = int(n), float(e)
         self.error = e
         self._frame += 1
