@@ -51,6 +51,13 @@ def finish(scene, job, s, frame_start=None, progress=None):
            "errors": arr.errors, "notes": dict(job.notes), "action": act.name, "scene_fps": scene_fps(scene),
            "vem_fps": arr.fps, "delay_frames": arr.delay_frames,
            "frame_range": (scene.frame_start, scene.frame_end), "resumed_from": job.resumed_from}
+    if s.world_map:
+        from . import world_map
+
+        try:   # the keys are written: a world that cannot follow must not lose them
+            rep["world"] = world_map.follow_recording(scene, s, arr, fs)
+        except (ValueError, OSError, RuntimeError) as exc:
+            rep["world"] = f"world unchanged: {exc}"
     if s.bake_blend_path:
         save_blend_atomic(s.bake_blend_path)
         rep["blend"] = s.bake_blend_path

@@ -3,7 +3,8 @@ sets the lamp pool.
 
 Only the main thread touches bpy: the capture thread captures, remaps and samples, the timer
 (``bpy.app.timers``, ~60 Hz) takes the newest lights straight from its queue, writes the lamps
-and the panel's fps/latency/status. With VEM Preview's Frame Budget on, the sampled N follows
+and the panel's fps/latency/status; with World Shows the Map, the world image gets the map those
+lights describe (world_map.LiveWorld: the input the filter's delay back). With VEM Preview's Frame Budget on, the sampled N follows
 the lights the viewport preview can draw at its target fps (preview_budget_for). Stopping
 (operator, unregister, file load) stops the thread and closes the device on every path; a lost
 device shows as status ``reconnecting: why`` while it reconnects, and the lamps keep their last
@@ -16,7 +17,7 @@ import time
 import bpy
 
 from ..core.pipeline import live_worker
-from . import lamp_pool
+from . import lamp_pool, world_map
 
 TICK_S = 1.0 / 60.0
 _session = None
@@ -31,6 +32,7 @@ class LiveSession:
         self.t_start = time.monotonic()
         self.fps_window = []
         self.latency_ms = 0.0
+        self.world = world_map.LiveWorld(s.projection, s.rotation_offset) if s.world_map else None
 
     def tick(self):
         """One timer step; returns False when the session must end (scene gone)."""
@@ -41,8 +43,11 @@ class LiveSession:
         p = scene.vem_lights
         now = time.monotonic()
         if frame is not None:
-            lamp_pool.apply_lights(scene, frame.meta["result"], self.s.intensity_scale, self.s.rotation_offset,
+            lights = frame.meta["result"]
+            lamp_pool.apply_lights(scene, lights, self.s.intensity_scale, self.s.rotation_offset,
                                    self.s.shadow_count)
+            if self.world is not None:   # the map those lights describe (the filter's delay back)
+                self.world.show(scene, lights.meta.get("map"), lights.meta.get("map_frame"))
             self.shown += 1
             self.latency_ms = (time.monotonic() - frame.meta["host_time"]) * 1e3
             self.fps_window.append(now)

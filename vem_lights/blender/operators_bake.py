@@ -108,6 +108,8 @@ class VEM_OT_bake(bpy.types.Operator):
         msg = f"baked {rep['frames']} frames × {rep['lights']} lights"
         if rep.get("blend"):
             msg += f", saved {rep['blend']}"
+        if rep.get("world"):
+            msg += f"; {rep['world']}"
         context.scene.vem_lights.last_report = msg
         notes = rep.get("notes") or {}
         if notes:

@@ -165,6 +165,11 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
         description="The world (the environment map) is seen by glossy rays only and the lamps by "
                     "all others: reflections show the real environment, diffuse light and shadows "
                     "come from the lamps (Cycles; EEVEE: the lamps' specular is off)")
+    world_map: BoolProperty(
+        name="World Shows the Map", default=D.world_map,
+        description="Live mode and bakes set the world to the environment map of the frame the "
+                    "lamps show (the filter's delay included): the background, and with Reflections "
+                    "from the World what glossy surfaces reflect; the world lights nothing else")
     # --- the count the last frame drew (Auto shows it with its estimated error) -----------
     chosen_lights: IntProperty(name="Chosen N", default=0, options={"SKIP_SAVE"})
     estimated_error_pct: FloatProperty(name="Estimated error (%)", default=-1.0, options={"SKIP_SAVE"})

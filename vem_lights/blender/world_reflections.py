@@ -10,27 +10,41 @@ of benchmarks/cycles_accuracy.py is 3–6 % off at N = 256). Per ray type in Ble
           still lights diffuse surfaces — the option is Cycles'.
   lamps   Object.visible_glossy off (Cycles: no specular highlight from a Sun), and
           Light.specular_factor 0 (EEVEE's equivalent).
-The world's image must show the frame the lamps show (delay-matched): ``set_world_image`` keeps
-an Environment Texture node and, for an image sequence, the same frame mapping the lamps' keys
-use (the delay-compensated key of map frame k sits at scene frame frame_start + k).
+The world's image shows the frame the lamps show (delay-matched) with World Shows the Map
+(world_map.py: a bake plays the recording, live mode writes each map); such a world lights
+nothing itself, camera rays see it and glossy rays with this option (``visibility``).
 """
 import bpy
 
 NODE = "VEM Environment"
+MARK = "vem_world_map"   # on a world that shows the lamps' map (world_map.py)
 
 
 def apply(scene, on):
     """Set the world's and every pool lamp's ray visibility for the option (on or off)."""
     from . import lamp_pool
 
-    w = scene.world
-    if w is not None:
-        vis = w.cycles_visibility
-        vis.diffuse = not on
-        vis.scatter = not on
-        vis.glossy = True
+    visibility(scene, on)
     for obj in lamp_pool.lamps(scene).values():
         lamp(obj, on)
+
+
+def visibility(scene, on=None):
+    """The world's ray visibility. A world that shows the recording's map for the lamps
+    (world_map.py marks it ``MARK``) lights nothing itself: camera rays see it, glossy and
+    transmission rays only with the option ``on``. Any other world: the option turns its
+    diffuse and volume light off (glossy rays see it), off gives it back all of them.
+    on=None: the scene's Reflections from the World."""
+    w = scene.world
+    if w is None:
+        return
+    if on is None:
+        on = bool(getattr(getattr(scene, "vem_lights", None), "world_reflections", False))
+    vis = w.cycles_visibility
+    vis.diffuse = vis.scatter = False if w.get(MARK) else not on
+    vis.glossy = vis.transmission = bool(on) if w.get(MARK) else True
+    if w.get(MARK):
+        vis.camera = True
 
 
 def lamp(obj, on):

@@ -20,7 +20,7 @@ def _settings(args):
         intensity_scale=args.intensity, rotation_offset=args.rotation, shadow_count=args.shadow_count,
         compensate_delay=not args.no_delay_compensation, time_offset=args.time_offset,
         bake_blend_path=os.path.abspath(args.out), bake_resume=not args.restart,
-        interpolation=args.interpolation)
+        interpolation=args.interpolation, world_map=not args.no_world_map)
 
 
 def cmd_bake(args):
@@ -79,6 +79,8 @@ def cmd_bake(args):
     print(f"baked {rep['frames']} frames × {rep['lights']} lights, scene frames "
           f"{rep['frame_range'][0]}–{rep['frame_range'][1]} at {rep['scene_fps']:g} fps "
           f"(VEM {rep['vem_fps']:g} fps, delay {rep['delay_frames']:g} frames compensated: {s.compensate_delay})")
+    if rep.get("world"):
+        print(rep["world"])
     print(f"wrote {rep['blend']}")
     return 3 if (args.strict and rep["bad_frames"]) else 0
 
@@ -147,6 +149,8 @@ def add_parsers(sub):
                    help="only the K strongest lamps cast shadows")
     b.add_argument("--time-offset", type=float, default=0.0, help="recording time (s) at the scene's first frame")
     b.add_argument("--no-delay-compensation", action="store_true")
+    b.add_argument("--no-world-map", action="store_true",
+                   help="leave the world alone (default: it plays the recording, frame-matched to the lamps)")
     b.add_argument("--interpolation", choices=("LINEAR", "CONSTANT"), default="LINEAR")
     b.add_argument("--start", type=int, default=0, help="first recording frame")
     b.add_argument("--frames", type=int, help="number of frames (default: all)")

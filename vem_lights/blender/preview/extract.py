@@ -190,6 +190,8 @@ def world_background(scene):
     col = bg.inputs["Color"]
     if col.links and col.links[0].from_node.type == "TEX_ENVIRONMENT" and col.links[0].from_node.image:
         img = col.links[0].from_node.image
-        return {"colour": (strength,) * 3, "image": img, "key": (img.name_full, img.filepath)}
+        # vem_generation: live mode rewrote the pixels (blender/world_map.py), the texture is stale
+        return {"colour": (strength,) * 3, "image": img,
+                "key": (img.name_full, img.filepath, img.get("vem_generation", 0))}
     return {"colour": tuple(strength * float(c) for c in tuple(col.default_value)[:3]), "image": None,
             "key": None}

@@ -7,11 +7,14 @@ queue (core/acquisition/live_capture.py).
 is a recording, replayed at its own timestamps (looped with ``s.live_loop``). A stream URL
 needs ``allow_network`` (Blender: bpy.app.online_access; the manifest declares why).
 ``open_live(s, step, …)`` returns the started-on-demand LiveCapture whose queue holds Frames
-with ``meta['result']`` = step(rgb) (the lights) and ``meta['host_time']`` (for latency).
+with ``meta['result']`` = step(rgb) (the lights) and ``meta['host_time']`` (for latency); the
+lights carry the map they describe, the input the filter's delay back (map_ring.py:
+``meta['map']``, ``meta['map_frame']``), for the world image and the preview's background.
 """
 from ..acquisition.live_capture import LiveCapture
 from ..acquisition.open_source import is_live_device, is_network
 from ..errors import SourceError
+from .map_ring import MapMatchedStep
 
 
 def live_source(s, allow_network=False):
@@ -43,6 +46,9 @@ def open_live(s, step, allow_network=False, opener=None, recording=None, queue_s
               reconnect_delay=0.25):
     """The LiveCapture for the Settings (not started). ``opener``/``recording`` override the
     Path (tests, rehearsal rigs)."""
+    if not isinstance(step, MapMatchedStep):
+        owner = getattr(step, "__self__", step)    # a TemporalPipeline's bound step states its delay
+        step = MapMatchedStep(step, getattr(owner, "delay_frames", 0.0))
     if opener is None:
         opener, recording = live_source(s, allow_network)
     return LiveCapture(opener, queue_size=queue_size, reconnect_delay=reconnect_delay, name="probe",

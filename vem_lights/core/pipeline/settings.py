@@ -60,6 +60,8 @@ class Settings:
     eevee_shadow_count: int = 16      # with shadow_count -1 under EEVEE: the K strongest (its shadow
                                       # buffer fills with dozens of shadowed suns; benchmarks/bench_eevee_shadows.py)
     world_reflections: bool = False   # the world lights glossy rays only, the lamps the rest
+    world_map: bool = True            # live and bakes: the world shows the map the lamps describe
+                                      # (camera rays; glossy too with world_reflections; never diffuse)
     # --- playback / bake ---------------------------------------------------------------------
     frame_mapping: str = "nearest"    # nearest | hold | linear
     time_offset: float = 0.0

@@ -1,0 +1,142 @@
+"""The world shows the map the lamps describe (blender/world_map.py), read back from renders.
+
+Every frame of a synthetic recording is dim noise with one bright marker whose column says
+which frame it is (column 2 + 2k for position k). Bake: Cycles renders the world through an
+equirectangular camera at scene frames where the lamps' keys sit, and the marker found there
+must be the capture the lamps describe: output step k − the filter's delay (4 frames for the
+25 fps FIR), a missing and a corrupt file showing the last good map, as the lamps hold it.
+Live: the world image's pixels and the VEM Preview's background after each lamp update are the
+map of the frame those lamps describe.
+"""
+import os
+import textwrap
+
+import numpy as np
+import pytest
+
+from blender_helpers import run_blender
+
+W, H = 32, 16
+FRAMES = 12
+ROW = 6
+
+
+def marker_map(k, seed=0):
+    rng = np.random.default_rng(seed * 1000 + k)
+    m = rng.uniform(0.05, 0.15, (H, W, 3)).astype(np.float32)
+    m[ROW, 2 + 2 * k] = (60.0, 50.0, 40.0)
+    return m
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    """shot.0001–0012.exr; position 5 (shot.0006) missing, position 7 (shot.0008) corrupt."""
+    import OpenImageIO as oiio
+
+    d = tmp_path_factory.mktemp("worldseq")
+    for k in range(FRAMES):
+        if k == 5:
+            continue
+        p = str(d / f"shot.{k + 1:04d}.exr")
+        if k == 7:
+            open(p, "wb").write(b"not an exr")
+            continue
+        o = oiio.ImageOutput.create(p)
+        o.open(p, oiio.ImageSpec(W, H, 3, oiio.FLOAT))
+        o.write_image(marker_map(k))
+        o.close()
+    return str(d / "shot.####.exr")
+
+
+RENDER = """
+import math
+import OpenImageIO as oiio
+def pano_setup(sc, out_dir):
+    for o in [o for o in sc.objects if o.type == "MESH"]:    # the startup cube would hide the world
+        bpy.data.objects.remove(o)
+    # one texel per pixel, so the marker stays one bright pixel
+    sc.world.node_tree.nodes["VEM Environment"].interpolation = "Closest"
+    cam = bpy.data.objects.new("pano", bpy.data.cameras.new("pano"))
+    sc.collection.objects.link(cam)
+    sc.camera = cam
+    cam.data.type = "PANO"
+    cam.data.panorama_type = "EQUIRECTANGULAR"
+    cam.rotation_euler = (math.pi / 2, 0.0, -math.pi / 2)     # the image centre faces +X
+    sc.render.engine = "CYCLES"
+    sc.cycles.samples = 1
+    sc.cycles.device = "CPU"
+    sc.cycles.pixel_filter_type = "BOX"
+    sc.cycles.use_denoising = False          # the denoiser would take the marker for a firefly
+    sc.render.resolution_x, sc.render.resolution_y, sc.render.resolution_percentage = %d, %d, 100
+    sc.render.image_settings.file_format = "OPEN_EXR"
+    sc.render.image_settings.color_depth = "32"
+    sc.render.film_transparent = False
+    sc.render.filepath = os.path.join(out_dir, "r.exr")
+def marker_at(sc, f):
+    sc.frame_set(f)
+    bpy.ops.render.render(write_still=True)
+    i = oiio.ImageInput.open(sc.render.filepath)
+    r = np.asarray(i.read_image(0, 0, 0, 3, oiio.FLOAT)).reshape(%d, %d, 3)
+    i.close()
+    y, x = np.unravel_index(np.argmax(r[..., 0]), r.shape[:2])
+    return [int(y), int(x), float(r[y, x, 0])]
+""" % (W, H, H, W)
+
+
+@pytest.mark.parametrize("scene_fps,compensate,checks", [
+    # 25 fps scene = 25 fps recording, delay compensated: output step k is keyed at scene frame
+    # 1 + k − 4 and describes capture k − 4, so frame f shows capture f − 1 (5 → the held 4, 7 → 6)
+    (25, True, {1: 0, 4: 3, 6: 4, 8: 6}),
+    # 50 fps scene, no compensation: frame f shows output p = (f − 1)/2, describing capture p − 4
+    # (before the filter primes: capture 0); 14 → p 6.5 → capture 3 (nearest), 19 → 5 (held 4)
+    (50, False, {9: 0, 14: 3, 19: 4, 23: 6}),
+])
+def test_bake_world_plays_the_frames_the_lamps_describe(recording, tmp_path, scene_fps, compensate, checks):
+    res = run_blender(RENDER + textwrap.dedent(f"""
+    from vem_lights.blender import keyframes
+    sc = bpy.context.scene
+    sc.render.fps, sc.render.fps_base = {scene_fps}, 1.0
+    s = sc.vem_lights
+    s.source_kind = "SEQUENCE"; s.source_path = {recording!r}; s.light_count = 8; s.source_fps = 25.0
+    s.compensate_delay = {compensate}
+    ret = bpy.ops.vem.bake()
+    act = bpy.data.actions["VEM Rig"]
+    pano_setup(sc, {str(tmp_path)!r})
+    env = sc.world.node_tree.nodes["VEM Environment"]
+    vis = sc.world.cycles_visibility
+    out = {{"ret": sorted(ret), "delay": act["vem_delay_frames"], "report": s.last_report,
+           "range": [sc.frame_start, sc.frame_end], "image": env.image.source,
+           "vis": [vis.camera, vis.diffuse, vis.glossy, vis.scatter],
+           "markers": {{f: marker_at(sc, f) for f in {sorted(checks)!r}}},
+           "files": sorted(os.listdir(os.path.dirname({recording!r})))}}
+    done(out)
+    """), timeout=600)
+    assert res["ret"] == ["FINISHED"] and res["delay"] == 4.0 and res["image"] == "SEQUENCE"
+    assert "world plays shot." in res["report"] and "2 bad frames held" in res["report"], res["report"]
+    assert res["vis"] == [True, False, False, False], "the world lights nothing: the lamps do"
+    for f, want in checks.items():
+        y, x, v = res["markers"][str(f)]
+        assert (y, x) == (ROW, 2 + 2 * want) and v > 30, f"scene frame {f}: marker at {(y, x)}, capture {want} expected"
+    assert len(res["files"]) == FRAMES - 1, "nothing written beside the footage"
+
+
+def test_bake_world_follows_rotation_and_can_be_left_alone(recording, tmp_path):
+    """The lamps' Rotation turns the world with them (a quarter turn moves the marker by a
+    quarter of the width); World Shows the Map off leaves the user's world as it was."""
+    res = run_blender(RENDER + textwrap.dedent(f"""
+    sc = bpy.context.scene
+    sc.render.fps = 25
+    s = sc.vem_lights
+    s.source_kind = "SEQUENCE"; s.source_path = {recording!r}; s.light_count = 8; s.source_fps = 25.0
+    s.rotation_offset = math.pi / 2
+    bpy.ops.vem.bake()
+    pano_setup(sc, {str(tmp_path)!r})
+    turned = marker_at(sc, 1)
+    user = bpy.data.worlds.new("user"); sc.world = user
+    s.world_map = False
+    bpy.ops.vem.bake()
+    done({{"turned": turned, "user_world": sc.world.name, "nodes": user.node_tree.nodes.get("VEM Environment") is None}})
+    """), timeout=600)
+    # azimuth φ sits at column u = 0.5 − φ/2π: +90° moves the marker W/4 columns to the left
+    assert res["turned"][:2] == [ROW, (2 - W // 4) % W] and res["turned"][2] > 30
+    assert res["user_world"] == "user" and res["nodes"] is True
