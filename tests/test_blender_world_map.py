@@ -140,3 +140,106 @@ def test_bake_world_follows_rotation_and_can_be_left_alone(recording, tmp_path):
     # azimuth φ sits at column u = 0.5 − φ/2π: +90° moves the marker W/4 columns to the left
     assert res["turned"][:2] == [ROW, (2 - W // 4) % W] and res["turned"][2] > 30
     assert res["user_world"] == "user" and res["nodes"] is True
+
+
+def test_live_world_and_preview_background_show_the_delayed_map(tmp_path):
+    """Live mode with the default pipeline (FIR for 25 fps: 4 frames delay) fed marker maps one
+    at a time, one of them a frame the device could not deliver (Frame.skip): after each lamp
+    update the world image holds the map of the delivered frame 4 back (the first while the
+    filter primes), the skipped one neither shown nor counted, as the lamps skip it; a VEM
+    Preview render's background is that map (the same render with the map loaded as a plain
+    image) and not the newest one."""
+    maps = [marker_map(k, seed=3) for k in range(11)]
+    np.save(str(tmp_path / "maps.npy"), np.stack(maps))
+    res = run_blender(f"""
+    import math, queue, time
+    from vem_lights.blender import live, settings, world_map
+    from vem_lights.core.acquisition.frame import Frame, skipped
+    import OpenImageIO as oiio
+    maps = np.load({str(tmp_path / "maps.npy")!r})
+    sc = bpy.context.scene
+    for o in [o for o in sc.objects if o.type == "MESH"]:
+        bpy.data.objects.remove(o)
+    q = queue.Queue()
+    class Dev:
+        def __iter__(self):
+            while True:
+                try:
+                    item = q.get(timeout=0.05)
+                except queue.Empty:
+                    yield None
+                    continue
+                yield item
+        def close(self):
+            pass
+    s = settings.from_scene(sc); s.light_count = 8; s.source_fps = 25.0
+    live.start(sc, s, opener=Dev)
+    sess = live._session
+    def pump_until_shown(n, seconds=20.0):
+        t_end = time.monotonic() + seconds
+        while sess.shown < n and time.monotonic() < t_end:
+            live._timer(); time.sleep(0.005)
+        return sess.shown >= n
+    img = None
+    shown, buf = [], np.empty(16 * 32 * 4, np.float32)
+    delivered = 0
+    for k in range(len(maps)):
+        if k == 6:                      # the device could not deliver this one
+            q.put(skipped(k, 0.04 * k, "unreadable", f"frame {{k}}: truncated"))
+            continue
+        q.put(Frame(k, 0.04 * k, maps[k].copy(), {{"host_time": time.monotonic()}}))
+        delivered += 1
+        assert pump_until_shown(delivered), f"frame {{k}} never reached the lamps"
+        img = bpy.data.images[world_map.LIVE_IMAGE]
+        img.pixels.foreach_get(buf)
+        px = buf.reshape(16, 32, 4)[::-1, :, :3]
+        shown.append([int(np.argmin([np.abs(px - m).max() for m in maps])),
+                      float(min(np.abs(px - m).max() for m in maps)), sess.world.shown])
+    bad = sess.capture.bad_frames
+    env = sc.world.node_tree.nodes["VEM Environment"]
+    # The preview: a camera looking up and around, world opaque.
+    cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
+    sc.collection.objects.link(cam); sc.camera = cam
+    cam.data.lens = 12.0
+    cam.rotation_euler = (1.2, 0.0, 0.4)
+    sc.render.engine = "VEM_PREVIEW"
+    sc.render.resolution_x, sc.render.resolution_y, sc.render.resolution_percentage = 64, 48, 100
+    sc.render.film_transparent = False
+    sc.render.image_settings.file_format = "OPEN_EXR"
+    sc.render.image_settings.color_depth = "32"
+    sc.vem_preview.tonemap_final = False
+    def render(name):
+        sc.render.filepath = os.path.join({str(tmp_path)!r}, name + ".exr")
+        bpy.ops.render.render(write_still=True)
+        i = oiio.ImageInput.open(sc.render.filepath)
+        r = np.asarray(i.read_image(0, 0, 0, 3, oiio.FLOAT)).reshape(48, 64, 3); i.close()
+        return r
+    live_bg = render("live")
+    # the map the last lights describe, and the newest one, as plain images in the same node
+    def as_image(m, name):
+        im = bpy.data.images.new(name, 32, 16, float_buffer=True)
+        a = np.ones((16, 32, 4), np.float32); a[..., :3] = m[::-1]
+        im.pixels.foreach_set(a.ravel())
+        return im
+    live_img = env.image
+    env.image = as_image(maps[shown[-1][2] + (1 if shown[-1][2] >= 6 else 0)], "expected")
+    ref_bg = render("expected")
+    env.image = as_image(maps[-1], "newest")
+    new_bg = render("newest")
+    live.stop()
+    done({{"shown": shown, "bad": bad, "vis": [sc.world.cycles_visibility.camera, sc.world.cycles_visibility.diffuse],
+          "live_vs_expected": float(np.abs(live_bg - ref_bg).max()),
+          "live_vs_newest": float(np.abs(live_bg - new_bg).max()),
+          "bg_mean": float(live_bg.mean()), "same_image_kept": live_img.name == world_map.LIVE_IMAGE}})
+    """, timeout=600)
+    # delivered frames: 0..5, 7..10 (frame 6 skipped); the j-th delivered shows delivered j − 4
+    delivered = [k for k in range(11) if k != 6]
+    for j, (got, err, frame) in enumerate(res["shown"]):
+        want = delivered[max(j - 4, 0)]
+        assert got == want and err == 0.0 and frame == max(j - 4, 0), \
+            f"lamp update {j}: the world shows map {got} (err {err}), map {want} expected"
+    assert res["bad"] == 1
+    assert res["vis"] == [True, False]
+    assert res["bg_mean"] > 0.02
+    assert res["live_vs_expected"] <= 1e-6, "the preview's background is the live map"
+    assert res["live_vs_newest"] > 1e-2, "and not the newest map"
