@@ -93,15 +93,22 @@ def test_world_positions_bad_input():
         world_positions([1], 25, 25, 3, bad={0, 1, 2})
 
 
-def test_world_pixels_layout_and_reuse():
-    m = _marker_maps(1, 8, 16)[0]
-    px = WorldPixels()
-    a = px.fill(m).reshape(8, 16, 4)
-    assert np.array_equal(a[::-1, :, :3], m) and np.all(a[..., 3] == 1.0)
-    buf = px.buf
-    px.fill(m * 2)
-    assert px.buf is buf, "the buffer is kept from frame to frame"
-    hemi = px.fill(m, "polar_hemi").reshape(16, 16, 4)
-    assert np.array_equal(hemi[8:][::-1, :, :3], m) and not hemi[:8, :, :3].any()
+@pytest.mark.parametrize("use_cv2", [True, False])
+def test_world_pixels_layout_and_reuse(use_cv2):
+    """Bottom row first, alpha 1, the buffer kept; OpenCV's path equals the numpy one (odd
+    sizes, float64 and non-contiguous input too)."""
+    px, ref = WorldPixels(), WorldPixels()
+    for h, w in ((8, 16), (7, 13)):
+        m = _marker_maps(1, h, w)[0]
+        a = px.fill(m, use_cv2=use_cv2).reshape(h, w, 4)
+        assert np.array_equal(a[::-1, :, :3], m) and np.all(a[..., 3] == 1.0)
+        buf = px.buf
+        px.fill(m * 2, use_cv2=use_cv2)
+        assert px.buf is buf, "the buffer is kept from frame to frame"
+        odd = np.asfortranarray(m.astype(np.float64) * 3)
+        assert np.array_equal(px.fill(odd, use_cv2=use_cv2), ref.fill(odd, use_cv2=False))
+        hemi = px.fill(m, "polar_hemi", use_cv2=use_cv2).reshape(2 * h, w, 4)
+        assert np.array_equal(hemi[h:][::-1, :, :3], m) and not hemi[:h, :, :3].any()
+        assert np.all(hemi[..., 3] == 1.0)
     with pytest.raises(ValueError, match="map is"):
         px.fill(np.zeros(3))

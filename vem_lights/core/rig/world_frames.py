@@ -57,15 +57,31 @@ class WorldPixels:
         h, w = int(shape[0]), int(shape[1])
         return w, (2 * h if layout == "polar_hemi" else h)
 
-    def fill(self, rgb, layout="latlong"):
-        """The buffer holding ``rgb``; returns it flat (a view, for foreach_set)."""
+    def fill(self, rgb, layout="latlong", use_cv2=True):
+        """The buffer holding ``rgb``; returns it flat (a view, for foreach_set). OpenCV's
+        RGB→RGBA conversion and in-place flip when it is there (1024×512: 7× the numpy copy,
+        docs/benchmarks/world_map.md); numpy otherwise, the reference it is tested against."""
         rgb = np.asarray(rgb)
-        if rgb.ndim != 3 or rgb.shape[2] < 3:
+        if rgb.ndim != 3 or rgb.shape[2] != 3:
             raise ValueError(f"a map is (H, W, 3), got shape {rgb.shape}")
         w, hh = self.image_size(rgb.shape, layout)
         if self.buf is None or self.buf.shape[:2] != (hh, w):
             self.buf = np.zeros((hh, w, 4), dtype=np.float32)
             self.buf[..., 3] = 1.0
         h = rgb.shape[0]
-        self.buf[hh - h:, :, :3] = rgb[::-1, :, :3]
+        cv2 = _cv2() if use_cv2 else None
+        if cv2 is not None:
+            dst = self.buf[hh - h:]          # rows of one image: contiguous
+            cv2.cvtColor(np.asarray(rgb, dtype=np.float32), cv2.COLOR_RGB2RGBA, dst=dst)   # alpha 1
+            cv2.flip(dst, 0, dst=dst)
+        else:
+            self.buf[hh - h:, :, :3] = rgb[::-1]
         return self.buf.reshape(-1)
+
+
+def _cv2():
+    try:
+        import cv2
+    except ImportError:
+        return None
+    return cv2
