@@ -2,7 +2,7 @@
 bpy with BLENDER_USER_RESOURCES pointing at an empty folder:
 
 install the extension zip with Blender's installer → enable → sample a bundled HDRI → bake an
-eight-frame EXR sequence → play the bake back → render one Cycles frame and one VEM Preview
+eight-frame EXR sequence (the world plays it too) → play the bake back → render one Cycles frame and one VEM Preview
 frame → disable → uninstall, and nothing of the add-on is left.
 Prints "MATRIX {json}" with the findings and exits non-zero when a check fails.
     python tests/blender_matrix_check.py EXTENSION.zip
@@ -73,6 +73,12 @@ try:
     act = bpy.data.actions.get("VEM Rig")
     out["bake_saved"] = os.path.isfile(s.bake_blend_path)
     check("bake", out["bake"] == ["FINISHED"] and act is not None and out["bake_saved"], (out["bake"], act))
+    # The world plays the same recording, its frame offset keyed per scene frame.
+    env = sc.world.node_tree.nodes.get("VEM Environment") if sc.world else None
+    wact = bpy.data.actions.get("VEM World")
+    out["world"] = s.last_report
+    check("world", env is not None and env.image.source == "SEQUENCE" and wact is not None
+          and "world plays" in s.last_report, s.last_report)
 
     # Playback: the baked keys drive the lamps, frame by frame.
     lamps = sorted((o for o in bpy.data.collections["VEM Lights"].objects), key=lambda o: o.name)
