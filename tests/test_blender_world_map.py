@@ -243,3 +243,39 @@ def test_live_world_and_preview_background_show_the_delayed_map(tmp_path):
     assert res["bg_mean"] > 0.02
     assert res["live_vs_expected"] <= 1e-6, "the preview's background is the live map"
     assert res["live_vs_newest"] > 1e-2, "and not the newest map"
+
+
+@pytest.fixture(scope="module")
+def movie(tmp_path_factory):
+    """12 frames, lossless (FFV1), the marker as in the sequence, 8-bit."""
+    import cv2
+
+    path = str(tmp_path_factory.mktemp("worldmovie") / "probe.mkv")
+    w = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"FFV1"), 25.0, (W, H))
+    for k in range(FRAMES):
+        m = np.full((H, W, 3), 30, np.uint8)
+        m[ROW, 2 + 2 * k] = 255
+        w.write(m)
+    w.release()
+    return path
+
+
+def test_bake_world_plays_a_movie(movie, tmp_path):
+    """A video recording plays as a Blender movie, frame-matched the same way (the first frame
+    of a movie is its number 1)."""
+    checks = {1: 0, 5: 4, 8: 7}
+    res = run_blender(RENDER + textwrap.dedent(f"""
+    sc = bpy.context.scene
+    sc.render.fps = 25
+    s = sc.vem_lights
+    s.source_kind = "SEQUENCE"; s.source_path = {movie!r}; s.light_count = 8
+    ret = bpy.ops.vem.bake()
+    pano_setup(sc, {str(tmp_path)!r})
+    done({{"ret": sorted(ret), "report": s.last_report,
+          "image": sc.world.node_tree.nodes["VEM Environment"].image.source,
+          "markers": {{f: marker_at(sc, f) for f in {sorted(checks)!r}}}}})
+    """), timeout=600)
+    assert res["ret"] == ["FINISHED"] and res["image"] == "MOVIE" and "world plays probe.mkv" in res["report"]
+    for f, want in checks.items():
+        y, x, v = res["markers"][str(f)]
+        assert (y, x) == (ROW, 2 + 2 * want) and v > 0.5, f"scene frame {f}: marker at {(y, x)}, capture {want} expected"
