@@ -279,3 +279,26 @@ def test_bake_world_plays_a_movie(movie, tmp_path):
     for f, want in checks.items():
         y, x, v = res["markers"][str(f)]
         assert (y, x) == (ROW, 2 + 2 * want) and v > 0.5, f"scene frame {f}: marker at {(y, x)}, capture {want} expected"
+
+
+def test_bake_from_inside_the_recording(recording, tmp_path):
+    """A bake that starts at position 3 (the filter primed on the frames before it): scene frame
+    f shows position 3 + f − 1, the missing and the corrupt file held as before."""
+    checks = {1: 3, 3: 4, 5: 6}
+    res = run_blender(RENDER + textwrap.dedent(f"""
+    from vem_lights.blender import bake, settings
+    from vem_lights.core.pipeline.build import make_pipeline
+    sc = bpy.context.scene
+    sc.render.fps = 25
+    s = settings.from_scene(sc)
+    s.source_kind = "SEQUENCE"; s.source_path = {recording!r}; s.light_count = 8
+    job = bake.make_job(make_pipeline(s), s, start=3)
+    job.run()
+    rep = bake.finish(sc, job, s)
+    pano_setup(sc, {str(tmp_path)!r})
+    done({{"world": rep["world"], "markers": {{f: marker_at(sc, f) for f in {sorted(checks)!r}}}}})
+    """), timeout=600)
+    assert "2 bad frames held" in res["world"], res["world"]
+    for f, want in checks.items():
+        y, x, v = res["markers"][str(f)]
+        assert (y, x) == (ROW, 2 + 2 * want) and v > 30, f"scene frame {f}: marker at {(y, x)}, capture {want} expected"

@@ -172,9 +172,15 @@ def follow_recording(scene, s, arr, frame_start):
         return f"world shows {os.path.basename(path)}"
     f0, f1 = int(scene.frame_start), int(scene.frame_end)
     frames = np.arange(f0, f1 + 1)
-    pos = world_frames.world_positions(frames, scene_fps(scene), arr.fps, min(count, len(arr)),
-                                       frame_start, s.time_offset, arr.delay_frames,
-                                       s.compensate_delay, s.frame_mapping, arr.errors)
+    # rows of the bake (a bake may start inside the recording: arr.index holds the positions)
+    index = np.asarray(arr.index, dtype=np.int64)
+    bad_rows = [i for i, k in enumerate(index) if int(k) in arr.errors]
+    rows = world_frames.world_positions(frames, scene_fps(scene), arr.fps, len(arr), frame_start,
+                                        s.time_offset, arr.delay_frames, s.compensate_delay,
+                                        s.frame_mapping, bad_rows)
+    pos = index[rows]
+    if pos.max() >= count:
+        raise ValueError(f"{path}: the bake holds position {int(pos.max())}, the recording {count}")
     iu = env.image_user
     iu.frame_start = f0
     iu.frame_duration = f1 - f0 + 1
@@ -184,6 +190,6 @@ def follow_recording(scene, s, arr, frame_start):
     offset = (first + pos) - (frames - f0 + 1)
     iu.frame_offset = int(offset[0])
     _fcurve_constant(scene.world.node_tree, iu.path_from_id("frame_offset"), frames, offset)
-    held = len(set(int(b) for b in arr.errors))
+    held = len(bad_rows)
     return (f"world plays {os.path.basename(path)} ({kind.lower()}, frames {f0}–{f1}"
             + (f", {held} bad frames held)" if held else ")"))
