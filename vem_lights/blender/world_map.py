@@ -91,7 +91,7 @@ class LiveWorld:
     def show(self, scene, rgb, frame=None):
         """Write one map (H, W, 3) into the world image; False (nothing written) for anything
         that is not a map (a source delivering something else)."""
-        if not isinstance(rgb, np.ndarray) or rgb.ndim != 3 or rgb.shape[2] < 3:
+        if not isinstance(rgb, np.ndarray) or rgb.ndim != 3 or rgb.shape[2] != 3:
             return False
         w, h = world_frames.WorldPixels.image_size(rgb.shape, self.layout)
         img = self._image(scene, w, h)
@@ -180,7 +180,8 @@ def follow_recording(scene, s, arr, frame_start):
                                         s.frame_mapping, bad_rows)
     pos = index[rows]
     if pos.max() >= count:
-        raise ValueError(f"{path}: the bake holds position {int(pos.max())}, the recording {count}")
+        raise ValueError(f"{path}: the bake reaches position {int(pos.max())}, past the recording's "
+                         f"{count} frames (did the files change since the bake read them?)")
     iu = env.image_user
     iu.frame_start = f0
     iu.frame_duration = f1 - f0 + 1
