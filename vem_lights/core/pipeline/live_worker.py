@@ -47,7 +47,7 @@ def open_live(s, step, allow_network=False, opener=None, recording=None, queue_s
     """The LiveCapture for the Settings (not started). ``opener``/``recording`` override the
     Path (tests, rehearsal rigs)."""
     if not isinstance(step, MapMatchedStep):
-        owner = getattr(step, "__self__", step)    # a TemporalPipeline's bound step states its delay
+        owner = getattr(step, "__self__", step)    # a TemporalSampler's bound step states its delay
         step = MapMatchedStep(step, getattr(owner, "delay_frames", 0.0))
     if opener is None:
         opener, recording = live_source(s, allow_network)

@@ -8,7 +8,7 @@ Lights it returns carry ``meta['map']`` (that map, the array the source delivere
 and ``meta['map_frame']`` (its input step). A frame the step refuses (ValueError: a bad frame)
 is neither counted nor kept, as the filter's clock does not advance for it either. While the
 filter primes (k − delay < 0) the oldest map held stands in, the first one, as the tracked
-estimator's source lights do (temporal_pipeline._filter_split).
+estimator's source lights do (temporal_sampler._filter_split).
 """
 import math
 from collections import OrderedDict
@@ -60,7 +60,7 @@ class MapRing:
 class MapMatchedStep:
     """rgb → Lights, with meta['map'] / meta['map_frame'] the map those lights describe.
 
-    ``delay_frames`` is the step's filter delay (a TemporalPipeline's); a Lights that states its
+    ``delay_frames`` is the step's filter delay (a TemporalSampler's); a Lights that states its
     own (meta['delay_frames']) is matched by that."""
 
     def __init__(self, step, delay_frames=0.0):

@@ -1,5 +1,5 @@
 """The map that goes with the lamps, without Blender: the live ring hands each frame's lights the
-map of the input the filter's delay back (a real TemporalPipeline: its meta['frame'] agrees);
+map of the input the filter's delay back (a real TemporalSampler: its meta['frame'] agrees);
 the bake's world positions follow the lamps' key times, holding bad frames; the pixel buffer is
 Blender's row order and is not re-allocated."""
 import numpy as np
@@ -37,11 +37,11 @@ def test_ring_is_bounded_and_clamps():
 @pytest.mark.parametrize("fir", ["fir_25fps", "fir_60fps", "iir_lowdelay_30fps", None])
 def test_live_lights_carry_the_map_they_describe(fir):
     """Each step's lights carry the map of input k − round(delay) (the first while priming), the
-    input the TemporalPipeline itself says they describe (meta['frame']); a refused frame does
+    input the TemporalSampler itself says they describe (meta['frame']); a refused frame does
     not advance either clock, and the ring holds no more than the delay needs."""
-    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+    from vem_lights.core.temporal.temporal_sampler import TemporalSampler
 
-    tp = TemporalPipeline(8, filter=fir, sanitize=False)
+    tp = TemporalSampler.from_options(8, filter=fir, sanitize=False)
     step = MapMatchedStep(tp.step, tp.delay_frames)
     maps = _marker_maps(24, seed=hash(str(fir)) % 1000)
     d = int(round(tp.delay_frames))
