@@ -330,8 +330,10 @@ class TrackedCellEstimator:
         self._grp_keys, self._grp_dirs = keys, cen
         return keys[src.source]
 
-    def step(self, rgb, n):
-        """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells)."""
+    def step(self, rgb, n, gain=1.0):
+        """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells); gain:
+        the whole map's scale since the last frame (an exposure change), for the sources'
+        tracker."""
         rgb, changed = validated_map(rgb, self.sanitize)
         n = int(n)
         if n < 1:
@@ -345,7 +347,7 @@ class TrackedCellEstimator:
             cand = find_compact_sources(rgb, n, self.layout, self.max_sources, self.lights_per_source,
                                         self.source_split, None if self._tracker else self._counts)
             if self._tracker:
-                ts = self._tracker.step(rgb, n, cand)
+                ts = self._tracker.step(rgb, n, cand, gain)
                 s = len(ts)
                 if s:      # the cells share what the sources do not hold of each pixel
                     cell_map = (rgb * (1.0 - ts.weight)[..., None]).astype(np.float32)

@@ -56,8 +56,10 @@ class CellShareFilter:
         self._line.clear()
         self._hist = None
 
-    def step(self, cells, restart=None):
-        """Filtered Lights for this frame's cells (ids < capacity); meta as LightFilter's."""
+    def step(self, cells, restart=None, exposure=None):
+        """Filtered Lights for this frame's cells (ids < capacity); meta as LightFilter's.
+        ``exposure``: the stream's exposure.ExposureTrack (stepped on this frame), whose gains
+        the total's history is taken to the described frame's exposure with (FIR designs)."""
         power = float((cells.rgb @ LUMINANCE_REC709).sum())
         if self._fir:    # linear phase: a persistent step of the total passes at the delay
             h = self._hist
@@ -67,7 +69,8 @@ class CellShareFilter:
             h[1:] = h[:-1].copy()
             h[0] = power
             self._age += 1
-            total = max(float(self._b @ held(h, self.delay, self._age)[:, 0]), 0.0)
+            x = exposure.normalized(h, self._age) if exposure is not None else h
+            total = max(float(self._b @ held(x, self.delay, self._age)[:, 0]), 0.0)
         else:
             total = max(float(self._total.step(self._zero, np.array([[power]]))[0, 0]), 0.0)
         fd = self._dirs.step(cells.ids, cells.directions, restart)   # describes frame t − delay

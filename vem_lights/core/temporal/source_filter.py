@@ -100,7 +100,10 @@ class SourceFilter:
         self._offsets = {}        # id -> [(len(b), 3) offsets, slot 0 = newest; frames absent]
         self.t = 0
 
-    def step(self, lights, groups):
+    def step(self, lights, groups, exposure=None):
+        """Filtered Lights of this frame's source lights; groups (n,) their source keys;
+        ``exposure`` as CellShareFilter.step's (each source's power history is taken to the
+        described frame's exposure before the FIR)."""
         # c: the frame the output describes (frame 0 while the filter primes, as for the cells)
         t, c = self.t, max(self.t - self.delay, 0)
         hold = self.edges == "hold"
@@ -136,8 +139,10 @@ class SourceFilter:
             # is held out of the FIR, so it lands exactly at the delay (edge_hold.py).
             # ('fade' edges smooth them on purpose.)
             tr.age += 1
-            y = self.b @ (held(tr.x[: len(self.b)], self.delay, tr.age) if hold and len(self.a) == 1
-                          else tr.x[: len(self.b)])
+            x = tr.x[: len(self.b)]
+            if exposure is not None and hold and len(self.a) == 1:
+                x = exposure.normalized(x, tr.age)
+            y = self.b @ (held(x, self.delay, tr.age) if hold and len(self.a) == 1 else x)
             if len(self.a) > 1:
                 y = y - self.a[1:] @ tr.y[1: len(self.a)]
             tr.y[0] = y

@@ -24,7 +24,9 @@ pixel threshold, s = √(4π/N) the light spacing):
   track supported again fades back in.
 - What the map itself does passes at once: a candidate whose window held under half its
   energy in the last frame (a lamp switched on) is born whole; a live track that no candidate matches and
-  whose window energy halved since the last frame (a sun behind the horizon, a lamp off) goes. Its
+  whose window energy halved since the last frame (a sun behind the horizon, a lamp off) goes.
+  Both against the whole map's scale since the last frame (an exposure step halves every
+  window and is no lamp going out). Its
   energy was not in the cells before (or is not after), so there is nothing to cross-fade.
 - Fades: a live track's weight α steps by 1/``fade_frames`` per frame between 0 and 1. Its
   lights carry α × its region's energy; the cells get the map with its region scaled by
@@ -145,9 +147,11 @@ class SourceTracker:
         e = col @ LUMINANCE_REC709
         return idx, e, col, omega, owner, pix
 
-    def step(self, rgb, n, candidates):
+    def step(self, rgb, n, candidates, gain=1.0):
         """TrackedSources of this frame. candidates: sun_extraction.CompactSources of the frame
-        (the detector's output: its lights, grouped by ``source``)."""
+        (the detector's output: its lights, grouped by ``source``); gain: the whole map's
+        scale since the last frame (exposure.ExposureTrack), which a light coming on or going
+        out is judged against."""
         h, w = rgb.shape[:2]
         n = int(n)
         om = pixel_solid_angles(self.layout, w, h)
@@ -195,7 +199,7 @@ class SourceTracker:
                 continue
             e_now = self._regions(rgb, np.array([c]), np.array([r]))[1].sum()
             e_was = self._regions(self.prev_rgb, np.array([c]), np.array([r]))[1].sum()
-            sudden.append(bool(e_was < 0.5 * e_now))
+            sudden.append(bool(gain * e_was < 0.5 * e_now))
         self.prev_rgb = np.array(rgb, np.float32)
         if new:
             m = len(new)
@@ -273,7 +277,7 @@ class SourceTracker:
         # The map's light there went out (a sun behind the horizon, a lamp off): the energy is
         # gone, not passed to the cells, so the source goes at once (the filter holds the edge).
         prev = self.energy_prev
-        dark = self.live & ~matched[keep] & (energy < 0.5 * prev)
+        dark = self.live & ~matched[keep] & (energy < 0.5 * gain * prev)
         self.energy_prev = energy
         self._keep(~(dead | dark))
         return self._lights(rgb)

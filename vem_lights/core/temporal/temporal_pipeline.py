@@ -42,6 +42,7 @@ from .clustering import Clusterer
 from ..lights import Lights
 from ..pipeline.settings import DEFAULTS
 from ..pixel_pdf import validated_map
+from .exposure import ExposureTrack
 from .light_count import AutoLightCount, TimeBudget
 from .render_error import RenderErrorEstimate
 from .filter_design import load_preset
@@ -70,7 +71,7 @@ class TemporalPipeline:
                  restart_power_ratio=4.0, capacity=DEFAULT_CAPACITY, use_native=True,
                  tracked_options=None, auto_target=None, n_range=(4, 256), time_budget_s=None,
                  source_filter="fir", preview_budget=None, native_frame=True, source_offsets=True,
-                 cell_filter="shares"):
+                 cell_filter="shares", exposure="global"):
         # What identifies this pipeline's output (a bake's checkpoint refuses another's).
         self.config = {k: getattr(v, "name", v) for k, v in locals().items()
                        if k not in ("self", "preview_budget")}
@@ -124,6 +125,14 @@ class TemporalPipeline:
         self.cell_filter = cell_filter
         self._cell_shares = CellShareFilter(self.filter.design, capacity, use_native) \
             if self.filter and self.tracker and cell_filter == "shares" else None
+        # Exposure changes (exposure.py): 'global' measures the whole map's scale each frame and
+        # takes every light's power history to the described frame's exposure, so a step of
+        # exposure lands at once at the delay and moves no direction (tracked cells with
+        # shares and a FIR design); 'none' leaves steps to the filter and its edge hold.
+        if exposure not in ("global", "none"):
+            raise ValueError(f"exposure must be 'global' or 'none', got {exposure!r}")
+        self.exposure = ExposureTrack(layout, int(round(self.filter.delay_frames))) \
+            if exposure == "global" and self._cell_shares is not None and self._cell_shares._fir else None
         self.cluster_q = cluster_q
         self.c_f = c_f
         self.clusterer = Clusterer(capacity, use_native) if cluster_q else None
@@ -155,6 +164,8 @@ class TemporalPipeline:
             self._src_fir.reset()
         if self._native:
             self._native.reset()
+        if self.exposure:
+            self.exposure.reset()
         self._prev = None
         self.t = 0
 
@@ -174,7 +185,7 @@ class TemporalPipeline:
         cosang = np.sum(raw.directions[seen] * prev.directions[j[seen]], axis=1)
         jump = cosang < np.cos(np.radians(lim))
         p_new = raw.rgb[seen] @ LUMINANCE_REC709
-        p_old = prev.rgb[j[seen]] @ LUMINANCE_REC709
+        p_old = (prev.rgb[j[seen]] @ LUMINANCE_REC709) * raw.meta.get("exposure_gain", 1.0)
         r = self.restart_power_ratio
         hop = (p_new > r * p_old) | (p_old > r * p_new)
         mask[np.flatnonzero(seen)] = jump | hop
@@ -185,10 +196,10 @@ class TemporalPipeline:
         ('fir') or a pure delay ('delay')."""
         src = raw.ids >= self.capacity - self.tracker.max_sources * self.tracker.lights_per_source
         cells = _subset(raw, ~src)
-        out = self._cell_shares.step(cells, restart[~src]) if self._cell_shares else \
+        out = self._cell_shares.step(cells, restart[~src], self.exposure) if self._cell_shares else \
             self.filter.step(cells, restart[~src])
         if self._src_fir:
-            s = self._src_fir.step(_subset(raw, src), raw.meta["source_group"][src])
+            s = self._src_fir.step(_subset(raw, src), raw.meta["source_group"][src], self.exposure)
         else:
             self._src_line.append(_subset(raw, src))
             d = int(round(self.delay_frames))
@@ -210,7 +221,9 @@ class TemporalPipeline:
         if self._native:   # sampling, restarts, filtering and clustering in one call
             done, raw, restarted = self._native.step(rgb, n)
         elif self.tracker:
-            raw = self.tracker.step(rgb, n)
+            gain = self.exposure.step(rgb) if self.exposure else 1.0
+            raw = self.tracker.step(rgb, n, gain)
+            raw.meta["exposure_gain"] = gain
         else:
             raw = sample_lights(rgb, n, **self.sample_args)
         seconds = time.perf_counter() - t0
