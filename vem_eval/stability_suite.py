@@ -10,7 +10,8 @@ of a sunset, the lamp switched on and off, as one light each).
 Bounds (``BOUNDS``) per run:
   flicker      irradiance flicker ≤ 1.5 × the floor's
   motion       light-set motion ≤ 1.1 × the map's own (EMD of the set turned rigidly); only
-               where the map turns
+               where the map turns. Where N changes (n_change), ≤ 1.1 × (the map's own + the
+               transport the change itself needs), see change_transport
   blinks       no blink (stability_metrics.blinks: a light's power halves and comes back within
                three frames while the map's energy around it stays within 10 %)
   shadow       per-frame shadow error ≤ 1.1 × the static error of the same estimator at that N
@@ -64,6 +65,35 @@ def floor_stream(seq, n, **kw):
     return out
 
 
+def change_transport(seq, ns, scored, fade, **kw):
+    """(transport °, per change): what an N change itself must move, counted over the scored
+    frame pairs. Why the plain motion bound cannot hold there: the lights before a change are
+    a good N₁-set and those after it a good N₂-set, and by the triangle inequality any stream of
+    sets between them moves at least EMD(A, B) minus the map's own turn meanwhile (the turn
+    moves no point further than its angle). A, B: the same estimator's static answers at N₁
+    and N₂ on the frame of the change, their EMD T. Spread over ``fade`` frames (no switching,
+    only fading) a cross-fade of power moves T/fade a frame (W₁ is linear along a mixture),
+    so a change at frame k adds T·min(scored − k, fade)/fade to what the scored pairs need."""
+    out = []
+    for k in np.flatnonzero(np.diff(ns)) + 1:
+        if k >= scored:
+            continue
+        a = static_lights(seq.frames[k], int(ns[k - 1]), **kw)
+        b = static_lights(seq.frames[k], int(ns[k]), **kw)
+        t = sm.emd_directions(a.directions, a.strength, b.directions, b.strength)
+        out.append(t * min(scored - k, fade) / fade)
+    return float(sum(out)), out
+
+
+def median_cut_motion(seq, ns):
+    """Motion / map's own of median cut (Debevec 2005) run on every frame with the same N
+    schedule: what a stateless method that re-splits the map each frame moves."""
+    from .baselines.median_cut import median_cut
+    st = [median_cut(f, int(k)) for f, k in zip(seq.frames, ns)]
+    mo, rg = sm.light_set_motion(st, seq.rotation)
+    return float(mo.sum() / rg.sum()) if rg.sum() > 1e-9 else None
+
+
 def run_case(kind, name, seed, n=64, frames=32, shadow_every=4, pipeline=None, grid=24, **sequence):
     """Metrics of one seeded case for TemporalPipeline(n, **pipeline): flicker and its floor,
     motion ratio, blinks, per-frame shadow error against the static error, and which bounds
@@ -88,6 +118,13 @@ def run_case(kind, name, seed, n=64, frames=32, shadow_every=4, pipeline=None, g
     if kind in ROTATING:
         mo, rg = sm.light_set_motion(live, seq.rotation[: len(live)])
         res["motion_ratio"] = float(mo.sum() / rg.sum()) if rg.sum() > 1e-9 else None
+        res["map_motion_deg"] = float(rg.sum())
+        if kind == "n_change":
+            fade = getattr(p.tracker, "fade_frames", 1) if p.tracker else 1
+            need, parts = change_transport(seq, ns, len(live), fade, **est_kw)
+            res.update(change_transport_deg=need, plain_motion_ratio=res["motion_ratio"],
+                       median_cut_motion_ratio=median_cut_motion(seq, ns))
+            res["motion_ratio"] = float(mo.sum() / (rg.sum() + need)) if rg.sum() + need > 1e-9 else None
     else:
         res["motion_ratio"] = None
     scene = ShadowScene(grid=grid)

@@ -55,8 +55,8 @@ from ..envmap import LUMINANCE_REC709, pixel_solid_angles
 from ..pixel_pdf import validated_map
 from ..lights import Lights
 from .estimators import pixel_centre_directions
-from .sun_extraction import (DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES, find_compact_sources,
-                             light_spacing)
+from .sun_extraction import (DEFAULT_CANDIDATES, DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES,
+                             find_compact_sources, light_spacing)
 from ..temporal.source_tracker import DEFAULT_CONFIRM_FRAMES, DEFAULT_FADE_FRAMES, SourceTracker
 
 SOURCE_TRACKING = ("hysteresis", "per_frame")
@@ -344,7 +344,10 @@ class TrackedCellEstimator:
         mask = None
         cell_map = rgb
         if self.sources:
-            cand = find_compact_sources(rgb, n, self.layout, self.max_sources, self.lights_per_source,
+            # With the tracker the detector only proposes (its brightest few); the tracker
+            # holds up to max_sources.
+            limit = min(self.max_sources, DEFAULT_CANDIDATES) if self._tracker else self.max_sources
+            cand = find_compact_sources(rgb, n, self.layout, limit, self.lights_per_source,
                                         self.source_split, None if self._tracker else self._counts)
             if self._tracker:
                 ts = self._tracker.step(rgb, n, cand, gain)

@@ -48,7 +48,8 @@ import numpy as np
 from ..envmap import LUMINANCE_REC709, pixel_solid_angles
 from .estimators import FULL_SOLID_ANGLE, pixel_directions_at
 
-DEFAULT_MAX_SOURCES = 4
+DEFAULT_MAX_SOURCES = 8        # sources tracked at once (reserved id slots)
+DEFAULT_CANDIDATES = 4         # sources the detector proposes per frame (the tracker keeps more)
 DEFAULT_LIGHTS_PER_SOURCE = 4
 
 

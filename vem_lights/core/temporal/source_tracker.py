@@ -15,7 +15,7 @@ pixel threshold, s = √(4π/N) the light spacing):
 - Membership is soft and read from the map's energy around a source, not from one pixel: a
   pixel within s/2 of a tracked source's centroid belongs to it with weight
   clip(L/T_lo − 1, 0, 1), T_lo = T/16 (0 below T/16, whole from T/8), so a pixel crossing the
-  threshold moves a sliver of energy, not a pixel's worth; each pixel goes to its nearest source.
+  threshold moves a sliver of energy, not a pixel's worth; a pixel within two windows is shared between them in proportion.
 - Birth: a candidate (find_compact_sources) opens a pending track; it goes live once it has
   been supported ``confirm`` frames in a row. Support: a candidate within s/2, or, for a live
   track, its region holding ≥ P/(2N) at an RMS radius ≤ 0.75 s (looser than the detector's
@@ -35,7 +35,7 @@ pixel threshold, s = √(4π/N) the light spacing):
   (a sun setting behind a hard horizon) carries that darkness at once: α scales energy, it
   does not hold it.
 - Light count: fixed when the track is found (1 for a point at the map's resolution, else
-  lights_per_source; all sources together hold at most N/4 lights), so a source never
+  lights_per_source; all sources together hold at most N/4 lights, N/3 for a source brighter than a live one born beyond that), so a source never
   re-splits while it lives; the moment pattern (sun_extraction.moment_lights) of
   its weighted region places them. A track keeps a slot of reserved ids for its life; a
   light's id is (slot, role).
@@ -90,7 +90,7 @@ class TrackedSources:
 
 
 class SourceTracker:
-    def __init__(self, layout="latlong", max_sources=4, lights_per_source=4, id_base=4095,
+    def __init__(self, layout="latlong", max_sources=8, lights_per_source=4, id_base=4095,
                  confirm=DEFAULT_CONFIRM_FRAMES, fade_frames=DEFAULT_FADE_FRAMES):
         self.layout = layout
         self.max_sources = int(max_sources)
@@ -121,10 +121,15 @@ class SourceTracker:
 
     def _regions(self, rgb, centres, r_in):
         """(flat pixel indices, their luminous energy e·w (W/m²), rgb·Ω·w (K, 3), Ω·w, owner
-        track index, directions) of each track's window: every pixel within r_in of its centre
-        belongs wholly, the weight falls smoothly to 0 over WINDOW_RAMP_PIXELS pixel heights
-        beyond, and a pixel goes to its nearest centre. A smooth window's sum moves smoothly
-        with a resampled map; a radiance threshold's does not."""
+        track index, directions) of each track's window, one entry per (pixel, track): every
+        pixel within r_in of its centre belongs wholly, the weight w falls smoothly to 0 over
+        WINDOW_RAMP_PIXELS pixel heights beyond, and a pixel in several windows is shared in
+        proportion to them (scaled to sum to 1 at most). A smooth window's sum moves smoothly
+        with a resampled map; a radiance threshold's does not. Why shared, not the nearest
+        centre's: two sources a few pixels apart (a sun and its glare) move their centres with
+        what they hold, and the pixels about their bisector would change owner every frame
+        (measured: their powers alternating 0.19/0.13 ↔ 0.23/0.09 W/m² on a 1.4 px/frame pan
+        of the forest map, irradiance flicker 3.4 × the floor's)."""
         h, w = rgb.shape[:2]
         empty = (np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64),
                  np.zeros((0, 3)))
@@ -135,12 +140,12 @@ class SourceTracker:
         idx = np.unique(np.concatenate([_window_pixels(c, r, self.layout, w, h) for c, r in zip(centres, r_out)]))
         pix = pixel_directions_at(self.layout, w, h, idx)
         dots = pix @ np.asarray(centres).T
-        owner = np.argmax(dots, axis=1)
-        ang = np.arccos(np.clip(dots[np.arange(len(idx)), owner], -1.0, 1.0))
-        t = np.clip((r_out[owner] - ang) / (r_out[owner] - r_in[owner]), 0.0, 1.0)
-        memb = t * t * (3.0 - 2.0 * t)                       # smoothstep
-        sel = memb > 0
-        idx, pix, owner, memb = idx[sel], pix[sel], owner[sel], memb[sel]
+        ang = np.arccos(np.clip(dots, -1.0, 1.0))
+        t = np.clip((r_out[None, :] - ang) / (r_out - r_in)[None, :], 0.0, 1.0)
+        memb = t * t * (3.0 - 2.0 * t)                       # smoothstep, (pixels, tracks)
+        memb /= np.maximum(memb.sum(axis=1, keepdims=True), 1.0)
+        p_i, owner = np.nonzero(memb > 0)
+        idx, pix, memb = idx[p_i], pix[p_i], memb[p_i, owner]
         om = pixel_solid_angles(self.layout, w, h)
         omega = om[idx // w] * memb
         col = rgb.reshape(-1, 3)[idx].astype(np.float64) * omega[:, None]
@@ -257,13 +262,22 @@ class SourceTracker:
                 break
             self.counts[j] = max(int(self.counts[j]) - over, 0)
         self.live &= self.counts > 0
-        budget = max(cap - int(self.counts[self.live].sum()), 0)
+        # Beyond the quarter, a source brighter than a live one still gets its lights, up to a
+        # third of N: a lamp switched on in a studio whose four softboxes hold the quarter
+        # would otherwise stay in the cells, which cannot follow it (measured: flicker 47 ×
+        # the floor's, a blinking cell).
+        hard = min(n // 3, n - 1)
         for j in np.flatnonzero(born)[np.argsort(-energy[born], kind="stable")]:
-            if int(self.live.sum()) >= self.max_sources or budget < 1:
+            if int(self.live.sum()) >= self.max_sources:
                 break
+            used = int(self.counts[self.live].sum())
+            room = cap - used
+            if room < 1 and self.live.any() and energy[j] > energy[self.live].min():
+                room = hard - used
+            if room < 1:
+                continue
             self.live[j] = True
-            self.counts[j] = min(max(int(self.counts[j]), 1), budget)
-            budget -= int(self.counts[j])
+            self.counts[j] = min(max(int(self.counts[j]), 1), room)
             used = set(self.slots[self.slots >= 0].tolist())
             self.slots[j] = next(s for s in range(len(used) + 1) if s not in used)
         step = 1.0 / self.fade_frames
@@ -285,11 +299,13 @@ class SourceTracker:
     def _lights(self, rgb):
         h, w = rgb.shape[:2]
         weight = np.zeros(h * w)
-        idx, e, col, omega, owner, pix = self._regions(rgb, self.centroids, self.r_in)
+        on = np.flatnonzero(self.live & (self.alpha > 0))
+        # The lit tracks share the map among themselves (a pending one holds nothing yet).
+        idx, e, col, omega, owner, pix = self._regions(rgb, self.centroids[on], self.r_in[on])
         om = pixel_solid_angles(self.layout, w, h)
         lights = []
-        for j in np.flatnonzero(self.live & (self.alpha > 0)):
-            sel = owner == j
+        for k, j in enumerate(on):
+            sel = owner == k
             if not sel.any() or e[sel].sum() <= 0:
                 continue
             a = float(self.alpha[j])
@@ -317,4 +333,5 @@ class SourceTracker:
             return TrackedSources(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
                                   np.zeros(0, np.int64), np.zeros(0, np.int64), weight.reshape(h, w))
         d, c, s, r, i, g = (np.concatenate(v) for v in zip(*lights))
-        return TrackedSources(d, c, s, r, i.astype(np.int64), g.astype(np.int64), weight.reshape(h, w))
+        return TrackedSources(d, c, s, r, i.astype(np.int64), g.astype(np.int64),
+                              np.minimum(weight, 1.0).reshape(h, w))     # shared pixels: rounding
