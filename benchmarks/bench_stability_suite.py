@@ -5,9 +5,14 @@ exposure steps, sensor noise, a setting sun, a lamp switched on and off, N chang
 each against its floor computed in the same run. Writes docs/benchmarks/stability_suite.{json,md,png}
 (chart: flicker against the floor, per HDRI and kind). Failing cases print their seed.
 
-  python benchmarks/bench_stability_suite.py [--frames 24] [--n 64] [--seeds 1] [--maps 8]
+  python benchmarks/bench_stability_suite.py [--frames 24] [--n 64] [--seeds 1] [--maps 8] [--jobs 1]
+
+--jobs runs cases in that many processes (each case is single-threaded; results are the same).
+Where N changes, the motion bound counts the transport the change itself needs
+(stability_suite.change_transport); the table gives the plain ratio and median cut's beside it.
 """
 import argparse
+import concurrent.futures
 import json
 import os
 import sys
@@ -48,6 +53,35 @@ def chart(rows, path):
     fig.savefig(path, dpi=90)
 
 
+def cpu():
+    """CPU model and the SIMD sets that matter here (avx2, avx512f), from /proc/cpuinfo."""
+    try:
+        info = open("/proc/cpuinfo").read()
+    except OSError:
+        return "cpu unknown"
+    model = next((ln.split(":", 1)[1].strip() for ln in info.splitlines() if ln.startswith("model name")), "?")
+    flags = next((ln.split(":", 1)[1].split() for ln in info.splitlines() if ln.startswith("flags")), [])
+    return f"{model}, " + ("+".join(f for f in ("avx2", "avx512f") if f in flags) or "no avx2")
+
+
+def _case(job):
+    kind, m, seed, kw = job
+    return run_case(kind, m, seed, **kw)
+
+
+def kind_summary(rows):
+    """Lines of the per-kind table: cases meeting every bound and each bound, of the kind's."""
+    out = ["| kind | all bounds | flicker ≤ 1.5× floor | motion | no blink | shadow | median flicker ÷ floor |",
+           "|---|---|---|---|---|---|---|"]
+    for kind in dict.fromkeys(r["kind"] for r in rows):
+        sel = [r for r in rows if r["kind"] == kind]
+        met = {b: sum(r["pass"][b] for r in sel) for b in ("flicker", "motion", "blinks", "shadow")}
+        med = float(np.median([r["flicker_pct"] / max(r["floor_flicker_pct"], 1e-12) for r in sel]))
+        out.append(f"| {kind} | {sum(all(r['pass'].values()) for r in sel)}/{len(sel)} | {met['flicker']} | "
+                   f"{met['motion']} | {met['blinks']} | {met['shadow']} | {med:.2f} |")
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=24)
@@ -58,18 +92,19 @@ def main():
     ap.add_argument("--out", default=DOCS)
     ap.add_argument("--oversample", type=int, default=4, help="turns interpolated at this × the output size")
     ap.add_argument("--shadow-every", type=int, default=4)
+    ap.add_argument("--jobs", type=int, default=1, help="processes running cases at once")
     args = ap.parse_args()
-    rows = []
     t0 = time.perf_counter()
-    for kind in args.kinds.split(","):
-        for m in BUNDLED_HDRIS[: args.maps]:
-            for seed in make_seeds(args.seeds, base_seed=zlib.crc32(f"{kind}:{m}".encode())):
-                r = run_case(kind, m, seed, n=args.n, frames=args.frames, shadow_every=args.shadow_every,
-                             grid=16, oversample=args.oversample)
-                print(describe(r), flush=True)
-                rows.append(r)
-    doc = {"machine": machine(), "frames": args.frames, "n": args.n, "seconds": time.perf_counter() - t0,
-           "cases": rows}
+    kw = dict(n=args.n, frames=args.frames, shadow_every=args.shadow_every, grid=16, oversample=args.oversample)
+    jobs = [(kind, m, seed, kw) for kind in args.kinds.split(",") for m in BUNDLED_HDRIS[: args.maps]
+            for seed in make_seeds(args.seeds, base_seed=zlib.crc32(f"{kind}:{m}".encode()))]
+    rows = []
+    with concurrent.futures.ProcessPoolExecutor(max(args.jobs, 1)) as pool:
+        for r in pool.map(_case, jobs):
+            print(describe(r), flush=True)
+            rows.append(r)
+    doc = {"machine": f"{machine()}, {cpu()}", "jobs": args.jobs, "frames": args.frames, "n": args.n,
+           "seconds": time.perf_counter() - t0, "cases": rows}
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "stability_suite.json"), "w") as f:
         json.dump(doc, f, indent=1, default=lambda o: o.tolist() if hasattr(o, "tolist") else float(o))
@@ -78,12 +113,19 @@ def main():
              f"{args.oversample}× and box-reduced), shadow every {args.shadow_every} frames on a 16×16 grid, "
              "TemporalPipeline defaults. "
              "Written by benchmarks/bench_stability_suite.py (vem_eval/stability_suite.py: floor and bounds); "
-             "chart stability_suite.png. Rerun a case: run_case(kind, map, seed).", "",
+             "chart stability_suite.png. Rerun a case: run_case(kind, map, seed). Motion where N changes "
+             "(n_change): our motion ÷ (the map's own + the transport the change needs, "
+             "stability_suite.change_transport); beside it the plain ratio to the map's own and median cut's "
+             "(re-split every frame) in the same run.", ""] + kind_summary(rows) + ["",
              "| kind | map | seed | interp. | px/frame | flicker % | floor % | ratio | motion/map | largest step ° | "
              "blinks | shadow % max | static % max | shadow/static | fails |", "|" + "---|" * 15]
     for r in rows:
         bad = ",".join(k for k, v in r["pass"].items() if not v) or "–"
         mo = "–" if r["motion_ratio"] is None else f"{r['motion_ratio']:.3f}"
+        if r.get("change_transport_deg") is not None:
+            mc = r.get("median_cut_motion_ratio")
+            mo += (f" (plain {r['plain_motion_ratio']:.2f}, median cut "
+                   f"{'–' if mc is None else format(mc, '.2f')}; change {r['change_transport_deg']:.1f}°)")
         lines.append(f"| {r['kind']} | {r['map']} | {r['seed']} | {r['interpolation']} | {r['px_per_frame']:.2f} | "
                      f"{r['flicker_pct']:.4f} | {r['floor_flicker_pct']:.4f} | "
                      f"{r['flicker_pct'] / max(r['floor_flicker_pct'], 1e-12):.2f} | {mo} | {r['largest_step_deg']:.2f} | "

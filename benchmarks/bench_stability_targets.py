@@ -16,6 +16,7 @@ flicker ≤ 0.002 %, median shadow ≤ 0.01 %, max ≤ 0.5 %. Writes docs/benchm
   python benchmarks/bench_stability_targets.py [--frames 24] [--maps 8] [--variant NAME]
 """
 import argparse
+import concurrent.futures
 import json
 import os
 import sys
@@ -24,6 +25,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_stability_suite import cpu  # noqa: E402
 from common import DOCS, machine  # noqa: E402
 
 from vem_eval import stability_metrics as sm  # noqa: E402
@@ -31,7 +33,8 @@ from vem_eval.metrics.irradiance import irradiance_exact  # noqa: E402
 from vem_eval.metrics.normals import fibonacci_sphere  # noqa: E402
 from vem_eval.metrics.shadow import ShadowScene, shadow_error, shadow_exact  # noqa: E402
 from vem_eval.sequences import setting_sun  # noqa: E402
-from vem_eval.stability_suite import run_case  # noqa: E402
+from vem_eval.baselines.median_cut import median_cut  # noqa: E402
+from vem_eval.stability_suite import run_case, static_lights  # noqa: E402
 from vem_lights.core.paths import BUNDLED_HDRI_NAMES  # noqa: E402
 from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline  # noqa: E402
 
@@ -47,9 +50,38 @@ def sunset(name, frames, n=64, pipeline=None):
     st = [p.step(f) for f in seq.frames]
     d = int(round(p.delay_frames))
     scene = ShadowScene(grid=32)
-    sh = [shadow_error(st[t], exact=shadow_exact(seq.frames[t - d], scene), scene=scene) for t in range(d, len(st))]
+    sh, static, mc = [], [], []
+    est = {k: v for k, v in (pipeline or {}).items() if k in ("estimator", "tracked_options", "layout")}
+    for t in range(d, len(st)):
+        f = seq.frames[t - d]
+        sx = shadow_exact(f, scene)
+        sh.append(shadow_error(st[t], exact=sx, scene=scene))
+        # In the same run, what a lone frame gives: the same estimator unfiltered, and median cut.
+        static.append(shadow_error(static_lights(f, n, **est), exact=sx, scene=scene))
+        mc.append(shadow_error(median_cut(f, n), exact=sx, scene=scene))
     return {"flicker_pct": 100 * sm.irradiance_flicker(st, ex, nrm, d),
-            "shadow_median_pct": 100 * float(np.median(sh)), "shadow_max_pct": 100 * float(np.max(sh))}
+            "shadow_median_pct": 100 * float(np.median(sh)), "shadow_max_pct": 100 * float(np.max(sh)),
+            "static_shadow_median_pct": 100 * float(np.median(static)),
+            "static_shadow_max_pct": 100 * float(np.max(static)),
+            "median_cut_shadow_median_pct": 100 * float(np.median(mc)),
+            "median_cut_shadow_max_pct": 100 * float(np.max(mc))}
+
+
+def one_map(job):
+    """The targets' measurements on one bundled map (a row of the table)."""
+    name, frames, shadow_every, no_axis_pan, pipeline = job
+    cfg = eval(pipeline)
+    row = {"map": name}
+    pans = [("az", dict(axis=(0.0, 0.0, 1.0), px_per_frame=0.5, interpolation="bilinear", oversample=1)),
+            ("axis", dict(px_per_frame=1.3, interpolation="bicubic"))]
+    for label, kw in pans[: 1 if no_axis_pan else 2]:
+        r = run_case("pan", name, 1, frames=frames, shadow_every=shadow_every, pipeline=cfg, grid=32, **kw)
+        row[label] = {k: r[k] for k in ("flicker_pct", "floor_flicker_pct", "motion_ratio", "largest_step_deg",
+                                        "blinks", "shadow_ratio_max")}
+        row[label]["shadow_max_pct"] = float(np.max(r["shadow_pct"]))
+        row[label]["static_shadow_max_pct"] = float(np.max(r["static_shadow_pct"]))
+    row["sun"] = sunset(name, frames, pipeline=cfg)
+    return row
 
 
 def main():
@@ -62,27 +94,20 @@ def main():
     ap.add_argument("--shadow-every", type=int, default=2)
     ap.add_argument("--no-axis-pan", action="store_true", help="only the azimuth pan (faster)")
     ap.add_argument("--replot", action="store_true", help="the table again from OUT/stability_targets.json")
+    ap.add_argument("--jobs", type=int, default=1, help="maps measured at once (processes)")
     args = ap.parse_args()
     if args.replot:
         replot(os.path.join(args.out, "stability_targets.json"))
         return
-    cfg = eval(args.pipeline)
-    rows = []
     t0 = time.perf_counter()
-    for name in BUNDLED_HDRI_NAMES[: args.maps]:
-        row = {"map": name}
-        pans = [("az", dict(axis=(0.0, 0.0, 1.0), px_per_frame=0.5, interpolation="bilinear", oversample=1)),
-                ("axis", dict(px_per_frame=1.3, interpolation="bicubic"))]
-        for label, kw in pans[: 1 if args.no_axis_pan else 2]:
-            r = run_case("pan", name, 1, frames=args.frames, shadow_every=args.shadow_every, pipeline=cfg, grid=32, **kw)
-            row[label] = {k: r[k] for k in ("flicker_pct", "floor_flicker_pct", "motion_ratio", "largest_step_deg",
-                                            "blinks", "shadow_ratio_max")}
-            row[label]["shadow_max_pct"] = float(np.max(r["shadow_pct"]))
-            row[label]["static_shadow_max_pct"] = float(np.max(r["static_shadow_pct"]))
-        row["sun"] = sunset(name, args.frames, pipeline=cfg)
-        print(name, json.dumps(row, default=float), flush=True)
-        rows.append(row)
-    doc = {"machine": machine(), "frames": args.frames, "pipeline": args.pipeline, "targets": TARGETS,
+    jobs = [(name, args.frames, args.shadow_every, args.no_axis_pan, args.pipeline)
+            for name in BUNDLED_HDRI_NAMES[: args.maps]]
+    rows = []
+    with concurrent.futures.ProcessPoolExecutor(max(args.jobs, 1)) as pool:
+        for row in pool.map(one_map, jobs):
+            print(row["map"], json.dumps(row, default=float), flush=True)
+            rows.append(row)
+    doc = {"machine": f"{machine()}, {cpu()}", "frames": args.frames, "pipeline": args.pipeline, "targets": TARGETS,
            "seconds": time.perf_counter() - t0, "rows": rows}
     tag = f"_{args.tag}" if args.tag else ""
     with open(os.path.join(args.out, f"stability_targets{tag}.json"), "w") as f:
@@ -99,11 +124,13 @@ def write_md(doc, path):
              "Written by benchmarks/bench_stability_targets.py. Pan: +Z at 0.5 px/frame, bilinear at the output "
              "resolution" + ("; axis pan: a random axis at 1.3 px/frame, bicubic (4× oversampled)" if axis else "") +
              ". Floor: frame-0 lights turned with the map, same run. Shadow: max over the frames scored; static: "
-             "the same estimator on that frame alone. Setting sun: vem_eval.sequences.setting_sun on the map.", ""]
+             "the same estimator on that frame alone. Setting sun: vem_eval.sequences.setting_sun on the map; in "
+             "brackets what a lone frame gives at the same N, same run: the same estimator unfiltered (static) and "
+             "median cut.", ""]
     head = "| map | pan flicker % (floor) | motion / map | largest step ° | shadow max % (static) | "
     if axis:
         head += "axis pan flicker % (floor) | motion | step ° | shadow max % (static) | "
-    head += "sun flicker % | sun shadow median % | sun shadow max % |"
+    head += "sun flicker % | sun shadow median % (static, median cut) | sun shadow max % (static, median cut) |"
     lines += [head, "|" + "---|" * (12 if axis else 8)]
     for r in rows:
         a, s = r["az"], r["sun"]
@@ -113,7 +140,13 @@ def write_md(doc, path):
             b = r["axis"]
             line += (f"{b['flicker_pct']:.4f} ({b['floor_flicker_pct']:.4f}) | {b['motion_ratio']:.3f} | "
                      f"{b['largest_step_deg']:.2f} | {b['shadow_max_pct']:.3f} ({b['static_shadow_max_pct']:.3f}) | ")
-        line += f"{s['flicker_pct']:.4f} | {s['shadow_median_pct']:.3f} | {s['shadow_max_pct']:.3f} |"
+        line += f"{s['flicker_pct']:.4f} | {s['shadow_median_pct']:.3f}"
+        if "static_shadow_max_pct" in s:
+            line += f" ({s['static_shadow_median_pct']:.3f}, {s['median_cut_shadow_median_pct']:.3f})"
+        line += f" | {s['shadow_max_pct']:.3f}"
+        if "static_shadow_max_pct" in s:
+            line += f" ({s['static_shadow_max_pct']:.3f}, {s['median_cut_shadow_max_pct']:.3f})"
+        line += " |"
         lines.append(line)
     t = doc["targets"]
     met = {"pan flicker": sum(r["az"]["flicker_pct"] <= t["pan_flicker_pct"] for r in rows),

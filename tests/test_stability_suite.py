@@ -28,13 +28,26 @@ FAST_PAN = pytest.mark.xfail(strict=True, reason="known limit: a pan of ≈3 px/
 
 
 @pytest.mark.parametrize("kind,name,seed", [pytest.param("pan", "forest", 12, marks=FAST_PAN),
-                                            ("sunset", "courtyard", 5), ("pan", "city", 7)])
+                                            ("sunset", "courtyard", 5), ("pan", "city", 7),
+                                            ("exposure", "sunset", 8), ("switch", "studio", 9)])
 def test_quick_suite_case_meets_its_floor_bounds(kind, name, seed):
     r = run_case(kind, name, seed, frames=12, shadow_every=4, grid=12, oversample=2)
     print(describe(r))
     assert r["pass"]["flicker"], describe(r)
     assert r["pass"]["blinks"], describe(r)
     assert r["pass"]["motion"], describe(r)
+
+
+def test_an_n_change_is_bounded_by_the_transport_it_needs():
+    """Where N changes the lights must move power between cells: the suite's motion bound
+    counts that transport (static answers at the old and new N, spread over the fade); the
+    plain ratio to the map's own turn and median cut's are reported beside it."""
+    r = run_case("n_change", "forest", 4, frames=12, shadow_every=4, grid=12, oversample=2)
+    print(describe(r), r["plain_motion_ratio"], r["median_cut_motion_ratio"], r["change_transport_deg"])
+    assert r["change_transport_deg"] > 0
+    assert r["motion_ratio"] < r["plain_motion_ratio"]
+    assert r["pass"]["motion"], describe(r)
+    assert r["median_cut_motion_ratio"] > r["plain_motion_ratio"]
 
 
 def test_rig_verb_writes_delay_compensated_frames(tmp_path):

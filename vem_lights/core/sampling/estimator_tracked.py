@@ -51,7 +51,7 @@ Directions point towards the light; rgb is W/m² at normal incidence; solid angl
 """
 import numpy as np
 
-from ..envmap import LUMINANCE_REC709, pixel_solid_angles
+from ..envmap import LUMINANCE_REC709, pixel_solid_angles, theta_span
 from ..pixel_pdf import validated_map
 from ..lights import Lights
 from .estimators import pixel_centre_directions
@@ -66,6 +66,8 @@ DEFAULT_SOURCE_ID_BASE = 4095
 DEFAULT_COLD_ITERATIONS = 64
 DEFAULT_CHANGE_ITERATIONS = 16
 DEFAULT_RESIDUAL_GAIN = 0.5
+PREDICT_FROM_PX = 0.4
+PREDICT_FULL_PX = 0.8
 SUN_CONES = ("moments", "region")
 
 
@@ -188,7 +190,7 @@ class TrackedCellEstimator:
                  source_id_base=DEFAULT_SOURCE_ID_BASE, source_split="moments",
                  warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS,
                  use_native=True, source_tracking="hysteresis", fade_frames=DEFAULT_FADE_FRAMES,
-                 confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=DEFAULT_RESIDUAL_GAIN, predict=0.0,
+                 confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=DEFAULT_RESIDUAL_GAIN, predict="speed",
                  turn_smoothing=0.0,
                  change_iterations=DEFAULT_CHANGE_ITERATIONS, sun_cone="moments"):
         if sun_cone not in SUN_CONES:
@@ -220,7 +222,12 @@ class TrackedCellEstimator:
         self.confirm_frames = int(confirm_frames)
         self.residual_gain = float(residual_gain)
         self.change_iterations = int(change_iterations)
-        self.predict = float(predict)
+        # Last frame's turn applied again before the Lloyd step: a number is the fraction of it;
+        # 'speed' ramps from none at PREDICT_FROM_PX to all of it at PREDICT_FULL_PX pixels a
+        # frame (the measured turn), so only a fast pan, which one step a frame lags, is
+        # predicted (measured, N = 64: fast pans' flicker and shadow error fall by up to a third
+        # with the turn predicted, slow pans' light-set motion rises 10–17 % with it).
+        self.predict = predict if predict == "speed" else float(predict)
         self.turn_smoothing = float(turn_smoothing)
         self._tracker = SourceTracker(layout, self.max_sources, self.lights_per_source, self.source_id_base,
                                       confirm_frames, self.fade_frames) \
@@ -405,7 +412,8 @@ class TrackedCellEstimator:
                 if main:
                     self._turn, self._turn_vec = None, None
                 return run(d, self.iterations)
-            x = d @ scaled_turn(self._turn, self.predict).T if main and self.predict and self._turn is not None else d
+            frac = self._predicted_fraction(h) if main else 0.0
+            x = d @ scaled_turn(self._turn, frac).T if frac > 0 else d
             r = run(x, self.iterations)
             nd, turn = damped(d, r[0], r[1] @ LUMINANCE_REC709, self.residual_gain)
             if main:   # the turn per frame, smoothed (a pan's speed is steady, one estimate is not)
@@ -489,6 +497,15 @@ class TrackedCellEstimator:
                            total_luminous_irradiance=float((rgb_out @ LUMINANCE_REC709).sum()),
                            estimator="tracked", source_group=group, spread=spread)
         return lights
+
+    def _predicted_fraction(self, h):
+        """Fraction of last frame's turn to apply again (``predict``); h: the map's rows."""
+        if self._turn is None:
+            return 0.0
+        if self.predict != "speed":
+            return float(self.predict)
+        px = float(np.linalg.norm(self._turn_vec)) / (theta_span(self.layout) / h)
+        return float(np.clip((px - PREDICT_FROM_PX) / (PREDICT_FULL_PX - PREDICT_FROM_PX), 0.0, 1.0))
 
     def _cross_fade(self, run, relax, fresh, dirs, rgb, solid, spread):
         """Blend the current cell set with the sets still fading out, per id: power, solid

@@ -54,6 +54,7 @@ DEFAULT_CONFIRM_FRAMES = 3
 DEFAULT_FADE_FRAMES = 9        # the paper FIR's length
 WINDOW_RAMP_PIXELS = 1.5
 WINDOW_MARGIN_PIXELS = 1.5
+POINT_RADIUS_PIXELS = 0.5     # RMS radius under which a source is one light
 
 
 def _window_pixels(c, r, layout, w, h):
@@ -194,7 +195,7 @@ class SourceTracker:
                     continue
             new.append(c)
             new_r.append(2.0 * r + WINDOW_MARGIN_PIXELS * dtheta)
-            new_k.append(1 if r < 0.5 * dtheta else self.lights_per_source)
+            new_k.append(1 if r < POINT_RADIUS_PIXELS * dtheta else self.lights_per_source)
         # A candidate whose window held less than half its energy in the last frame is a light
         # that came on (the map changed, not the detector's mind): it is born now, whole.
         sudden = []
