@@ -44,6 +44,7 @@ from .clustering import Clusterer
 from ..lights import Lights
 from ..pipeline.settings import DEFAULTS
 from ..pixel_pdf import validated_map
+from .exposure import ExposureTrack
 from .light_count import AutoLightCount, TimeBudget
 from .render_error import RenderErrorEstimate
 from .filter_design import load_preset
@@ -82,7 +83,8 @@ class Filtering:
     through the FIR; ``cell_filter`` (tracked cells): 'shares' | 'power'; ``capacity``: light ids
     the filter banks track. A light restarts its filter when its raw direction moved more than
     ``restart_deg`` ('auto': one cell's spacing; None: never) or its power changed by more than
-    ``restart_power_ratio``."""
+    ``restart_power_ratio``. ``exposure``: 'global' takes a change of the whole map's scale
+    out of the filter (exposure.py; tracked cells with shares and a FIR), 'none' leaves it in."""
     design: object = DEFAULTS.filter_name()
     source_filter: str = "fir"
     source_offsets: bool = True
@@ -90,6 +92,7 @@ class Filtering:
     capacity: int = DEFAULT_CAPACITY
     restart_deg: object = "auto"
     restart_power_ratio: float = 4.0
+    exposure: str = "global"
 
 
 @dataclass(frozen=True)
@@ -148,7 +151,7 @@ _FLAT = {"layout": ("sampling", "layout"), "warp": ("sampling", "warp"),
          "filter": ("filtering", "design"), "source_filter": ("filtering", "source_filter"),
          "source_offsets": ("filtering", "source_offsets"), "cell_filter": ("filtering", "cell_filter"),
          "capacity": ("filtering", "capacity"), "restart_deg": ("filtering", "restart_deg"),
-         "restart_power_ratio": ("filtering", "restart_power_ratio"),
+         "restart_power_ratio": ("filtering", "restart_power_ratio"), "exposure": ("filtering", "exposure"),
          "cluster_q": ("clustering", "q"), "c_f": ("clustering", "c_f"),
          "auto_target": ("count", "target"), "n_range": ("count", "n_range"),
          "time_budget_s": ("count", "time_budget_s")}
@@ -182,6 +185,7 @@ class TemporalSampler:
             filtering.design, filtering.source_filter, filtering.source_offsets, filtering.cell_filter,
             filtering.capacity)
         restart_deg, restart_power_ratio = filtering.restart_deg, filtering.restart_power_ratio
+        exposure = filtering.exposure
         cluster_q, c_f = clustering.q, clustering.c_f
         n_range, auto_target, time_budget_s = count.n_range, count.target, count.time_budget_s
         tracked_options = tracked.options() or None
@@ -194,7 +198,7 @@ class TemporalSampler:
             ("capacity", capacity), ("use_native", use_native), ("tracked_options", tracked_options),
             ("auto_target", auto_target), ("n_range", n_range), ("time_budget_s", time_budget_s),
             ("source_filter", source_filter), ("native_frame", native_frame),
-            ("source_offsets", source_offsets), ("cell_filter", cell_filter))}
+            ("source_offsets", source_offsets), ("cell_filter", cell_filter), ("exposure", exposure))}
         self.auto = bool(count.auto)
         # 'auto' starts from the usual count (64, within the range) and moves to the target.
         self.n = int(min(max(AUTO_START, n_range[0]), n_range[1]) if self.auto else n)
@@ -245,6 +249,14 @@ class TemporalSampler:
         self.cell_filter = cell_filter
         self._cell_shares = CellShareFilter(self.filter.design, capacity, use_native) \
             if self.filter and self.tracker and cell_filter == "shares" else None
+        # Exposure changes (exposure.py): 'global' measures the whole map's scale each frame and
+        # takes every light's power history to the described frame's exposure, so a step of
+        # exposure lands at once at the delay and moves no direction (tracked cells with
+        # shares and a FIR design); 'none' leaves steps to the filter and its edge hold.
+        if exposure not in ("global", "none"):
+            raise ValueError(f"exposure must be 'global' or 'none', got {exposure!r}")
+        self.exposure = ExposureTrack(layout, int(round(self.filter.delay_frames))) \
+            if exposure == "global" and self._cell_shares is not None and self._cell_shares._fir else None
         self.cluster_q = cluster_q
         self.c_f = c_f
         self.clusterer = Clusterer(capacity, use_native) if cluster_q else None
@@ -264,7 +276,7 @@ class TemporalSampler:
     def from_options(cls, n=DEFAULTS.light_count, **options):
         """A TemporalSampler from flat options, as configuration dicts spell them: ``n`` (a
         count or 'auto'), filter, cluster_q, c_f, layout, warp, estimator, sanitize, restart_deg,
-        restart_power_ratio, capacity, source_filter, source_offsets, cell_filter, auto_target,
+        restart_power_ratio, capacity, source_filter, source_offsets, cell_filter, exposure, auto_target,
         n_range, time_budget_s, tracked_options (a dict of TrackedTuning fields), and the
         constructor's preview_budget, use_native, native_frame. An unknown name is an error."""
         groups = {g: {} for g in _GROUPS}
@@ -298,6 +310,8 @@ class TemporalSampler:
             self._src_fir.reset()
         if self._native:
             self._native.reset()
+        if self.exposure:
+            self.exposure.reset()
         self._prev = None
         self.t = 0
 
@@ -317,7 +331,7 @@ class TemporalSampler:
         cosang = np.sum(raw.directions[seen] * prev.directions[j[seen]], axis=1)
         jump = cosang < np.cos(np.radians(lim))
         p_new = raw.rgb[seen] @ LUMINANCE_REC709
-        p_old = prev.rgb[j[seen]] @ LUMINANCE_REC709
+        p_old = (prev.rgb[j[seen]] @ LUMINANCE_REC709) * raw.meta.get("exposure_gain", 1.0)
         r = self.restart_power_ratio
         hop = (p_new > r * p_old) | (p_old > r * p_new)
         mask[np.flatnonzero(seen)] = jump | hop
@@ -328,10 +342,10 @@ class TemporalSampler:
         ('fir') or a pure delay ('delay')."""
         src = raw.ids >= self.capacity - self.tracker.max_sources * self.tracker.lights_per_source
         cells = _subset(raw, ~src)
-        out = self._cell_shares.step(cells, restart[~src]) if self._cell_shares else \
+        out = self._cell_shares.step(cells, restart[~src], self.exposure) if self._cell_shares else \
             self.filter.step(cells, restart[~src])
         if self._src_fir:
-            s = self._src_fir.step(_subset(raw, src), raw.meta["source_group"][src])
+            s = self._src_fir.step(_subset(raw, src), raw.meta["source_group"][src], self.exposure)
         else:
             self._src_line.append(_subset(raw, src))
             d = int(round(self.delay_frames))
@@ -353,7 +367,9 @@ class TemporalSampler:
         if self._native:   # sampling, restarts, filtering and clustering in one call
             done, raw, restarted = self._native.step(rgb, n)
         elif self.tracker:
-            raw = self.tracker.step(rgb, n)
+            gain = self.exposure.step(rgb) if self.exposure else 1.0
+            raw = self.tracker.step(rgb, n, gain)
+            raw.meta["exposure_gain"] = gain
         else:
             raw = sample_lights(rgb, n, **self.sample_args)
         seconds = time.perf_counter() - t0
