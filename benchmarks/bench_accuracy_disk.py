@@ -98,7 +98,7 @@ def write(res, out, cycles=None):
                   "Error % = the noise-free cross term of two seeds each (rig against world), beside the noise floor "
                   "(world against world, the other seed) per pixel and on 4 × 4 blocks; the cross term resolves "
                   "differences down to about √(σ²/√P) (σ one render's pixel noise, P pixels). The disk metric of "
-                  "the same light sets beside.", "",
+                  "the same light sets beside. 0.00: the cross term came out negative (below resolution).", "",
                   "| HDRI | N | samples | floor pixel / block % | ours % | median cut % | variance min % | "
                   "ours / median cut | disk metric ours / median cut |", "|---|---:|---:|---|---:|---:|---:|---:|---:|"]
         for name, per in cycles.get("hdris", {}).items():
@@ -109,7 +109,9 @@ def write(res, out, cycles=None):
                     continue
                 c = {k: (f"{100 * v['rel_rms_unbiased']:.2f}" if v else "–") for k, v in row.items()}
                 mc_c = row["median_cut"]["rel_rms_unbiased"]
-                ratio = f"{row['ours']['rel_rms_unbiased'] / mc_c:.2f}" if mc_c > 0 else "below resolution"
+                # A cross term that came out negative is written 0: below the renders' resolution.
+                ratio = f"{row['ours']['rel_rms_unbiased'] / mc_c:.2f}" \
+                    if mc_c > 0 and row["ours"]["rel_rms_unbiased"] > 0 else "below resolution"
                 lines.append(f"| {name} | {n} | {per.get('samples', cycles['meta'].get('samples', '–'))} | "
                              f"{100 * per['noise_floor']:.2f} / {100 * per['noise_floor_block']:.2f} | {c['ours']} | "
                              f"{c['median_cut']} | {c['variance_min']} | {ratio} | "
