@@ -29,8 +29,6 @@ LUM = np.array([0.2126, 0.7152, 0.0722])
 DIFFUSE_BOUND, GLOSSY_BOUND, CONTRAST_BOUND = 0.05, 0.10, 0.10
 # Cases that miss a bound today, and why (docs/preview.md, "Against Cycles").
 KNOWN_OPEN = {
-    ("sun_12", "glossy"): "a low back-lit sun: GGX's Fresnel rim at grazing, which normalised Phong lacks",
-    ("courtyard_16", "glossy"): "16 wide lamps (20°–90° discs): their highlights are points in the preview",
     ("courtyard_16", "diffuse"): "the same wide lamps: 5.05 %, their shadows (below)",
     ("courtyard_16", "contrast"): "PCSS of a 90° disc from one map: the blocker search (≤ 16 texels, 5×5 taps) "
                                   "loses its far-reaching partial occlusion: 25 % under",

@@ -12,6 +12,7 @@ import os
 import numpy as np
 
 from vem_eval.preview_oracle import shader_interface as si
+from vem_lights.core.preview import brdf
 from vem_lights.core.preview import shadow as sh
 from vem_lights.core.preview.params_block import pack_params, shadow_dir_texels
 
@@ -77,7 +78,7 @@ class GLRenderer:
 
     def set_scene(self, scene):
         attrs = scene.corner_attributes()
-        fmt = {"pos": "3f", "nrm": "3f", "kd": "3f", "ks": "3f", "shin": "1f"}
+        fmt = {"pos": "3f", "nrm": "3f", "kd": "3f", "ks": "3f", "gloss": "3f"}
         if len(attrs["pos"]) == 0:
             self.main_vao = self.shadow_vao = None
             return
@@ -135,7 +136,8 @@ class GLRenderer:
         sd = shadow_dir_texels(sets)
         tex = {"lut_h": self._texture(tables.table_h.lut), "lut_l": self._texture(tables.table_l.lut),
                "tex_h": self._texture(tables.tex_h), "tex_l": self._texture(tables.tex_l),
-               "shadow_dirs": self._texture(sd), "atlas": atlas}
+               "shadow_dirs": self._texture(sd), "atlas": atlas,
+               "albedo_lut": self._texture(brdf.albedo_table())}
         ubo = ctx.buffer(pack_params(scene, tables, settings, self.bounds, g).tobytes())
         fb.use()
         fb.viewport = (0, 0, width, height)

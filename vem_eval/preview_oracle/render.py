@@ -4,15 +4,18 @@ Same scene, light sets, tables and shadow-map semantics as the shaders:
   shadow atlas   one T² depth tile per shadowed light, P·lookAt(d) (shadow.py), window depth
   visibility     receiver moved along N, (2p+1)² PCF taps of texel-centre depths, lit when
                  d_recv − bias ≤ d_tap; PCSS from the map's Sun angle (``visibility``)
-  diffuse        Σ_{h ∈ row_H(N)} E_h c_h V_h, times kd (1 − F(N·V))/π; c_h the Sun's disc
-                 clipped by the horizon (regions.cap_cosine: N·l away from the horizon)
-  specular       Σ_{l ∈ row_L(R)} F w(R·l) f(R·l) E_l (N·l) V_l + Σ_{h ∈ row_H(N)} F (1 − w) f E_h c_h V_h,
-                 F Schlick's Fresnel of ks at V·half, f(c) = (n+2)/2π · c^n (normalised Phong), w
-                 the cone C weight; without the glossy path, w = 0 (H alone).
+  diffuse        Σ_{h ∈ row_H(N)} E_h c_h V_h, times kd (1 − a(N·V))/π; c_h the Sun's disc
+                 clipped by the horizon (regions.cap_cosine: N·l away from the horizon), a the
+                 dielectric layer's albedo (brdf.layer_terms)
+  specular       M · [Σ_{l ∈ row_L(R)} w(R·l) S_l E_l V_l + Σ_{h ∈ row_H(N)} (1 − w) S_h E_h V_h],
+                 S brdf.spec_disc (GGX with the real dielectric Fresnel over the Sun's disc),
+                 M the multiple-scattering factor, w the cone C weight; without the glossy
+                 path, w = 0 (H alone).
 Output (H, W, 4) float64: linear radiance W/(m²·sr) per channel, alpha 1 on geometry; row 0 bottom.
 """
 import numpy as np
 
+from vem_lights.core.preview import brdf as br
 from vem_lights.core.preview import regions as rg
 from vem_lights.core.preview import shadow as sh
 from vem_lights.core.preview.light_sets import LUM, build_tables
@@ -145,18 +148,13 @@ def gbuffer(scene):
     return mask, p, n, v, scene.material[t]
 
 
-def fresnel(ks, u):
-    """Schlick's Fresnel (…, 3) of specular layers ks (…, 3) at cos u (…,); 0 where ks = 0 (no
-    specular layer: Lambert, or Specular IOR Level 0)."""
-    f = np.clip(1.0 - np.asarray(u, dtype=np.float64), 0.0, 1.0) ** 5
-    return np.where((ks.max(-1) > 0)[..., None], ks + (1.0 - ks) * f[..., None], 0.0)
-
-
-def _accumulate(rows, region, p, n, r, v, ks, kd_part, spec_fn, want_spec, shadow_fn, cap=True):
-    """Walk each pixel's row: returns (Σ E c(N·l) V, Σ F spec_fn(...) E c(N·l) V) per pixel, c the
-    Sun's clipped-cap cosine (cap=True, set H) or max(N·l, 0) (set L), F Schlick at V·half."""
+def _accumulate(rows, region, p, n, v, ks, gloss, kd_part, spec_w, shadow_fn):
+    """Walk each pixel's row: returns (Σ E c(N·l) V, Σ spec_w(R·l) S(l) E V) per pixel, c the
+    Sun's clipped-cap cosine, S brdf.spec_disc (the specular lobe over the Sun's disc); a light
+    counts where part of its disc is above the pixel's horizon (c > 0). spec_w None: no specular."""
     dsum = np.zeros((len(p), 3))
     ssum = np.zeros((len(p), 3))
+    r = 2 * (n * v).sum(1, keepdims=True) * n - v
     for reg in np.unique(region):
         sel = np.flatnonzero(region == reg)
         k = int(rows[reg, 0, 0])
@@ -165,21 +163,19 @@ def _accumulate(rows, region, p, n, r, v, ks, kd_part, spec_fn, want_spec, shado
             sid = int(rows[reg, 1 + 2 * e, 3])
             c = rows[reg, 2 + 2 * e, :3].astype(np.float64)
             s2 = float(rows[reg, 2 + 2 * e, 3])
-            ndl = n[sel] @ d
-            irr = rg.cap_cosine(ndl, s2) if cap else np.maximum(ndl, 0.0)
+            irr = rg.cap_cosine(n[sel] @ d, s2)
             lit = irr > 0
             if not lit.any():
                 continue
             s = sel[lit]
             vis = shadow_fn(sid, d, p[s], n[s]) if sid >= 0 else 1.0
-            contrib = (irr[lit] * vis)[:, None] * c
             if kd_part:
-                dsum[s] += contrib
-            if want_spec:
-                h = v[s] + d
-                h /= np.maximum(np.linalg.norm(h, axis=1, keepdims=True), 1e-30)
-                f = fresnel(ks[s], (v[s] * h).sum(1))
-                ssum[s] += f * spec_fn(s, r[s] @ d)[:, None] * contrib
+                dsum[s] += (irr[lit] * vis)[:, None] * c
+            g = ks[s].max(1) > 0
+            if spec_w is not None and g.any():
+                sg = s[g]
+                w = spec_w(r[sg] @ d) * (vis[g] if np.ndim(vis) else vis)
+                ssum[sg] += br.spec_disc(n[sg], v[sg], d, s2, ks[sg], gloss[sg]) * (w[:, None] * c)
     return dsum, ssum
 
 
@@ -188,7 +184,7 @@ def render_reference(scene, sets, settings, tables=None):
     tables = tables or build_tables(sets, settings)
     mask, p, n, v, mat = gbuffer(scene)
     r = 2 * (n * v).sum(1, keepdims=True) * n - v
-    kd, ks, ex = scene.kd[mat], scene.ks[mat], scene.exponent[mat]
+    kd, ks, gloss = scene.kd[mat], scene.ks[mat], scene.gloss[mat]
     glossy_px = ks.max(1) > 0
     atlas, centre, radius, grid = shadow_atlas(scene, sets, settings)
     sdirs, stan = sets.shadow_dirs, sets.shadow_tan
@@ -196,24 +192,23 @@ def render_reference(scene, sets, settings, tables=None):
     def shadow_fn(sid, _d, pts, nrm):
         return visibility(atlas, sid, sdirs[sid], float(stan[sid]), pts, nrm, centre, radius, grid, settings)
 
-    phong = lambda s, c: (ex[s] + 2) / (2 * np.pi) * np.clip(c, 0, None) ** ex[s]
     ha, soft = settings.cone_half_angle, settings.cone_softness
     if settings.use_glossy:
-        h_spec = lambda s, c: (1 - cone_weight(c, ha, soft)) * phong(s, c)
-        l_spec = lambda s, c: cone_weight(c, ha, soft) * phong(s, c)
+        h_w = lambda c: 1.0 - cone_weight(c, ha, soft)
     else:
-        h_spec = phong
+        h_w = lambda c: np.ones_like(c)
     reg_h = tables.table_h.lookup(n) if len(tables.table_h) > 1 else np.zeros(len(n), int)
-    dsum, ssum = _accumulate(tables.tex_h, reg_h, p, n, r, v, ks, True, h_spec, True, shadow_fn)
+    dsum, ssum = _accumulate(tables.tex_h, reg_h, p, n, v, ks, gloss, True, h_w, shadow_fn)
     if settings.use_glossy:
         gi = np.flatnonzero(glossy_px)
         reg_l = tables.table_l.lookup(r[gi]) if len(tables.table_l) > 1 else np.zeros(len(gi), int)
-        _, s2 = _accumulate(tables.tex_l, reg_l, p[gi], n[gi], r[gi], v[gi], ks[gi], False,
-                            lambda s, c: l_spec(gi[s], c), True, shadow_fn, cap=False)
+        _, s2 = _accumulate(tables.tex_l, reg_l, p[gi], n[gi], v[gi], ks[gi], gloss[gi], False,
+                            lambda c: cone_weight(c, ha, soft), shadow_fn)
         ssum[gi] += s2
-    # The diffuse under the specular layer keeps what the layer does not reflect (Principled).
-    fd = np.where(glossy_px, fresnel(ks, (n * v).sum(1)) @ LUM, 0.0)
-    rgb = kd * (1.0 - fd)[:, None] / np.pi * dsum + ssum
+    # The diffuse under the dielectric keeps what the layer does not reflect; the lobe gets the
+    # energy single scattering loses (Principled BSDF, Multiscatter GGX: brdf.layer_terms).
+    dw, ms = br.layer_terms(br.albedo_table(), n, v, ks, gloss)
+    rgb = kd * dw[:, None] / np.pi * dsum + ms * ssum
     out = np.zeros((scene.height, scene.width, 4))
     out[mask, :3] = rgb
     out[mask, 3] = 1.0

@@ -13,9 +13,10 @@ uniforms); typedef [.glsl files] (struct definitions, both stages); uniform_bufs
 vertex_source / fragment_source [.glsl files, concatenated in order].
 """
 
-MAIN_ATTRS = (("VEC3", "pos"), ("VEC3", "nrm"), ("VEC3", "kd"), ("VEC3", "ks"), ("FLOAT", "shin"))
+MAIN_ATTRS = (("VEC3", "pos"), ("VEC3", "nrm"), ("VEC3", "kd"), ("VEC3", "ks"), ("VEC3", "gloss"))
 MAIN_SAMPLERS = (("FLOAT_2D", "lut_h"), ("FLOAT_2D", "lut_l"), ("FLOAT_2D", "tex_h"),
-                 ("FLOAT_2D", "tex_l"), ("FLOAT_2D", "shadow_dirs"), ("DEPTH_2D", "atlas"))
+                 ("FLOAT_2D", "tex_l"), ("FLOAT_2D", "shadow_dirs"), ("DEPTH_2D", "atlas"),
+                 ("FLOAT_2D", "albedo_lut"))
 
 SHADERS = {
     "shadow": dict(
@@ -33,7 +34,7 @@ SHADERS = {
         uniform_bufs=[(0, "VemParams", "vem")],
         samplers=[(slot, typ, name) for slot, (typ, name) in enumerate(MAIN_SAMPLERS)],
         vertex_out=("vem_main_iface", [("VEC3", "v_pos"), ("VEC3", "v_nrm"), ("VEC3", "v_kd"),
-                                       ("VEC3", "v_ks"), ("FLOAT", "v_shin")]),
+                                       ("VEC3", "v_ks"), ("VEC3", "v_gloss")]),
         fragment_out=[(0, "VEC4", "frag")],
         vertex_source=["main_vert.glsl"],
         fragment_source=["regions.glsl", "shadow_common.glsl", "main_frag.glsl"]),

@@ -83,7 +83,7 @@ def material_of(mat):
 
 
 def meshes(depsgraph):
-    """(positions (T, 3, 3), normals (T, 3, 3), material (T,), kd, ks, exponent) in world space."""
+    """(positions (T, 3, 3), normals (T, 3, 3), material (T,), kd, ks, gloss) in world space."""
     pos, nrm, mats = [], [], []
     table, index = [], {}
     for inst in depsgraph.object_instances:

@@ -9,6 +9,7 @@ import gpu
 import numpy as np
 from gpu_extras.batch import batch_for_shader
 
+from ...core.preview import brdf
 from ...core.preview import shadow as sh
 from ...core.preview.params_block import pack_params, shadow_dir_texels
 from . import shaders
@@ -56,6 +57,7 @@ class PreviewRenderer:
         self.bg_batch = batch_for_shader(self.bg_sh, "TRIS", {"pos": [(-1, -1), (3, -1), (-1, 3)]})
         self._env = (None, None)     # (key of the world's map, its GPUTexture)
         self._blank = None
+        self._albedo = None          # the specular layers' albedo table (brdf.albedo_table)
         self.last_depth = None
 
     def set_scene(self, scene):
@@ -133,6 +135,9 @@ class PreviewRenderer:
                "lut_l": texture(tables.table_l.lut[..., None], "R32F"),
                "tex_h": texture(tables.tex_h, "RGBA32F"), "tex_l": texture(tables.tex_l, "RGBA32F"),
                "shadow_dirs": texture(sd, "RGBA32F"), "atlas": atlas}
+        if self._albedo is None:
+            self._albedo = texture(brdf.albedo_table(), "RGBA32F")
+        tex["albedo_lut"] = self._albedo
         ubo = gpu.types.GPUUniformBuf(pack_params(scene, tables, settings, self.bounds, g).tobytes())
         with fb.bind():
             fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)

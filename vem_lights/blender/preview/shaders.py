@@ -35,9 +35,10 @@ def shadow_shader():
     return gpu.shader.create_from_info(info)
 
 
-MAIN_ATTRS = (("VEC3", "pos"), ("VEC3", "nrm"), ("VEC3", "kd"), ("VEC3", "ks"), ("FLOAT", "shin"))
+MAIN_ATTRS = (("VEC3", "pos"), ("VEC3", "nrm"), ("VEC3", "kd"), ("VEC3", "ks"), ("VEC3", "gloss"))
 MAIN_SAMPLERS = (("FLOAT_2D", "lut_h"), ("FLOAT_2D", "lut_l"), ("FLOAT_2D", "tex_h"),
-                 ("FLOAT_2D", "tex_l"), ("FLOAT_2D", "shadow_dirs"), ("DEPTH_2D", "atlas"))
+                 ("FLOAT_2D", "tex_l"), ("FLOAT_2D", "shadow_dirs"), ("DEPTH_2D", "atlas"),
+                 ("FLOAT_2D", "albedo_lut"))
 
 
 def main_shader():
@@ -45,7 +46,7 @@ def main_shader():
     for k, (typ, name) in enumerate(MAIN_ATTRS):
         info.vertex_in(k, typ, name)
     info.vertex_out(_iface("vem_main_iface", [("VEC3", "v_pos"), ("VEC3", "v_nrm"), ("VEC3", "v_kd"),
-                                              ("VEC3", "v_ks"), ("FLOAT", "v_shin")]))
+                                              ("VEC3", "v_ks"), ("VEC3", "v_gloss")]))
     info.typedef_source(glsl("params.glsl"))
     info.uniform_buf(0, "VemParams", "vem")
     for slot, (typ, name) in enumerate(MAIN_SAMPLERS):

@@ -8,15 +8,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .brdf import MIN_ALPHA
+
 
 @dataclass
 class PreviewScene:
     positions: np.ndarray    # (T, 3, 3) triangle corners, world
     normals: np.ndarray      # (T, 3, 3) unit corner normals, world
-    material: np.ndarray     # (T,) int index into kd/ks/exponent
-    kd: np.ndarray           # (M, 3) diffuse albedo (Lambert: kd/π)
-    ks: np.ndarray           # (M, 3) specular weight (normalised Phong)
-    exponent: np.ndarray     # (M,) Phong exponent n
+    material: np.ndarray     # (T,) int index into kd/ks/gloss
+    kd: np.ndarray           # (M, 3) diffuse albedo (Lambert: kd/π), base·(1 − metallic)
+    ks: np.ndarray           # (M, 3) specular F0 colour, mix(f0, base, metallic); 0: no specular
+    gloss: np.ndarray        # (M, 3) GGX α, the dielectric layer's f0, metallic (brdf.py)
     view_proj: np.ndarray    # (4, 4) world → clip
     cam_pos: np.ndarray      # (3,) camera position (perspective)
     cam_forward: np.ndarray  # (3,) unit view direction
@@ -26,13 +28,13 @@ class PreviewScene:
 
     def corner_attributes(self):
         """Per-corner (3T, …) float32 arrays as the GPU batch takes them:
-        pos, nrm, kd, ks and exponent (as a 1-vector)."""
+        pos, nrm, kd, ks and gloss."""
         m = self.material
         rep = lambda a: np.repeat(np.asarray(a)[m], 3, axis=0).astype(np.float32)
         return {"pos": self.positions.reshape(-1, 3).astype(np.float32),
                 "nrm": self.normals.reshape(-1, 3).astype(np.float32),
                 "kd": rep(self.kd), "ks": rep(self.ks),
-                "shin": rep(self.exponent.reshape(-1, 1))}
+                "gloss": rep(self.gloss)}
 
 
 def dielectric_f0(ior=1.5, specular_level=0.5):
@@ -43,16 +45,17 @@ def dielectric_f0(ior=1.5, specular_level=0.5):
 
 
 def material_params(base_colour, roughness, metallic=0.0, lambert=False, f0=0.04):
-    """(kd (3,), ks (3,), n) from Principled-style inputs: kd = base·(1 − metallic),
-    ks = mix(f0, base, metallic) (f0: dielectric_f0); roughness r ↦ Phong exponent n = 2/α² − 2
-    with α = r² (the Blinn-Phong/Beckmann match), clamped to [1, 10⁴]. Lambert: ks = 0."""
+    """(kd (3,), ks (3,), gloss (3,)) from Principled-style inputs, as Cycles layers them
+    (brdf.py): kd = base·(1 − metallic); ks = mix(f0, base, metallic), the Schlick F0 colour;
+    gloss = (GGX α = roughness² (≥ brdf.MIN_ALPHA), f0 of the dielectric layer (dielectric_f0),
+    metallic). Lambert: no specular layer (ks = 0, f0 = 0)."""
     base = np.clip(np.asarray(base_colour, dtype=np.float64)[:3], 0.0, None)
-    metallic = float(np.clip(metallic, 0.0, 1.0))
+    metallic = 0.0 if lambert else float(np.clip(metallic, 0.0, 1.0))
+    f0 = 0.0 if lambert else float(np.clip(f0, 0.0, 1.0))
     kd = base * (1.0 - metallic)
-    ks = np.zeros(3) if lambert else float(f0) * (1.0 - metallic) + base * metallic
-    a = max(float(np.clip(roughness, 0.0, 1.0)) ** 2, 1e-2)
-    n = float(np.clip(2.0 / (a * a) - 2.0, 1.0, 1e4))
-    return kd, ks, n
+    ks = np.zeros(3) if lambert else f0 * (1.0 - metallic) + np.minimum(base, 1.0) * metallic
+    a = max(float(np.clip(roughness, 0.0, 1.0)) ** 2, MIN_ALPHA)
+    return kd, ks, np.array([a, f0, metallic])
 
 
 def look_at_camera(eye, target, width, height, fov_y=0.8, near=0.1, far=100.0):

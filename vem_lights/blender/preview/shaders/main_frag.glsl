@@ -93,11 +93,6 @@ float vem_cone_weight(float c)
   return t * t * (3.0 - 2.0 * t);
 }
 
-float vem_phong(float c)
-{
-  return (v_shin + 2.0) / (2.0 * VEM_PI) * pow(max(c, 0.0), v_shin);
-}
-
 /* Irradiance of a Blender Sun per unit Strength at cos θ from its direction: uniform radiance
  * over a disc of angular radius a (s2 = sin²a), clipped by the horizon (Snyder 1996; Lagarde &
  * de Rousiers 2014 eq. 21) over π sin²a; s2 = 0: max(cos θ, 0). Mirrors regions.cap_cosine. */
@@ -118,11 +113,118 @@ float vem_cap_cosine(float c, float s2)
   return max(ill, 0.0) / (VEM_PI * s2);
 }
 
-/* Schlick's Fresnel of the specular layer (ks at normal incidence) at cos u. */
+/* Unpolarised Fresnel reflectance of a dielectric of relative IOR eta at cos c. Mirrors
+ * brdf.fresnel_dielectric. */
+float vem_fresnel_dielectric(float c, float eta)
+{
+  c = clamp(c, 0.0, 1.0);
+  float g = sqrt(max(eta * eta - 1.0 + c * c, 0.0));
+  float a = (g - c) / max(g + c, 1e-12);
+  float b = (c * (g + c) - 1.0) / max(c * (g - c) + 1.0, 1e-12);
+  return 0.5 * a * a * (1.0 + b * b);
+}
+
+/* Fresnel of the specular layers at cos u: Schlick's of ks, the dielectric's part (weight
+ * 1 − metallic, f0 = v_gloss.y) its real Fresnel at η(f0). Mirrors brdf.fresnel. */
 vec3 vem_fresnel(float u)
 {
-  float f = pow(clamp(1.0 - u, 0.0, 1.0), 5.0);
-  return v_ks + (vec3(1.0) - v_ks) * f;
+  float x = pow(clamp(1.0 - u, 0.0, 1.0), 5.0);
+  float f0 = v_gloss.y;
+  vec3 sch = v_ks + (vec3(1.0) - v_ks) * x;
+  float real = 0.0;
+  if (f0 > 0.0) {
+    float s = sqrt(min(f0, 0.999999));
+    real = vem_fresnel_dielectric(u, (1.0 + s) / (1.0 - s));
+  }
+  return sch + vec3((1.0 - v_gloss.z) * (real - (f0 + (1.0 - f0) * x)));
+}
+
+float vem_lambda(float c, float a2)
+{
+  c = clamp(c, 1e-6, 1.0);
+  return 0.5 * (sqrt(1.0 + a2 * (1.0 - c * c) / (c * c)) - 1.0);
+}
+
+/* Specular reflection f·cos θ_l of a Sun of unit irradiance, direction d, sin² of its angular
+ * radius s2 (GGX, height-correlated Smith, the layers' Fresnel at v·h): a disc wider than the
+ * lobe (¼ tan² radius > α²) is split into 7 equal-area parts, the centre and a ring of six,
+ * and D is widened over each part's radius ρ: α'² = α² + ¼ tan²ρ. Mirrors brdf.spec_disc. */
+vec3 vem_spec_disc(vec3 n, vec3 v, vec3 d, float s2)
+{
+  float cv = dot(n, v);
+  if (cv <= 0.0) {
+    return vec3(0.0);
+  }
+  float a2 = v_gloss.x * v_gloss.x;
+  float t2 = s2 / max(1.0 - s2, 1e-6);
+  int parts = 1;
+  float rho = 0.0;
+  vec3 t = vec3(0.0);
+  vec3 b = vec3(0.0);
+  if (0.25 * t2 > a2) {
+    float half_a = atan(sqrt(t2));
+    float rs = half_a / sqrt(7.0);
+    rho = 0.5 * (rs + half_a);
+    t2 = tan(rs) * tan(rs);
+    parts = 7;
+    vec3 up = abs(d.z) < 0.9 ? vec3(0.0, 0.0, 1.0) : vec3(1.0, 0.0, 0.0);
+    t = normalize(cross(d, up));
+    b = cross(d, t);
+  }
+  float a2w = min(a2 + 0.25 * t2, 1.0);
+  float lv = vem_lambda(cv, a2);
+  vec3 sum = vec3(0.0);
+  for (int j = 0; j < parts; j++) {
+    vec3 l = d;
+    if (j > 0) {
+      float ph = 2.0 * VEM_PI * float(j - 1) / 6.0;
+      l = cos(rho) * d + sin(rho) * (cos(ph) * t + sin(ph) * b);
+    }
+    float cl = dot(n, l);
+    if (cl <= 0.0) {
+      continue;
+    }
+    vec3 h = normalize(v + l);
+    float ch = dot(n, h);
+    float q = 1.0 + (a2w - 1.0) * ch * ch;
+    float dd = a2w / (VEM_PI * q * q);
+    float g = 1.0 / (1.0 + vem_lambda(cl, a2) + lv);
+    sum += vem_fresnel(dot(v, h)) * (dd * g / (4.0 * cv));
+  }
+  return sum / float(parts);
+}
+
+/* (E, a) at μ_v for the fragment's material: GGX's single-scattering albedo at F = 1 and the
+ * dielectric layer's albedo, bilinear between the table's texel centres (column μ, row
+ * roughness = √α), piecewise linear in f0 over the knots 0, 0.04, 0.12, 0.36, 1 (a = 0, the
+ * three channels, E). Mirrors brdf.albedo_lookup. */
+vec2 vem_albedo(float mu)
+{
+  int res = textureSize(albedo_lut, 0).x;
+  float x = clamp(mu * float(res) - 0.5, 0.0, float(res - 1));
+  float y = clamp(sqrt(v_gloss.x) * float(res) - 0.5, 0.0, float(res - 1));
+  int x0 = min(int(floor(x)), res - 2);
+  int y0 = min(int(floor(y)), res - 2);
+  float fx = x - float(x0);
+  float fy = y - float(y0);
+  vec4 c = mix(mix(texelFetch(albedo_lut, ivec2(x0, y0), 0), texelFetch(albedo_lut, ivec2(x0 + 1, y0), 0), fx),
+               mix(texelFetch(albedo_lut, ivec2(x0, y0 + 1), 0), texelFetch(albedo_lut, ivec2(x0 + 1, y0 + 1), 0), fx),
+               fy);
+  float f = clamp(v_gloss.y, 0.0, 1.0);
+  float a;
+  if (f < 0.04) {
+    a = c.y * (f / 0.04);
+  }
+  else if (f < 0.12) {
+    a = mix(c.y, c.z, (f - 0.04) / 0.08);
+  }
+  else if (f < 0.36) {
+    a = mix(c.z, c.w, (f - 0.12) / 0.24);
+  }
+  else {
+    a = mix(c.w, c.x, (f - 0.36) / 0.64);
+  }
+  return vec2(c.x, a);
 }
 
 void main()
@@ -147,12 +249,10 @@ void main()
       continue;
     }
     float vis = (a.w >= 0.0) ? vem_visibility(int(a.w + 0.5), v_pos, n) : 1.0;
-    vec3 contrib = c.rgb * (irr * vis);
-    dsum += contrib;
+    dsum += c.rgb * (irr * vis);
     if (spec) {
-      float cr = dot(r, a.xyz);
-      float w = glossy ? vem_cone_weight(cr) : 0.0;
-      ssum += vem_fresnel(dot(v, normalize(v + a.xyz))) * ((1.0 - w) * vem_phong(cr)) * contrib;
+      float w = glossy ? vem_cone_weight(dot(r, a.xyz)) : 0.0;
+      ssum += vem_spec_disc(n, v, a.xyz, c.w) * ((1.0 - w) * vis) * c.rgb;
     }
   }
   if (glossy) {
@@ -160,18 +260,20 @@ void main()
     int cl = int(texelFetch(tex_l, ivec2(0, rl), 0).r + 0.5);
     for (int e = 0; e < cl; e++) {
       vec4 a = texelFetch(tex_l, ivec2(1 + 2 * e, rl), 0);
-      float cr = dot(r, a.xyz);
-      float w = vem_cone_weight(cr);
-      float ndl = dot(n, a.xyz);
-      if (w <= 0.0 || ndl <= 0.0) {
+      vec4 c = texelFetch(tex_l, ivec2(2 + 2 * e, rl), 0);
+      float w = vem_cone_weight(dot(r, a.xyz));
+      if (w <= 0.0 || vem_cap_cosine(dot(n, a.xyz), c.w) <= 0.0) {
         continue;
       }
-      vec3 c = texelFetch(tex_l, ivec2(2 + 2 * e, rl), 0).rgb;
       float vis = (a.w >= 0.0) ? vem_visibility(int(a.w + 0.5), v_pos, n) : 1.0;
-      ssum += vem_fresnel(dot(v, normalize(v + a.xyz))) * (w * vem_phong(cr) * ndl * vis) * c;
+      ssum += vem_spec_disc(n, v, a.xyz, c.w) * (w * vis) * c.rgb;
     }
   }
-  /* The diffuse under the specular layer keeps what the layer does not reflect (Principled). */
-  float fd = spec ? dot(vem_fresnel(dot(n, v)), vec3(0.2126, 0.7152, 0.0722)) : 0.0;
-  frag = vec4(v_kd * (1.0 - fd) / VEM_PI * dsum + ssum, 1.0);
+  /* The diffuse under the dielectric keeps what the layer does not reflect; the lobe gets the
+   * energy single scattering loses (Principled BSDF, Multiscatter GGX: brdf.layer_terms). */
+  vec2 ea = vem_albedo(clamp(dot(n, v), 0.0, 1.0));
+  float e_ss = max(ea.x, 1e-3);
+  vec3 favg = v_ks + (vec3(1.0) - v_ks) / 21.0;
+  vec3 ms = vec3(1.0) + favg * ((1.0 - e_ss) / e_ss);
+  frag = vec4(v_kd * (1.0 - ea.y) / VEM_PI * dsum + ms * ssum, 1.0);
 }
