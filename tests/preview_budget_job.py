@@ -14,7 +14,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from preview_gpu_job import build_scene  # noqa: E402
 
 import vem_lights  # noqa: E402
-from vem_lights.blender.preview import extract  # noqa: E402
+from vem_lights.blender.preview import engine, extract  # noqa: E402
 from vem_lights.blender.preview.gpu_renderer import PreviewRenderer  # noqa: E402
 from vem_lights.core.acquisition.open_source import read_image  # noqa: E402
 from vem_lights.core.preview.frame_budget import stats_for, stats_key  # noqa: E402
@@ -23,6 +23,18 @@ from vem_lights.core.preview.light_sets import LUM  # noqa: E402
 
 FACTOR = 2.0    # the budget: 1/FACTOR of the full-count frame time
 RES = 64
+COST_A, COST_B = 0.004, 0.0005     # virtual frame cost, s: fixed + per light drawn
+
+
+class VirtualClock:
+    """Stands in for the time module in engine.py: perf_counter() reads a clock that only the
+    costed illumination pass moves."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def perf_counter(self):
+        return self.now
 
 
 def render(sc, out, name):
@@ -50,8 +62,22 @@ def main(out, res):
     for _ in range(3):
         r["img_loose"] = render(sc, out, "loose")
     r["loose_drawn"] = [f.lights_drawn for f in list(st.frames)[-3:]]
+    # The cut against a cost that load on this shared machine cannot change: the engine's clock
+    # (engine.time) is a virtual one that each illumination pass advances by a fixed cost of
+    # the lights drawn, COST_A + COST_B·n s; the real passes still run and draw the frames.
+    clock = VirtualClock()
+    orig_pass = PreviewRenderer.illumination_pass
+
+    def costed_pass(self, scene, sets, *a, **kw):
+        clock.now += COST_A + COST_B * len(sets.l_dirs)
+        return orig_pass(self, scene, sets, *a, **kw)
+
+    PreviewRenderer.illumination_pass = costed_pass
+    engine.time = clock
+    total = len(extract.sun_lights(bpy.context.evaluated_depsgraph_get(), "ALL"))
+    r["t_full_virtual"] = COST_A + COST_B * total
     for factor, frames in ((FACTOR, 16),):
-        p.target_fps = factor / r["t_full"]          # 1/FACTOR of the full-count frame time
+        p.target_fps = factor / r["t_full_virtual"]    # 1/FACTOR of the full-count frame cost
         for i in range(frames):
             img = render(sc, out, f"budget{i}")
         fr = list(st.frames)[-frames:]
@@ -63,6 +89,8 @@ def main(out, res):
         r["power_drawn"] = [f.power_drawn for f in fr]
         r["power_total"] = [f.power_total for f in fr]
         r["img_budget"] = img
+    PreviewRenderer.illumination_pass = orig_pass
+    engine.time = time
     # An artificially slow stretch: the GPU wait of frames 6–11 takes 6 full frames longer. The
     # target is met by every light otherwise, so N falls there and comes back after.
     p.target_fps = 1.0 / (3.0 * r["t_full"])

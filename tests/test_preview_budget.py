@@ -13,9 +13,9 @@ from test_preview_gpu import _check_bound
 from vem_lights.core import envmap, paths
 from vem_lights.core.acquisition.open_source import read_image
 from vem_eval.preview_oracle import render as rr
-from vem_lights.core.preview.frame_budget import (SOURCE_ID_FIRST, PreviewFrameStats, prefix_index,
-                                                            draw_prefix)
-from vem_lights.core.preview.light_sets import LUM, build_light_sets
+from vem_lights.core.preview.frame_budget import (SOURCE_ID_FIRST, PreviewFrameStats, draw_prefix,
+                                                  prefix_cells, prefix_index)
+from vem_lights.core.preview.light_sets import LUM, build_light_sets, cell_sun
 from vem_lights.core.preview.scene import PreviewScene
 from vem_lights.core.preview.settings import PreviewSettings
 from vem_lights.core.temporal.light_count import HYSTERESIS, FrameBudget, TimeBudget
@@ -115,7 +115,7 @@ def test_one_count_gives_the_proportional_model_and_time_budget_is_unchanged():
     assert tb.next_n(180, 0.010 * 180 / 200) == 180   # inside the band: hold
 
 
-def test_draw_prefix_keeps_total_power_and_compact_sources():
+def test_draw_prefix_keeps_the_first_moment_and_compact_sources():
     rng = np.random.default_rng(3)
     ids = np.r_[rng.permutation(40), SOURCE_ID_FIRST + 15, SOURCE_ID_FIRST + 14]
     d = rng.normal(size=(len(ids), 3))
@@ -125,23 +125,63 @@ def test_draw_prefix_keeps_total_power_and_compact_sources():
     assert len(k_ids) == 10
     assert set(k_ids[:2]) == {SOURCE_ID_FIRST + 14, SOURCE_ID_FIRST + 15}   # the sun is kept
     assert list(k_ids[2:]) == list(range(8))          # then the progressive prefix by id
-    np.testing.assert_allclose((k_rgb @ LUM).sum(), (rgb @ LUM).sum(), rtol=1e-12)
     src = ids >= SOURCE_ID_FIRST
     np.testing.assert_allclose(k_rgb[:2], rgb[src][np.argsort(ids[src])])   # sources exact
     seq = np.argsort(np.where(src, 1 << 30, ids))[:8]
     assert scale == pytest.approx((rgb[~src] @ LUM).sum() / (rgb[seq] @ LUM).sum())
-    # Each kept sequence light carries the sequence lights nearest to it (its Voronoi cell).
+    # Each kept sequence light is the Sun of the sequence lights nearest to it (its Voronoi
+    # cell): the cell's luminous first moment Σ lum_i d_i, its direction and length.
     dn = d / np.linalg.norm(d, axis=1, keepdims=True)
     cell = np.argmax(dn[~src] @ dn[seq].T, axis=1)
-    want = np.array([rgb[~src][cell == j].sum(0) for j in range(8)])
-    np.testing.assert_allclose(k_rgb[2:], want, rtol=1e-12)
+    lum = rgb[~src] @ LUM
+    mom = np.array([(lum[cell == j, None] * dn[~src][cell == j]).sum(0) for j in range(8)])
+    np.testing.assert_allclose(k_dirs[2:], mom / np.linalg.norm(mom, axis=1, keepdims=True), atol=1e-12)
+    np.testing.assert_allclose(k_rgb[2:] @ LUM, np.linalg.norm(mom, axis=1), rtol=1e-12)
+    # So the diffuse irradiance is kept for every normal that sees the whole rig.
+    n = np.array([0.0, 0.0, 1.0])
+    up = dn[:, 2] > 0
+    if up.all():
+        np.testing.assert_allclose((k_rgb @ LUM) @ (k_dirs @ n), (rgb @ LUM) @ (dn @ n), rtol=1e-12)
     # Without directions: the uniform rescale.
     _, u_rgb, _ = prefix_index(ids, rgb, 10)
     np.testing.assert_allclose(u_rgb[2:], rgb[seq] * scale)
+    np.testing.assert_allclose(u_rgb[:2], rgb[src][np.argsort(ids[src])])
     # Nothing to cut: the very same arrays.
     a = draw_prefix(ids, d, rgb, None)
     b = draw_prefix(ids, d, rgb, len(ids))
     assert a[0] is ids and b[2] is rgb and a[3] == b[3] == 1.0
+
+
+def test_cell_sun_keeps_irradiance_and_covers_the_cell(seed=11):
+    """A cell's Sun gives every normal that sees the whole cell its summed irradiance; a cell
+    of one light is that light; a cone of half-angle a filled uniformly gets radius ≈ a."""
+    rng = np.random.default_rng(seed)
+    for trial in range(20):
+        a = rng.uniform(0.05, 0.6)
+        centre = rng.normal(size=3)
+        centre /= np.linalg.norm(centre)
+        t = np.cross(centre, [0.3, 0.5, 0.8])
+        t /= np.linalg.norm(t)
+        b = np.cross(centre, t)
+        m = 4000
+        ct = 1 - rng.uniform(size=m) * (1 - np.cos(a))
+        ph = rng.uniform(0, 2 * np.pi, m)
+        st = np.sqrt(1 - ct * ct)
+        d = ct[:, None] * centre + st[:, None] * (np.cos(ph)[:, None] * t + np.sin(ph)[:, None] * b)
+        rgb = rng.uniform(0.5, 1.5, size=(m, 1)) * np.ones(3)
+        sd, sc, sh = cell_sun(d, rgb, np.zeros(m), centre[None])
+        for _ in range(5):                   # normals that see the whole cell
+            nrm = centre + 0.4 * rng.normal(size=3)
+            nrm /= np.linalg.norm(nrm)
+            if (d @ nrm).min() <= 0:
+                continue
+            np.testing.assert_allclose((sc @ LUM) * (sd @ nrm), (rgb @ LUM) @ (d @ nrm), rtol=1e-9,
+                                       err_msg=f"seed {seed} trial {trial}")
+        assert sh[0] == pytest.approx(a, rel=0.08), (seed, trial, a, sh)
+    one_d, one_c, one_h = cell_sun(d[:3], rgb[:3], np.array([0.1, 0.2, 0.3]), d[:3])
+    np.testing.assert_allclose(one_d, d[:3], atol=1e-12)
+    np.testing.assert_allclose(one_c, rgb[:3], rtol=1e-12)
+    np.testing.assert_allclose(one_h, [0.1, 0.2, 0.3], atol=1e-6)
 
 
 def test_frame_stats_limit_follows_the_budget():
@@ -223,16 +263,22 @@ def job(tmp_path_factory):
 
 
 def test_engine_cuts_lights_to_hold_the_target_fps(job):
-    """Target = half the full-count frame time (the least loaded of three full frames). The
-    bound is loose for a shared machine (1.3 × budget on the median of the last 5 frames) but
-    fails without the cut: the full count takes 2 × budget."""
+    """Target = half the full-count frame cost, the engine timed by a virtual clock that each
+    illumination pass advances by a fixed cost of the lights it draws (preview_budget_job: no
+    wall time, so load cannot fail it, and without the cut the full count takes 2 × budget).
+    The cost is linear, so the controller must settle into its band: the last 5 frames within
+    the budget, above budget/1.25 less one step's cost. The drawn Suns keep the rig's first
+    moment (light_sets.cell_sun): their power is at most the rig's, and not far under it."""
     total = int(job["total"][0])
     drawn, sec, budget = job["drawn"], job["seconds"], float(job["budget_s"])
+    print("\nN per frame:", list(drawn), "budget", budget)
     assert drawn[0] == total and drawn[-1] < 0.6 * total, drawn
-    assert np.median(sec[-5:]) <= 1.3 * budget, (sec, budget)
+    np.testing.assert_allclose(sec, 0.004 + 0.0005 * np.asarray(drawn), rtol=1e-9)   # the clock
+    assert np.all(sec[-5:] <= budget), (sec, budget)
+    assert np.all(sec[-5:] >= budget / 1.25 - 8 * 0.0005), (sec, budget)
     assert np.all(job["shadows"] <= np.minimum(drawn, 16))
-    # The rescale keeps the total luminous power drawn, every frame.
-    np.testing.assert_allclose(job["power_drawn"], job["power_total"], rtol=1e-9)
+    pd, pt = np.asarray(job["power_drawn"]), np.asarray(job["power_total"])
+    assert np.all(pd <= pt * (1 + 1e-9)) and np.all(pd >= 0.8 * pt), (pd, pt)
 
 
 def test_engine_draws_the_rescaled_prefix(job):
@@ -242,9 +288,10 @@ def test_engine_draws_the_rescaled_prefix(job):
         f[k] = f[k].item()
     s = PreviewScene(**f)
     cfg = PreviewSettings(shadow_count=16, shadow_resolution=64)
-    keep, k_rgb, _ = prefix_index(job["ids"], job["rgb"], int(job["drawn"][-1]), job["dirs"])
-    ref = rr.render_reference(s, build_light_sets(job["ids"][keep], job["dirs"][keep], k_rgb, cfg.high_count,
-                                                  cfg.shadow_count, job["angle"][keep], job["casts"][keep]), cfg)
+    keep, k_dirs, k_rgb, k_angle, _ = prefix_cells(job["ids"], job["dirs"], job["rgb"], int(job["drawn"][-1]),
+                                                   job["angle"])
+    ref = rr.render_reference(s, build_light_sets(job["ids"][keep], k_dirs, k_rgb, cfg.high_count,
+                                                  cfg.shadow_count, k_angle, job["casts"][keep]), cfg)
     _check_bound(job["img_budget"], ref)
 
 

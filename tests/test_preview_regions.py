@@ -85,9 +85,16 @@ def test_light_sets_h_is_rescaled_prefix_in_id_order():
     s = build_light_sets(ids, d, rgb, high_count=3, shadow_count=2)
     order = np.argsort(ids)
     np.testing.assert_allclose(s.l_dirs, d[order])
-    np.testing.assert_allclose(s.h_dirs, d[order][:3])
     assert s.h_scale == pytest.approx(2.0)
-    np.testing.assert_allclose(s.h_rgb.sum(0), s.l_rgb.sum(0))
+    # Each of H is the Sun of its Voronoi cell (cell_sun): the cells' luminous first moment
+    # Σ lum_i d_i is the whole rig's, so is the diffuse irradiance of a normal that sees it all.
+    lum = s.l_rgb @ LUM
+    np.testing.assert_allclose(((s.h_rgb @ LUM)[:, None] * s.h_dirs).sum(0),
+                               (lum[:, None] * s.l_dirs).sum(0), atol=1e-12)
+    cell = np.argmax(s.l_dirs @ d[order][:3].T, axis=1)
+    for j in range(3):
+        m = (lum[cell == j, None] * s.l_dirs[cell == j]).sum(0)
+        np.testing.assert_allclose(s.h_dirs[j], m / np.linalg.norm(m), atol=1e-12)
     # The first K own maps; every other light (H and L) uses the nearest map, so none lights
     # through an occluder; without the fallback only the owners are shadowed.
     want = np.argmax(s.l_dirs @ s.h_dirs[:2].T, axis=1)

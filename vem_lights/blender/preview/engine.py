@@ -14,7 +14,7 @@ import numpy as np
 
 from ...core.envmap import LUMINANCE_REC709
 from ...core.preview import tonemap as tm
-from ...core.preview.frame_budget import prefix_index, stats_for, stats_key
+from ...core.preview.frame_budget import cut_lamps, stats_for, stats_key
 from ...core.preview.light_sets import build_tables, lamp_sets
 from . import extract
 from .gpu_renderer import PreviewRenderer, read
@@ -29,7 +29,7 @@ def draw_hdr(renderer, pscene, lamps, settings, stats=None, background=None):
 
     lamps: light_sets.Lamps; background: what shows behind the geometry (engine background_of).
     With stats (frame_budget.PreviewFrameStats) the frame is timed and recorded there, and with
-    the frame budget on it draws only the first stats.limit lights, power rescaled (prefix_index).
+    the frame budget on it draws only the first stats.limit lights, each as its cell's Sun (cut_lamps).
     Counted in the time: the cut, light sets and region tables (numpy), their upload, the shadow
     atlas, the illumination pass and the wait for the GPU to finish it (renderer.finish). Not
     counted: scene extraction and mesh upload (only when the scene changes), tone mapping, the
@@ -40,8 +40,7 @@ def draw_hdr(renderer, pscene, lamps, settings, stats=None, background=None):
                         min(settings.shadow_count, settings.high_count))
         limit = stats.limit
     t0 = time.perf_counter()
-    keep, d_rgb, scale = prefix_index(lamps.ids, lamps.rgb, limit, lamps.directions)
-    drawn = lamps.take(keep, d_rgb)
+    drawn, scale = cut_lamps(lamps, limit)
     sets = lamp_sets(drawn, settings.high_count, settings.shadow_count, settings.shadow_fallback)
     tables = build_tables(sets, settings)
     tex = renderer.illumination_pass(pscene, sets, tables, settings, pscene.width, pscene.height,

@@ -7,9 +7,10 @@ object per (scene, viewport|render) in a registry (``stats_for``): the engine wr
 main thread, the panel reads it, and live mode's TemporalPipeline reads ``limit`` from its
 worker thread (``preview_budget``), so the sampled N follows what the preview can draw.
 
-``draw_prefix`` is the cut: the first k lights by id (a prefix of the progressive sequence is
-itself a well-spread sample: the paper's Observation 1, as build_light_sets does for H) with
-their power scaled to carry the dropped lights' luminous power, so the total is kept.
+``prefix_cells`` is the cut: the first k lights by id (a prefix of the progressive sequence is
+itself a well-spread sample: the paper's Observation 1, as build_light_sets does for H), each
+drawn as the Sun of its Voronoi cell (light_sets.cell_sun: the cell's first moment, so the
+diffuse irradiance of every surface that sees the whole cell is kept).
 """
 import threading
 import time
@@ -19,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..temporal.light_count import FrameBudget
-from .light_sets import LUM, SOURCE_ID_FIRST, outside_sequence  # noqa: F401 (SOURCE_ID_FIRST: API)
+from .light_sets import LUM, SOURCE_ID_FIRST, Lamps, cell_sun, outside_sequence  # noqa: F401 (SOURCE_ID_FIRST: API)
 
 
 @dataclass
@@ -34,18 +35,21 @@ class FrameRecord:
     when: float             # time.monotonic()
 
 
-def prefix_index(ids, rgb, k, directions=None):
-    """(index, rgb, scale) of the lights a frame drawing at most k of them uses: lights outside
-    the progressive sequence (compact sources, hand-placed suns: light_sets.outside_sequence)
-    first with their own power, then the first lights by id, which carry the dropped ones'
-    power: with directions, each kept light the rgb of the sequence lights nearest to it (its
-    Voronoi cell, as H does in light_sets: power stays where the map has it, so a cut to a few
-    lights does not move the image's brightness), else all × scale; scale = Σ lum(all sequence
-    lights) / Σ lum(kept ones) either way. index None: all of them, rgb unchanged (scale 1)."""
+def prefix_cells(ids, directions, rgb, k, angle=None):
+    """(index, directions, rgb, angle, scale) of the lights a frame drawing at most k of them
+    uses: lights outside the progressive sequence (compact sources, hand-placed suns:
+    light_sets.outside_sequence) first, as they are, then the first lights by id, each drawn as
+    the Sun of its Voronoi cell among the sequence lights (light_sets.cell_sun, as H does: the
+    cell's first moment, so a cut to a few lights keeps the diffuse irradiance, not only the
+    total power, and the Sun's angle covers the cell); scale = Σ lum(all sequence lights) /
+    Σ lum(kept ones, their own power). index None: all of them, arrays unchanged (scale 1).
+    angle (N,) full angles, rad (None: 0)."""
     ids = np.asarray(ids)
     n = len(ids)
+    d = np.asarray(directions, dtype=np.float64).reshape(n, 3)
+    ang = np.zeros(n) if angle is None else np.asarray(angle, dtype=np.float64)
     if k is None or int(k) >= n:
-        return None, np.asarray(rgb), 1.0
+        return None, np.asarray(directions), np.asarray(rgb), ang, 1.0
     k = max(int(k), 0)
     rgb = np.asarray(rgb, dtype=np.float64)
     src = outside_sequence(ids)
@@ -53,37 +57,54 @@ def prefix_index(ids, rgb, k, directions=None):
                   np.flatnonzero(~src)[np.argsort(ids[~src], kind="stable")]]
     keep = order[:k]
     seq_all = ~src
-    seq_keep = np.zeros(n, bool)
-    seq_keep[keep] = True
-    seq_keep &= seq_all
+    kept_seq = ~src[keep]
     lum = rgb @ LUM
-    if seq_keep.any() and lum[seq_keep].sum() > 0:
-        scale = float(lum[seq_all].sum() / lum[seq_keep].sum())
-        out = rgb[keep].copy()
-        kept_seq = ~src[keep]
-        if directions is None:
-            out[kept_seq] *= scale
-        else:
-            d = np.asarray(directions, dtype=np.float64)
-            d = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
-            cell = np.argmax(d[seq_all] @ d[keep[kept_seq]].T, axis=1)
-            agg = np.zeros((int(kept_seq.sum()), 3))
-            np.add.at(agg, cell, rgb[seq_all])
-            out[kept_seq] = agg
+    out_d, out_c, out_a = d[keep].copy(), rgb[keep].copy(), ang[keep].copy()
+    own = lum[keep[kept_seq]].sum()
+    if kept_seq.any() and own > 0:
+        scale = float(lum[seq_all].sum() / own)
+        dn = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
+        cd, cc, ch = cell_sun(dn[seq_all], rgb[seq_all], np.clip(ang[seq_all], 0.0, np.pi) / 2,
+                              dn[keep[kept_seq]])
+        out_d[kept_seq], out_c[kept_seq], out_a[kept_seq] = cd, cc, 2.0 * ch
     else:   # only lights outside the sequence kept (k ≤ their count): they carry everything
         kept = lum[keep].sum()
         scale = float(lum.sum() / kept) if kept > 0 else 1.0
-        out = rgb[keep] * scale
+        out_c = out_c * scale
+    return keep, out_d, out_c, out_a, scale
+
+
+def prefix_index(ids, rgb, k, directions=None):
+    """(index, rgb, scale) of prefix_cells; without directions every kept sequence light's rgb
+    × scale instead (the uniform rescale: the total luminous power kept)."""
+    if directions is not None:
+        keep, _, out, _, scale = prefix_cells(ids, directions, rgb, k)
+        return keep, out, scale
+    n = len(ids)
+    keep, _, out, _, scale = prefix_cells(ids, np.tile([0.0, 0.0, 1.0], (n, 1)), rgb, k)
+    if keep is None:
+        return keep, out, scale
+    seq = ~outside_sequence(np.asarray(ids)[keep])
+    out = np.asarray(rgb, np.float64)[keep] * np.where(seq.any(), np.where(seq, scale, 1.0), scale)[:, None]
     return keep, out, scale
 
 
-def draw_prefix(ids, directions, rgb, k):
-    """(ids, directions, rgb, scale) of prefix_index's lights; k None or ≥ the count: the very
+def draw_prefix(ids, directions, rgb, k, angle=None):
+    """(ids, directions, rgb, scale) of prefix_cells' lights; k None or ≥ the count: the very
     same arrays (scale 1)."""
-    keep, out, scale = prefix_index(ids, rgb, k, directions)
+    keep, d, out, _, scale = prefix_cells(ids, directions, rgb, k, angle)
     if keep is None:
         return np.asarray(ids), np.asarray(directions), out, scale
-    return np.asarray(ids)[keep], np.asarray(directions)[keep], out, scale
+    return np.asarray(ids)[keep], d, out, scale
+
+
+def cut_lamps(lamps, k):
+    """(Lamps drawn, scale): prefix_cells of a light_sets.Lamps (the cells' directions, rgb
+    and angles; Cast Shadow of the kept light)."""
+    keep, d, out, ang, scale = prefix_cells(lamps.ids, lamps.directions, lamps.rgb, k, lamps.angle)
+    if keep is None:
+        return lamps, scale
+    return Lamps(lamps.ids[keep], d, out, ang, lamps.casts[keep]), scale
 
 
 class PreviewFrameStats:

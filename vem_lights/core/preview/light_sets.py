@@ -72,6 +72,41 @@ class Lamps:
                      self.rgb[index] if rgb is None else rgb, self.angle[index], self.casts[index])
 
 
+def cell_sun(directions, rgb, half, centres):
+    """(directions (k, 3), rgb (k, 3), half angles (k,)) of k Suns standing for lights (N, 3)
+    unit directions, rgb W/m², angular radii half (N,) rad, each light in the cell of its
+    nearest centre (k, 3). A cell's Sun keeps the cell's first moment, the vector Σ lum_i d_i:
+    direction its unit vector, rgb Σ rgb_i (d_i·d̂), so every normal that sees the whole cell
+    gets Σ E_i cos θ_i as before (exact for diffuse irradiance, not only for the total power),
+    and its angular radius covers the cell's spread: a cone of half-angle a uniformly filled
+    has |Σ d_i|/N = (1 + cos a)/2, so a = acos(2ρ − 1), ρ = |Σ lum_i d_i| / Σ lum_i, added in
+    quadrature to the members' own (power-weighted) radii. An empty or dark cell keeps its
+    centre, no power and radius 0."""
+    d = np.asarray(directions, np.float64)
+    c = np.asarray(rgb, np.float64)
+    cen = np.asarray(centres, np.float64)
+    k = len(cen)
+    cell = np.argmax(d @ cen.T, axis=1) if len(d) and k else np.zeros(0, int)
+    lum = np.maximum(c @ LUM, 0.0)
+    mom = np.zeros((k, 3))
+    np.add.at(mom, cell, lum[:, None] * d)
+    tot = np.zeros(k)
+    np.add.at(tot, cell, lum)
+    sq = np.zeros(k)
+    np.add.at(sq, cell, lum * np.asarray(half, np.float64) ** 2)
+    norm = np.linalg.norm(mom, axis=1)
+    ok = (tot > 0) & (norm > 1e-12 * np.maximum(tot, 1e-300))
+    out_d = cen.copy()
+    out_d[ok] = mom[ok] / norm[ok, None]
+    proj = np.einsum("ij,ij->i", d, out_d[cell]) if len(d) else np.zeros(0)
+    out_c = np.zeros((k, 3))
+    np.add.at(out_c, cell, c * proj[:, None])
+    rho = np.where(ok, norm / np.maximum(tot, 1e-300), 1.0)
+    spread = np.arccos(np.clip(2.0 * rho - 1.0, -1.0, 1.0))
+    own2 = np.where(tot > 0, sq / np.maximum(tot, 1e-300), 0.0)
+    return out_d, np.maximum(out_c, 0.0), np.minimum(np.sqrt(spread ** 2 + own2), np.pi / 2)
+
+
 def lamp_sets(lamps, high_count, shadow_count, fallback=True):
     """build_light_sets of a Lamps."""
     return build_light_sets(lamps.ids, lamps.directions, lamps.rgb, high_count, shadow_count,
@@ -127,17 +162,15 @@ def build_light_sets(ids, directions, rgb, high_count, shadow_count, angle=None,
     hd, hc = d[:nh], c[:nh].copy()
     lum = c @ LUM
     tot_l, tot_h = float(lum[seq].sum()), float(lum[:nh][seq[:nh]].sum())
+    half = np.clip(ang, 0.0, np.pi) / 2
+    h_half = half[:nh].copy()
     if tot_h > 0:
-        # Every sequence light's power goes to its nearest sequence light of H (its Voronoi
-        # cell), so power stays where the map has it: a small bright source split over a few
-        # lights keeps its power when only some of them are in H (a uniform rescale would
-        # scale the whole prefix by the share it happened to draw; with equal powers the two
-        # agree on average: Observation 1).
+        # Every sequence light goes to its nearest sequence light of H (its Voronoi cell), so
+        # power stays where the map has it; the cell is drawn as one Sun with its moments
+        # (cell_sun): the irradiance it gives every surface that sees all of it is the cell's.
         hs_idx = np.flatnonzero(seq[:nh])
-        cell = np.argmax(d[seq] @ d[hs_idx].T, axis=1)
-        agg = np.zeros((len(hs_idx), 3))
-        np.add.at(agg, cell, c[seq])
-        hc[hs_idx] = agg
+        hd = hd.copy()
+        hd[hs_idx], hc[hs_idx], h_half[hs_idx] = cell_sun(d[seq], c[seq], half[seq], hd[hs_idx])
         scale = tot_l / tot_h
     else:       # no sequence light in H (or no power in it): H carries everything
         kept = float(lum[:nh].sum())
@@ -156,8 +189,7 @@ def build_light_sets(ids, directions, rgb, high_count, shadow_count, angle=None,
             ls = np.where(np.isin(np.arange(n), owners), ls, -1)
         hs[owners] = np.arange(k)
         ls[owners] = np.arange(k)
-    half = np.clip(ang, 0.0, np.pi) / 2
-    return LightSets(hd, hc, hs, d, c, ls, scale, owners, half[:nh], half)
+    return LightSets(hd, hc, hs, d, c, ls, scale, owners, h_half, half)
 
 
 @dataclass
