@@ -29,12 +29,9 @@ LUM = np.array([0.2126, 0.7152, 0.0722])
 DIFFUSE_BOUND, GLOSSY_BOUND, CONTRAST_BOUND = 0.05, 0.10, 0.10
 # Cases that miss a bound today, and why (docs/preview.md, "Against Cycles").
 KNOWN_OPEN = {
-    ("courtyard_16", "diffuse"): "the same wide lamps: 5.05 %, their shadows (below)",
-    ("courtyard_16", "contrast"): "PCSS of a 90° disc from one map: the blocker search (≤ 16 texels, 5×5 taps) "
-                                  "loses its far-reaching partial occlusion: 25 % under",
-    ("courtyard_256", "contrast"): "N = 256 > |H| = 72: 72 maps stand for 256 lamps: 13 % over",
-    ("forest_256", "contrast"): "N > |H| = 72: 22 % under",
-    ("city_256", "contrast"): "N > |H| = 72: 27 % under",
+    ("courtyard_16", "diffuse"): "16 lamps of 20°–90° discs: 5.08 %, their shadows (below)",
+    ("courtyard_16", "contrast"): "PCSS of a 90° disc from one map: the blocker search and penumbra (≤ 16 "
+                                  "texels, 5×5 taps) lose its far-reaching partial occlusion: 25 % under",
 }
 
 

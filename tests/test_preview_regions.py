@@ -106,7 +106,7 @@ def test_light_sets_h_is_rescaled_prefix_in_id_order():
 
 def test_light_sets_keep_lights_outside_the_sequence_and_cast_shadow():
     """A hand-placed sun (FOREIGN_ID_BASE) and compact sources lead H at their own power, ahead
-    of the rescaled sequence prefix, and get the first maps; a lamp with Cast Shadow off has no
+    of the sequence prefix's cell Suns, and get the first maps; a lamp with Cast Shadow off has no
     map and borrows none (as Cycles renders it); angles give the maps' penumbra tangents."""
     rng = np.random.default_rng(11)
     for trial in range(5):
@@ -123,14 +123,20 @@ def test_light_sets_keep_lights_outside_the_sequence_and_cast_shadow():
         assert list(ids[order][:2]) == [SOURCE_ID_FIRST + 3, FOREIGN_ID_BASE], trial
         np.testing.assert_allclose(s.h_rgb[:2], rgb[order][:2])            # their own power
         seq = order[2:]
-        np.testing.assert_allclose((s.h_rgb[2:] @ LUM).sum(), (rgb[seq] @ LUM).sum(), rtol=1e-12)
+        # The sequence part of H keeps the sequence's luminous first moment (cell_sun).
+        dn = d / np.linalg.norm(d, axis=1, keepdims=True)
+        np.testing.assert_allclose(((s.h_rgb[2:] @ LUM)[:, None] * s.h_dirs[2:]).sum(0),
+                                   ((rgb[seq] @ LUM)[:, None] * dn[seq]).sum(0), atol=1e-9)
         c = casts[order]
         owners = np.flatnonzero(c[:8])[:4]
         np.testing.assert_array_equal(s.shadow_owner, owners)
         assert list(owners[:2]) == [0, 1]
         assert (s.l_shadow[~c] == -1).all() and (s.l_shadow[c] >= 0).all(), trial
         assert (s.h_shadow[~c[:8]] == -1).all() and (s.h_shadow[c[:8]] >= 0).all()
-        np.testing.assert_allclose(s.shadow_tan, np.tan(angle[order][owners] / 2))
+        # Maps' penumbrae: a lamp's own angle outside the sequence; a cell's Sun at least its own.
+        own = np.tan(angle[order][owners] / 2)
+        np.testing.assert_allclose(s.shadow_tan[:2], own[:2])
+        assert np.all(s.shadow_tan[2:] >= own[2:] - 1e-9)
 
 
 def test_tables_without_culling_are_one_row_of_everything():
@@ -175,7 +181,7 @@ def test_cap_cosine_is_the_clipped_disc_integral():
 
 def test_h_keeps_a_split_sun_where_it_is():
     """A sky of equal lights plus a sun split over four lights whose ids fall in and out of the
-    prefix (seeded families): H carries L's total, and the power within 10° of the sun in H is
+    prefix (seeded families): H carries L's first moment, and the power within 10° of the sun in H is
     L's there (each L light's power goes to its nearest H light), where a uniform rescale of the
     prefix would scale the sun by the share of its lights the prefix happened to hold."""
     rng = np.random.default_rng(8)
@@ -191,7 +197,9 @@ def test_h_keeps_a_split_sun_where_it_is():
             d[j] /= np.linalg.norm(d[j])
         rgb[np.r_[0, near]] = 1.0
         s = build_light_sets(ids, d, rgb, nh, 0)
-        np.testing.assert_allclose(s.h_rgb.sum(0), s.l_rgb.sum(0), rtol=1e-12)
+        lum = lambda c: c @ LUM
+        np.testing.assert_allclose((lum(s.h_rgb)[:, None] * s.h_dirs).sum(0),
+                                   (lum(s.l_rgb)[:, None] * s.l_dirs).sum(0), atol=1e-12)
         cone = lambda dirs: dirs @ sun >= np.cos(np.radians(10))
         in_l = s.l_rgb[cone(s.l_dirs)].sum()
         if cone(s.h_dirs).any():
