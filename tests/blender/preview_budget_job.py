@@ -91,26 +91,28 @@ def main(out, res):
         r["img_budget"] = img
     PreviewRenderer.illumination_pass = orig_pass
     engine.time = time
-    # An artificially slow stretch: the GPU wait of frames 6–11 takes 6 full frames longer. The
-    # target is met by every light otherwise, so N falls there and comes back after.
-    p.target_fps = 1.0 / (3.0 * r["t_full"])
-    orig = PreviewRenderer.finish
+    # An artificially slow stretch, on the virtual clock: frames 6–11 cost 6 full frames more
+    # (an injected stall). The target, 3 full frames, is met by every light otherwise, so N
+    # falls there and comes back after; the real passes draw every frame.
+    engine.time = clock
     slow = [0.0]
 
-    def finish(self, tex):
-        orig(self, tex)
-        time.sleep(slow[0])
+    def slow_pass(self, scene, sets, *a, **kw):
+        clock.now += COST_A + COST_B * len(sets.l_dirs) + slow[0]
+        return orig_pass(self, scene, sets, *a, **kw)
 
-    PreviewRenderer.finish = finish
+    PreviewRenderer.illumination_pass = slow_pass
+    p.target_fps = 1.0 / (3.0 * r["t_full_virtual"])
     lum, drawn, secs = [], [], []
     for i in range(40):
-        slow[0] = 6.0 * r["t_full"] if 6 <= i < 12 else 0.0
+        slow[0] = 6.0 * r["t_full_virtual"] if 6 <= i < 12 else 0.0
         img = render(sc, out, f"slow{i}")
         lum.append(float((img @ LUM).mean()))
         f = st.frames[-1]
         drawn.append(f.lights_drawn)
         secs.append(f.seconds)
-    PreviewRenderer.finish = orig
+    PreviewRenderer.illumination_pass = orig_pass
+    engine.time = time
     r["slow_lum"], r["slow_drawn"], r["slow_seconds"] = lum, drawn, secs
     r["slow_budget_s"] = 1.0 / p.target_fps
     p.frame_budget = False

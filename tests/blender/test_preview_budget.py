@@ -305,12 +305,12 @@ def test_engine_without_a_binding_budget_changes_nothing(job):
 
 
 def test_an_artificially_slow_stretch_cuts_n_and_it_comes_back_without_popping(job):
-    """Budget = 3 full-count frames: met by every light. Frames 6–11 wait 6 full frames longer
-    on the GPU (the engine's finish() made slow): the measured frame time drives N down there,
-    and back up after, growing by at most the controller's step a frame; the drawn power is kept
-    every frame (each kept light carries its Voronoi cell's power), so on the way back the
-    image's brightness stays within 3 % of the full count's (no popping; known open: see the
-    xfail) and always within 10 %."""
+    """Budget = 3 full-count frames of the virtual clock (preview_budget_job): met by every
+    light. Frames 6–11 cost 6 full frames more (an injected stall): the frame time drives N down there,
+    and back up after, growing by at most the controller's step a frame; each kept light is its
+    Voronoi cell's Sun (light_sets.cell_sun: the cell's irradiance), so from the fewest lights
+    on, the image's brightness stays within 3 % of the full count's every frame (no popping;
+    measured 0.8 % worst at 7 lights)."""
     total = int(job["total"][0])
     drawn, lum = [int(x) for x in job["slow_drawn"]], np.asarray(job["slow_lum"])
     print("\nN per frame:", drawn)
@@ -325,8 +325,4 @@ def test_an_artificially_slow_stretch_cuts_n_and_it_comes_back_without_popping(j
     back = lum[low:] / ref
     print("brightness / full, from the fewest lights on:", np.round(back, 4))
     print("largest change a frame on the way back:", float(np.abs(np.diff(back)).max()))
-    assert np.all(np.abs(back - 1) <= 0.10), back
-    if not np.all(np.abs(back - 1) <= 0.03):
-        # Known open: with ~20 lights the image is 2–4 % off the full count's (measured 1.9 %
-        # and 3.6 % in two runs; the cells keep the power, shadows and cosines still differ).
-        pytest.xfail(f"brightness on the way back within 3 %: worst {np.abs(back - 1).max():.3f}")
+    assert np.all(np.abs(back - 1) <= 0.03), back
