@@ -1,15 +1,22 @@
 #!/usr/bin/env python3
-"""Regenerate docs/benchmarks/ in one run (issue 8 items 4–5): error against N for every method
-(bench_accuracy), error against time per frame with the physical limit (bench_pareto),
-stability per sequence and method (bench_sequences), and the claims measured in this same run
-(claims.{json,md,png}) — each PASS or FAIL with its figures. The README's "## Results" block
-(between the results markers) is rewritten from them on a full run into docs/benchmarks.
+"""Regenerate docs/benchmarks/ in one run: error against N for every method (bench_accuracy),
+error against time per frame with the physical limit (bench_pareto), stability per sequence and
+method (bench_sequences), the claims measured in this same run (claims.{json,md,png}) — each PASS
+or FAIL with its figures — and, each by its own script, the disk metric's scene rendered in Cycles
+(cycles_shadow.py → report_cycles.py: cycles_shadow.{json,md}), error against N per HDRI as
+Blender renders the rig with the Cycles figures beside it (bench_accuracy_disk.py:
+accuracy_disk.{json,md,png}) and the error-targeted light count against the oracle N
+(bench_error_target.py: error_target.{json,md,png}). The README's "## Results" block (between the
+results markers) is rewritten from them whenever the output is docs/benchmarks; it says for each
+part when and at which code it was measured (run_all.json), so a part not rerun shows as stale.
 
-    bash scripts/benchmarks.sh            # full: 8 maps, N = 4 … 1024, 32-frame sequences
-    bash scripts/benchmarks.sh --quick    # minutes: 3 maps, N = 16, 64, 256 (Pareto 16, 64); 12 frames; no
-                                          # Kollig–Keller; writes to out/benchmarks-quick/
-Options: --out DIR, --frames T, --maps K, --skip-accuracy (reuse DIR/accuracy.json), --no-readme,
---replot (claims, tables, charts, README again from DIR/*.json), --tiny (the smoke test's seconds).
+    bash scripts/benchmarks.sh            # full: 8 maps, N = 4 … 1024, 32-frame sequences, Cycles at
+                                          # 128 spp on 8 HDRIs (hours on a shared 2-core machine)
+    bash scripts/benchmarks.sh --quick    # 3 maps, N = 16, 64, 256 (Pareto 16, 64); 12 frames; no
+                                          # Kollig–Keller; Cycles on 2 HDRIs at 32 spp; writes to out/benchmarks-quick/
+    bash scripts/benchmarks.sh --parts disk,error_target    # those parts only; the rest read back
+Options: --out DIR, --parts P,…, --frames T, --maps K, --skip-accuracy (reuse DIR/accuracy.json), --no-readme,
+--replot (claims, tables, charts, README again from DIR/*.json), --tiny (the smoke test's seconds; no Cycles).
 Nothing here is tuned to the data: thresholds are the issue's, methods run with their defaults.
 """
 import argparse
@@ -212,7 +219,77 @@ def claims_chart(claims, path, quick):
 
 # ---------------------------------------------------------------- README
 
-def readme_block(claims, pdoc, seqdoc, meta):
+def part_stamp(out, part, meta):
+    """'measured DATE, code C' of a part (run_all.json), 'measured in this run' for the parts of
+    this run, or 'stale: …' for a file run_all did not write from this code."""
+    entry = read_manifest(out)["parts"].get(part)
+    if part in meta.get("parts", ()):
+        return "measured in this run"
+    if entry:
+        stale = "" if entry["code"] == meta.get("code") else "**stale**: "
+        return f"{stale}measured {entry['when']}, code {entry['code']}"
+    try:
+        with open(os.path.join(out, PARTS[part]), encoding="utf-8") as fh:
+            m = json.load(fh).get("meta", {})
+        when = m.get("when") or m.get("date") or "an earlier run"
+    except (OSError, ValueError):
+        return "**not measured**"
+    return f"**stale**: measured {when} outside run_all"
+
+
+def disk_lines(out):
+    """Headline of accuracy_disk.json (ours against median cut on the disk metric) and of the
+    Cycles renders of cycles_shadow.json, or [] when there is none."""
+    lines = []
+    try:
+        with open(os.path.join(out, "accuracy_disk.json"), encoding="utf-8") as fh:
+            d = json.load(fh)
+        ratios = {}
+        for per in d["hdris"].values():
+            for n, r in per["ours"].items():
+                ratios.setdefault(int(n), []).append(r["shadow_disk"] / per["median_cut"][n]["shadow_disk"])
+        n_all = sum(len(v) for v in ratios.values())
+        n_ok = sum(r <= ACC_RATIO for v in ratios.values() for r in v)
+        lines.append(f"On the disk metric (each light a disk of its Sun angle), ours ≤ {ACC_RATIO} × median cut's shadow "
+                     f"error in **{n_ok} of {n_all}** cases ({len(d['hdris'])} HDRIs × N = "
+                     f"{', '.join(str(n) for n in sorted(ratios))}); worst ratio per N: " +
+                     ", ".join(f"N = {n}: {max(v):.2f}×" for n, v in sorted(ratios.items())) + ".")
+    except (OSError, ValueError, KeyError, TypeError, ZeroDivisionError):
+        pass
+    try:
+        with open(os.path.join(out, "cycles_shadow.json"), encoding="utf-8") as fh:
+            c = json.load(fh)
+        cells = []
+        for name, per in c["hdris"].items():
+            o, mc = per["methods"]["ours"], per["methods"]["median_cut"]
+            n = "64" if "64" in o else sorted(o, key=int)[0]
+            cells.append(f"{name} {100 * o[n]['rel_rms_unbiased']:.2f} % vs {100 * mc[n]['rel_rms_unbiased']:.2f} % "
+                         f"(noise floor {100 * per['noise_floor_block']:.2f} %)")
+        lines.append(f"In Cycles (the same scene rendered, world against rig, noise-free cross term), ours against median "
+                     f"cut at N = {n}: " + "; ".join(cells) + ".")
+    except (OSError, ValueError, KeyError, TypeError, IndexError):
+        pass
+    return lines
+
+
+def error_target_lines(out):
+    try:
+        with open(os.path.join(out, "error_target.json"), encoding="utf-8") as fh:
+            d = json.load(fh)
+        t = d["meta"]["target"]
+        st = d["still"]
+        ok = sum(r["chosen"] <= 1.3 * r["oracle"] and r["true"] <= t for r in st.values())
+        worst = max(r["chosen"] / r["oracle"] for r in st.values())
+        seq = [r for s in d.get("sequences", {}).values() for r in s["rows"]]
+        seq_ok = sum(r["chosen"] <= 1.3 * r["oracle"] and r["true"] <= t for r in seq)
+        return [f"Error-targeted light count (target {100 * t:g} %): chosen N within 1.3 × the oracle N and true error "
+                f"within the target on **{ok} of {len(st)}** HDRIs (largest chosen / oracle {worst:.2f})"
+                + (f", and on {seq_ok} of {len(seq)} sequence frames." if seq else ".")]
+    except (OSError, ValueError, KeyError, TypeError, ZeroDivisionError):
+        return []
+
+
+def readme_block(claims, pdoc, seqdoc, meta, out=DOCS):
     lim = pdoc["physical_limit"]
     n0 = 64 if 64 in pdoc["meta"]["ns"] else pdoc["meta"]["ns"][0]
     rows = []
@@ -233,10 +310,11 @@ def readme_block(claims, pdoc, seqdoc, meta):
             continue
         seq_rows.append(f"| {s} | " + " | ".join(f"{o[k]:.3g} / {cands[k][0]:.3g} ({cands[k][1]})"
                                                   for k, _, _ in SEQ_CLAIMS) + " |")
+    stamps = "; ".join(f"{part} ({SCRIPTS.get(part, 'run_all')}): {part_stamp(out, part, meta)}" for part in PARTS)
     lines = [README_BEGIN,
-             f"Measured in one run of `bash scripts/benchmarks.sh` ({meta['when']}, {meta['machine']}, code "
-             f"{meta.get('code', '?')}); method, metrics "
-             "and how to rerun: [docs/evaluation.md](docs/evaluation.md). Every figure below comes from one run.", "",
+             f"Written by `bash scripts/benchmarks.sh` (benchmarks/run_all.py, {meta['when']}, {meta['machine']}, code "
+             f"{meta.get('code', '?')}); method, metrics and how to rerun: [docs/evaluation.md](docs/evaluation.md). "
+             f"Each part's figures come from one run of it: {stamps}.", "",
              "![speed against accuracy](docs/benchmarks/pareto.png)", "",
              f"Speed against accuracy at N = {n0}, 256×128 maps, median over {len(pdoc['meta']['maps'])} bundled HDRIs "
              f"(reading the map once from memory: {1e6 * lim['stream_from_memory_s']:.0f} µs):", "",
@@ -249,7 +327,17 @@ def readme_block(claims, pdoc, seqdoc, meta):
              "[docs/benchmarks/claims.md](docs/benchmarks/claims.md), chart: "
              "[claims.png](docs/benchmarks/claims.png); stability per sequence: "
              "[sequences.md](docs/benchmarks/sequences.md); error against N: "
-             "[accuracy.md](docs/benchmarks/accuracy.md).", README_END]
+             "[accuracy.md](docs/benchmarks/accuracy.md).", "",
+             "As Blender renders the rig — error against N per HDRI for ours, median cut and variance minimisation "
+             "on the disk metric (solid) and in Cycles (dashed), [accuracy_disk.md](docs/benchmarks/accuracy_disk.md), "
+             "Cycles renders [cycles_shadow.md](docs/benchmarks/cycles_shadow.md):", "",
+             "![error against N, disk metric and Cycles](docs/benchmarks/accuracy_disk.png)", "",
+             *[x for line in disk_lines(out) for x in (line, "")],
+             "The error-targeted light count against the oracle N (the smallest N that meets the target, by search "
+             "with the exact metric), [error_target.md](docs/benchmarks/error_target.md):", "",
+             "![chosen N against oracle N](docs/benchmarks/error_target.png)", "",
+             *[x for line in error_target_lines(out) for x in (line, "")],
+             README_END]
     return "\n".join(lines)
 
 
@@ -294,17 +382,86 @@ def update_readme(block, path=os.path.join(ROOT, "README.md")):
         fh.write(text)
 
 
+# ---------------------------------------------------------------- parts run as their own scripts
+
+# What each part writes (its JSON is what a later run reuses when the part is not run again).
+PARTS = {"accuracy": "accuracy.json", "pareto": "pareto.json", "sequences": "sequences.json",
+         "cycles": "cycles_shadow.json", "disk": "accuracy_disk.json", "error_target": "error_target.json"}
+SCRIPTS = {"cycles": "cycles_shadow.py", "disk": "bench_accuracy_disk.py", "error_target": "bench_error_target.py"}
+MANIFEST = "run_all.json"
+
+
+def part_sizes(tiny, quick, k):
+    """Maps and counts each script part runs with: tiny (the smoke test's seconds), quick, full."""
+    names = list(paths.BUNDLED_HDRI_NAMES[:k])
+    if tiny:
+        return {"cycles": None, "disk": (names[:1], [16]), "error_target": (names[:1], None)}
+    if quick:
+        return {"cycles": (["courtyard", "forest"], [16, 64], 32), "disk": (names, [16, 64, 256]),
+                "error_target": (names, None)}
+    return {"cycles": (names, [16, 64, 256], 128), "disk": (names, [16, 64, 256]), "error_target": (names, 48)}
+
+
+def run_script(script, args, log=print):
+    """Run a benchmark script of this folder with this Python; its output streams through."""
+    import subprocess
+
+    cmd = [sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)), script), *map(str, args)]
+    log("$ " + " ".join(os.path.relpath(c, ROOT) if os.path.isabs(c) else c for c in cmd[1:]))
+    r = subprocess.run(cmd, cwd=ROOT)
+    if r.returncode != 0:
+        raise RuntimeError(f"{script} failed with exit status {r.returncode}")
+
+
+def run_cycles(out, sizes, log=print):
+    """benchmarks/cycles_shadow.py (the disk metric's scene in Cycles), merged by report_cycles.py
+    into OUT/cycles_shadow.{json,md}."""
+    names, counts, samples = sizes
+    raw = os.path.join(out, "cycles_shadow.run.json")
+    run_script("cycles_shadow.py", ["--hdri", *names, "--lights", *counts, "--samples", samples, "--json", raw], log)
+    run_script("report_cycles.py", ["--shadow", raw, "--out", out], log)
+    os.unlink(raw)
+
+
+def run_disk(out, sizes, log=print):
+    """benchmarks/bench_accuracy_disk.py: error against N per HDRI on the disk metric, with the
+    Cycles figures of OUT/cycles_shadow.json beside it when there are any."""
+    names, counts = sizes
+    cyc = os.path.join(out, "cycles_shadow.json")
+    run_script("bench_accuracy_disk.py", ["--maps", *names, "--lights", *counts, "--out", out,
+                                          *(["--cycles", cyc] if os.path.exists(cyc) else [])], log)
+
+
+def run_error_target(out, sizes, log=print):
+    """benchmarks/bench_error_target.py: chosen N against the oracle N (stills; sequences of
+    ``frames`` frames unless None)."""
+    names, frames = sizes
+    run_script("bench_error_target.py", ["--maps", *names, "--out", out,
+                                         *(["--frames", frames] if frames else ["--no-sequences"])], log)
+
+
+def read_manifest(out):
+    try:
+        with open(os.path.join(out, MANIFEST), encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return {"parts": {}}
+
+
 # ---------------------------------------------------------------- main
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="minutes, not the full run; writes out/benchmarks-quick")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--parts", default=",".join(PARTS),
+                    help="comma-separated parts to measure (default all: " + ", ".join(PARTS) + "); the others are "
+                    "read back from OUT/*.json and marked with the date they were measured")
     ap.add_argument("--frames", type=int, default=None, help="frames per sequence (32; quick 12; tiny 10)")
     ap.add_argument("--maps", type=int, default=None, help="use the first K bundled maps (8; quick 3)")
     ap.add_argument("--tiny", action="store_true", help="seconds: 1 map and sequences at 64×32, N 16, "
-                    "10 frames (the smoke test's configuration; figures mean nothing)")
-    ap.add_argument("--skip-accuracy", action="store_true", help="reuse OUT/accuracy.json")
+                    "10 frames, no Cycles (the smoke test's configuration; figures mean nothing)")
+    ap.add_argument("--skip-accuracy", action="store_true", help="reuse OUT/accuracy.json (= --parts without accuracy)")
     ap.add_argument("--no-readme", action="store_true")
     ap.add_argument("--replot", action="store_true", help="recompute claims, tables, charts and the README "
                     "block from OUT/*.json without measuring anything")
@@ -315,44 +472,92 @@ def main(argv=None):
     os.makedirs(out, exist_ok=True)
     if args.replot:
         return replot(out, args.no_readme)
+    parts = [p.strip() for p in args.parts.split(",") if p.strip()]
+    bad = sorted(set(parts) - set(PARTS))
+    if bad:
+        ap.error(f"--parts: unknown {', '.join(bad)}; choose from {', '.join(PARTS)}")
+    if args.skip_accuracy:
+        parts = [p for p in parts if p != "accuracy"]
     code = describe_code()          # before measuring: the tree may change while the run goes on
     t0 = time.perf_counter()
     timings = {}
+    manifest = read_manifest(out)
 
     def log(msg):
         print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", flush=True)
+
+    def done(part, t_start):
+        timings[f"{part}_s"] = time.perf_counter() - t_start
+        manifest["parts"][part] = {"when": time.strftime("%Y-%m-%d %H:%M"), "code": code, "quick": q, "tiny": tiny,
+                                   "seconds": round(timings[f"{part}_s"], 1)}
 
     factor = 16 if tiny else 4
     k = args.maps or (1 if tiny else 3 if q else len(paths.BUNDLED_HDRI_NAMES))
     maps, sanitized = bundled_maps(factor, paths.BUNDLED_HDRI_NAMES[:k])
     scene = metrics.ShadowScene()
     skip = ("kollig_keller",) if q else ()
+    need = lambda part: part in parts or not os.path.exists(os.path.join(out, PARTS[part]))  # noqa: E731
 
-    log(f"accuracy: {len(maps)} maps")
-    if args.skip_accuracy:
-        acc, acc_ns = load_accuracy(out)
-    else:
-        acc_ns = [16] if tiny else [16, 64, 256] if q else [2 ** j for j in range(2, 11)]
+    acc_ns = [16] if tiny else [16, 64, 256] if q else [2 ** j for j in range(2, 11)]
+    if need("accuracy"):
+        t1 = time.perf_counter()
+        log(f"accuracy: {len(maps)} maps")
         acc = accuracy(maps, sanitized, acc_ns, q, scene, out, log)
-    timings["accuracy_s"] = time.perf_counter() - t0
+        done("accuracy", t1)
+    else:
+        acc, acc_ns = load_accuracy(out)
 
-    log("pareto: speed against accuracy")
-    t1 = time.perf_counter()
-    exact = {n: bench_accuracy.exact_fields(m, scene) for n, m in maps.items()}
-    pdoc = bench_pareto.build(maps, (16,) if tiny else (16, 64) if q else (16, 64, 256), 1 if tiny else 2 if q else 3,
-                              skip, exact, scene, log=log)
-    timings["pareto_s"] = time.perf_counter() - t1
+    if need("pareto"):
+        log("pareto: speed against accuracy")
+        t1 = time.perf_counter()
+        exact = {n: bench_accuracy.exact_fields(m, scene) for n, m in maps.items()}
+        pdoc = bench_pareto.build(maps, (16,) if tiny else (16, 64) if q else (16, 64, 256), 1 if tiny else 2 if q else 3,
+                                  skip, exact, scene, log=log)
+        done("pareto", t1)
+    else:
+        pdoc = load_pareto(out)
 
-    log("sequences: stability")
-    t1 = time.perf_counter()
-    seqdoc = bench_sequences.build(args.frames or (10 if tiny else 12 if q else 32), n=16 if tiny else 64,
-                                   skip=skip, factor=factor, log=log,
-                                   kinds=("pan", "fluorescent flicker") if tiny else None)
-    timings["sequences_s"] = time.perf_counter() - t1
+    if need("sequences"):
+        log("sequences: stability")
+        t1 = time.perf_counter()
+        seqdoc = bench_sequences.build(args.frames or (10 if tiny else 12 if q else 32), n=16 if tiny else 64,
+                                       skip=skip, factor=factor, log=log,
+                                       kinds=("pan", "fluorescent flicker") if tiny else None)
+        done("sequences", t1)
+    else:
+        seqdoc = load_sequences(out)
+
+    sizes = part_sizes(tiny, q, k)
+    for part, func in (("cycles", run_cycles), ("disk", run_disk), ("error_target", run_error_target)):
+        if part not in parts or sizes[part] is None:
+            continue
+        log(f"{part}: benchmarks/{SCRIPTS[part]}")
+        t1 = time.perf_counter()
+        func(out, sizes[part], log)
+        done(part, t1)
+    write_json(os.path.join(out, MANIFEST), manifest)
 
     meta = {"when": time.strftime("%Y-%m-%d %H:%M"), "machine": machine(), "quick": q, "tiny": tiny,
-            "baselines": seqdoc["meta"]["baselines"], "timings": timings, "code": code}
+            "baselines": seqdoc["meta"]["baselines"], "timings": timings, "code": code, "parts": parts}
     return finish(out, acc, acc_ns, pdoc, seqdoc, meta, write_readme=not q and not args.no_readme, log=log)
+
+
+def load_pareto(out):
+    with open(os.path.join(out, "pareto.json"), encoding="utf-8") as fh:
+        pdoc = json.load(fh)
+    for v in pdoc["results"].values():
+        v["by_n"] = {int(n): c for n, c in v["by_n"].items()}
+    return pdoc
+
+
+def load_sequences(out):
+    with open(os.path.join(out, "sequences.json"), encoding="utf-8") as fh:
+        seqdoc = json.load(fh)
+    for v in seqdoc["sequences"].values():     # labels of per-frame methods follow the code
+        for k, r in v["results"].items():
+            if "failed" not in r and r.get("filter") is None and r.get("delay_frames") == 0:
+                r["implementation"] = implementation(k)
+    return seqdoc
 
 
 def describe_code():
@@ -374,20 +579,12 @@ def describe_code():
 def replot(out, no_readme):
     """Claims, tables, charts and README block again from the JSON of the last run in out."""
     acc, acc_ns = load_accuracy(out)
-    with open(os.path.join(out, "pareto.json"), encoding="utf-8") as fh:
-        pdoc = json.load(fh)
-    for v in pdoc["results"].values():
-        v["by_n"] = {int(n): c for n, c in v["by_n"].items()}
-    with open(os.path.join(out, "sequences.json"), encoding="utf-8") as fh:
-        seqdoc = json.load(fh)
-    for v in seqdoc["sequences"].values():     # labels of per-frame methods follow the code
-        for k, r in v["results"].items():
-            if "failed" not in r and r.get("filter") is None and r.get("delay_frames") == 0:
-                r["implementation"] = implementation(k)
+    pdoc, seqdoc = load_pareto(out), load_sequences(out)
     with open(os.path.join(out, "claims.json"), encoding="utf-8") as fh:
         meta = json.load(fh)["meta"]
     if "code" not in meta or os.environ.get("VEM_BENCH_CODE"):
         meta["code"] = describe_code()
+    meta["parts"] = []
     return finish(out, acc, acc_ns, pdoc, seqdoc, meta, write_readme=not meta["quick"] and not no_readme)
 
 
@@ -401,7 +598,7 @@ def finish(out, acc, acc_ns, pdoc, seqdoc, meta, write_readme, log=print):
         fh.write(claims_markdown(claims, meta))
     claims_chart(claims, os.path.join(out, "claims.png"), meta["quick"])
     if write_readme and os.path.abspath(out) == os.path.abspath(DOCS):
-        update_readme(readme_block(claims, pdoc, seqdoc, meta))
+        update_readme(readme_block(claims, pdoc, seqdoc, meta, out))
         log("README.md: Results block rewritten")
     n_pass = sum(c["pass"] for c in claims if not c.get("info"))
     n_all = sum(1 for c in claims if not c.get("info"))

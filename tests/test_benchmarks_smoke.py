@@ -21,8 +21,15 @@ def test_harness_tiny_run_writes_valid_outputs(tmp_path):
     for stem in ("accuracy", "pareto", "sequences", "claims"):
         assert (out / f"{stem}.json").is_file(), stem
         assert (out / f"{stem}.md").read_text(encoding="utf-8").startswith("# ")
-    for png in ("pareto.png", "sequences.png", "claims.png", "accuracy_irradiance.png"):
+    for png in ("pareto.png", "sequences.png", "claims.png", "accuracy_irradiance.png",
+                "accuracy_disk.png", "error_target.png"):     # the last two: their own scripts, run by run_all
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
+    for stem in ("accuracy_disk", "error_target"):
+        _strict_json(out / f"{stem}.json")
+        assert (out / f"{stem}.md").read_text(encoding="utf-8").startswith("# ")
+    parts = _strict_json(out / "run_all.json")["parts"]
+    assert {"accuracy", "pareto", "sequences", "disk", "error_target"} <= set(parts)
+    assert all(p["code"] and p["when"] and p["tiny"] for p in parts.values())
 
     claims = _strict_json(out / "claims.json")["claims"]
     groups = {c["group"] for c in claims}
@@ -44,3 +51,21 @@ def test_harness_tiny_run_writes_valid_outputs(tmp_path):
         assert "failed" not in v["results"]["ours"], v["results"]["ours"]
     # The README is rewritten only by a full run into docs/benchmarks, never by --tiny.
     assert "results:begin" not in r.stdout
+
+    # The README block names when each part was measured, links the disk-metric and
+    # error-target charts, and marks a part measured at other code as stale.
+    import importlib
+    import sys
+
+    sys.path.insert(0, os.path.join(ROOT, "benchmarks"))
+    run_all = importlib.import_module("run_all")
+    meta = _strict_json(out / "claims.json")["meta"]
+    acc, acc_ns = run_all.load_accuracy(str(out))
+    pdoc, seqdoc = run_all.load_pareto(str(out)), run_all.load_sequences(str(out))
+    block = run_all.readme_block(claims, pdoc, seqdoc, meta, str(out))
+    assert "docs/benchmarks/accuracy_disk.png" in block and "docs/benchmarks/error_target.png" in block
+    for part in ("accuracy", "pareto", "sequences", "disk", "error_target"):
+        assert f"{part} ({run_all.SCRIPTS.get(part, 'run_all')}): measured in this run" in block, part
+    assert "cycles (cycles_shadow.py): **not measured**" in block
+    later = run_all.readme_block(claims, pdoc, seqdoc, dict(meta, parts=[], code="other"), str(out))
+    assert f"disk (bench_accuracy_disk.py): **stale**: measured {parts['disk']['when']}" in later

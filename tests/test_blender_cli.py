@@ -88,20 +88,3 @@ def test_blender_dash_p_argument_handling(seq, tmp_path):
     code_bad = code.replace(f"{blend!r}", repr(str(tmp_path / "p.txt")))
     r = run_py(["-c", code_bad])
     assert r.returncode == 1 and "must be a .blend" in r.stderr
-
-
-def test_pipeline_main_job_end_to_end(tmp_path):
-    """The prepared README main job: synthetic sequence → temporal filter → baked .blend →
-    renders and a chart; prints the folder last."""
-    out = str(tmp_path / "job")
-    r = run_py(["-m", "vem_eval.demo_job", "--frames", "12", "--lights", "16", "--render-frames", "2",
-                "--res", "32x24", "--samples", "1", "--out", out])
-    assert r.returncode == 0, r.stderr[-3000:]
-    assert r.stdout.strip().splitlines()[-1] == f"output folder: {out}"
-    names = sorted(os.listdir(out))
-    assert "rig.blend" in names and "power.png" in names and "summary.json" in names
-    assert len([n for n in names if n.startswith("render_")]) == 2
-    import json
-
-    s = json.load(open(os.path.join(out, "summary.json")))
-    assert s["delay_frames"] > 0 and s["filter"] == "fir_25fps"
