@@ -19,8 +19,9 @@ from dataclasses import replace
 from .demo import flicker
 from .demo import sequence as demo_sequence
 
-# Renders: large enough to judge at a glance, denoised; ~1 min each on a quiet 2-core machine.
-COMPARE_RES, COMPARE_SAMPLES = (480, 270), 32
+# Renders: large enough to judge at a glance, denoised (about 70 s of CPU for each world render,
+# 25 s for the rig's, on the 2-core development machine).
+COMPARE_RES, COMPARE_SAMPLES = (640, 360), 32
 STRIP_RES, STRIP_SAMPLES, STRIP_FRAMES = (320, 180), 16, 4
 
 
@@ -92,20 +93,26 @@ def run(out, hdri="courtyard", frames=75, lights=None, fir=None, compare_frame=N
     wall0, cpu0 = time.perf_counter(), time.process_time()
     out = os.path.abspath(out)
     os.makedirs(out, exist_ok=True)
-    seconds = {}
+    seconds, cpu = {}, {}
+    clock = {}
 
-    t0 = time.perf_counter()
+    def phase(name):
+        """Wall and process CPU seconds (every thread: Cycles renders on all cores) since the last call."""
+        now = (time.perf_counter(), time.process_time())
+        last = clock.get("last", (wall0, cpu0))
+        seconds[name], cpu[name] = now[0] - last[0], now[1] - last[1]
+        clock["last"] = now
+
     seq = demo_sequence.make(hdri, frames)
-    seconds["sequence"] = time.perf_counter() - t0
+    phase("sequence")
 
     # The default pipeline, as the bake operator runs it.
     s = _settings(lights, fir, seq.fps)
     temporal = make_temporal(s)
     pipe = _timed_pipeline(seq.maps, temporal, seq.fps, seq.name)
     job = BakeJob(pipe)
-    t0 = time.perf_counter()
     job.run(progress=Progress("sampling"))
-    seconds["sample_filter"] = time.perf_counter() - t0
+    phase("sample_filter")
     stream = [l for _, _, l in job.frames]
     delay = float(pipe.delay_frames)
     counts = [int(l.meta.get("n", len(l))) for l in stream]
@@ -113,14 +120,13 @@ def run(out, hdri="courtyard", frames=75, lights=None, fir=None, compare_frame=N
     estimates = [l.meta.get("raw", l).meta.get("render_error") for l in stream]
 
     # The paper's configuration on the same frames, and the floor.
-    t0 = time.perf_counter()
     n_paper = int(np.median(counts))
     paper, paper_delay, paper_cpu = _run_stream(_paper_settings(seq.fps, n_paper), seq.maps)
     static = replace(s, fir_preset="NONE", light_count_mode="FIXED")
     floor = demo_sequence.floor_stream(seq, lambda m, n: make_temporal(replace(static, light_count=n)).step(m),
                                        counts[0])
     flick = flicker.score({"default": (stream, delay), "paper": (paper, paper_delay), "floor": (floor, 0.0)}, seq)
-    seconds["flicker"] = time.perf_counter() - t0
+    phase("flicker")
 
     # Bake into the demo set.
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -129,9 +135,8 @@ def run(out, hdri="courtyard", frames=75, lights=None, fir=None, compare_frame=N
     demo_set.build(scene)
     compare.black_world(scene)
     blend = os.path.join(out, "rig.blend")
-    t0 = time.perf_counter()
     rep = bake.finish(scene, job, replace(Settings(), bake_blend_path=blend), frame_start=1)
-    seconds["bake_and_save"] = time.perf_counter() - t0
+    phase("bake_and_save")
     fs = int(scene.frame_start)
     last = len(seq) - 1 - int(np.ceil(delay))       # the last map a scene frame shows
     f = int(compare_frame) if compare_frame is not None else int(round(last / 3))
@@ -141,28 +146,27 @@ def run(out, hdri="courtyard", frames=75, lights=None, fir=None, compare_frame=N
     # World against rig at map frame f (scene frame fs + f: the bake compensated the delay).
     compare.configure(scene, res, samples)
     steady = np.ascontiguousarray(seq.maps[f] * np.float32(seq.steady_scale()[f]))
-    t0 = time.perf_counter()
     cmp_measures, cmp_images, cmp_paths = compare.compare_frame(scene, steady, fs + f, out, f"frame{f:03d}")
-    seconds["render_compare"] = time.perf_counter() - t0
+    phase("render_compare")
     rig_f = stream[f + int(round(delay))]
     disk = {"rig": shadow_disk.shadow_disk_error(rig_f, rgb=steady)}
 
     # A few rig frames over the shot.
     strip = []
-    t0 = time.perf_counter()
     if strip_frames > 0:
         compare.configure(scene, strip_res, strip_samples)
         bar = Progress("rendering")
         picks = np.unique(np.linspace(0, last, strip_frames).round().astype(int))
         for k, g in enumerate(picks):
             stem = os.path.join(out, f"rig_frame{int(g):03d}")
+            scene.frame_set(fs + int(g))
             compare.render(scene, stem, 1)
             os.unlink(stem + ".exr")
             strip.append({"frame": int(g), "png": stem + ".png",
                           "sun_elevation_deg": float(np.degrees(np.arcsin(np.clip(seq.sun_direction[g][2], -1, 1)))),
                           "sun_irradiance": float(seq.sun_irradiance[g])})
             bar(k + 1, len(picks))
-    seconds["render_strip"] = time.perf_counter() - t0
+    phase("render_strip")
 
     summary = {
         "sequence": {"name": seq.name, "hdri": hdri, "frames": len(seq), "fps": seq.fps,
@@ -185,12 +189,10 @@ def run(out, hdri="courtyard", frames=75, lights=None, fir=None, compare_frame=N
                     "disk_metric": disk, "lights": len(rig_f),
                     "files": {k: os.path.basename(v) + ("" if k == "map" else ".png") for k, v in cmp_paths.items()}},
         "strip": strip, "blend": blend, "bad_frames": rep["bad_frames"],
-        "machine": report.machine(), "seconds": seconds}
-    t0 = time.perf_counter()
+        "machine": report.machine(), "seconds": seconds, "cpu_seconds": cpu}
     files = report.write(out, summary, cmp_images, pipe.cpu_s)
-    seconds["report"] = time.perf_counter() - t0
-    seconds["total_wall"] = time.perf_counter() - wall0
-    seconds["total_process_cpu"] = time.process_time() - cpu0
+    phase("report")
+    seconds["total"], cpu["total"] = time.perf_counter() - wall0, time.process_time() - cpu0
     report.write_summary(out, summary, files)
 
     c = cmp_measures.get("set", {})
@@ -201,7 +203,8 @@ def run(out, hdri="courtyard", frames=75, lights=None, fir=None, compare_frame=N
         f"(Cycles noise floor {100 * c.get('floor', float('nan')):.2f} %), disk metric {100 * disk['rig']:.2f} %")
     log(f"irradiance flicker: default {flick['default']['flicker_pct']:.3f} %, paper {flick['paper']['flicker_pct']:.3f} %, "
         f"floor {flick['floor']['flicker_pct']:.3f} %")
-    log(f"wall time {seconds['total_wall']:.0f} s")
+    log(f"wall time {seconds['total']:.0f} s, process CPU {cpu['total']:.0f} s (renders "
+        f"{cpu['render_compare'] + cpu['render_strip']:.0f} s)")
     for p in [blend, *files.values(), *(os.path.join(out, n) for n in ("summary.json", "summary.md", "index.html"))]:
         log(f"wrote {p}")
     log(f"output folder: {out}")

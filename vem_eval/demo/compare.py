@@ -26,7 +26,7 @@ SURFACES = {"VEM Set Plane": (1, "floor plane (diffuse, shadows)"),
 
 def configure(scene, res, samples, denoise=True, bounces=4):
     """Cycles on the CPU with fixed samples (no adaptive stop: both renders get the same), the
-    denoiser, ``bounces`` light bounces, a transparent film."""
+    denoiser, ``bounces`` light bounces, no clamping, a transparent film."""
     c = scene.cycles
     scene.render.engine = "CYCLES"
     c.device = "CPU"
@@ -37,6 +37,9 @@ def configure(scene, res, samples, denoise=True, bounces=4):
     c.diffuse_bounces = c.glossy_bounces = min(int(bounces), 2)
     c.transmission_bounces = c.transparent_max_bounces = c.volume_bounces = 0
     c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
+    # A rig is dozens of Suns and nothing else: picking one by power costs a third of the
+    # light tree's time per sample here (the expected image is the same).
+    c.use_light_tree = False
     scene.render.resolution_x, scene.render.resolution_y = (int(v) for v in res)
     scene.render.resolution_percentage = 100
     scene.render.film_transparent = True

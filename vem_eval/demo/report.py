@@ -79,7 +79,7 @@ def compare_chart(path, summary, images):
     files = c["files"]
     out = os.path.dirname(path)
     axes[0, 0].imshow(mpimg.imread(os.path.join(out, files["world"])))
-    axes[0, 0].set_title("lit by the world (the frame's environment map)", fontsize=9)
+    axes[0, 0].set_title("lit by the world: the frame's environment map (steady light)", fontsize=9)
     axes[0, 1].imshow(mpimg.imread(os.path.join(out, files["rig"])))
     s = m.get("set", {})
     axes[0, 1].set_title(f"lit by the rig: {c['lights']} Sun lamps, black world", fontsize=9)
@@ -87,14 +87,16 @@ def compare_chart(path, summary, images):
     axes[1, 0].set_title(f"|rig − world|: {_pct(s.get('rig_vs_world', np.nan))} relative RMS", fontsize=9)
     axes[1, 1].imshow(diff(w2), cmap="magma", vmin=0, vmax=SCALE_PCT)
     axes[1, 1].set_title(f"noise floor |world seed 2 − world|: {_pct(s.get('floor', np.nan))}", fontsize=9)
-    cb = fig.colorbar(im, ax=axes[1, :].tolist(), shrink=0.8, pad=0.01)
-    cb.set_label("|Δ luminance| / mean, %", fontsize=8)
+    fig.subplots_adjust(left=0.01, right=0.9, top=0.84, bottom=0.02, wspace=0.03, hspace=0.14)
+    box = axes[1, 1].get_position()
+    cb = fig.colorbar(im, cax=fig.add_axes([0.915, box.y0, 0.015, box.height]))
+    cb.set_label("|Δ luminance| / mean luminance, %", fontsize=8)
+    cb.ax.tick_params(labelsize=7)
     lines = [f"{k}: rig {_pct(v['rig_vs_world'])} (floor {_pct(v['floor'])}, brightness {v['brightness_ratio']:.3f}×)"
              for k, v in m.items() if k != "set"]
     fig.suptitle(f"map frame {c['map_frame']} (sun {c['sun_elevation_deg']:.1f}° up), Cycles {c['resolution'][0]}×"
                  f"{c['resolution'][1]}, {c['samples']} spp denoised — disk metric of this rig "
                  f"{_pct(c['disk_metric']['rig'])}\n" + "\n".join(lines), fontsize=8)
-    fig.subplots_adjust(left=0.01, right=0.9, top=0.84, bottom=0.02, wspace=0.03, hspace=0.14)
     fig.savefig(path)
     plt.close(fig)
 
@@ -140,7 +142,14 @@ def lights_chart(path, summary):
            label="lamps in the frame (N + source lights + cross-fades)")
     a.set_ylabel("lights", fontsize=8)
     a.set_ylim(bottom=0)
-    a.legend(fontsize=7)
+    a.legend(fontsize=7, loc="lower left")
+    est = [np.nan if e is None else 100 * e for e in li["estimated_error"]]
+    if np.isfinite(est).any():      # an error-targeted count: the estimate it steers by
+        a2 = a.twinx()
+        a2.plot(t, est, color="0.4", lw=0.8, ls="--", label="estimated rendered error, %")
+        a2.set_ylabel("estimated error, %", fontsize=8)
+        a2.set_ylim(bottom=0)
+        a2.legend(fontsize=7, loc="lower right")
     st = summary["settings"]
     mode = (f"AUTO, error target {st['error_target_pct']:g} %, at most {st['light_count']}"
             if st["light_count_mode"] == "AUTO" else f"{st['light_count_mode']} {st['light_count']}")
@@ -212,7 +221,7 @@ def _figures(summary):
     for k, v in c["measures"].items():
         if k != "set":
             rows.append((f"… {k}", f"{_pct(v['rig_vs_world'])} (floor {_pct(v['floor'])})",
-                         f"the same over that surface's pixels (object index pass); brightness rig/world "
+                         f"the same over the pixels whose centre ray hits that surface first; brightness rig/world "
                          f"{v['brightness_ratio']:.3f}"))
     rows += [("disk metric of that frame's rig", _pct(c["disk_metric"]["rig"]),
               "vem_eval.metrics.shadow_disk: plane under a sphere, each light a disk of its Sun angle, against "
@@ -245,14 +254,14 @@ def write_summary(out, summary, files):
     with open(os.path.join(out, "summary.json"), "w", encoding="utf-8") as fh:
         json.dump(summary, fh, indent=1, default=float)
     rows = _figures(summary)
-    sec = summary["seconds"]
+    sec, cpu = summary["seconds"], summary["cpu_seconds"]
     head = (f"Sequence: {summary['sequence']['name']} ({summary['sequence']['frames']} frames, "
             f"{summary['sequence']['map'][0]}×{summary['sequence']['map'][1]} maps). Settings: the add-on's defaults "
             f"(core/pipeline/settings.DEFAULTS): estimator {summary['settings']['estimator']}, warp "
             f"{summary['settings']['warp']}, filter {summary['filter']} (delay {summary['delay_frames']:g} frames, "
             f"compensated in the bake). Baked rig: rig.blend.")
-    when = (f"Wall time {sec.get('total_wall', 0):.0f} s (process CPU {sec.get('total_process_cpu', 0):.0f} s) on "
-            f"{machine_line(summary['machine'])}; renders {sec['render_compare'] + sec['render_strip']:.0f} s.")
+    when = (f"Wall time {sec['total']:.0f} s, process CPU {cpu['total']:.0f} s (every thread; the renders "
+            f"{cpu['render_compare'] + cpu['render_strip']:.0f} s of it) on {machine_line(summary['machine'])}.")
     md = ["# vem-lights main job", "", head, "", when, "", "| figure | value | how measured |", "|---|---|---|"]
     md += [f"| {a} | {b} | {c} |" for a, b, c in rows]
     md += ["", "| file | what |", "|---|---|"]
