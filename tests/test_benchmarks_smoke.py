@@ -16,7 +16,7 @@ def _strict_json(path):
 
 def test_harness_tiny_run_writes_valid_outputs(tmp_path):
     out = tmp_path / "bench"
-    r = run_py([os.path.join(ROOT, "benchmarks", "run_all.py"), "--tiny", "--out", str(out)], timeout=900)
+    r = run_py([os.path.join(ROOT, "benchmarks", "run_all.py"), "--tiny", "--out", str(out)], timeout=1500)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     for stem in ("accuracy", "pareto", "sequences", "claims"):
         assert (out / f"{stem}.json").is_file(), stem

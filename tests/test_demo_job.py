@@ -139,3 +139,22 @@ def test_main_job_end_to_end(tmp_path):
         assert f"src='{png}'" in page and f"({png})" in md, png
     for figure in ("chosen N", "time per frame", "rig against world", "Cycles noise floor", "irradiance flicker, paper"):
         assert figure in page and figure in md, figure
+
+
+def test_demo_set_world_is_black():
+    """The set lit by lamps alone: its world emits nothing (a Blender 5 node world's Background
+    is 0.05 grey unless set), in an empty scene and over a scene that had a grey world."""
+    code = ("import bpy\n"
+            "from vem_lights.blender import demo_set\n"
+            "for empty in (True, False):\n"
+            "    bpy.ops.wm.read_factory_settings(use_empty=empty)\n"
+            "    sc = bpy.context.scene\n"
+            "    demo_set.build(sc)\n"
+            "    w = sc.world\n"
+            "    bg = [n for n in w.node_tree.nodes if n.type == 'BACKGROUND']\n"
+            "    assert bg and all(n.inputs['Strength'].default_value == 0.0 or\n"
+            "                      max(n.inputs['Color'].default_value[:3]) == 0.0 for n in bg), w.name\n"
+            "    assert not any(n.inputs['Color'].links for n in bg)\n"
+            "print('black')\n")
+    r = run_py(["-c", code])
+    assert r.returncode == 0 and "black" in r.stdout, r.stderr[-2000:]

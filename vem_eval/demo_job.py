@@ -133,7 +133,6 @@ def run(out, hdri="courtyard", frames=75, lights=None, fir=None, compare_frame=N
     scene = bpy.context.scene
     scene.render.fps, scene.render.fps_base = int(round(seq.fps)), 1.0
     demo_set.build(scene)
-    compare.black_world(scene)
     blend = os.path.join(out, "rig.blend")
     rep = bake.finish(scene, job, replace(Settings(), bake_blend_path=blend), frame_start=1)
     phase("bake_and_save")

@@ -73,20 +73,6 @@ def surface_index(scene):
     return out
 
 
-def black_world(scene):
-    """The scene's world emitting nothing (a node world's Background too: a new world in
-    Blender 5 is a 0.05 grey Background node, which would light the set)."""
-    w = scene.world
-    w.color = (0.0, 0.0, 0.0)
-    if w.node_tree is not None:
-        for n in w.node_tree.nodes:
-            if n.type == "BACKGROUND":
-                n.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-                n.inputs["Strength"].default_value = 0.0
-                for link in list(n.inputs["Color"].links):
-                    w.node_tree.links.remove(link)
-
-
 def write_exr(path, rgb):
     import OpenImageIO as oiio
 

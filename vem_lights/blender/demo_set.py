@@ -52,7 +52,20 @@ def build(scene):
     cam.data.lens = 40
     scene.collection.objects.link(cam)
     scene.camera = cam
-    if scene.world is None:
-        scene.world = bpy.data.worlds.new("VEM Black")
-    scene.world.color = (0.0, 0.0, 0.0)
+    scene.world = black_world()
     return cam
+
+
+def black_world(name="VEM Black"):
+    """A world that emits nothing. A new world in Blender 5 is a node world whose Background
+    emits 0.05 grey, which would light the set beside the lamps: its colour and strength go to 0."""
+    w = bpy.data.worlds.get(name) or bpy.data.worlds.new(name)
+    w.color = (0.0, 0.0, 0.0)
+    if w.node_tree is not None:
+        for n in w.node_tree.nodes:
+            if n.type == "BACKGROUND":
+                for link in list(n.inputs["Color"].links):
+                    w.node_tree.links.remove(link)
+                n.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+                n.inputs["Strength"].default_value = 0.0
+    return w
