@@ -85,14 +85,15 @@ def implementation(method, kwargs=None):
 
 
 def min_time(fn, reps=3, budget_s=None):
-    """Fastest of ``reps`` calls of fn() in seconds (each call timed alone: other jobs on a shared
-    machine inflate the mean, rarely the minimum); stops early once ``budget_s`` is spent after
-    the first call. Returns (seconds, last result)."""
+    """Fastest of ``reps`` calls of fn() in CPU seconds of this process (every thread: numpy's
+    BLAS may use two), each call timed alone — other jobs on a shared machine inflate wall time
+    many times over, CPU time and the minimum far less; stops early once ``budget_s`` is spent
+    after the first call. Returns (seconds, last result)."""
     best, out, spent = math.inf, None, 0.0
     for i in range(max(1, int(reps))):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         out = fn()
-        dt = time.perf_counter() - t0
+        dt = time.process_time() - t0
         best, spent = min(best, dt), spent + dt
         if budget_s is not None and spent > budget_s:
             break
