@@ -131,7 +131,7 @@ def test_main_job_end_to_end(tmp_path):
     assert 0 < m["rig_vs_world"] < 1 and 0 < m["floor"] < 1 and m["pixels"] > 48 * 27 // 2
     assert {"glossy metal sphere", "diffuse sphere", "floor plane (diffuse, shadows)"} <= set(s["compare"]["measures"])
     for k in ("default", "paper", "floor"):
-        assert s["flicker"][k]["flicker_pct"] > 0
+        assert s["flicker"][k]["flicker_pct"] > 0 and s["flicker"][k]["capture_flicker_pct"] > 0
     assert len(s["time_per_frame"]["default_cpu_ms"]) == 12 and len(s["lights"]["n_per_frame"]) == 12
     page = open(os.path.join(out, "index.html"), encoding="utf-8").read()
     md = open(os.path.join(out, "summary.md"), encoding="utf-8").read()
@@ -158,3 +158,22 @@ def test_demo_set_world_is_black():
             "print('black')\n")
     r = run_py(["-c", code])
     assert r.returncode == 0 and "black" in r.stdout, r.stderr[-2000:]
+
+
+def test_floor_against_the_capture_carries_the_gain(seq):
+    """Against the captured map the floor's lights carry each frame's gain: scored as 'floor',
+    the steady floor scores what the same lights times gain / steady level score as any stream,
+    and far less than the steady lights do against the capture."""
+    from vem_eval.demo import flicker
+    from vem_eval.demo.sequence import floor_stream
+    from vem_eval.metrics.normals import fibonacci_sphere
+    from vem_lights.core.lights import Lights
+    from vem_lights.core.sampling import sampler
+
+    nrm = fibonacci_sphere(64)
+    floor = floor_stream(seq, lambda m, n: sampler.sample_lights(m, n), 32)
+    following = [Lights(l.ids, l.directions, l.rgb / s, l.solid_angle) for l, s in zip(floor, seq.steady_scale())]
+    res = flicker.score({"floor": (floor, 0), "following": (following, 0), "steady": (floor, 0)}, seq, nrm)
+    assert res["floor"]["capture_flicker_pct"] == pytest.approx(res["following"]["capture_flicker_pct"], rel=1e-12)
+    assert res["floor"]["flicker_pct"] == pytest.approx(res["steady"]["flicker_pct"], rel=1e-12)
+    assert res["steady"]["capture_flicker_pct"] > 3 * res["floor"]["capture_flicker_pct"]

@@ -200,8 +200,8 @@ def run(out, hdri="courtyard", frames=75, lights=None, fir=None, compare_frame=N
         f"ms/frame (thread CPU, median)")
     log(f"frame {f}: rig against world {100 * c.get('rig_vs_world', float('nan')):.2f} % "
         f"(Cycles noise floor {100 * c.get('floor', float('nan')):.2f} %), disk metric {100 * disk['rig']:.2f} %")
-    log(f"irradiance flicker: default {flick['default']['flicker_pct']:.3f} %, paper {flick['paper']['flicker_pct']:.3f} %, "
-        f"floor {flick['floor']['flicker_pct']:.3f} %")
+    log("irradiance flicker against the steady light (the capture): " + ", ".join(
+        f"{k} {flick[k]['flicker_pct']:.3f} % ({flick[k]['capture_flicker_pct']:.3f} %)" for k in ("default", "paper", "floor")))
     log(f"wall time {seconds['total']:.0f} s, process CPU {cpu['total']:.0f} s (renders "
         f"{cpu['render_compare'] + cpu['render_strip']:.0f} s)")
     for p in [blend, *files.values(), *(os.path.join(out, n) for n in ("summary.json", "summary.md", "index.html"))]:

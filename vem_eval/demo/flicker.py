@@ -34,20 +34,33 @@ def excess_per_step(stream, exact, normals, delay):
 
 
 def score(streams, seq, normals=None):
-    """{name: {'flicker_pct', 'frames', 'excess_pct', 'mean_irradiance' (per frame f, W/m² over
-    the normals, luminance), 'delay'}} for streams {name: (list of Lights, delay)}, plus
-    'truth': the steady light's mean irradiance per frame and the capture's."""
+    """{name: {'flicker_pct', 'frames', 'excess_pct', 'capture_flicker_pct', 'capture_excess_pct',
+    'mean_irradiance' (per frame f, W/m² over the normals, luminance), 'delay'}} for streams
+    {name: (list of Lights, delay)}: the flicker against the steady light (what a viewer sees
+    against the room as it is) and against the capture (what the lights add beyond the map's own
+    change, the flicker included). A stream named 'floor' is the steady floor; against the capture
+    its lights carry each frame's gain. Plus 'truth': the steady and the captured light's mean
+    irradiance per frame."""
+    from vem_lights.core.lights import Lights
+
     nrm = fibonacci_sphere(256) if normals is None else normals
     exact = steady_exact(seq, nrm)
+    scale = seq.steady_scale()
+    capture = [e / s for e, s in zip(exact, scale)]
     out = {}
     for name, (stream, delay) in streams.items():
         frames, ex = excess_per_step(stream, exact, nrm, delay)
+        cap_stream = stream
+        if name == "floor":
+            cap_stream = [Lights(l.ids, l.directions, l.rgb / s, l.solid_angle) for l, s in zip(stream, scale)]
+        cframes, cex = excess_per_step(cap_stream, capture, nrm, delay)
         d = int(round(delay))
         mean_e = [float(np.mean(irradiance_lights(stream[f + d], nrm) @ LUMINANCE_REC709))
                   if f + d < len(stream) else None for f in range(len(seq))]
         out[name] = {"flicker_pct": 100 * sm.irradiance_flicker(stream, exact, nrm, delay),
                      "frames": frames.tolist(), "excess_pct": (100 * ex).tolist(), "delay": float(delay),
-                     "mean_irradiance": mean_e}
+                     "capture_flicker_pct": 100 * sm.irradiance_flicker(cap_stream, capture, nrm, delay),
+                     "capture_excess_pct": (100 * cex).tolist(), "mean_irradiance": mean_e}
     out["truth"] = {"steady": [float(np.mean(e @ LUMINANCE_REC709)) for e in exact],
-                    "capture": [float(np.mean(e @ LUMINANCE_REC709)) / s for e, s in zip(exact, seq.steady_scale())]}
+                    "capture": [float(np.mean(e @ LUMINANCE_REC709)) for e in capture]}
     return out

@@ -105,7 +105,7 @@ def flicker_chart(path, summary):
     plt = _plt()
     fl = summary["flicker"]
     t = np.arange(len(fl["truth"]["steady"]))
-    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6.4), dpi=110, sharex=True)
+    fig, (a, b, c) = plt.subplots(3, 1, figsize=(8, 8.4), dpi=110, sharex=True)
     a.plot(t, fl["truth"]["capture"], color="0.6", lw=1, label="captured map (with the flicker)")
     a.plot(t, fl["truth"]["steady"], "k-", lw=1.6, label="steady light (the truth)")
     styles = {"default": ("C3", "default (settings.DEFAULTS)"), "paper": ("C0", "paper's configuration"),
@@ -114,18 +114,21 @@ def flicker_chart(path, summary):
         e = [np.nan if v is None else v for v in fl[k]["mean_irradiance"]]
         if k != "floor":
             a.plot(t, e, color=col, lw=1.2, label=f"{label}, delay {fl[k]['delay']:g} frames removed")
-    a.set_ylabel("mean irradiance over 256 normals, W/m²", fontsize=8)
+    a.set_ylabel("mean irradiance over\n256 normals, W/m²", fontsize=8)
     a.legend(fontsize=7)
     a.set_title("what the lights deliver, frame by frame", fontsize=9)
-    for k, (col, label) in styles.items():
-        b.plot(fl[k]["frames"], fl[k]["excess_pct"], color=col, lw=1.2,
-               label=f"{label}: {fl[k]['flicker_pct']:.3f} % RMS")
-    b.set_yscale("log")
-    b.set_xlabel(f"map frame ({summary['sequence']['fps']:g} fps)", fontsize=8)
-    b.set_ylabel("irradiance flicker, % of mean", fontsize=8)
-    b.set_title("irradiance flicker: frame-to-frame change beyond the steady light's "
-                "(RMS over normals)", fontsize=9)
-    b.legend(fontsize=7)
+    for ax, key, pct, title in (
+            (b, "excess_pct", "flicker_pct", "irradiance flicker against the steady light (what a viewer sees "
+                                             "against the room as it is)"),
+            (c, "capture_excess_pct", "capture_flicker_pct", "irradiance flicker against the captured map "
+                                                             "(what the lights add beyond the map's own change)")):
+        for k, (col, label) in styles.items():
+            ax.plot(fl[k]["frames"], fl[k][key], color=col, lw=1.2, label=f"{label}: {fl[k][pct]:.3f} % RMS")
+        ax.set_yscale("log")
+        ax.set_ylabel("frame-to-frame change\nbeyond the truth's, %", fontsize=8)
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=7)
+    c.set_xlabel(f"map frame ({summary['sequence']['fps']:g} fps)", fontsize=8)
     fig.suptitle(summary["sequence"]["name"], fontsize=9)
     fig.tight_layout()
     fig.savefig(path)
@@ -230,9 +233,10 @@ def _figures(summary):
               "the world render shows the steady light (the flicker is the capture's artefact)")]
     for k, label in (("default", "irradiance flicker, default"), ("paper", "irradiance flicker, paper's configuration"),
                      ("floor", "irradiance flicker, floor")):
-        rows.append((label, f"{fl[k]['flicker_pct']:.3f} %",
+        rows.append((label, f"{fl[k]['flicker_pct']:.3f} % (against the capture {fl[k]['capture_flicker_pct']:.3f} %)",
                      "RMS over frames and 256 normals of the frame-to-frame irradiance change beyond the steady "
-                     "light's, / mean irradiance (stability_metrics.irradiance_flicker, delay removed)"
+                     "light's, / mean irradiance (stability_metrics.irradiance_flicker, delay removed); in brackets "
+                     "beyond the captured map's (the floor then carries each frame's gain)"
                      if k == "default" else ("equal-power lights, its 9-tap FIR, no source lights, at the default's "
                                              f"N = {summary['paper']['n']}" if k == "paper" else
                                              "static lights of the sun-free sky turned rigidly with the pan, plus "
