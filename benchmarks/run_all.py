@@ -316,7 +316,8 @@ def readme_block(claims, pdoc, seqdoc, meta, out=DOCS):
              f"{meta.get('code', '?')}); method, metrics and how to rerun: [docs/evaluation.md](docs/evaluation.md). "
              f"Each part's figures come from one run of it: {stamps}.", "",
              "![speed against accuracy](docs/benchmarks/pareto.png)", "",
-             f"Speed against accuracy at N = {n0}, 256×128 maps, median over {len(pdoc['meta']['maps'])} bundled HDRIs "
+             f"Speed against accuracy at N = {n0}, {'×'.join(map(str, pdoc['meta'].get('resolution', (256, 128))))} maps, "
+             f"median over {len(pdoc['meta']['maps'])} bundled HDRIs "
              f"(reading the map once from memory: {1e6 * lim['stream_from_memory_s']:.0f} µs):", "",
              "| method | implementation | ms / frame | irradiance error % | shadow error % |",
              "|---|---|---:|---:|---:|", *rows, "",
@@ -486,7 +487,10 @@ def main(argv=None):
     def log(msg):
         print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", flush=True)
 
+    ran = []
+
     def done(part, t_start):
+        ran.append(part)
         timings[f"{part}_s"] = time.perf_counter() - t_start
         manifest["parts"][part] = {"when": time.strftime("%Y-%m-%d %H:%M"), "code": code, "quick": q, "tiny": tiny,
                                    "seconds": round(timings[f"{part}_s"], 1)}
@@ -538,7 +542,7 @@ def main(argv=None):
     write_json(os.path.join(out, MANIFEST), manifest)
 
     meta = {"when": time.strftime("%Y-%m-%d %H:%M"), "machine": machine(), "quick": q, "tiny": tiny,
-            "baselines": seqdoc["meta"]["baselines"], "timings": timings, "code": code, "parts": parts}
+            "baselines": seqdoc["meta"]["baselines"], "timings": timings, "code": code, "parts": ran}
     return finish(out, acc, acc_ns, pdoc, seqdoc, meta, write_readme=not q and not args.no_readme, log=log)
 
 
