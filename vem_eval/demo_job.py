@@ -26,10 +26,10 @@ STRIP_RES, STRIP_SAMPLES, STRIP_FRAMES = (320, 180), 16, 4
 
 
 def _timed_pipeline(maps, temporal, fps, name):
-    """A MapListPipeline whose every step's thread CPU time and wall time are recorded."""
-    from vem_lights.core.pipeline import recording
+    """A MapLightStream whose every step's thread CPU time and wall time are recorded."""
+    from vem_lights.core.pipeline import light_stream
 
-    class Timed(recording.MapListPipeline):
+    class Timed(light_stream.MapLightStream):
         def _step(self, rgb):
             t0, w0 = time.thread_time(), time.perf_counter()
             out = super()._step(rgb)
