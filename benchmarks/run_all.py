@@ -282,9 +282,12 @@ def error_target_lines(out):
         worst = max(r["chosen"] / r["oracle"] for r in st.values())
         seq = [r for s in d.get("sequences", {}).values() for r in s["rows"]]
         seq_ok = sum(r["chosen"] <= 1.3 * r["oracle"] and r["true"] <= t for r in seq)
+        held = list(d.get("held_out", {}).values())
+        held_ok = sum(r["chosen"] <= 1.3 * r["oracle"] and r["true"] <= t for r in held)
         return [f"Error-targeted light count (target {100 * t:g} %): chosen N within 1.3 × the oracle N and true error "
                 f"within the target on **{ok} of {len(st)}** HDRIs (largest chosen / oracle {worst:.2f})"
-                + (f", and on {seq_ok} of {len(seq)} sequence frames." if seq else ".")]
+                + (f", on {seq_ok} of {len(seq)} sequence frames" if seq else "")
+                + (f", on {held_ok} of {len(held)} held-out maps" if held else "") + "."]
     except (OSError, ValueError, KeyError, TypeError, ZeroDivisionError):
         return []
 
@@ -396,11 +399,12 @@ def part_sizes(tiny, quick, k):
     """Maps and counts each script part runs with: tiny (the smoke test's seconds), quick, full."""
     names = list(paths.BUNDLED_HDRI_NAMES[:k])
     if tiny:
-        return {"cycles": None, "disk": (names[:1], [16]), "error_target": (names[:1], None)}
+        return {"cycles": None, "disk": (names[:1], [16]), "error_target": (names[:1], None, 0)}
     if quick:
         return {"cycles": (["courtyard", "forest"], [16, 64], 32), "disk": (names, [16, 64, 256]),
-                "error_target": (names, None)}
-    return {"cycles": (names, [16, 64, 256], 128), "disk": (names, [16, 64, 256]), "error_target": (names, 48)}
+                "error_target": (names, None, 0)}
+    return {"cycles": (names, [16, 64, 256], 128), "disk": (names, [16, 64, 256]),
+            "error_target": (names, 48, None)}
 
 
 def run_script(script, args, log=print):
@@ -435,10 +439,16 @@ def run_disk(out, sizes, log=print):
 
 def run_error_target(out, sizes, log=print):
     """benchmarks/bench_error_target.py: chosen N against the oracle N (stills; sequences of
-    ``frames`` frames unless None)."""
-    names, frames = sizes
+    ``frames`` frames unless None; ``held_out`` held-out maps, None: the script's default, where
+    the script has them)."""
+    names, frames, held_out = sizes
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "bench_error_target.py")
+    with open(script, encoding="utf-8") as fh:
+        has_held_out = "--held-out" in fh.read()
     run_script("bench_error_target.py", ["--maps", *names, "--out", out,
-                                         *(["--frames", frames] if frames else ["--no-sequences"])], log)
+                                         *(["--frames", frames] if frames else ["--no-sequences"]),
+                                         *(["--held-out", held_out] if has_held_out and held_out is not None else [])],
+               log)
 
 
 def read_manifest(out):
