@@ -19,9 +19,9 @@ from dataclasses import replace
 from .demo import flicker
 from .demo import sequence as demo_sequence
 
-# Renders: large enough to judge at a glance, denoised (about 70 s of CPU for each world render,
-# 25 s for the rig's, on the 2-core development machine).
-COMPARE_RES, COMPARE_SAMPLES = (640, 360), 32
+# Renders: large enough to judge at a glance, denoised (about 30 s of CPU for each world render
+# and 65 s for the rig's on the 2-core development machine).
+COMPARE_RES, COMPARE_SAMPLES = (480, 270), 32
 STRIP_RES, STRIP_SAMPLES, STRIP_FRAMES = (320, 180), 16, 4
 
 

@@ -37,9 +37,9 @@ def configure(scene, res, samples, denoise=True, bounces=4):
     c.diffuse_bounces = c.glossy_bounces = min(int(bounces), 2)
     c.transmission_bounces = c.transparent_max_bounces = c.volume_bounces = 0
     c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
-    # A rig is dozens of Suns and nothing else: picking one by power costs a third of the
-    # light tree's time per sample here (the expected image is the same).
-    c.use_light_tree = False
+    # Blender's default light tree stays on: with it off the rig rendered 3× faster but 24 %
+    # from the world (6 % with it, the same frame), the glossy sphere without the sun's highlight.
+    c.use_light_tree = True
     scene.render.resolution_x, scene.render.resolution_y = (int(v) for v in res)
     scene.render.resolution_percentage = 100
     scene.render.film_transparent = True
