@@ -559,8 +559,10 @@ def main(argv=None):
 def load_pareto(out):
     with open(os.path.join(out, "pareto.json"), encoding="utf-8") as fh:
         pdoc = json.load(fh)
-    for v in pdoc["results"].values():
+    for k, v in pdoc["results"].items():
         v["by_n"] = {int(n): c for n, c in v["by_n"].items()}
+        if k.startswith("ours:pipeline"):    # its label follows the code (the same code was measured)
+            v["implementation"] = implementation(k)
     return pdoc
 
 
