@@ -85,6 +85,17 @@ typedef enum vem_sanitize {
     VEM_SANITIZE_ZERO = 1    /* NaN, ±Inf and negative channels are set to 0 and counted */
 } vem_sanitize;
 
+/* SIMD build of a context's hot kernels, chosen at run time: a context starts with the best one
+ * the CPU runs (cpuid), and vem_*_set_simd can ask for a lower one (the generic build is always
+ * there; both give the same numbers to within rounding). */
+typedef enum vem_simd {
+    VEM_SIMD_GENERIC = 0,    /* portable C at the build's baseline ISA */
+    VEM_SIMD_AVX2 = 1        /* x86-64 AVX2: the HDS warp eight lights at a time */
+} vem_simd;
+
+/* The best vem_simd this build and CPU run. */
+VEM_API vem_simd vem_simd_best(void);
+
 /* Largest accepted map side, so that W·H·3 never overflows and CDFs stay exact. */
 #define VEM_MAX_MAP_SIDE 65536u
 
@@ -299,6 +310,10 @@ VEM_API vem_result vem_sampler_invert(const vem_sampler *sampler, const double *
 VEM_API vem_result vem_sampler_lights(vem_sampler *sampler, const float *rgb, vem_estimator estimator,
                                       const double *points, size_t n, size_t iterations,
                                       double *dirs, double *rgb_out, double *solid, int *black);
+
+/* The context's kernels use `simd`, or the best build below it that the CPU runs; returns the
+ * build in effect (VEM_SIMD_GENERIC for a NULL context). */
+VEM_API vem_simd vem_sampler_set_simd(vem_sampler *sampler, vem_simd simd);
 /* ==== end sampler ==== */
 
 /* ==== frame ==== */
@@ -390,6 +405,8 @@ VEM_API vem_result vem_frame_reserve(vem_frame *frame, size_t max_width, size_t 
                                      size_t max_lights);
 /* Forget every light and the previous frame: the next step primes all (a new shot). */
 VEM_API void vem_frame_reset(vem_frame *frame);
+/* As vem_sampler_set_simd, for the context's sampler (kept when vem_frame_reserve grows it). */
+VEM_API vem_simd vem_frame_set_simd(vem_frame *frame, vem_simd simd);
 /*
  * The context's temporal state (the previous frame's raw lights and both filter banks) as
  * bytes, as vem_filter_bank_state_*: load into a context of the same capacity and filter

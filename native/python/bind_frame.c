@@ -248,6 +248,20 @@ done:
     return result;
 }
 
+/* frame_set_simd(ctx, simd) -> simd in effect */
+static PyObject *py_frame_set_simd(PyObject *module, PyObject *args)
+{
+    PyObject *cap;
+    long simd;
+    if (!PyArg_ParseTuple(args, "Ol", &cap, &simd)) return NULL;
+    if (simd != VEM_SIMD_GENERIC && simd != VEM_SIMD_AVX2) return vem_bind_error(module, "unknown SIMD build %ld", simd);
+    frame_box *b = box_acquire(module, cap);
+    if (!b) return NULL;
+    const vem_simd r = vem_frame_set_simd(b->f, (vem_simd)simd);
+    b->busy = 0;
+    return PyLong_FromLong((long)r);
+}
+
 PyMethodDef vem_bind_frame_methods[] = {
     {"frame_alloc", py_frame_alloc, METH_VARARGS,
      "frame_alloc(max_width, max_height, max_lights, capacity, b|None, a|None, delay_frames) -> context."},
@@ -257,6 +271,8 @@ PyMethodDef vem_bind_frame_methods[] = {
     {"frame_reserve", py_frame_reserve, METH_VARARGS,
      "frame_reserve(ctx, max_width, max_height, max_lights): grow the context, keeping its state."},
     {"frame_reset", py_frame_reset, METH_O, "frame_reset(ctx): forget every light (a new shot)."},
+    {"frame_set_simd", py_frame_set_simd, METH_VARARGS,
+     "frame_set_simd(ctx, simd) -> simd in effect: 0 generic, 1 AVX2 (where the CPU runs it)."},
     {"frame_state", py_frame_state, METH_O, "frame_state(ctx) -> bytes: the temporal state, for a checkpoint."},
     {"frame_set_state", py_frame_set_state, METH_VARARGS,
      "frame_set_state(ctx, state): continue from a state frame_state returned."},

@@ -203,6 +203,20 @@ done:
     return result;
 }
 
+/* sampler_set_simd(ctx, simd) -> simd in effect */
+static PyObject *py_sampler_set_simd(PyObject *module, PyObject *args)
+{
+    PyObject *cap;
+    long simd;
+    if (!PyArg_ParseTuple(args, "Ol", &cap, &simd)) return NULL;
+    if (simd != VEM_SIMD_GENERIC && simd != VEM_SIMD_AVX2) return vem_bind_error(module, "unknown SIMD build %ld", simd);
+    sampler_box *b = box_acquire(module, cap);
+    if (!b) return NULL;
+    const vem_simd r = vem_sampler_set_simd(b->s, (vem_simd)simd);
+    b->busy = 0;
+    return PyLong_FromLong((long)r);
+}
+
 PyMethodDef vem_bind_sampler_methods[] = {
     {"sampler_new", py_sampler_new, METH_VARARGS,
      "sampler_new(max_width, max_height, max_lights) -> context (preallocated for that size)."},
@@ -214,5 +228,7 @@ PyMethodDef vem_bind_sampler_methods[] = {
      "sampler_invert(ctx, dirs, points_out): directions -> points of [0,1]^2."},
     {"sampler_lights", py_sampler_lights, METH_VARARGS,
      "sampler_lights(ctx, rgb, estimator, points, iterations, dirs_out, rgb_out, solid_out) -> black."},
+    {"sampler_set_simd", py_sampler_set_simd, METH_VARARGS,
+     "sampler_set_simd(ctx, simd) -> simd in effect: 0 generic, 1 AVX2 (where the CPU runs it)."},
     {NULL, NULL, 0, NULL},
 };

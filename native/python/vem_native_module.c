@@ -14,8 +14,15 @@ static PyObject *py_version(PyObject *module, PyObject *unused)
     return PyUnicode_FromString(vem_version());
 }
 
+static PyObject *py_simd_best(PyObject *module, PyObject *unused)
+{
+    (void)module; (void)unused;
+    return PyLong_FromLong((long)vem_simd_best());
+}
+
 static PyMethodDef module_methods[] = {
     {"version", py_version, METH_NOARGS, "Native library version string."},
+    {"simd_best", py_simd_best, METH_NOARGS, "simd_best() -> the best SIMD build this CPU runs: 0 generic, 1 AVX2."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -16,6 +16,7 @@ static const double LUM[3] = {VEM_LUM_R, VEM_LUM_G, VEM_LUM_B};
 struct vem_frame {
     uint32_t max_w, max_h, max_n, capacity;
     vem_sampler *sampler;
+    vem_simd simd;                        /* asked of every sampler the context holds */
     vem_clusterer *clusterer;
     vem_filter_bank *bank, *total_bank;   /* NULL: unfiltered */
     double delay;
@@ -109,6 +110,7 @@ vem_result vem_frame_alloc(const vem_frame_options *options, vem_frame **out)
     const vem_clusterer_options co = {sizeof co, max_lights};
     const vem_filter_bank_options lo = {sizeof lo, b, nb, a, options->na, capacity, FRAME_CHANNELS};
     const vem_filter_bank_options to = {sizeof to, b, nb, a, options->na, 1, 1};
+    f->simd = vem_simd_best();
     vem_result r = vem_sampler_alloc(&so, &f->sampler);
     if (r == VEM_OK) r = vem_clusterer_alloc(&co, &f->clusterer);
     if (r == VEM_OK && nb > 0) r = vem_filter_bank_alloc(&lo, &f->bank);
@@ -156,6 +158,7 @@ vem_result vem_frame_reserve(vem_frame *f, size_t max_width, size_t max_height, 
     if (r != VEM_OK) { vem_sampler_free(s); vem_clusterer_free(c); return r; }
     vem_sampler_free(f->sampler);
     f->sampler = s;
+    vem_sampler_set_simd(s, f->simd);
     if (n > f->max_n) {
         memcpy(arr.prev_dirs, f->prev_dirs, sizeof(double) * 3 * f->prev_n);
         memcpy(arr.prev_lum, f->prev_lum, sizeof(double) * f->prev_n);
@@ -175,6 +178,13 @@ void vem_frame_reset(vem_frame *f)
     vem_filter_bank_reset(f->bank);
     vem_filter_bank_reset(f->total_bank);
     f->prev_n = 0;
+}
+
+vem_simd vem_frame_set_simd(vem_frame *f, vem_simd simd)
+{
+    if (!f) return VEM_SIMD_GENERIC;
+    f->simd = vem_sampler_set_simd(f->sampler, simd);
+    return f->simd;
 }
 
 static double luminance(const double *rgb) { return rgb[0] * LUM[0] + rgb[1] * LUM[1] + rgb[2] * LUM[2]; }

@@ -19,14 +19,17 @@ vem_result vem_sampler_alloc(const vem_sampler_options *options, vem_sampler **o
     vem_sampler *s = calloc(1, sizeof *s);
     if (!s) return VEM_ERR_NOMEM;
     const size_t w = max_width, h = max_height, n = max_lights;
+    s->simd = vem_simd_best();
     s->max_w = (uint32_t)max_width; s->max_h = (uint32_t)max_height; s->max_n = (uint32_t)max_lights;   /* checked above */
-    s->wpx = malloc(sizeof(float) * h * w);
+    /* VEM_BLOCK floats past the end: the AVX2 warp reads whole blocks (vem_sampler_warp_avx2.c). */
+    s->wpx = calloc(h * w + VEM_BLOCK, sizeof(float));
     s->bcum = malloc(sizeof(double) * h * ((w + VEM_BLOCK - 1) / VEM_BLOCK + 1));
     s->marg = malloc(sizeof(double) * (h + 1));
     s->ring_edges = malloc(sizeof(double) * (h + 1));
     s->knots = malloc(sizeof(double) * (2 * h + 1));
     s->knot_a = malloc(sizeof(double) * (2 * h + 1));
     s->knot_z = malloc(sizeof(double) * (2 * h + 1));
+    s->knot_guide = malloc(sizeof(uint32_t) * (4 * h + 1));
     s->row_cos = malloc(sizeof(double) * h);
     s->row_sin = malloc(sizeof(double) * h);
     s->row_omega = malloc(sizeof(double) * h);
@@ -38,7 +41,7 @@ vem_result vem_sampler_alloc(const vem_sampler_options *options, vem_sampler **o
     s->cand = malloc(sizeof(uint32_t) * n);
     s->lpix = malloc(sizeof(uint32_t) * n);
     s->lpdf = malloc(sizeof(double) * n);
-    if (!s->wpx || !s->bcum || !s->marg || !s->ring_edges || !s->knots || !s->knot_a || !s->knot_z ||
+    if (!s->wpx || !s->bcum || !s->marg || !s->ring_edges || !s->knots || !s->knot_a || !s->knot_z || !s->knot_guide ||
         !s->row_cos || !s->row_sin || !s->row_omega || !s->col_cos || !s->col_sin || !s->edge_z ||
         !s->labels || !s->acc || !s->cand || !s->lpix || !s->lpdf) {
         vem_sampler_free(s);
@@ -48,10 +51,18 @@ vem_result vem_sampler_alloc(const vem_sampler_options *options, vem_sampler **o
     return VEM_OK;
 }
 
+vem_simd vem_sampler_set_simd(vem_sampler *s, vem_simd simd)
+{
+    if (!s) return VEM_SIMD_GENERIC;
+    const vem_simd best = vem_simd_best();
+    s->simd = simd == VEM_SIMD_AVX2 && best == VEM_SIMD_AVX2 ? VEM_SIMD_AVX2 : VEM_SIMD_GENERIC;
+    return s->simd;
+}
+
 void vem_sampler_free(vem_sampler *s)
 {
     if (!s) return;
-    free(s->wpx); free(s->bcum); free(s->marg); free(s->ring_edges); free(s->knots); free(s->knot_a);
+    free(s->wpx); free(s->bcum); free(s->marg); free(s->ring_edges); free(s->knots); free(s->knot_a); free(s->knot_guide);
     free(s->knot_z); free(s->row_cos); free(s->row_sin); free(s->row_omega); free(s->col_cos);
     free(s->col_sin); free(s->edge_z); free(s->labels); free(s->acc); free(s->cand); free(s->lpix); free(s->lpdf);
     free(s);
@@ -182,6 +193,18 @@ static void build_hds_marginal(vem_sampler *s)
     for (uint32_t k = 0; k < 2 * h; ++k)
         s->knots[k + 1] = s->knots[k] + 0.5 * (s->knot_z[k] + s->knot_z[k + 1]) * (s->knot_a[k + 1] - s->knot_a[k]);
     s->table_total = s->knots[2 * h];
+    /* The radial search's answer at each bucket edge (a merge of the two sorted sequences): a
+     * target in bucket b lies between edges b and b + 1, so its knot between their answers. */
+    uint32_t m = 1;
+    while (m < 2 * h) m *= 2;
+    s->guide_m = m;
+    const double inv_m = 1.0 / (double)m;   /* exact: m is a power of two */
+    uint32_t k = 0;
+    for (uint32_t b = 0; b <= m; ++b) {
+        const double edge = s->table_total * ((double)b * inv_m);
+        while (k + 1 < 2 * h && s->knots[k + 1] <= edge) ++k;
+        s->knot_guide[b] = k;
+    }
 }
 
 /* Standard marginal over rows; a black map falls back to rows weighted by solid angle. */

@@ -4,11 +4,13 @@
 
 #include "vem.h"
 #include "vem_constants.h"
+#include "vem_cpu.h"
 
 
 struct vem_sampler {
     uint32_t max_w, max_h, max_n;
     int built;                  /* a frame's tables are valid */
+    vem_simd simd;              /* build of the hot kernels (vem_sampler_set_simd) */
     uint32_t w, h;
     vem_map_layout layout;
     vem_warp warp;
@@ -28,6 +30,8 @@ struct vem_sampler {
     double *marg;               /* h + 1, standard marginal */
     double *ring_edges;         /* h + 1, disk area coordinate of ring boundaries */
     double *knots, *knot_a, *knot_z;   /* 2h + 1, HDS marginal at ring edges and centres */
+    uint32_t *knot_guide;       /* guide_m + 1: for b, the last knot at or below total · b / guide_m */
+    uint32_t guide_m;           /* buckets of the guide, a power of two ≥ 2h */
     double *row_cos, *row_sin, *row_omega;   /* h: pixel-centre cos θ, sin θ; pixel Ω (sr) */
     double *col_cos, *col_sin;  /* w: pixel-centre cos φ, sin φ */
     double *edge_z;             /* h + 1: cos θ at the row boundaries */
@@ -84,6 +88,13 @@ void vem_row_walk(const vem_sampler *s, uint32_t j0, uint32_t j1, double t, doub
 /* Many points → directions, pixels and densities (pixel, pdf may be NULL); batched for HDS. */
 void vem_sampler_warp_many(const vem_sampler *s, const double *points, size_t n, double *dirs,
                            uint32_t *pixel, double *pdf);
+
+#if VEM_HAVE_AVX2
+/* The HDS warp of the first ⌊n / 8⌋ · 8 points in AVX2 lanes, the same numbers as the generic
+ * warp (s built, not uniform, w ≥ 16); returns how many points it did (vem_sampler_warp_avx2.c). */
+size_t vem_hds_warp_avx2(const vem_sampler *s, const double *points, size_t n, double *dirs,
+                         uint32_t *pixel, double *pdf);
+#endif
 
 /* One point → direction, pixel index and the warp's density per sr there (vem_sampler_warp.c). */
 void vem_sampler_warp_one(const vem_sampler *s, double px, double py, double *dir,

@@ -358,7 +358,13 @@ void vem_sampler_warp_many(const vem_sampler *s, const double *points, size_t n,
                                  pixel ? pixel + k : NULL, pdf ? pdf + k : NULL);
         return;
     }
-    for (size_t k0 = 0; k0 < n; k0 += HDS_BATCH) {
+    size_t k0 = 0;
+#if VEM_HAVE_AVX2
+    /* A black map (uniform) and narrow maps (libm azimuth) stay on the generic warp. */
+    if (s->simd == VEM_SIMD_AVX2 && !s->uniform && s->w >= 16)
+        k0 = vem_hds_warp_avx2(s, points, n, dirs, pixel, pdf);
+#endif
+    for (; k0 < n; k0 += HDS_BATCH) {
         const size_t m = n - k0 < HDS_BATCH ? n - k0 : HDS_BATCH;
         hds_batch(s, points + 2 * k0, m, dirs + 3 * k0, pixel ? pixel + k0 : NULL, pdf ? pdf + k0 : NULL);
     }

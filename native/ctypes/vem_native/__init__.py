@@ -134,10 +134,13 @@ _SIGNATURES = {
     "vem_sampler_warp": (_I, [_P, _P, _Z, _P, _P, _ZP]),
     "vem_sampler_invert": (_I, [_P, _P, _Z, _P, _ZP]),
     "vem_sampler_lights": (_I, [_P, _P, _I, _P, _Z, _Z, _P, _P, _P, _C.POINTER(_I)]),
+    "vem_sampler_set_simd": (_I, [_P, _I]),
+    "vem_simd_best": (_I, []),
     "vem_frame_alloc": (_I, [_C.POINTER(_FrameOptions), _C.POINTER(_P)]),
     "vem_frame_free": (None, [_P]),
     "vem_frame_reserve": (_I, [_P, _Z, _Z, _Z]),
     "vem_frame_reset": (None, [_P]),
+    "vem_frame_set_simd": (_I, [_P, _I]),
     "vem_frame_state_size": (_Z, [_P]),
     "vem_frame_state_save": (_I, [_P, _P, _Z]),
     "vem_frame_state_load": (_I, [_P, _P, _Z]),
@@ -430,6 +433,22 @@ def cluster_lights(h, dirs, rgb, solid, eps, q, labels, first, dir_out, rgb_out,
     return k.value
 
 
+def simd_best():
+    """simd_best() -> the best SIMD build this CPU runs: 0 generic, 1 AVX2."""
+    return _lib.vem_simd_best()
+
+
+def sampler_set_simd(ctx, simd):
+    """sampler_set_simd(ctx, simd) -> simd in effect: 0 generic, 1 AVX2 (where the CPU runs it)."""
+    if simd not in (0, 1):
+        raise VemError("unknown SIMD build %r" % (simd,))
+    b = _acquire(ctx, _Sampler, "sampler", "sampler_new")
+    try:
+        return _lib.vem_sampler_set_simd(b._ptr, simd)
+    finally:
+        b.release()
+
+
 def sampler_new(max_width, max_height, max_lights):
     """sampler_new(max_width, max_height, max_lights) -> context (preallocated for that size)."""
     if not (1 <= max_width <= _MAX_MAP_SIDE and 1 <= max_height <= _MAX_MAP_SIDE):
@@ -615,6 +634,17 @@ def frame_reserve(ctx, max_width, max_height, max_lights):
         raise VemError("frame cannot hold %d lights (above its capacity)" % max_lights)
     if r:
         _raise(r)
+
+
+def frame_set_simd(ctx, simd):
+    """frame_set_simd(ctx, simd) -> simd in effect: 0 generic, 1 AVX2 (where the CPU runs it)."""
+    if simd not in (0, 1):
+        raise VemError("unknown SIMD build %r" % (simd,))
+    b = _acquire(ctx, _Frame, "frame", "frame_alloc")
+    try:
+        return _lib.vem_frame_set_simd(b._ptr, simd)
+    finally:
+        b.release()
 
 
 def frame_reset(ctx):
