@@ -7,6 +7,10 @@ Clusterer.cluster; that code stays the oracle, tests/test_frame_native.py) and r
 same Lights and meta keys. The context is allocated at the first frame for its map size and
 light count and grows (keeping the filter state) when a larger map or more lights arrive;
 nothing is allocated per frame on the C side. One thread at a time per instance.
+
+Sanitizing never copies a clean frame: the C step runs on the caller's map as it is and refuses
+a bad pixel before it changes any state; only then is the map copied (into a buffer kept for
+the next bad frame), its NaN, ±Inf and negative channels zeroed as the C would, and stepped.
 """
 import numpy as np
 
@@ -18,6 +22,7 @@ from ..sampling import estimators, halton
 from ..sampling.warp import check_warp
 
 RESTART_OFF, RESTART_AUTO, RESTART_ANGLE = 0, 1, 2
+ERR_NONFINITE, ERR_NEGATIVE = 3, 4   # vem_result codes of a bad pixel
 
 
 class NativeFrame:
@@ -50,10 +55,11 @@ class NativeFrame:
         self._ctx = None
         self._cap = (0, 0, 0)
         self._points = np.empty((0, 2))
+        self._clean = None   # the sanitized copy of the last bad frame (reused)
 
     def __getstate__(self):
         """Configuration, sizes and the C context's temporal state (snapshot.py)."""
-        st = {k: v for k, v in self.__dict__.items() if k not in ("_mod", "_ctx")}
+        st = {k: v for k, v in self.__dict__.items() if k not in ("_mod", "_ctx", "_clean")}
         st["ctx_state"] = None if self._ctx is None else self._mod.frame_state(self._ctx)
         return st
 
@@ -63,6 +69,7 @@ class NativeFrame:
         self.__dict__.update(st)
         self._mod = native.load()
         self._ctx = None
+        self._clean = None
         cap, self._cap = self._cap, (0, 0, 0)
         if ctx_state is not None:
             self._reserve(*cap)
@@ -85,7 +92,9 @@ class NativeFrame:
             a = None if d is None else np.asarray(d.a, dtype=np.float64)
             delay = 0.0 if d is None else float(d.delay_frames)
             self._ctx = self._mod.frame_alloc(cap[0], cap[1], cap[2], self.capacity, b, a, delay)
-            self._mod.frame_configure(self._ctx, *self._config)
+            cfg = list(self._config)
+            cfg[3] = False   # the C never zeroes the caller's map in place (see _sanitized)
+            self._mod.frame_configure(self._ctx, *cfg)
         else:
             self._mod.frame_reserve(self._ctx, *cap)
         self._cap = cap
@@ -104,19 +113,25 @@ class NativeFrame:
         n = int(n)
         if n > self.capacity:
             raise ValueError(f"{n} lights exceed the frame capacity {self.capacity}")
-        if self.sanitize:
-            rgb = rgb.copy()   # the native step zeroes bad channels in place
         h, w = rgb.shape[:2]
         self._reserve(w, h, n)
         ids = np.empty(n, dtype=np.int64)
         dirs, col, solid = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
         raw_dirs, raw_rgb, raw_solid = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
         labels = np.empty(n, dtype=np.int32) if self.cluster_q else None
+        args = (self._points[:n], ids, dirs, col, solid, labels, raw_dirs, raw_rgb, raw_solid)
+        changed = 0
         try:
-            count, restarted, delay, total, ftotal, eps, changed, raw_black, black = self._mod.frame_step(
-                self._ctx, rgb, self._points[:n], ids, dirs, col, solid, labels, raw_dirs, raw_rgb, raw_solid)
+            try:
+                res = self._mod.frame_step(self._ctx, rgb, *args)
+            except self._mod.VemError as exc:
+                if not self.sanitize or getattr(exc, "code", None) not in (ERR_NONFINITE, ERR_NEGATIVE):
+                    raise
+                clean, changed = self._sanitized(rgb)
+                res = self._mod.frame_step(self._ctx, clean, *args)
         except self._mod.VemError as exc:
             raise MapError(str(exc)) from None
+        count, restarted, delay, total, ftotal, eps, _, raw_black, black = res
         raw = Lights(np.arange(n, dtype=np.int64), raw_dirs, raw_rgb, raw_solid, black=bool(raw_black),
                      meta={"sanitized": changed, "total_luminous_irradiance": total,
                            "warp": self.warp, "estimator": self.estimator})
@@ -132,3 +147,15 @@ class NativeFrame:
                 meta["eps_rad"] = eps
             out = Lights(ids[:count], dirs[:count], col[:count], solid[:count], black=bool(black), meta=meta)
         return out, raw, int(restarted)
+
+    def _sanitized(self, rgb):
+        """(copy of rgb with its NaN, ±Inf and negative channels zeroed, their count): what the
+        C's in-place sanitize gives (−0 passes), in a buffer kept for the next bad frame."""
+        if self._clean is None or self._clean.shape != rgb.shape:
+            self._clean = np.empty_like(rgb)
+        buf = self._clean
+        np.copyto(buf, rgb)
+        bad = ~np.isfinite(buf)
+        bad |= buf < 0
+        buf[bad] = 0.0
+        return buf, int(np.count_nonzero(bad))
