@@ -1,4 +1,5 @@
-"""The HDS warp's AVX2 build against its generic build (vem_sampler_set_simd), on seeded families
+"""The HDS warp's AVX2 build (and the AVX2 block sums of its tables) against the generic build
+(vem_sampler_set_simd), on seeded families
 of random maps and on degenerate ones: one bright pixel, zero rows, a constant map, a black map,
 narrow and one-row maps, widths that end in a partial block, points on and outside the square's
 edges. Both builds run the same double-precision operations, so pixels must agree exactly and
@@ -52,10 +53,10 @@ def edge_points(rng, n):
 def warp_both(rgb, layout, pts):
     h, w = rgb.shape[:2]
     ctx = mod.sampler_new(w, h, max(len(pts), 1))
-    mod.sampler_build(ctx, rgb, envmap.layout_code(layout), 0, False)
     out = {}
-    for simd in (GENERIC, AVX2):
+    for simd in (GENERIC, AVX2):   # the tables (block sums) and the warp, each in that build
         assert mod.sampler_set_simd(ctx, simd) == simd
+        mod.sampler_build(ctx, rgb, envmap.layout_code(layout), 0, False)
         dirs, pix = np.empty((len(pts), 3)), np.empty(len(pts), np.int32)
         mod.sampler_warp(ctx, pts, dirs, pix)
         lights = np.empty((len(pts), 3)), np.empty((len(pts), 3)), np.empty(len(pts))
@@ -81,7 +82,7 @@ def test_avx2_warp_matches_generic_on_random_maps(seed):
     rng = np.random.default_rng(seed)
     h, w = int(rng.integers(1, 200)), int(rng.integers(16, 600))
     layout = ["latlong", "polar_hemi"][seed % 2]
-    n = int(rng.integers(1, 3000))      # any count: the AVX2 build takes eight at a time, the rest generic
+    n = int(rng.integers(1, 3000))      # any count: the AVX2 build takes sixteen a step, the rest generic
     out = warp_both(random_map(rng, h, w), layout, edge_points(rng, n))
     assert_same(out, f"seed {seed}, {w}x{h} {layout}, {n} points")
 

@@ -90,7 +90,7 @@ typedef enum vem_sanitize {
  * there; both give the same numbers to within rounding). */
 typedef enum vem_simd {
     VEM_SIMD_GENERIC = 0,    /* portable C at the build's baseline ISA */
-    VEM_SIMD_AVX2 = 1        /* x86-64 AVX2: the HDS warp eight lights at a time */
+    VEM_SIMD_AVX2 = 1        /* x86-64 AVX2: the HDS warp sixteen lights a step */
 } vem_simd;
 
 /* The best vem_simd this build and CPU run. */

@@ -151,10 +151,16 @@ static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const
                 wp[i] = kr * p[0] + kg * p[1] + kb * p[2];
             }
         }
-        /* Block sums are independent of each other; only the short chain over blocks is serial. */
+        /* Block sums are independent of each other; only the short chain over blocks is serial,
+         * and it runs in a register (through bc[b] it would wait on a store each block). */
         double *bc = s->bcum + (size_t)j * (nb + 1);
+        double run = 0.0;
         bc[0] = 0.0;
-        for (uint32_t b = 0; b < nb; ++b) {
+        uint32_t b = 0;
+#if VEM_HAVE_AVX2
+        if (s->simd == VEM_SIMD_AVX2) b = vem_block_sums_avx2(wp, w / VEM_BLOCK, bc, &run);
+#endif
+        for (; b < nb; ++b) {
             const uint32_t i0 = b * VEM_BLOCK;
             double sum;
             if (i0 + VEM_BLOCK <= w) {
@@ -164,7 +170,8 @@ static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const
                 sum = 0.0;
                 for (uint32_t i = i0; i < w; ++i) sum += (double)wp[i];
             }
-            bc[b + 1] = bc[b] + sum;
+            run += sum;
+            bc[b + 1] = run;
         }
         /* Σ luminance × Ω of the row (k = Ω / Δa or Ω): the float weights summed in double,
          * so the total carries only their rounding (≈ 1e-8 relative, far below capture noise). */

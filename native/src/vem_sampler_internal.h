@@ -90,10 +90,13 @@ void vem_sampler_warp_many(const vem_sampler *s, const double *points, size_t n,
                            uint32_t *pixel, double *pdf);
 
 #if VEM_HAVE_AVX2
-/* The HDS warp of the first ⌊n / 8⌋ · 8 points in AVX2 lanes, the same numbers as the generic
+/* The HDS warp of the first ⌊n / 16⌋ · 16 points in AVX2 lanes, the same numbers as the generic
  * warp (s built, not uniform, w ≥ 16); returns how many points it did (vem_sampler_warp_avx2.c). */
 size_t vem_hds_warp_avx2(const vem_sampler *s, const double *points, size_t n, double *dirs,
                          uint32_t *pixel, double *pdf);
+/* Block sums of the first ⌊full / 4⌋ · 4 of `full` whole blocks of a row's weights wp into
+ * bc[1 …] as fill_rows forms them, *run the running total; returns how many it did. */
+unsigned vem_block_sums_avx2(const float *wp, unsigned full, double *bc, double *run);
 #endif
 
 /* One point → direction, pixel index and the warp's density per sr there (vem_sampler_warp.c). */

@@ -1,6 +1,6 @@
-/* The HDS warp (vem_sampler_warp.c) with lights in AVX2 lanes: four doubles a register, two
+/* The HDS warp (vem_sampler_warp.c) with lights in AVX2 lanes: four doubles a register, four
  * registers in flight, so the dependent gathers of the three searches of one group overlap with
- * the other's. Every operation is the generic warp's, in its order and in double precision (no
+ * the others'. Every operation is the generic warp's, in its order and in double precision (no
  * FMA contraction: the target is AVX2 alone), so both give the same directions, pixels and
  * densities; float32 lanes would lose the dim pixels of a row holding the sun (their CDF steps
  * fall below float resolution at the sun's total). Built only where vem_cpu.h has AVX2 kernels;
@@ -11,7 +11,7 @@
 #include <float.h>
 #include <immintrin.h>
 
-#define GROUPS 2            /* registers of four lights in flight */
+#define GROUPS 4            /* registers of four lights in flight */
 #define STEP (4 * GROUPS)   /* lights per step of the kernel */
 #define QUARTER (0.25 * VEM_PI)
 typedef char vem_block_of_eight[VEM_BLOCK == 8 ? 1 : -1];   /* block_weights transposes 8 */
@@ -127,7 +127,35 @@ VEM_TARGET_AVX2 static inline void block_weights(const float *wpx, vi idx, vd *o
     out[7] = _mm256_cvtps_pd(_mm256_extractf128_ps(s3, 1));
 }
 
-/* Eight lights: the searches of both groups step together. */
+/* Block sums of fill_rows (vem_sampler.c), four blocks a step with the same additions in the same
+ * order ((q0 + q1) + (q2 + q3)) + ((q4 + q5) + (q6 + q7)); the running total stays serial. */
+VEM_TARGET_AVX2 static unsigned block_sums(const float *wp, unsigned full, double *bc, double *run)
+{
+    double r = *run, sum[4];
+    unsigned b = 0;
+    for (; b + 4 <= full; b += 4) {
+        vd lo[4], hi[4];
+        for (int k = 0; k < 4; ++k) {
+            const __m256 q = _mm256_loadu_ps(wp + 8 * (b + (unsigned)k));
+            lo[k] = _mm256_cvtps_pd(_mm256_castps256_ps128(q));
+            hi[k] = _mm256_cvtps_pd(_mm256_extractf128_ps(q, 1));
+        }
+        /* hadd: [a0 + a1, b0 + b1, a2 + a3, b2 + b3] of two blocks' halves. */
+        const vd a01 = _mm256_hadd_pd(lo[0], lo[1]), a23 = _mm256_hadd_pd(lo[2], lo[3]);
+        const vd b01 = _mm256_hadd_pd(hi[0], hi[1]), b23 = _mm256_hadd_pd(hi[2], hi[3]);
+        const vd left = ADD(_mm256_permute2f128_pd(a01, a23, 0x20), _mm256_permute2f128_pd(a01, a23, 0x31));
+        const vd right = ADD(_mm256_permute2f128_pd(b01, b23, 0x20), _mm256_permute2f128_pd(b01, b23, 0x31));
+        _mm256_storeu_pd(sum, ADD(left, right));
+        for (int k = 0; k < 4; ++k) {
+            r += sum[k];
+            bc[b + (unsigned)k + 1] = r;
+        }
+    }
+    *run = r;
+    return b;
+}
+
+/* Sixteen lights: the searches of all four groups step together. */
 VEM_TARGET_AVX2 static void hds_step(const vem_sampler *s, const double *points, double *dirs,
                                      uint32_t *pixel, double *pdf)
 {
@@ -286,6 +314,11 @@ VEM_TARGET_AVX2 static void hds_step(const vem_sampler *s, const double *points,
         double *d = dirs + 12 * g;
         for (int l = 0; l < 4; ++l) { d[3 * l] = dx[l]; d[3 * l + 1] = dy[l]; d[3 * l + 2] = dz[l]; }
     }
+}
+
+unsigned vem_block_sums_avx2(const float *wp, unsigned full, double *bc, double *run)
+{
+    return block_sums(wp, full, bc, run);
 }
 
 size_t vem_hds_warp_avx2(const vem_sampler *s, const double *points, size_t n, double *dirs,
