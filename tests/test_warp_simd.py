@@ -1,10 +1,10 @@
 """The HDS warp's AVX2 build (and the AVX2 block sums of its tables) against the generic build
-(vem_sampler_set_simd), on seeded families
-of random maps and on degenerate ones: one bright pixel, zero rows, a constant map, a black map,
-narrow and one-row maps, widths that end in a partial block, points on and outside the square's
-edges. Both builds run the same double-precision operations, so pixels must agree exactly and
-directions, densities and lights far inside float32 rounding (the numpy reference is checked
-against the native sampler in test_warp.py and test_sampling.py)."""
+(vem_sampler_set_simd), on seeded families of random maps and on degenerate ones: one bright
+pixel, zero rows, a constant map, a black map, narrow and one-row maps, widths that end in a
+partial block, points on and outside the square's edges. Both builds run the same
+double-precision operations, so pixels must agree exactly and directions, densities and lights
+far inside float32 rounding (the numpy reference is checked against the native sampler, in its
+best build, in test_warp.py and test_sampling.py)."""
 import numpy as np
 import pytest
 
