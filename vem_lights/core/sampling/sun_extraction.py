@@ -48,7 +48,8 @@ import numpy as np
 from ..envmap import LUMINANCE_REC709, pixel_solid_angles
 from .estimators import FULL_SOLID_ANGLE, pixel_directions_at
 
-DEFAULT_MAX_SOURCES = 4
+DEFAULT_MAX_SOURCES = 8        # sources tracked at once (reserved id slots)
+DEFAULT_CANDIDATES = 4         # sources the detector proposes per frame (the tracker keeps more)
 DEFAULT_LIGHTS_PER_SOURCE = 4
 
 
@@ -144,7 +145,7 @@ def find_compact_sources(rgb, n, layout="latlong", max_sources=DEFAULT_MAX_SOURC
     if scan is not None:
         idx, inv = scan.bright(threshold)
     else:
-        from .map_blocks import bright_pixels
+        from .map_blocks_reference import bright_pixels
         idx, inv = bright_pixels(rgb, threshold)
     if not len(idx):
         return empty
