@@ -140,7 +140,8 @@ def write(res):
          f"CPU: {c['model']}, flags {', '.join(c['isa'])}; one core of a shared machine, thread CPU",
          "time, best of repeats; both builds measured in the same run (vem_sampler_set_simd).",
          "The AVX2 build runs the generic build's double-precision operations sixteen lights a",
-         "time (tests/test_warp_simd.py: identical pixels, directions within 1e-12).", "",
+         "step, and the CDF build's block sums four blocks a step (tests/core/sampling/test_warp_simd.py:",
+         "identical pixels, directions within 1e-12).", "",
          "## Warp: lights/ms (points → directions and pixels)", "",
          "| map | build | " + " | ".join(f"N={n}" for n in NS) + " | µs per call at N=1 |",
          "|---|---|" + "---:|" * (len(NS) + 1)]
