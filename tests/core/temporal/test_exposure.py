@@ -76,3 +76,31 @@ def test_an_exposure_step_scales_all_power_at_the_delay_and_moves_no_direction(s
         np.testing.assert_allclose(pa, g[c] * pb, rtol=0.01, atol=1e-9 * pb.max(),
                                    err_msg=f"seed {seed} frame {c} gains {g}")
         assert np.max(np.degrees(np.arccos(np.clip(np.sum(la.directions * lb.directions, 1), -1, 1)))) < 0.05
+
+
+@pytest.mark.parametrize("seed", [31, 32, 33])
+def test_bad_pixels_reach_the_exposure_as_the_cells_see_them(seed):
+    """The default sampler (sanitize on) takes frames with Inf, NaN and negative channels: the
+    exposure measures the sanitized map, so the lights are those of the same map with the bad
+    channels zeroed; with sanitize off such a frame is refused and changes no state."""
+    rng = np.random.default_rng(seed)
+    base = rng.uniform(0.0, 1.0, (32, 64, 3)).astype(np.float32)
+    frames = [np.roll(base, k, axis=1) for k in range(8)]
+    bad, clean = [f.copy() for f in frames], [f.copy() for f in frames]
+    for k, value in ((2, np.inf), (3, np.nan), (5, -1.0)):
+        y, x, c = rng.integers(32), rng.integers(64), rng.integers(3)
+        bad[k][y, x, c], clean[k][y, x, c] = value, 0.0
+    a, b = TemporalSampler(), TemporalSampler()
+    for k in range(8):
+        la, lb = a.step(bad[k]), b.step(clean[k])
+        assert np.isfinite(la.rgb).all(), f"seed {seed} frame {k}"
+        np.testing.assert_array_equal(la.rgb, lb.rgb, err_msg=f"seed {seed} frame {k}")
+        np.testing.assert_array_equal(la.directions, lb.directions, err_msg=f"seed {seed} frame {k}")
+    strict, ref = TemporalSampler.from_options(sanitize=False), TemporalSampler.from_options(sanitize=False)
+    for k in range(8):
+        if k == 3:                   # refused: the run is the one that never saw this frame
+            with pytest.raises(ValueError, match="NaN"):
+                strict.step(bad[3])
+            continue
+        ls, lr = strict.step(frames[k]), ref.step(frames[k])
+        np.testing.assert_array_equal(ls.rgb, lr.rgb, err_msg=f"seed {seed} frame {k}")

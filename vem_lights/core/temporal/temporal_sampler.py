@@ -367,7 +367,11 @@ class TemporalSampler:
         if self._native:   # sampling, restarts, filtering and clustering in one call
             done, raw, restarted = self._native.step(rgb, n)
         elif self.tracker:
-            gain = self.exposure.step(rgb) if self.exposure else 1.0
+            gain = 1.0
+            if self.exposure:
+                # Measured on the map the cells see (bad channels zeroed, or the frame refused
+                # here, before the exposure's history takes it in).
+                gain = self.exposure.step(validated_map(rgb, self.tracker.sanitize)[0])
             raw = self.tracker.step(rgb, n, gain)
             raw.meta["exposure_gain"] = gain
         else:
