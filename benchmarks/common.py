@@ -55,8 +55,10 @@ def pipeline_implementation(kwargs=None):
     Python glue."""
     import inspect
 
+    from vem_lights.core.pipeline.settings import DEFAULTS
     from vem_lights.core.temporal import temporal_sampler
     params = {k: p.default for k, p in inspect.signature(temporal_sampler.TemporalSampler.__init__).parameters.items()}
+    params["estimator"] = DEFAULTS.estimator     # grouped in Sampling now: the default is the settings'
     params.update(kwargs or {})
     est = params.get("estimator")
     if est in NATIVE_ESTIMATORS and params.get("use_native") and params.get("native_frame", True):
@@ -85,14 +87,15 @@ def implementation(method, kwargs=None):
 
 
 def min_time(fn, reps=3, budget_s=None):
-    """Fastest of ``reps`` calls of fn() in seconds (each call timed alone: other jobs on a shared
-    machine inflate the mean, rarely the minimum); stops early once ``budget_s`` is spent after
-    the first call. Returns (seconds, last result)."""
+    """Fastest of ``reps`` calls of fn() in CPU seconds of this process (every thread: numpy's
+    BLAS may use two), each call timed alone — other jobs on a shared machine inflate wall time
+    many times over, CPU time and the minimum far less; stops early once ``budget_s`` is spent
+    after the first call. Returns (seconds, last result)."""
     best, out, spent = math.inf, None, 0.0
     for i in range(max(1, int(reps))):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         out = fn()
-        dt = time.perf_counter() - t0
+        dt = time.process_time() - t0
         best, spent = min(best, dt), spent + dt
         if budget_s is not None and spent > budget_s:
             break
