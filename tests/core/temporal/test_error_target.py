@@ -82,7 +82,8 @@ def test_reflections_option_sets_ray_visibility():
           "chosen": sc.vem_lights.chosen_lights, "err": sc.vem_lights.estimated_error_pct})
     """)
     assert res["on"][0] is False and res["on"][1] is True
-    assert all(v == [False, True, 0.0] for v in res["on"][2])
+    # EEVEE's specular stays: its world gives no glossy light with the option (eevee_gate)
+    assert all(v == [False, True, 1.0] for v in res["on"][2])
     assert res["new"] is False                       # a lamp added while on gets the option too
     assert res["off"][0] is True and all(v == [True, 1.0] for v in res["off"][1])
     assert res["chosen"] == 3 and res["err"] == -1.0  # no estimate without the error target
