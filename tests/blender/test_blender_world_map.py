@@ -302,3 +302,64 @@ def test_bake_from_inside_the_recording(recording, tmp_path):
     for f, want in checks.items():
         y, x, v = res["markers"][str(f)]
         assert (y, x) == (ROW, 2 + 2 * want) and v > 30, f"scene frame {f}: marker at {(y, x)}, capture {want} expected"
+
+
+@pytest.fixture(scope="module")
+def polar_recording(tmp_path_factory):
+    """pole.0001–0012.exr: polar hemispheres (W × W/4, zenith row first), the marker of frame k
+    in column 2 + 2k of row 3."""
+    import OpenImageIO as oiio
+
+    d = tmp_path_factory.mktemp("worldpolar")
+    for k in range(FRAMES):
+        rng = np.random.default_rng(k)
+        m = rng.uniform(0.05, 0.15, (W // 4, W, 3)).astype(np.float32)
+        m[3, 2 + 2 * k] = (60.0, 50.0, 40.0)
+        p = str(d / f"pole.{k + 1:04d}.exr")
+        o = oiio.ImageOutput.create(p)
+        o.open(p, oiio.ImageSpec(W, W // 4, 3, oiio.FLOAT))
+        o.write_image(m)
+        o.close()
+    return str(d / "pole.####.exr")
+
+
+def test_bake_world_plays_remapped_polar_maps(polar_recording, tmp_path):
+    """A polar-hemisphere recording is not a lat-long map: the bake writes the maps the world
+    shows (half EXR, the hemisphere on top of a black lower half) beside the saved .blend, the
+    world plays them frame-matched as a plain sequence (25 fps, delay compensated: frame f shows
+    capture f − 1; the range ends at 8: 12 frames less the delay), and a second bake reuses the files."""
+    checks = {1: 0, 4: 3, 8: 7}
+    blend = str(tmp_path / "shot.blend")
+    res = run_blender(RENDER + textwrap.dedent(f"""
+    sc = bpy.context.scene
+    sc.render.fps = 25
+    bpy.ops.wm.save_as_mainfile(filepath={blend!r})
+    sc = bpy.context.scene
+    s = sc.vem_lights
+    s.source_kind = "SEQUENCE"; s.source_path = {polar_recording!r}; s.light_count = 8
+    s.projection = "polar_hemi"
+    ret = bpy.ops.vem.bake()
+    first = s.last_report
+    ret2 = bpy.ops.vem.bake()
+    env = sc.world.node_tree.nodes["VEM Environment"]
+    img = env.image
+    pano_setup(sc, {str(tmp_path)!r})
+    folder = os.path.join({str(tmp_path)!r}, "vem_world_maps")
+    sub = os.listdir(folder)
+    files = sorted(os.listdir(os.path.join(folder, sub[0])))
+    i = oiio.ImageInput.open(os.path.join(folder, sub[0], files[0]))
+    spec = i.spec(); i.close()
+    done({{"ret": sorted(ret) + sorted(ret2), "first": first, "second": s.last_report,
+          "image": [img.source, bpy.path.abspath(img.filepath)], "sub": sub, "files": files,
+          "spec": [spec.width, spec.height, str(spec.format)],
+          "markers": {{f: marker_at(sc, f) for f in {sorted(checks)!r}}}}})
+    """), timeout=600)
+    assert res["ret"] == ["FINISHED", "FINISHED"] and res["image"][0] == "SEQUENCE"
+    assert len(res["sub"]) == 1 and res["image"][1].startswith(str(tmp_path / "vem_world_maps"))
+    assert res["spec"] == [W, W // 2, "half"]
+    print(res["first"], "|", res["second"])
+    assert "remapped maps in" in res["first"] and "0 written" in res["second"], res["second"]
+    assert all(f.startswith("map.") and f.endswith(".exr") for f in res["files"])
+    for f, want in checks.items():
+        y, x, v = res["markers"][str(f)]
+        assert (y, x) == (3, 2 + 2 * want) and v > 30, f"scene frame {f}: marker at {(y, x)}, capture {want} expected"

@@ -64,6 +64,7 @@ class VEM_PT_lights(_Base, bpy.types.Panel):
         col.prop(s, "sun_extraction")
         col.prop(s, "world_reflections")
         col.prop(s, "world_map")
+        col.prop(s, "world_map_remapped")
         col.prop(s, "intensity_scale")
         col.prop(s, "rotation_offset")
         col.prop(s, "shadow_count")

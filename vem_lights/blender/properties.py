@@ -164,12 +164,18 @@ class VEM_PG_settings(bpy.types.PropertyGroup):
         update=lambda self, context: _world_reflections(context.scene, self.world_reflections),
         description="The world (the environment map) is seen by glossy rays only and the lamps by "
                     "all others: reflections show the real environment, diffuse light and shadows "
-                    "come from the lamps (Cycles; EEVEE: the lamps' specular is off)")
+                    "come from the lamps (Cycles; EEVEE cannot split them, so there the world is "
+                    "seen by the camera only and the lamps give the reflections too)")
     world_map: BoolProperty(
         name="World Shows the Map", default=D.world_map,
         description="Live mode and bakes set the world to the environment map of the frame the "
                     "lamps show (the filter's delay included): the background, and with Reflections "
                     "from the World what glossy surfaces reflect; the world lights nothing else")
+    world_map_remapped: BoolProperty(
+        name="World Shows Remapped Maps", default=D.world_map_remapped,
+        description="Bakes of a camera-calibrated or polar-hemisphere recording write the maps the "
+                    "world shows as a half-float EXR sequence in vem_world_maps beside the .blend "
+                    "(about 0.5 MB a frame), reused by a rerun; off: the world is left as it was")
     # --- the count the last frame drew (Auto shows it with its estimated error) -----------
     chosen_lights: IntProperty(name="Chosen N", default=0, options={"SKIP_SAVE"})
     estimated_error_pct: FloatProperty(name="Estimated error (%)", default=-1.0, options={"SKIP_SAVE"})

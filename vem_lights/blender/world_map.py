@@ -11,7 +11,10 @@ files; nothing is written). Its ImageUser frame offset is keyed once per scene f
 "VEM World", constant keys), so at scene frame f it shows the recording position the lamps at f
 describe: frame-rate conversion, start offset and the filter's delay included, a bad or missing
 frame replaced by the last good one (core/rig/world_frames.py). Maps that are not the files
-themselves (a camera remap, a polar hemisphere) are not played: the report says so.
+themselves (a camera image remapped by its calibration preset, a polar hemisphere) are written
+once as a half-float EXR sequence (core/pipeline/world_cache.py) in a folder beside the .blend
+(the add-on's user folder for an unsaved file), reused by a rerun, and played the same way
+(Settings.world_map_remapped; off: the world is left as it was).
 
 Live: the timer writes the map that came with the lights (core/pipeline/map_ring.py: the input
 the filter's delay back) into the image "VEM Live Map": one float buffer kept between frames,
@@ -113,12 +116,14 @@ def _recording(s):
 
     if s.source_kind == "RIG" or s.source_path.lower().endswith(".json"):
         return None, "a rig file holds no maps"
-    if s.calibration not in ("", "NONE"):
-        return None, f"the maps are camera images remapped by the {s.calibration!r} preset, not the files"
-    if s.projection != "latlong":
-        return None, f"the maps are {s.projection}, not lat-long"
+    remapped = s.calibration not in ("", "NONE") or s.projection != "latlong"
+    if remapped and not s.world_map_remapped:
+        return None, ("the maps are not the files (a camera remap or a polar hemisphere) and "
+                      "World Shows Remapped Maps is off")
     src = make_source(s)
     try:
+        if remapped:
+            return "REMAP", _cache_folder(s, src), 1, len(src)
         if isinstance(src, FileSequence):
             return "SEQUENCE", src.files[0][1], src.first, len(src)
         if isinstance(src, VideoSource):
@@ -130,6 +135,19 @@ def _recording(s):
         close = getattr(src, "close", None)
         if close is not None:
             close()
+
+
+def _cache_folder(s, src):
+    """Where the remapped maps of this recording go: vem_world_maps/<key> beside the .blend
+    (or the bake's .blend), the add-on's user folder when the file was never saved."""
+    from ..core.pipeline import world_cache
+    from . import compat
+
+    files = [f[1] if isinstance(f, tuple) else f for f in getattr(src, "files", ())]
+    key = world_cache.cache_key(s, files or [s.source_path])
+    blend = bpy.data.filepath or s.bake_blend_path
+    base = os.path.join(os.path.dirname(blend), "vem_world_maps") if blend else compat.user_folder("world_maps")
+    return os.path.join(base, key)
 
 
 def _fcurve_constant(nt, path, x, y):
@@ -162,26 +180,42 @@ def follow_recording(scene, s, arr, frame_start):
     if rec[0] is None:
         return f"world unchanged: {rec[1]}"
     kind, path, first, count = rec
+    f0, f1 = int(scene.frame_start), int(scene.frame_end)
+    frames = np.arange(f0, f1 + 1)
+    if kind != "FILE":
+        # rows of the bake (a bake may start inside the recording: arr.index holds the positions)
+        index = np.asarray(arr.index, dtype=np.int64)
+        bad_rows = [i for i, k in enumerate(index) if int(k) in arr.errors]
+        rows = world_frames.world_positions(frames, scene_fps(scene), arr.fps, len(arr), frame_start,
+                                            s.time_offset, arr.delay_frames, s.compensate_delay,
+                                            s.frame_mapping, bad_rows)
+        pos = index[rows]
+        if pos.max() >= count:
+            raise ValueError(f"{path}: the bake reaches position {int(pos.max())}, past the recording's "
+                             f"{count} frames (did the files change since the bake read them?)")
+    note = ""
+    if kind == "REMAP":
+        from ..core.pipeline.build import make_source
+        from ..core.pipeline.world_cache import write_maps
+
+        src = make_source(s)
+        try:
+            path, written, mb = write_maps(src, pos, path, s.projection)
+        finally:
+            close = getattr(src, "close", None)
+            if close is not None:
+                close()
+        kind = "SEQUENCE"
+        note = f", remapped maps in {os.path.dirname(path)}: {written} written, {mb:.2f} MB"
     remove_animation(scene)
     img = bpy.data.images.load(path, check_existing=True)
     if kind != "FILE":
         img.source = kind
+        img.reload()
     env = _nodes(scene, img, s.rotation_offset)
     world_reflections.visibility(scene)
     if kind == "FILE":
         return f"world shows {os.path.basename(path)}"
-    f0, f1 = int(scene.frame_start), int(scene.frame_end)
-    frames = np.arange(f0, f1 + 1)
-    # rows of the bake (a bake may start inside the recording: arr.index holds the positions)
-    index = np.asarray(arr.index, dtype=np.int64)
-    bad_rows = [i for i, k in enumerate(index) if int(k) in arr.errors]
-    rows = world_frames.world_positions(frames, scene_fps(scene), arr.fps, len(arr), frame_start,
-                                        s.time_offset, arr.delay_frames, s.compensate_delay,
-                                        s.frame_mapping, bad_rows)
-    pos = index[rows]
-    if pos.max() >= count:
-        raise ValueError(f"{path}: the bake reaches position {int(pos.max())}, past the recording's "
-                         f"{count} frames (did the files change since the bake read them?)")
     iu = env.image_user
     iu.frame_start = f0
     iu.frame_duration = f1 - f0 + 1
@@ -193,4 +227,4 @@ def follow_recording(scene, s, arr, frame_start):
     _fcurve_constant(scene.world.node_tree, iu.path_from_id("frame_offset"), frames, offset)
     held = len(bad_rows)
     return (f"world plays {os.path.basename(path)} ({kind.lower()}, frames {f0}–{f1}"
-            + (f", {held} bad frames held)" if held else ")"))
+            + (f", {held} bad frames held" if held else "") + note + ")")

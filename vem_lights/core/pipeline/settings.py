@@ -62,6 +62,9 @@ class Settings:
     world_reflections: bool = False   # the world lights glossy rays only, the lamps the rest
     world_map: bool = True            # live and bakes: the world shows the map the lamps describe
                                       # (camera rays; glossy too with world_reflections; never diffuse)
+    world_map_remapped: bool = True   # bakes of camera-calibrated or polar recordings write the maps the
+                                      # world shows (half EXR beside the .blend: ~0.5 MB a frame at the
+                                      # sampler's 512×256, ~2 MB at 1024×512; core/pipeline/world_cache.py)
     # --- playback / bake ---------------------------------------------------------------------
     frame_mapping: str = "nearest"    # nearest | hold | linear
     time_offset: float = 0.0
