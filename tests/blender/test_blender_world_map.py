@@ -363,3 +363,64 @@ def test_bake_world_plays_remapped_polar_maps(polar_recording, tmp_path):
     for f, want in checks.items():
         y, x, v = res["markers"][str(f)]
         assert (y, x) == (3, 2 + 2 * want) and v > 30, f"scene frame {f}: marker at {(y, x)}, capture {want} expected"
+
+
+def test_bake_world_plays_remapped_fisheye_maps(tmp_path):
+    """A camera-calibrated recording (a 64×64 equidistant 185° fisheye preset, the marker of
+    frame k at pixel column 8 + 2k): the world at scene frame f shows the sampler's own map of
+    capture f − 1 (the camera image through the preset's remap table, as the lamps saw it),
+    read back from a Cycles render at the map's size, its brightest pixel where the map's is."""
+    import json
+
+    import OpenImageIO as oiio
+
+    doc = json.load(open(os.path.join(os.path.dirname(__file__), "..", "..", "presets", "cameras",
+                                      "generic_fisheye_185_1920x1080.json")))
+    r = 32.0
+    doc["geometry"].update(image_size=[64, 64], f=r / np.radians(92.5), fy=r / np.radians(92.5), cx=31.5, cy=31.5)
+    doc["name"] = "fisheye_64"
+    preset = str(tmp_path / "fisheye_64.json")
+    json.dump(doc, open(preset, "w"))
+    d = tmp_path / "fish"
+    d.mkdir()
+    for k in range(FRAMES):
+        m = np.random.default_rng(k).uniform(0.05, 0.15, (64, 64, 3)).astype(np.float32)
+        m[30:32, 8 + 2 * k:10 + 2 * k] = (60.0, 50.0, 40.0)
+        p = str(d / f"fish.{k + 1:04d}.exr")
+        o = oiio.ImageOutput.create(p)
+        o.open(p, oiio.ImageSpec(64, 64, 3, oiio.FLOAT))
+        o.write_image(m)
+        o.close()
+    checks = {1: 0, 4: 3, 8: 7}
+    res = run_blender(RENDER.replace("= %d, %d, 100" % (W, H), "= 512, 256, 100")
+                      .replace("reshape(%d, %d, 3)" % (H, W), "reshape(256, 512, 3)") + textwrap.dedent(f"""
+    from vem_lights.blender import bake, settings
+    from vem_lights.core.pipeline.build import make_pipeline, make_source
+    sc = bpy.context.scene
+    sc.render.fps = 25
+    bpy.ops.wm.save_as_mainfile(filepath={str(tmp_path / "fish.blend")!r})
+    sc = bpy.context.scene
+    s = settings.from_scene(sc)
+    s.source_kind = "SEQUENCE"; s.source_path = {str(d / "fish.####.exr")!r}; s.light_count = 8
+    s.calibration = {preset!r}
+    job = bake.make_job(make_pipeline(s), s)
+    job.run()
+    rep = bake.finish(sc, job, s)
+    pano_setup(sc, {str(tmp_path)!r})
+    src = make_source(s)
+    want = {{}}
+    for f, k in {checks!r}.items():
+        m = src.frame(k).rgb.astype(np.float16).astype(np.float32)
+        y, x = np.unravel_index(np.argmax(m[..., 0]), m.shape[:2])
+        want[f] = [int(y), int(x), list(m.shape)]
+    done({{"world": rep["world"], "want": want, "markers": {{f: marker_at(sc, f) for f in {sorted(checks)!r}}}}})
+    """), timeout=600)
+    assert "remapped maps in" in res["world"], res["world"]
+    seen = set()
+    for f in checks:
+        y, x, v = res["markers"][str(f)]
+        wy, wx, shape = res["want"][str(f)]
+        assert shape == [256, 512, 3]
+        assert (y, x) == (wy, wx) and v > 5, f"scene frame {f}: marker at {(y, x)}, the map's at {(wy, wx)}"
+        seen.add((y, x))
+    assert len(seen) == len(checks), "each frame its own marker"
