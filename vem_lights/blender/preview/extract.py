@@ -161,15 +161,16 @@ def preview_scene(depsgraph, camera, width, height):
 
 
 def _background_node(world):
-    """The Background node feeding the world's active output, or None."""
+    """The Background node feeding the world's active output, or None. An output for EEVEE
+    alone is not it (world_reflections.eevee_gate: there the camera's view is gated)."""
     nt = getattr(world, "node_tree", None)
     if nt is None:
         return None
-    for node in nt.nodes:
-        if node.type == "OUTPUT_WORLD" and node.is_active_output:
-            links = node.inputs["Surface"].links
-            if links and links[0].from_node.type == "BACKGROUND":
-                return links[0].from_node
+    outs = [n for n in nt.nodes if n.type == "OUTPUT_WORLD" and n.target != "EEVEE"]
+    for node in sorted(outs, key=lambda n: not n.is_active_output):
+        links = node.inputs["Surface"].links
+        if links and links[0].from_node.type == "BACKGROUND":
+            return links[0].from_node
     return None
 
 
