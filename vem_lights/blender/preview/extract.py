@@ -83,7 +83,7 @@ def material_of(mat):
 
 
 def meshes(depsgraph):
-    """(positions (T, 3, 3), normals (T, 3, 3), material (T,), kd, ks, exponent) in world space."""
+    """(positions (T, 3, 3), normals (T, 3, 3), material (T,), kd, ks, gloss) in world space."""
     pos, nrm, mats = [], [], []
     table, index = [], {}
     for inst in depsgraph.object_instances:
@@ -190,6 +190,8 @@ def world_background(scene):
     col = bg.inputs["Color"]
     if col.links and col.links[0].from_node.type == "TEX_ENVIRONMENT" and col.links[0].from_node.image:
         img = col.links[0].from_node.image
-        return {"colour": (strength,) * 3, "image": img, "key": (img.name_full, img.filepath)}
+        # vem_generation: live mode rewrote the pixels (blender/world_map.py), the texture is stale
+        return {"colour": (strength,) * 3, "image": img,
+                "key": (img.name_full, img.filepath, img.get("vem_generation", 0))}
     return {"colour": tuple(strength * float(c) for c in tuple(col.default_value)[:3]), "image": None,
             "key": None}
