@@ -107,12 +107,25 @@ class ExposureTrack:
         self._cache = None
 
     def step(self, rgb):
-        """Measure this frame; returns its global gain against the last frame (1.0 on the
-        first frame and where the change is no global scale)."""
+        """Measure this frame and take it; returns its global gain against the last frame (1.0
+        on the first frame and where the change is no global scale)."""
+        m = self.measure(rgb)
+        self.push(m)
+        return m[1]
+
+    def measure(self, rgb):
+        """(quantiles, gain) of a frame against the last one taken, changing nothing: a frame
+        the estimator then refuses is not part of the stream (push only what it took)."""
         h, w = rgb.shape[:2]
         if self._omega is None or self._omega[0] != (w, h):
             self._omega = ((w, h), np.repeat(pixel_solid_angles(self.layout, w, h), w))
         q = log_quantiles(np.asarray(rgb, np.float32), self._omega[1])
+        g = global_log_gain(self.prev, q)[0] if self.prev is not None else 0.0
+        return q, float(2.0 ** g)
+
+    def push(self, measured):
+        """Take a frame measured by ``measure`` into the stream."""
+        q = measured[0]
         g = 0.0
         if self.prev is not None:
             g, ok = global_log_gain(self.prev, q)
@@ -124,7 +137,6 @@ class ExposureTrack:
         self.prev = q
         self.frames += 1
         self._cache = None
-        return float(2.0 ** g)
 
     def _classify(self):
         """(accepted (n,) bool, pending_from): per stored transition whether it is an exposure

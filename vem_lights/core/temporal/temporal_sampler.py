@@ -367,8 +367,11 @@ class TemporalSampler:
         if self._native:   # sampling, restarts, filtering and clustering in one call
             done, raw, restarted = self._native.step(rgb, n)
         elif self.tracker:
-            gain = self.exposure.step(rgb) if self.exposure else 1.0
+            seen = self.exposure.measure(rgb) if self.exposure else (None, 1.0)
+            gain = seen[1]
             raw = self.tracker.step(rgb, n, gain)
+            if self.exposure:           # only a frame the estimator took
+                self.exposure.push(seen)
             raw.meta["exposure_gain"] = gain
         else:
             raw = sample_lights(rgb, n, **self.sample_args)
