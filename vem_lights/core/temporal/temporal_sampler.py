@@ -367,10 +367,14 @@ class TemporalSampler:
         if self._native:   # sampling, restarts, filtering and clustering in one call
             done, raw, restarted = self._native.step(rgb, n)
         elif self.tracker:
-            seen = self.exposure.measure(rgb) if self.exposure else (None, 1.0)
+            seen = (None, 1.0)
+            if self.exposure:
+                # Measured on the map the cells see (bad channels zeroed, or the frame refused
+                # here), and taken into the exposure's history only once the estimator took it.
+                seen = self.exposure.measure(validated_map(rgb, self.tracker.sanitize)[0])
             gain = seen[1]
             raw = self.tracker.step(rgb, n, gain)
-            if self.exposure:           # only a frame the estimator took
+            if self.exposure:
                 self.exposure.push(seen)
             raw.meta["exposure_gain"] = gain
         else:
