@@ -367,12 +367,15 @@ class TemporalSampler:
         if self._native:   # sampling, restarts, filtering and clustering in one call
             done, raw, restarted = self._native.step(rgb, n)
         elif self.tracker:
-            gain = 1.0
+            seen = (None, 1.0)
             if self.exposure:
                 # Measured on the map the cells see (bad channels zeroed, or the frame refused
-                # here, before the exposure's history takes it in).
-                gain = self.exposure.step(validated_map(rgb, self.tracker.sanitize)[0])
+                # here), and taken into the exposure's history only once the estimator took it.
+                seen = self.exposure.measure(validated_map(rgb, self.tracker.sanitize)[0])
+            gain = seen[1]
             raw = self.tracker.step(rgb, n, gain)
+            if self.exposure:
+                self.exposure.push(seen)
             raw.meta["exposure_gain"] = gain
         else:
             raw = sample_lights(rgb, n, **self.sample_args)
