@@ -523,6 +523,29 @@ VEM_API vem_result vem_cells_step_frame(vem_cells *cells, const vem_cells_frame 
                                 const double *dirs_in, size_t m, double *dirs_out, double *rgb_out,
                                 double *solid_out, double *spread_out, size_t *bad_light,
                                 size_t *bad_pixel);
+/*
+ * vem_cells_step_map for a map the cells share with compact sources: each pixel holds a share
+ * held[i] (P doubles in [0, 1], or NULL for none) for the sources, and the cells see
+ * float(rgb · (1 − held)) · Ω — the float32 map numpy's rgb * (1 − held) gives, bit for bit.
+ * same_frame nonzero says rgb, mask and held are exactly those of the previous successful call
+ * on this context, also through this function (the damping's second step on the same frame):
+ * the per-tile sums of that read are reused, not read again. Errors as vem_cells_step_map; a
+ * held share outside [0, 1] is VEM_ERR_ARGUMENT (NaN: VEM_ERR_NONFINITE) at its pixel.
+ */
+typedef struct vem_cells_map {
+    size_t struct_size;       /* sizeof(vem_cells_map) */
+    const float *rgb;         /* P × 3 radiance W/(m²·sr), row-major, finite ≥ 0 */
+    const uint8_t *mask;      /* P bytes, nonzero: the pixel counts as black (or NULL) */
+    const double *held;       /* P shares the sources hold (or NULL) */
+    size_t iterations;        /* Lloyd steps, ≤ VEM_CELLS_MAX_ITERATIONS */
+    int soft;                 /* soft cell boundaries (else hard Voronoi cells) */
+    int same_frame;           /* the previous call's map again: its read is reused */
+} vem_cells_map;
+
+VEM_API vem_result vem_cells_step_shared(vem_cells *cells, const vem_cells_map *map,
+                                         const double *dirs_in, size_t m, double *dirs_out,
+                                         double *rgb_out, double *solid_out, double *spread_out,
+                                         size_t *bad_light, size_t *bad_pixel);
 /* ==== end tracked cells ==== */
 
 /* ==== map blocks ==== */

@@ -41,6 +41,10 @@ typedef struct tile {
     double c[3];      /* unit centre */
     double r;         /* upper bound of the angle from c to any pixel centre of the tile */
     double cos_reach, sin_reach;   /* of R = min(π, 2r + ANGLE_MARGIN) */
+    /* Sines of the least angle from c to a bisector that keeps every pixel of the tile on
+     * one side of it (hard) or beyond its soft band too (soft): r, and r + asin(s/2) for the
+     * tile's largest pixel size s, with margins; 2 when no bisector can (tile_owner). */
+    double hard_sin, soft_sin;
     uint32_t begin;   /* coarse: first fine tile; fine: first slot (LANES · index) */
     uint32_t end;     /* coarse: past the last fine tile; fine: past the last real pixel */
 } tile;
@@ -72,6 +76,13 @@ struct vem_cells {
     double *cache_w, *cache_dirs;
     uint32_t cache_m;
     int cache_soft;
+    /* The frame being stepped when it is a float map (vem_cells_step_map / _shared): its pixels'
+     * values are read from it where a tile is split between cells instead of being stored per
+     * slot; valid during one call. map_sums: tsum holds the sums of the last map loaded. */
+    const float *map_rgb;
+    const uint8_t *map_mask;
+    const double *map_held;
+    int map_sums;
 };
 
 static int unit_ok(double x, double y, double z)
@@ -89,6 +100,21 @@ static void reach(tile *t)
     t->sin_reach = R >= VEM_PI ? 0.0 : sin(R);
 }
 
+/*
+ * A pixel p within r of the unit centre c lies at least β − r from a great circle that c lies
+ * β from (on the same side), so with n = (a − j)/|a − j|, p·n ≥ sin(asin(c·n) − r) (|p| = 1
+ * to 5e-10). p goes wholly to a (d = p·n ≥ s/2, share 1) when that is ≥ s/2: c·n ≥
+ * sin(r + asin(s/2)). The relative 1e-4 on s/2 keeps the kernel's own test
+ * (d² > 0.2500001 sep² s²) true under rounding; the 1e-6 rad keeps a hard argmax strict.
+ */
+static void bisector_sines(tile *t, double smax)
+{
+    const double half = 0.5 * smax * (1.0 + 1e-4);
+    const double hard = t->r + 1e-6, soft = half >= 1.0 ? VEM_PI : t->r + asin(half) + 1e-6;
+    t->hard_sin = hard >= 0.5 * VEM_PI ? 2.0 : sin(hard);
+    t->soft_sin = soft >= 0.5 * VEM_PI ? 2.0 : sin(soft);
+}
+
 /* Bounding cap of the real pixels of fine tiles [f0, f1): normalised mean, then the largest
  * angle to it, taken from a dot lowered by DOT_SLACK so that it bounds the true angle. */
 static void cap_of(const vem_cells *c, uint32_t f0, uint32_t f1, tile *t)
@@ -102,6 +128,7 @@ static void cap_of(const vem_cells *c, uint32_t f0, uint32_t f1, tile *t)
     if (!(nr > 1e-6)) {         /* pixels spread all round: any unit centre with r = π */
         t->c[0] = 0; t->c[1] = 0; t->c[2] = 1; t->r = VEM_PI;
         reach(t);
+        t->hard_sin = t->soft_sin = 2.0;
         return;
     }
     for (int k = 0; k < 3; ++k) t->c[k] = s[k] / nr;
@@ -114,6 +141,11 @@ static void cap_of(const vem_cells *c, uint32_t f0, uint32_t f1, tile *t)
     lo -= DOT_SLACK;
     t->r = lo <= -1.0 ? VEM_PI : acos(lo);
     reach(t);
+    double smax = 0.0;
+    for (uint32_t f = f0; f < f1; ++f)
+        for (uint32_t i = c->fine[f].begin; i < c->fine[f].end; ++i)
+            smax = c->size[i] > smax ? c->size[i] : smax;
+    bisector_sines(t, smax);
 }
 
 void vem_cells_free(vem_cells *c)
@@ -300,6 +332,34 @@ static uint32_t candidates(double *dots, const tile *t, const double *X, const d
 }
 
 /*
+ * Whether every real pixel of tile t goes wholly (share 1) to one light, from the tile's cap
+ * alone: the candidate a nearest the centre is nearer than every other candidate j at every
+ * pixel, beyond the soft band when soft: c·(a − j) ≥ |a − j| · bound (bisector_sines), the
+ * dots lowered by DOT_SLACK. cand[0 … k) are positions into the list X, Y, Z whose centre
+ * dots candidates() left in dots; every light that is first or second at some pixel of the
+ * tile is among them, so the per-pixel search would give a at every pixel with share 1.
+ * *owner is a's position.
+ */
+static int tile_owner(const tile *t, const double *dots, const double *X, const double *Y,
+                      const double *Z, const uint32_t *cand, uint32_t k, int soft, uint32_t *owner)
+{
+    const double bound = soft ? t->soft_sin : t->hard_sin;
+    if (bound > 1.0 || k < 1) return 0;
+    uint32_t a = cand[0];
+    for (uint32_t i = 1; i < k; ++i) a = dots[cand[i]] > dots[a] ? cand[i] : a;
+    const double da = dots[a] - 2.0 * DOT_SLACK;
+    for (uint32_t i = 0; i < k; ++i) {
+        const uint32_t j = cand[i];
+        if (j == a) continue;
+        const double ex = X[a] - X[j], ey = Y[a] - Y[j], ez = Z[a] - Z[j];
+        const double sep = sqrt(ex * ex + ey * ey + ez * ez);
+        if (!(sep > 1e-6) || !(da - dots[j] >= sep * bound * (1.0 + 1e-9) + 1e-12)) return 0;
+    }
+    *owner = a;
+    return 1;
+}
+
+/*
  * The two nearest of the nf candidates fx, fy, fz (ascending light index) at each of a fine
  * tile's LANES slots x, y, z: dots d1 ≥ d2 and candidate positions p1, p2 (as doubles, so that
  * every lane operation is one width). Ascending positions with strict > keep the lowest index
@@ -384,6 +444,54 @@ typedef struct pass_io {
     double *weight;
 } pass_io;
 
+/*
+ * Slot k's frame values into v: r, g, b (rgb·Ω, W/m²), luminance, first moment (3). From
+ * rgb (P × 3 floats, radiance) × Ω when rgb is given — 0 where mask is nonzero, and the map
+ * scaled by 1 − held (the share the sources do not hold) rounded to float first, as numpy's
+ * float32(rgb · (1 − held)) — else from rgb_w (stride doubles per pixel). moment, when given,
+ * replaces luminance × direction. *bad gets nonzero for a negative, NaN or Inf value read
+ * (or a held share outside [0, 1]).
+ */
+static inline void pixel_values(const vem_cells *c, uint32_t k, const double *rgb_w, const float *rgb,
+                                const uint8_t *mask, const double *held, const double *moment,
+                                size_t stride, double *v, int *bad)
+{
+    const size_t i = c->idx[k];
+    double r, g, bl;
+    if (rgb) {
+        const float *p = rgb + 3 * i;
+        const int keep = !mask || !mask[i];
+        *bad |= keep & (!(p[0] >= 0.0f && p[0] <= FLT_MAX) | !(p[1] >= 0.0f && p[1] <= FLT_MAX) |
+                        !(p[2] >= 0.0f && p[2] <= FLT_MAX));
+        const double om = keep ? c->omega[k] : 0.0;
+        if (held) {
+            const double h = held[i], f = 1.0 - h;
+            *bad |= keep & !(h >= 0.0 && h <= 1.0);
+            const float q0 = (float)((double)p[0] * f), q1 = (float)((double)p[1] * f);
+            const float q2 = (float)((double)p[2] * f);
+            r = keep ? (double)q0 * om : 0.0; g = keep ? (double)q1 * om : 0.0;
+            bl = keep ? (double)q2 * om : 0.0;
+        } else {
+            /* As numpy's float64(rgb) · Ω, then 0 where masked. */
+            r = keep ? (double)p[0] * om : 0.0; g = keep ? (double)p[1] * om : 0.0;
+            bl = keep ? (double)p[2] * om : 0.0;
+        }
+    } else {
+        const double *p = rgb_w + stride * i;
+        *bad |= !(p[0] >= 0.0 && p[0] <= DBL_MAX) | !(p[1] >= 0.0 && p[1] <= DBL_MAX) |
+                !(p[2] >= 0.0 && p[2] <= DBL_MAX);
+        r = p[0]; g = p[1]; bl = p[2];
+    }
+    const double lum = r * LUM[0] + g * LUM[1] + bl * LUM[2];
+    double mx = lum * c->px[k], my = lum * c->py[k], mz = lum * c->pz[k];
+    if (moment) {
+        const double *q = moment + stride * i;
+        *bad |= (int)!isfinite(q[0]) | (int)!isfinite(q[1]) | (int)!isfinite(q[2]);
+        mx = q[0]; my = q[1]; mz = q[2];
+    }
+    v[0] = r; v[1] = g; v[2] = bl; v[3] = lum; v[4] = mx; v[5] = my; v[6] = mz;
+}
+
 /* Add the real pixels of fine tile f to their cells: slot s (from f's first slot) to a[s]
  * (share w[s]) and b[s] (1 − w[s]); nv = 3 (centroid vector) or 8 (+ rgb, Ω, luminance). */
 static void tile_emit(vem_cells *c, uint32_t f, const uint32_t *a, const uint32_t *b,
@@ -391,10 +499,19 @@ static void tile_emit(vem_cells *c, uint32_t f, const uint32_t *a, const uint32_
 {
     const tile *ft = &c->fine[f];
     const uint32_t s0 = ft->begin, cnt = ft->end - ft->begin;
-    const double *px = c->px + s0, *py = c->py + s0, *pz = c->pz + s0, *om = c->omega + s0;
+    const double *om = c->omega + s0;
     const double *vr = c->vr + s0, *vg = c->vg + s0, *vb = c->vb + s0, *vl = c->vl + s0;
     const double *vx = c->vx + s0, *vy = c->vy + s0, *vz = c->vz + s0;
-    (void)px; (void)py; (void)pz;
+    double lz[7][LANES];
+    if (c->map_rgb) {       /* a float map: this split tile's values read from it again */
+        int bad = 0;
+        for (uint32_t s = 0; s < cnt; ++s) {
+            double q[7];
+            pixel_values(c, s0 + s, NULL, c->map_rgb, c->map_mask, c->map_held, NULL, 3, q, &bad);
+            for (int e = 0; e < 7; ++e) lz[e][s] = q[e];
+        }
+        vr = lz[0]; vg = lz[1]; vb = lz[2]; vl = lz[3]; vx = lz[4]; vy = lz[5]; vz = lz[6];
+    }
     for (uint32_t s = 0; s < cnt; ++s) {
         const double lum = vl[s], ws = w[s], u = 1.0 - ws;
         /* b's share is added even when it is 0 (adds nothing; a branch would mispredict). */
@@ -436,6 +553,15 @@ static void run_pass(vem_cells *c, uint32_t m, int soft, pass_kind kind, const p
         const tile *ct = &c->coarse[t];
         const uint32_t *cl = c->clist;
         const uint32_t nc = candidates(c->dots, ct, c->lx, c->ly, c->lz, m, rank, c->clist);
+        uint32_t own;
+        /* A coarse tile inside one cell: its fine tiles' sums, in the order the search adds them. */
+        if (kind != PASS_ASSIGN && tile_owner(ct, c->dots, c->lx, c->ly, c->lz, cl, nc, soft, &own)) {
+            for (uint32_t f = ct->begin; f < ct->end; ++f) {
+                if (keep) c->cache_tile[f] = own;
+                tile_whole(c, f, own, nv);
+            }
+            continue;
+        }
         for (uint32_t i = 0; i < nc; ++i) {
             c->cx[i] = c->lx[cl[i]]; c->cy[i] = c->ly[cl[i]]; c->cz[i] = c->lz[cl[i]];
         }
@@ -444,6 +570,12 @@ static void run_pass(vem_cells *c, uint32_t m, int soft, pass_kind kind, const p
             const uint32_t s0 = ft->begin, cnt = ft->end - ft->begin;
             uint32_t *fl = c->flist;
             const uint32_t nf = candidates(c->dots, ft, c->cx, c->cy, c->cz, nc, rank, fl);
+            if (kind != PASS_ASSIGN && nf > 1 && tile_owner(ft, c->dots, c->cx, c->cy, c->cz, fl, nf, soft, &own)) {
+                own = cl[own];
+                if (keep) c->cache_tile[f] = own;
+                tile_whole(c, f, own, nv);
+                continue;
+            }
             for (uint32_t i = 0; i < nf; ++i) {
                 const uint32_t q = fl[i];
                 c->fx[i] = c->cx[q]; c->fy[i] = c->cy[q]; c->fz[i] = c->cz[q];
@@ -505,46 +637,26 @@ static vem_result cells_assign(vem_cells *c, const double *dirs, uint32_t m, int
     return VEM_OK;
 }
 
-/* The frame's values into slot order, with the sums over each fine tile of what PASS_FINAL
- * adds per pixel (vec 3, rgb 3, Ω, luminance). From rgb_w (P × 3 doubles, rgb·Ω) when rgb is
- * NULL, else from rgb (P × 3 floats, radiance) × Ω with pixels where mask is nonzero read as 0.
- * Returns nonzero when some value read is negative, NaN or Inf (then nothing is used). */
+/* The frame's sums over each fine tile of what PASS_FINAL adds per pixel (vec 3, rgb 3, Ω,
+ * luminance), and, for rgb_w (rgb NULL), the values per slot (pixel_values). A float map's
+ * values are not stored: tile_emit reads them again where a tile is split.
+ * Returns nonzero when some value read is bad (then nothing is used). */
 static int load_frame(vem_cells *c, const double *rgb_w, const float *rgb, const uint8_t *mask,
-                      const double *moment, size_t stride)
+                      const double *held, const double *moment, size_t stride)
 {
     int bad = 0;
     for (uint32_t t = 0; t < c->n_fine; ++t) {
         const tile *ft = &c->fine[t];
         double v[8] = {0, 0, 0, 0, 0, 0, 0, 0};
         for (uint32_t k = ft->begin; k < ft->end; ++k) {
-            const size_t i = c->idx[k];
-            double r, g, bl;
-            if (rgb) {
-                const float *p = rgb + 3 * i;
-                const int keep = !mask || !mask[i];
-                bad |= keep & (!(p[0] >= 0.0f && p[0] <= FLT_MAX) | !(p[1] >= 0.0f && p[1] <= FLT_MAX) |
-                               !(p[2] >= 0.0f && p[2] <= FLT_MAX));
-                const double om = keep ? c->omega[k] : 0.0;
-                /* As numpy's float64(rgb) · Ω, then 0 where masked. */
-                r = keep ? (double)p[0] * om : 0.0; g = keep ? (double)p[1] * om : 0.0;
-                bl = keep ? (double)p[2] * om : 0.0;
-            } else {
-                const double *p = rgb_w + stride * i;
-                bad |= !(p[0] >= 0.0 && p[0] <= DBL_MAX) | !(p[1] >= 0.0 && p[1] <= DBL_MAX) |
-                       !(p[2] >= 0.0 && p[2] <= DBL_MAX);
-                r = p[0]; g = p[1]; bl = p[2];
+            double q[7];
+            pixel_values(c, k, rgb_w, rgb, mask, held, moment, stride, q, &bad);
+            if (!rgb) {
+                c->vr[k] = q[0]; c->vg[k] = q[1]; c->vb[k] = q[2]; c->vl[k] = q[3];
+                c->vx[k] = q[4]; c->vy[k] = q[5]; c->vz[k] = q[6];
             }
-            const double lum = r * LUM[0] + g * LUM[1] + bl * LUM[2];
-            double mx = lum * c->px[k], my = lum * c->py[k], mz = lum * c->pz[k];
-            if (moment) {
-                const double *q = moment + stride * i;
-                bad |= (int)!isfinite(q[0]) | (int)!isfinite(q[1]) | (int)!isfinite(q[2]);
-                mx = q[0]; my = q[1]; mz = q[2];
-            }
-            c->vr[k] = r; c->vg[k] = g; c->vb[k] = bl; c->vl[k] = lum;
-            c->vx[k] = mx; c->vy[k] = my; c->vz[k] = mz;
-            v[0] += mx; v[1] += my; v[2] += mz;
-            v[3] += r; v[4] += g; v[5] += bl; v[6] += c->omega[k]; v[7] += lum;
+            v[0] += q[4]; v[1] += q[5]; v[2] += q[6];
+            v[3] += q[0]; v[4] += q[1]; v[5] += q[2]; v[6] += c->omega[k]; v[7] += q[3];
         }
         memcpy(c->tsum + 8 * (size_t)t, v, sizeof v);
     }
@@ -553,21 +665,26 @@ static int load_frame(vem_cells *c, const double *rgb_w, const float *rgb, const
 
 /* First bad pixel of the map (row-major): the error, with *bad set. */
 static vem_result first_bad(const vem_cells *c, const double *rgb_w, const float *rgb,
-                            const uint8_t *mask, const double *moment, size_t stride, uint64_t *bad)
+                            const uint8_t *mask, const double *held, const double *moment, size_t stride,
+                            uint64_t *bad)
 {
     for (size_t i = 0; i < 3 * (size_t)c->n; ++i) {
         const size_t at = stride * (i / 3) + i % 3;
         const double v = rgb ? (double)rgb[i] : rgb_w[at];
         const int mbad = moment && !isfinite(moment[at]);
-        if (!mbad && ((rgb && mask && mask[i / 3]) || (isfinite(v) && v >= 0.0))) continue;
+        const int masked = rgb && mask && mask[i / 3];
+        const int hbad = rgb && held && !masked && !(held[i / 3] >= 0.0 && held[i / 3] <= 1.0);
+        if (!mbad && !hbad && (masked || (isfinite(v) && v >= 0.0))) continue;
         if (bad) *bad = i / 3;
+        if (hbad) return isfinite(held[i / 3]) ? VEM_ERR_ARGUMENT : VEM_ERR_NONFINITE;
         return isfinite(v) && !mbad ? VEM_ERR_NEGATIVE : VEM_ERR_NONFINITE;
     }
     return VEM_ERR_NONFINITE;   /* not reached: load_frame saw one */
 }
 
 static vem_result step(vem_cells *c, const double *rgb_w, const float *rgb, const uint8_t *mask,
-                       const double *moment, size_t stride, const double *dirs_in, uint32_t m, uint32_t iterations, int soft,
+                       const double *held, int same_frame, const double *moment, size_t stride,
+                       const double *dirs_in, uint32_t m, uint32_t iterations, int soft,
                        double *dirs_out, double *rgb_out, double *solid_out, double *spread_out,
                        uint32_t *bad_light, uint64_t *bad_pixel)
 {
@@ -577,8 +694,14 @@ static vem_result step(vem_cells *c, const double *rgb_w, const float *rgb, cons
     if ((!rgb_w && !rgb) || !dirs_out || !rgb_out || !solid_out || !spread_out ||
         iterations > VEM_CELLS_MAX_ITERATIONS)
         return VEM_ERR_ARGUMENT;
-    if (load_frame(c, rgb_w, rgb, mask, moment, stride))
-        return first_bad(c, rgb_w, rgb, mask, moment, stride, bad_pixel);
+    /* The same float map again (the caller's word): its tile sums stand. */
+    if (!(same_frame && rgb && c->map_sums)) {
+        c->map_sums = 0;
+        if (load_frame(c, rgb_w, rgb, mask, held, moment, stride))
+            return first_bad(c, rgb_w, rgb, mask, held, moment, stride, bad_pixel);
+        c->map_sums = rgb != NULL;
+    }
+    c->map_rgb = rgb; c->map_mask = mask; c->map_held = held;
     double *d = c->work;
     memcpy(d, dirs_in, (size_t)m * 3 * sizeof(double));
     const pass_io io = {NULL, NULL, NULL};
@@ -609,6 +732,7 @@ static vem_result step(vem_cells *c, const double *rgb_w, const float *rgb, cons
     c->cache_m = m;
     c->cache_soft = soft;
     memcpy(dirs_out, d, (size_t)m * 3 * sizeof(double));
+    c->map_rgb = NULL; c->map_mask = NULL; c->map_held = NULL;
     return VEM_OK;
 }
 
@@ -646,7 +770,7 @@ vem_result vem_cells_step(vem_cells *c, const double *rgb_w, const double *dirs_
 {
     uint32_t bl = UINT32_MAX;
     uint64_t bp = UINT64_MAX;
-    const vem_result r = step(c, rgb_w, NULL, NULL, NULL, 3, dirs_in, count32(m), count32(iterations), soft,
+    const vem_result r = step(c, rgb_w, NULL, NULL, NULL, 0, NULL, 3, dirs_in, count32(m), count32(iterations), soft,
                               dirs_out, rgb_out, solid_out, spread_out, &bl, &bp);
     if (bad_light) *bad_light = index_of32(bl);
     if (bad_pixel) *bad_pixel = index_of64(bp);
@@ -660,7 +784,7 @@ vem_result vem_cells_step_map(vem_cells *c, const float *rgb, const uint8_t *mas
 {
     uint32_t bl = UINT32_MAX;
     uint64_t bp = UINT64_MAX;
-    const vem_result r = step(c, NULL, rgb, mask, NULL, 3, dirs_in, count32(m), count32(iterations), soft,
+    const vem_result r = step(c, NULL, rgb, mask, NULL, 0, NULL, 3, dirs_in, count32(m), count32(iterations), soft,
                               dirs_out, rgb_out, solid_out, spread_out, &bl, &bp);
     if (bad_light) *bad_light = index_of32(bl);
     if (bad_pixel) *bad_pixel = index_of64(bp);
@@ -679,9 +803,27 @@ vem_result vem_cells_step_frame(vem_cells *c, const vem_cells_frame *frame, cons
         return VEM_ERR_ARGUMENT;
     uint32_t bl = UINT32_MAX;
     uint64_t bp = UINT64_MAX;
-    const vem_result r = step(c, frame->rgb_w, NULL, NULL, frame->moment, stride, dirs_in, count32(m),
+    const vem_result r = step(c, frame->rgb_w, NULL, NULL, NULL, 0, frame->moment, stride, dirs_in, count32(m),
                               count32(frame->iterations), frame->soft, dirs_out, rgb_out, solid_out,
                               spread_out, &bl, &bp);
+    if (bad_light) *bad_light = index_of32(bl);
+    if (bad_pixel) *bad_pixel = index_of64(bp);
+    return r;
+}
+
+vem_result vem_cells_step_shared(vem_cells *c, const vem_cells_map *map, const double *dirs_in,
+                                 size_t m, double *dirs_out, double *rgb_out, double *solid_out,
+                                 double *spread_out, size_t *bad_light, size_t *bad_pixel)
+{
+    if (bad_light) *bad_light = VEM_NO_INDEX;
+    if (bad_pixel) *bad_pixel = VEM_NO_INDEX;
+    if (!map || map->struct_size != sizeof(vem_cells_map) || !map->rgb) return VEM_ERR_ARGUMENT;
+    if (m > VEM_CELLS_MAX_LIGHTS || map->iterations > VEM_CELLS_MAX_ITERATIONS) return VEM_ERR_ARGUMENT;
+    uint32_t bl = UINT32_MAX;
+    uint64_t bp = UINT64_MAX;
+    const vem_result r = step(c, NULL, map->rgb, map->mask, map->held, map->same_frame, NULL, 3, dirs_in,
+                              count32(m), count32(map->iterations), map->soft, dirs_out, rgb_out,
+                              solid_out, spread_out, &bl, &bp);
     if (bad_light) *bad_light = index_of32(bl);
     if (bad_pixel) *bad_pixel = index_of64(bp);
     return r;
