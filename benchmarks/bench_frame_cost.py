@@ -65,8 +65,9 @@ def best(fn, reps):
 
 def sunset(w, h, layout="latlong"):
     import cv2
-    from vem_lights.core import image_io, paths
-    full = image_io.read_rgb(paths.bundled_hdri("sunset"))
+    from vem_lights.core import paths
+    from vem_lights.core.acquisition.open_source import read_image
+    full = read_image(paths.bundled_hdri("sunset"))
     full[~np.isfinite(full) | (full < 0)] = 0
     if layout == "polar_hemi":
         full = full[: full.shape[0] // 2]

@@ -272,6 +272,69 @@ done:
     return result;
 }
 
+/* cells_step_shared(ctx, rgb float32 (H,W,3) radiance, held float64 (H,W) or None: the share
+ *                   of each pixel the sources hold, dirs_in (m,3), iterations, soft, same_frame,
+ *                   dirs_out (m,3), rgb_out (m,3), solid_out (m,), spread_out (m,)) -> None */
+static PyObject *py_cells_step_shared(PyObject *module, PyObject *args)
+{
+    PyObject *cap, *omap, *oheld, *o[5];
+    unsigned long iters;
+    int soft, same;
+    if (!PyArg_ParseTuple(args, "OOOOkppOOOO", &cap, &omap, &oheld, &o[0], &iters, &soft, &same,
+                          &o[1], &o[2], &o[3], &o[4]))
+        return NULL;
+    cells_box *b = cells_acquire(module, cap);
+    if (!b) return NULL;
+    static const char *names[5] = {"dirs_in", "dirs_out", "rgb_out", "solid_out", "spread_out"};
+    static const int ndims[5] = {2, 2, 2, 1, 1};
+    static const Py_ssize_t lasts[5] = {3, 3, 3, 0, 0};
+    Py_buffer v[7];      /* rgb, held (when given), then the five above */
+    int held = 0;
+    const int has_held = oheld != Py_None;
+    PyObject *result = NULL;
+    if (vem_bind_get_array(module, omap, &v[held], "rgb", 'f', 3, 3, 0) != 0) goto done;
+    ++held;
+    if (v[0].shape[0] != (Py_ssize_t)b->h || v[0].shape[1] != (Py_ssize_t)b->w) {
+        vem_bind_error(module, "rgb must be %u × %u × 3 (the field), got %zd × %zd × 3", b->h, b->w,
+                       v[0].shape[0], v[0].shape[1]);
+        goto done;
+    }
+    if (has_held) {
+        if (vem_bind_get_array(module, oheld, &v[held], "held", 'd', 2, 0, 0) != 0) goto done;
+        ++held;
+        if (v[1].shape[0] != (Py_ssize_t)b->h || v[1].shape[1] != (Py_ssize_t)b->w) {
+            vem_bind_error(module, "held must be %u × %u (the field), got %zd × %zd", b->h, b->w,
+                           v[1].shape[0], v[1].shape[1]);
+            goto done;
+        }
+    }
+    const int base = held;
+    for (int k = 0; k < 5; ++k, ++held)
+        if (vem_bind_get_array(module, o[k], &v[held], names[k], 'd', ndims[k], lasts[k], k >= 1) != 0)
+            goto done;
+    Py_ssize_t m;
+    uint32_t capacity;
+    if (check_step_lights(module, b, &v[base], iters, &m, &capacity) != 0) goto done;
+    const vem_cells_map map = {sizeof map, (const float *)v[0].buf, NULL,
+                               has_held ? (const double *)v[1].buf : NULL, iters, soft, same};
+    size_t bad_light = VEM_NO_INDEX, bad_pixel = VEM_NO_INDEX;
+    vem_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = vem_cells_step_shared(b->c, &map, (const double *)v[base].buf, (size_t)m,
+                              (double *)v[base + 1].buf, (double *)v[base + 2].buf,
+                              (double *)v[base + 3].buf, (double *)v[base + 4].buf, &bad_light, &bad_pixel);
+    Py_END_ALLOW_THREADS
+    if (r != VEM_OK) {
+        raise_step_error(module, b, r, bad_light, bad_pixel, m, capacity);
+        goto done;
+    }
+    result = Py_NewRef(Py_None);
+done:
+    release_all(v, held);
+    b->busy = 0;
+    return result;
+}
+
 /* cells_step_frame(ctx, sums (P,6) rgb·Ω and first moment per pixel (as blocks_reduce writes),
  *                  dirs_in (m,3), iterations, soft, dirs_out (m,3), rgb_out (m,3), solid_out (m,),
  *                  spread_out (m,)) -> None */
@@ -340,5 +403,10 @@ PyMethodDef vem_bind_tracked_methods[] = {
     {"cells_step_frame", py_cells_step_frame, METH_VARARGS,
      "cells_step_frame(ctx, sums, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, "
      "spread_out): cells_step on (P, 6) rgb·Ω and first moments per field pixel (a block level)."},
+    {"cells_step_shared", py_cells_step_shared, METH_VARARGS,
+     "cells_step_shared(ctx, rgb, held, dirs_in, iterations, soft, same_frame, dirs_out, rgb_out, "
+     "solid_out, spread_out): cells_step_map on the map the cells share with the sources (held: "
+     "float64 (H, W) share of each pixel the sources hold, or None); same_frame: the previous "
+     "call's map again, its read reused."},
     {NULL, NULL, 0, NULL},
 };

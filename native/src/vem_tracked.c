@@ -35,6 +35,14 @@
 #define TRACK_CLONES
 #endif
 
+/* GCC 12's SLP vectoriser at -O3 drops the float rounding of a pair (float)(double · double)
+ * widened again (the held share's float32 map); the functions that read pixels keep it off. */
+#if defined(__GNUC__) && !defined(__clang__)
+#define KEEP_ROUNDING __attribute__((optimize("no-tree-slp-vectorize")))
+#else
+#define KEEP_ROUNDING
+#endif
+
 static const double LUM[3] = {VEM_LUM_R, VEM_LUM_G, VEM_LUM_B};
 
 typedef struct tile {
@@ -494,6 +502,7 @@ static inline void pixel_values(const vem_cells *c, uint32_t k, const double *rg
 
 /* Add the real pixels of fine tile f to their cells: slot s (from f's first slot) to a[s]
  * (share w[s]) and b[s] (1 − w[s]); nv = 3 (centroid vector) or 8 (+ rgb, Ω, luminance). */
+KEEP_ROUNDING
 static void tile_emit(vem_cells *c, uint32_t f, const uint32_t *a, const uint32_t *b,
                       const double *w, int nv)
 {
@@ -641,6 +650,7 @@ static vem_result cells_assign(vem_cells *c, const double *dirs, uint32_t m, int
  * luminance), and, for rgb_w (rgb NULL), the values per slot (pixel_values). A float map's
  * values are not stored: tile_emit reads them again where a tile is split.
  * Returns nonzero when some value read is bad (then nothing is used). */
+KEEP_ROUNDING
 static int load_frame(vem_cells *c, const double *rgb_w, const float *rgb, const uint8_t *mask,
                       const double *held, const double *moment, size_t stride)
 {

@@ -150,6 +150,7 @@ _SIGNATURES = {
     "vem_cells_assign": (_I, [_P, _P, _Z, _I, _P, _P, _P, _ZP]),
     "vem_cells_step": (_I, [_P, _P, _P, _Z, _Z, _I, _P, _P, _P, _P, _ZP, _ZP]),
     "vem_cells_step_map": (_I, [_P, _P, _P, _P, _Z, _Z, _I, _P, _P, _P, _P, _ZP, _ZP]),
+    "vem_cells_step_shared": (_I, [_P, _P, _P, _Z, _P, _P, _P, _P, _ZP, _ZP]),
     "vem_cells_step_frame": (_I, [_P, _C.POINTER(_CellsFrame), _P, _Z, _P, _P, _P, _P, _ZP, _ZP]),
     "vem_blocks_alloc": (_I, [_C.POINTER(_BlocksParams), _C.POINTER(_P)]),
     "vem_blocks_free": (None, [_P]),
@@ -820,6 +821,40 @@ def cells_step_map(ctx, rgb, mask, dirs_in, iterations, soft, dirs_out, rgb_out,
         bl, bp = _index(), _index()
         r = _lib.vem_cells_step_map(b._ptr, pm, pmask, ptrs[0], m, iterations, 1 if soft else 0,
                                     *ptrs[1:], bl, bp)
+        if r:
+            _step_error(b, r, bl.value, bp.value, m, cap)
+    finally:
+        b.release()
+
+
+class _CellsMap(_C.Structure):
+    _fields_ = [("struct_size", _C.c_size_t), ("rgb", _C.c_void_p), ("mask", _C.c_void_p),
+                ("held", _C.c_void_p), ("iterations", _C.c_size_t), ("soft", _C.c_int),
+                ("same_frame", _C.c_int)]
+
+
+def cells_step_shared(ctx, rgb, held, dirs_in, iterations, soft, same_frame, dirs_out, rgb_out, solid_out,
+                      spread_out):
+    """cells_step_shared(ctx, rgb, held, dirs_in, iterations, soft, same_frame, dirs_out, rgb_out,
+    solid_out, spread_out): cells_step_map on the map the cells share with the sources (held:
+    float64 (H, W) share of each pixel the sources hold, or None); same_frame: the previous
+    call's map again, its read reused."""
+    b = _acquire(ctx, _Cells, "cells", "cells_new")
+    try:
+        m_, pm = _array(rgb, "rgb", "f", 3, 3)
+        if m_.shape[0] != b.h or m_.shape[1] != b.w:
+            raise VemError("rgb must be %d × %d × 3 (the field), got %d × %d × 3" % (b.h, b.w, m_.shape[0], m_.shape[1]))
+        ph = None
+        if held is not None:
+            k, ph = _array(held, "held", "d", 2)
+            if k.shape[0] != b.h or k.shape[1] != b.w:
+                raise VemError("held must be %d × %d (the field), got %d × %d" % (b.h, b.w, k.shape[0], k.shape[1]))
+        lights, ptrs = _light_arrays(dirs_in, (dirs_out, rgb_out, solid_out, spread_out))
+        m, cap = _step_lights(b, lights, iterations)
+        mp = _CellsMap(_C.sizeof(_CellsMap), pm, None, ph, iterations, 1 if soft else 0,
+                       1 if same_frame else 0)
+        bl, bp = _index(), _index()
+        r = _lib.vem_cells_step_shared(b._ptr, _C.byref(mp), ptrs[0], m, *ptrs[1:], bl, bp)
         if r:
             _step_error(b, r, bl.value, bp.value, m, cap)
     finally:

@@ -339,8 +339,7 @@ class TrackedCellEstimator:
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
         src = ts = None
-        mask = None
-        cell_map = rgb
+        mask = held = None
         if self.sources:
             cand = find_compact_sources(rgb, n, self.layout, self.max_sources, self.lights_per_source,
                                         self.source_split, None if self._tracker else self._counts)
@@ -348,7 +347,7 @@ class TrackedCellEstimator:
                 ts = self._tracker.step(rgb, n, cand)
                 s = len(ts)
                 if s:      # the cells share what the sources do not hold of each pixel
-                    cell_map = (rgb * (1.0 - ts.weight)[..., None]).astype(np.float32)
+                    held = ts.weight
             else:
                 src = cand
                 s = len(src)
@@ -357,10 +356,20 @@ class TrackedCellEstimator:
             s = 0
         cells = self._native_cells(f)
         vals_cache = []
+        map_cache = []
+        loaded = []            # the C kernel has read this frame (later calls reuse its read)
+
+        def cell_map():
+            """(H, W, 3) float32: the map the cells share (the sources' held share taken out)."""
+            if held is None:
+                return rgb
+            if not map_cache:
+                map_cache.append((rgb * (1.0 - held)[..., None]).astype(np.float32))
+            return map_cache[0]
 
         def weighted():
             """rgb·Ω per pixel (W/m²) of the map the cells share (numpy path and the warp)."""
-            out = cell_map.reshape(-1, 3).astype(np.float64) * f.omega[:, None]
+            out = cell_map().reshape(-1, 3).astype(np.float64) * f.omega[:, None]
             if mask is not None:
                 out[mask.ravel()] = 0.0
             return out
@@ -375,7 +384,7 @@ class TrackedCellEstimator:
         def sky():
             """The map the cells share (sources removed), for the warp and the cold start."""
             if mask is None:
-                return cell_map
+                return cell_map()
             return (weighted() / f.omega[:, None]).reshape(h, w, 3).astype(np.float32)
 
         def run(dirs, iters):
@@ -388,7 +397,11 @@ class TrackedCellEstimator:
                 first, second, wt = self._assign(f, dirs)
                 sums = cell_sums(first, second, wt, v[:, 3:], len(dirs))
                 return dirs, sums[:, :3], sums[:, 3], self._spread(first, second, wt, v, len(dirs), dirs)
-            return cells.step_map(cell_map, mask, dirs, iters, self.soft)
+            if mask is not None:
+                return cells.step_map(rgb, mask, dirs, iters, self.soft)
+            out = cells.step_shared(rgb, held, dirs, iters, self.soft, same_frame=bool(loaded))
+            loaded.append(True)
+            return out
 
         damp = (self.residual_gain < 1.0 or self.predict) and self.iterations > 0
 

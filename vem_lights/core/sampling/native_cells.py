@@ -73,3 +73,17 @@ class NativeCells:
         out, rgb_o, solid, spread = np.empty((m, 3)), np.empty((m, 3)), np.empty(m), np.empty(m)
         self._mod.cells_step_frame(self._ctx, sums, d, int(iterations), bool(soft), out, rgb_o, solid, spread)
         return out, rgb_o, solid, spread
+
+    def step_shared(self, rgb, held, dirs, iterations=1, soft=True, same_frame=False):
+        """``step_map`` on the map the cells share with compact sources: held ((H, W) float64 in
+        [0, 1], or None) is the share of each pixel the sources hold, and the cells see
+        float32(rgb · (1 − held)) — numpy's cell map, bit for bit, made in C. same_frame: rgb
+        and held are the previous call's (a second step on the same frame), whose read is reused."""
+        d = np.ascontiguousarray(dirs, np.float64)
+        self.reserve(len(d))
+        m = len(d)
+        out, rgb_o, solid, spread = np.empty((m, 3)), np.empty((m, 3)), np.empty(m), np.empty(m)
+        hd = None if held is None else np.ascontiguousarray(held, np.float64)
+        self._mod.cells_step_shared(self._ctx, np.ascontiguousarray(rgb, np.float32), hd, d, int(iterations),
+                                    bool(soft), bool(same_frame), out, rgb_o, solid, spread)
+        return out, rgb_o, solid, spread
