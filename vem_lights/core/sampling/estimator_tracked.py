@@ -85,6 +85,7 @@ class _Field:
     def __init__(self, layout, w, h):
         self.layout, self.w, self.h = layout, w, h
         self.cells = None      # native_cells.NativeCells of this shape, made on first use
+        self.scan = None       # map_blocks.NativeBlocks: the frame's one read (total, bright pixels)
         self.pix = pixel_centre_directions(layout, w, h)
         om = pixel_solid_angles(layout, w, h)
         self.omega = np.repeat(om, w)
@@ -332,19 +333,19 @@ class TrackedCellEstimator:
 
     def step(self, rgb, n):
         """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells)."""
-        rgb, changed = validated_map(rgb, self.sanitize)
         n = int(n)
         if n < 1:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
+        rgb, changed, scan = self._read(rgb)
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
         src = ts = None
         mask = held = None
         if self.sources:
             cand = find_compact_sources(rgb, n, self.layout, self.max_sources, self.lights_per_source,
-                                        self.source_split, None if self._tracker else self._counts)
+                                        self.source_split, None if self._tracker else self._counts, scan=scan)
             if self._tracker:
-                ts = self._tracker.step(rgb, n, cand)
+                ts = self._tracker.step(rgb, n, cand, total=None if scan is None else scan.total)
                 s = len(ts)
                 if s:      # the cells share what the sources do not hold of each pixel
                     held = ts.weight
@@ -531,6 +532,33 @@ class TrackedCellEstimator:
         norm = np.linalg.norm(vec, axis=1)
         out = np.where(norm[:, None] > 0, vec / np.where(norm > 0, norm, 1.0)[:, None], fallback)
         return out, col, sol, spr
+
+    def _read(self, rgb):
+        """(map, channels sanitized, the field's NativeBlocks that has read it or None): the
+        frame checked as pixel_pdf.validated_map does. With the native module the C read (its
+        total and bright pixels serve the sources) is the check: only a map it refuses goes
+        through the numpy check or sanitizing, which names the bad pixel or zeroes it."""
+        from ..envmap import check_map
+        rgb = check_map(rgb)
+        h, w = rgb.shape[:2]
+        scan = None
+        if self.sources and self.use_native:
+            from .. import native
+            if native.available():
+                f = self._get_field(w, h)
+                if f.scan is None:
+                    from .map_blocks import SCAN_FACTOR, NativeBlocks
+                    f.scan = NativeBlocks(self.layout, w, h, SCAN_FACTOR)
+                scan = f.scan
+                try:
+                    scan.reduce(rgb)
+                    return rgb, 0, scan
+                except native.error_type():
+                    pass
+        rgb, changed = validated_map(rgb, self.sanitize)
+        if scan is not None:
+            scan.reduce(rgb)
+        return rgb, changed, scan
 
     def _native_cells(self, f):
         """The field's C kernel (native_cells.NativeCells), or None for the numpy path."""

@@ -145,13 +145,15 @@ class SourceTracker:
         e = col @ LUMINANCE_REC709
         return idx, e, col, omega, owner, pix
 
-    def step(self, rgb, n, candidates):
+    def step(self, rgb, n, candidates, total=None):
         """TrackedSources of this frame. candidates: sun_extraction.CompactSources of the frame
-        (the detector's output: its lights, grouped by ``source``)."""
+        (the detector's output: its lights, grouped by ``source``); total: the map's luminous
+        irradiance Σ L·Ω (W/m²) when the caller has read it (map_blocks.NativeBlocks.reduce)."""
         h, w = rgb.shape[:2]
         n = int(n)
-        om = pixel_solid_angles(self.layout, w, h)
-        total = float(((rgb.astype(np.float64) @ LUMINANCE_REC709) * om[:, None]).sum())
+        if total is None:
+            om = pixel_solid_angles(self.layout, w, h)
+            total = float(((rgb.astype(np.float64) @ LUMINANCE_REC709) * om[:, None]).sum())
         spacing = light_spacing(n, self.layout)
         lim = np.cos(0.5 * spacing)
         dtheta = theta_span(self.layout) / h
@@ -196,7 +198,10 @@ class SourceTracker:
             e_now = self._regions(rgb, np.array([c]), np.array([r]))[1].sum()
             e_was = self._regions(self.prev_rgb, np.array([c]), np.array([r]))[1].sum()
             sudden.append(bool(e_was < 0.5 * e_now))
-        self.prev_rgb = np.array(rgb, np.float32)
+        if self.prev_rgb is None or self.prev_rgb.shape != rgb.shape:
+            self.prev_rgb = np.array(rgb, np.float32)
+        else:                   # the last frame's room, reused
+            np.copyto(self.prev_rgb, rgb)
         if new:
             m = len(new)
             self.keys = np.concatenate([self.keys, self.next_key + np.arange(m)])
