@@ -191,10 +191,14 @@ class TrackedCellEstimator:
                  use_native=True, source_tracking="hysteresis", fade_frames=DEFAULT_FADE_FRAMES,
                  confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=DEFAULT_RESIDUAL_GAIN, predict=0.0,
                  turn_smoothing=0.0,
-                 change_iterations=DEFAULT_CHANGE_ITERATIONS, sun_cone="moments"):
+                 change_iterations=DEFAULT_CHANGE_ITERATIONS, sun_cone="moments", pixels_per_light=0):
         if sun_cone not in SUN_CONES:
             raise ValueError(f"sun_cone must be one of {SUN_CONES}, got {sun_cone!r}")
         self.sun_cone = sun_cone
+        # Block level (map_blocks.py): the cells run on f × f blocks of the map, f the largest
+        # power of two leaving ≥ pixels_per_light level pixels per light (0: every pixel).
+        self.pixels_per_light = int(pixels_per_light)
+        self._levels = {}
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
@@ -336,7 +340,7 @@ class TrackedCellEstimator:
         n = int(n)
         if n < 1:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
-        rgb, changed, scan = self._read(rgb)
+        rgb, changed, scan, level = self._read(rgb, n)
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
         src = ts = None
@@ -356,6 +360,8 @@ class TrackedCellEstimator:
         else:
             s = 0
         cells = self._native_cells(f)
+        if level is not None:
+            level_sums = self._level_sums(level, rgb, ts)
         vals_cache = []
         map_cache = []
         loaded = []            # the C kernel has read this frame (later calls reuse its read)
@@ -398,6 +404,8 @@ class TrackedCellEstimator:
                 first, second, wt = self._assign(f, dirs)
                 sums = cell_sums(first, second, wt, v[:, 3:], len(dirs))
                 return dirs, sums[:, :3], sums[:, 3], self._spread(first, second, wt, v, len(dirs), dirs)
+            if level is not None:
+                return level[1].step_frame(level_sums, dirs, iters, self.soft)
             if mask is not None:
                 return cells.step_map(rgb, mask, dirs, iters, self.soft)
             out = cells.step_shared(rgb, held, dirs, iters, self.soft, same_frame=bool(loaded))
@@ -533,32 +541,75 @@ class TrackedCellEstimator:
         out = np.where(norm[:, None] > 0, vec / np.where(norm > 0, norm, 1.0)[:, None], fallback)
         return out, col, sol, spr
 
-    def _read(self, rgb):
-        """(map, channels sanitized, the field's NativeBlocks that has read it or None): the
-        frame checked as pixel_pdf.validated_map does. With the native module the C read (its
-        total and bright pixels serve the sources) is the check: only a map it refuses goes
-        through the numpy check or sanitizing, which names the bad pixel or zeroes it."""
+    def _read(self, rgb, n):
+        """(map, channels sanitized, the NativeBlocks that has read it or None, the block level
+        (NativeBlocks, NativeCells of its field, sums buffer) or None): the frame checked as
+        pixel_pdf.validated_map does. With the native module the C read (its total and bright
+        pixels serve the sources, its block sums the level) is the check: only a map it refuses
+        goes through the numpy check or sanitizing, which names the bad pixel or zeroes it."""
         from ..envmap import check_map
         rgb = check_map(rgb)
         h, w = rgb.shape[:2]
-        scan = None
-        if self.sources and self.use_native:
+        scan = level = None
+        if self.use_native and (self.sources or self.pixels_per_light > 0):
             from .. import native
             if native.available():
-                f = self._get_field(w, h)
-                if f.scan is None:
-                    from .map_blocks import SCAN_FACTOR, NativeBlocks
-                    f.scan = NativeBlocks(self.layout, w, h, SCAN_FACTOR)
-                scan = f.scan
-                try:
-                    scan.reduce(rgb)
-                    return rgb, 0, scan
-                except native.error_type():
-                    pass
+                level = self._level(w, h, n)
+                if level is not None:
+                    scan = level[0]
+                elif self.sources:
+                    f = self._get_field(w, h)
+                    if f.scan is None:
+                        from .map_blocks import SCAN_FACTOR, NativeBlocks
+                        f.scan = NativeBlocks(self.layout, w, h, SCAN_FACTOR)
+                    scan = f.scan
+                if scan is not None:
+                    try:
+                        scan.reduce(rgb)
+                        return rgb, 0, scan, level
+                    except native.error_type():
+                        pass
         rgb, changed = validated_map(rgb, self.sanitize)
         if scan is not None:
             scan.reduce(rgb)
-        return rgb, changed, scan
+        return rgb, changed, scan, level
+
+    def _level(self, w, h, n):
+        """The block level for a w × h map and n lights (made once per shape and factor), or
+        None for every pixel: pixels_per_light 0, a factor of 1, or the per-frame source mode
+        (its sources are a pixel mask, which the level does not take out)."""
+        if self.pixels_per_light <= 0 or (self.sources and self._tracker is None):
+            return None
+        from .map_blocks import NativeBlocks, block_factor, block_field
+        fac = block_factor(w, h, n, self.pixels_per_light)
+        if fac < 2:
+            return None
+        key = (w, h, fac)
+        if key not in self._levels:
+            from .native_cells import NativeCells
+            pix, size, omega = block_field(self.layout, w, h, fac)
+            blocks = NativeBlocks(self.layout, w, h, fac)
+            bw, bh = -(-w // fac), -(-h // fac)
+            self._levels = {key: (blocks, NativeCells(bw, bh, pix, size, omega), np.empty_like(blocks.sums))}
+        return self._levels[key]
+
+    def _level_sums(self, level, rgb, ts):
+        """(B, 6) the level's block sums (rgb·Ω, first moment L·Ω·d; W/m²) of the map the cells
+        share: the read's sums less the sources' held share of their pixels."""
+        blocks, _, out = level
+        np.copyto(out, blocks.sums)
+        if ts is not None and len(ts.held_pixels):
+            from .estimators import pixel_directions_at
+            h, w = rgb.shape[:2]
+            p = ts.held_pixels
+            rows, cols = p // w, p % w
+            v = rgb.reshape(-1, 3)[p].astype(np.float64) * (blocks.row_omega[rows] * ts.held_share)[:, None]
+            lum = v @ LUMINANCE_REC709
+            mom = lum[:, None] * pixel_directions_at(self.layout, w, h, p)
+            fac, bw = blocks.f, -(-w // blocks.f)
+            np.subtract.at(out, (rows // fac) * bw + cols // fac, np.concatenate([v, mom], axis=1))
+            np.maximum(out[:, :3], 0.0, out=out[:, :3])   # rounding below an emptied block's zero
+        return out
 
     def _native_cells(self, f):
         """The field's C kernel (native_cells.NativeCells), or None for the numpy path."""

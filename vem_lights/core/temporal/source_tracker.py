@@ -77,11 +77,15 @@ def _window_pixels(c, r, layout, w, h):
 class TrackedSources:
     """Lights of the live sources of one frame: directions (S, 3), rgb (S, 3) W/m², solid_angle
     (S,) sr, radius (S,) rad, ids (S,), group (S,) the track key per light, and weight (H, W):
-    the share of each pixel that the sources hold (the cells get 1 − weight)."""
+    the share of each pixel that the sources hold (the cells get 1 − weight); held_pixels (K,)
+    flat indices of the pixels where weight may be nonzero and held_share (K,) its value there."""
 
-    def __init__(self, directions, rgb, solid_angle, radius, ids, group, weight):
+    def __init__(self, directions, rgb, solid_angle, radius, ids, group, weight, held_pixels=None,
+                 held_share=None):
         self.directions, self.rgb, self.solid_angle = directions, rgb, solid_angle
         self.radius, self.ids, self.group, self.weight = radius, ids, group, weight
+        self.held_pixels = np.zeros(0, np.int64) if held_pixels is None else held_pixels
+        self.held_share = np.zeros(0) if held_share is None else held_share
 
     def __len__(self):
         return int(len(self.ids))
@@ -288,13 +292,14 @@ class SourceTracker:
         weight = np.zeros(h * w)
         idx, e, col, omega, owner, pix = self._regions(rgb, self.centroids, self.r_in)
         om = pixel_solid_angles(self.layout, w, h)
-        lights = []
+        lights, held = [], []
         for j in np.flatnonzero(self.live & (self.alpha > 0)):
             sel = owner == j
             if not sel.any() or e[sel].sum() <= 0:
                 continue
             a = float(self.alpha[j])
             weight[idx[sel]] += a * omega[sel] / om[idx[sel] // w]
+            held.append(idx[sel])      # each pixel belongs to one track (its nearest)
             cnt = int(self.counts[j])
             v = e[sel] @ pix[sel]
             c = v / np.linalg.norm(v)
@@ -318,4 +323,6 @@ class SourceTracker:
             return TrackedSources(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
                                   np.zeros(0, np.int64), np.zeros(0, np.int64), weight.reshape(h, w))
         d, c, s, r, i, g = (np.concatenate(v) for v in zip(*lights))
-        return TrackedSources(d, c, s, r, i.astype(np.int64), g.astype(np.int64), weight.reshape(h, w))
+        hp = np.concatenate(held).astype(np.int64)
+        return TrackedSources(d, c, s, r, i.astype(np.int64), g.astype(np.int64), weight.reshape(h, w),
+                              hp, weight[hp])

@@ -81,7 +81,8 @@ class TemporalPipeline:
         self.tracker = None
         if estimator == "tracked":
             from ..sampling.estimator_tracked import TrackedCellEstimator
-            opts = dict(source_id_base=int(capacity) - 1, sources=DEFAULTS.sun_extraction)
+            opts = dict(source_id_base=int(capacity) - 1, sources=DEFAULTS.sun_extraction,
+                        pixels_per_light=DEFAULTS.block_pixels_per_light)
             if filter:   # structural changes fade over the filter's length
                 design = load_preset(filter) if isinstance(filter, str) else filter
                 opts["fade_frames"] = max(len(np.atleast_1d(design.b)), 1)
