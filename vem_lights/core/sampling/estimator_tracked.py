@@ -86,6 +86,7 @@ class _Field:
         self.layout, self.w, self.h = layout, w, h
         self.cells = None      # native_cells.NativeCells of this shape, made on first use
         self.scan = None       # map_blocks.NativeBlocks: the frame's one read (total, bright pixels)
+        self.levels = {}       # block factor -> (NativeBlocks, NativeCells of its block field)
         self.pix = pixel_centre_directions(layout, w, h)
         om = pixel_solid_angles(layout, w, h)
         self.omega = np.repeat(om, w)
@@ -198,7 +199,6 @@ class TrackedCellEstimator:
         # Block level (map_blocks.py): the cells run on f × f blocks of the map, f the largest
         # power of two leaving ≥ pixels_per_light level pixels per light (0: every pixel).
         self.pixels_per_light = int(pixels_per_light)
-        self._levels = {}
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
@@ -543,7 +543,7 @@ class TrackedCellEstimator:
 
     def _read(self, rgb, n):
         """(map, channels sanitized, the NativeBlocks that has read it or None, the block level
-        (NativeBlocks, NativeCells of its field, sums buffer) or None): the frame checked as
+        (NativeBlocks, NativeCells of its field) or None): the frame checked as
         pixel_pdf.validated_map does. With the native module the C read (its total and bright
         pixels serve the sources, its block sums the level) is the check: only a map it refuses
         goes through the numpy check or sanitizing, which names the bad pixel or zeroes it."""
@@ -584,20 +584,22 @@ class TrackedCellEstimator:
         fac = block_factor(w, h, n, self.pixels_per_light)
         if fac < 2:
             return None
-        key = (w, h, fac)
-        if key not in self._levels:
+        levels = self._get_field(w, h).levels
+        if fac not in levels:
             from .native_cells import NativeCells
             pix, size, omega = block_field(self.layout, w, h, fac)
             blocks = NativeBlocks(self.layout, w, h, fac)
             bw, bh = -(-w // fac), -(-h // fac)
-            self._levels = {key: (blocks, NativeCells(bw, bh, pix, size, omega), np.empty_like(blocks.sums))}
-        return self._levels[key]
+            levels.clear()             # one level at a time (N changes the factor rarely)
+            levels[fac] = (blocks, NativeCells(bw, bh, pix, size, omega))
+        return levels[fac]
 
     def _level_sums(self, level, rgb, ts):
         """(B, 6) the level's block sums (rgb·Ω, first moment L·Ω·d; W/m²) of the map the cells
-        share: the read's sums less the sources' held share of their pixels."""
-        blocks, _, out = level
-        np.copyto(out, blocks.sums)
+        share: the read's sums less the sources' held share of their pixels (in place: the next
+        read writes them anew)."""
+        blocks, _ = level
+        out = blocks.sums
         if ts is not None and len(ts.held_pixels):
             from .estimators import pixel_directions_at
             h, w = rgb.shape[:2]
@@ -607,8 +609,9 @@ class TrackedCellEstimator:
             lum = v @ LUMINANCE_REC709
             mom = lum[:, None] * pixel_directions_at(self.layout, w, h, p)
             fac, bw = blocks.f, -(-w // blocks.f)
-            np.subtract.at(out, (rows // fac) * bw + cols // fac, np.concatenate([v, mom], axis=1))
-            np.maximum(out[:, :3], 0.0, out=out[:, :3])   # rounding below an emptied block's zero
+            blk = (rows // fac) * bw + cols // fac
+            np.subtract.at(out, blk, np.concatenate([v, mom], axis=1))
+            out[blk, :3] = np.maximum(out[blk, :3], 0.0)   # rounding below an emptied block's zero
         return out
 
     def _native_cells(self, f):

@@ -117,6 +117,13 @@ class SourceTracker:
         self.next_key = 0
         self.frames = 0           # steps since reset: the first frame has no history to fade from
 
+    def __getstate__(self):
+        # The held-share buffer is scratch of the frame being made (rebuilt on the next step).
+        return {k: v for k, v in self.__dict__.items() if k not in ("_weight", "_weight_set")}
+
+    def __setstate__(self, st):
+        self.__dict__.update(st)
+
     def _keep(self, sel):
         for name in ("keys", "centroids", "alpha", "support", "live", "counts", "slots", "r_in", "energy_prev", "sudden"):
             setattr(self, name, getattr(self, name)[sel])
@@ -289,7 +296,13 @@ class SourceTracker:
 
     def _lights(self, rgb):
         h, w = rgb.shape[:2]
-        weight = np.zeros(h * w)
+        # The held shares live in one buffer per shape, cleared where the last frame set them
+        # (a frame's TrackedSources.weight holds until the next step).
+        weight = getattr(self, "_weight", None)
+        if weight is None or weight.size != h * w:
+            weight = self._weight = np.zeros(h * w)
+        else:
+            weight[self._weight_set] = 0.0
         idx, e, col, omega, owner, pix = self._regions(rgb, self.centroids, self.r_in)
         om = pixel_solid_angles(self.layout, w, h)
         lights, held = [], []
@@ -319,10 +332,11 @@ class SourceTracker:
             lights.append((dirs, np.tile(a * col[sel].sum(0) / cnt, (cnt, 1)),
                            np.full(cnt, cone / cnt), np.full(cnt, r), ids,
                            np.full(cnt, int(self.keys[j]))))
+        self._weight_set = np.concatenate(held).astype(np.int64) if held else np.zeros(0, np.int64)
         if not lights:
             return TrackedSources(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
                                   np.zeros(0, np.int64), np.zeros(0, np.int64), weight.reshape(h, w))
         d, c, s, r, i, g = (np.concatenate(v) for v in zip(*lights))
-        hp = np.concatenate(held).astype(np.int64)
+        hp = self._weight_set
         return TrackedSources(d, c, s, r, i.astype(np.int64), g.astype(np.int64), weight.reshape(h, w),
                               hp, weight[hp])
