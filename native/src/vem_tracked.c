@@ -460,6 +460,7 @@ typedef struct pass_io {
  * replaces luminance × direction. *bad gets nonzero for a negative, NaN or Inf value read
  * (or a held share outside [0, 1]).
  */
+KEEP_ROUNDING
 static inline void pixel_values(const vem_cells *c, uint32_t k, const double *rgb_w, const float *rgb,
                                 const uint8_t *mask, const double *held, const double *moment,
                                 size_t stride, double *v, int *bad)

@@ -405,6 +405,58 @@ static void test_step_map(void)
     }
 }
 
+/* vem_cells_step_shared equals vem_cells_step_map on the float map rgb · (1 − held) rounded
+ * to float, bit for bit, frame after frame; same_frame reuses the read with the same bits; a
+ * share outside [0, 1] or NaN is named. */
+static void test_step_shared(void)
+{
+    static const uint32_t dims[][3] = {{72, 36, 0}, {90, 22, 1}, {13, 7, 0}, {131, 61, 0}};
+    for (size_t di = 0; di < 4; ++di) {
+        field f = make_field(dims[di][0], dims[di][1], (int)dims[di][2]);
+        const size_t n = (size_t)f.w * f.h;
+        float *map = malloc(sizeof(float) * 3 * n), *cm = malloc(sizeof(float) * 3 * n);
+        double *held = malloc(sizeof(double) * n);
+        for (size_t i = 0; i < n; ++i) {
+            const double u = urand();
+            held[i] = u < 0.7 ? 0.0 : (u < 0.8 ? 1.0 : urand());
+            for (int e = 0; e < 3; ++e) {
+                map[3 * i + e] = (float)(pow(urand(), 8) * 50);
+                /* Through a volatile float: GCC 12's vectoriser drops this rounding (vem_tracked.c). */
+                volatile float q = (float)((double)map[3 * i + e] * (1.0 - held[i]));
+                cm[3 * i + e] = q;
+            }
+        }
+        for (int soft = 0; soft <= 1; ++soft)
+            for (uint32_t m = 1; m <= 41; m += 20) {
+                double L[3 * 41], o1[8 * 41], o2[8 * 41];
+                for (uint32_t j = 0; j < m; ++j) random_unit(L + 3 * j);
+                vem_cells *a = NULL, *b = NULL;
+                CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), f.w, f.h, f.pix, f.size, f.omega, m}, &a, NULL) == VEM_OK);
+                CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), f.w, f.h, f.pix, f.size, f.omega, m}, &b, NULL) == VEM_OK);
+                const double *in1 = L, *in2 = L;
+                for (int frame = 0; frame < 4; ++frame) {
+                    const vem_cells_map mp = {sizeof mp, map, NULL, held, 1, soft, frame == 3};
+                    CHECK(vem_cells_step_shared(a, &mp, in1, m, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_OK);
+                    CHECK(vem_cells_step_map(b, cm, NULL, in2, m, 1, soft, o2, o2 + 3 * m, o2 + 6 * m, o2 + 7 * m, NULL, NULL) == VEM_OK);
+                    CHECK(memcmp(o1, o2, sizeof(double) * 8 * m) == 0);
+                    in1 = o1; in2 = o2;
+                }
+                size_t bp = 0;
+                const double keep = held[5];
+                held[5] = 1.5;
+                vem_cells_map bad = {sizeof bad, map, NULL, held, 1, soft, 0};
+                CHECK(vem_cells_step_shared(a, &bad, L, m, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, &bp) == VEM_ERR_ARGUMENT && bp == 5);
+                held[5] = NAN;
+                CHECK(vem_cells_step_shared(a, &bad, L, m, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, &bp) == VEM_ERR_NONFINITE && bp == 5);
+                held[5] = keep;
+                bad.struct_size = 0;
+                CHECK(vem_cells_step_shared(a, &bad, L, m, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, &bp) == VEM_ERR_ARGUMENT);
+                vem_cells_free(a); vem_cells_free(b);
+            }
+        free(map); free(cm); free(held); free_field(&f);
+    }
+}
+
 int main(void)
 {
     test_random();
@@ -413,5 +465,6 @@ int main(void)
     test_bad_input();
     test_tracking_reuse();
     test_step_map();
+    test_step_shared();
     return check_summary("test_tracked");
 }
