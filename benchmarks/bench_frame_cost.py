@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
 """Cost of one frame of the default path against reading the map once, on one core.
 
-The default path is ``TemporalPipeline(n)`` with its defaults (tracked cells on the block
-level, compact sources, the FIR), stepped through a pan of the sunset map (np.roll by one
-column a frame). "Read once" is numpy's sum of the same float32 map, timed in the same run.
+The default path is ``TemporalPipeline(n)`` with its defaults (tracked cells — on the block
+level where Settings.block_pixels_per_light leaves a factor ≥ 2 — compact sources, the FIR),
+stepped through a pan of the sunset map (np.roll by one column a frame). "Read once" is numpy's sum of the same float32 map, timed in the same run.
 Thread CPU time, best of repeats (the machine is shared). Prints and writes
 docs/benchmarks/frame_cost.json, frame_cost.md and frame_cost.png:
   - ms per frame and its ratio to read-once for 256×128 … 4096×2048 at N = 64, with the C
-    one-read (vem_blocks_reduce) alone; a chart of time per frame against pixels with the
+    one-read (vem_blocks_reduce at the block side the pipeline reads with) alone; a chart of time per frame against pixels with the
     read-once line;
   - 360×90 polar hemisphere at N = 300 (default path and the paper-style frame);
   - N = 16 … 4096 at 1024×512; peak memory (RSS growth of a fresh process) against map size
@@ -87,8 +87,10 @@ def frame_cost(w, h, n, reps, layout="latlong", frames=8, **kw):
         p.step(f)
     per = best(lambda: [p.step(f) for f in seq], reps) / frames
     read = best(lambda: m.sum(), 5 * reps)
+    from vem_lights.core.pipeline.settings import DEFAULTS
     from vem_lights.core.sampling.map_blocks import SCAN_FACTOR
-    fac = block_factor(w, h, n)
+    ppl = kw.get("tracked_options", {}).get("pixels_per_light", DEFAULTS.block_pixels_per_light)
+    fac = block_factor(w, h, n, ppl) if ppl > 0 else 1
     nb = NativeBlocks(layout, w, h, fac if fac > 1 else SCAN_FACTOR)   # the read the pipeline makes
     red = best(lambda: nb.reduce(m), 3 * reps)
     return per, read, red
@@ -246,10 +248,14 @@ def write_md(res, path):
          "(numpy's sum of the float32 map). Default path: `TemporalPipeline(64)` on a pan of the sunset map.",
          "", "What the columns are: *ms / frame* the whole default step through the Python API; *C one-read* "
          "vem_blocks_reduce alone at the block side the pipeline reads with (the cells' level, or 8 when the "
-         "cells run on every pixel). The default keeps ≥ 1024 level pixels per light (stability within 2 % of "
-         "every pixel, docs/temporal.md), so the cells run on every pixel up to 512×256 at N = 64 and on "
-         "2×2 … 8×8 blocks above; what is left above the one read is the cells' search on the level and "
-         "≈ 1.5–2 ms of Python per frame (source split, ids, FIR split, Lights) that touches no pixel. "
+         f"cells run on every pixel). Block level: Settings.block_pixels_per_light = {res.get('block_pixels_per_light', 'not recorded')} "
+         "(0: the cells run on every pixel; else on f × f blocks leaving at least that many per light, "
+         "sources per pixel). Per frame the C read checks the map and gives the total and the bright "
+         "pixels; the cells' search skips every tile whose cap lies inside one cell (its sums added "
+         "whole, bit-identical to the per-pixel search) and reads the sources' held share in C; the "
+         "damping's second step reuses the frame's read. What is left: two searches of the cell borders "
+         "per frame (the damping's step and the final assignment at the damped lights), the source "
+         "tracker's windows and the last frame's copy, and ≈ 1–2 ms of Python that touches no pixel. "
          "The machine is shared: a run under other jobs' load moves single rows by up to 2× (generic rows "
          "below the SIMD ones are that noise, not a faster build); compare ratios within a row.",
          "", "![time per frame against pixels](frame_cost.png)", "",
@@ -318,7 +324,8 @@ def main():
             json.dump(res, f, indent=1)
         write_md(res, os.path.join(out, "frame_cost.md"))
         return
-    res = {"cpu": cpu()}
+    from vem_lights.core.pipeline.settings import DEFAULTS
+    res = {"cpu": cpu(), "block_pixels_per_light": DEFAULTS.block_pixels_per_light}
     print(f"CPU: {res['cpu']}", flush=True)
     print("== SIMD build (clones picked at load time)", flush=True)
     res["simd"] = {"speed": speed(a.quick)}

@@ -112,3 +112,38 @@ def test_static_errors_match_the_numpy_reference_for_n_16_to_1024(bundled_maps, 
                              ("irradiance", irradiance_error(fast, exact=ix, normals=nrm),
                               irradiance_error(ref, exact=ix, normals=nrm))):
             assert abs(a - b) <= 0.02 * b + 1e-12, f"{name} N={n} {metric}: C {a:.5f} vs numpy {b:.5f}"
+
+
+def test_block_level_keeps_static_errors_and_pan_stability_of_every_pixel(bundled_maps):
+    """At 1024×512 the default block level (Settings.block_pixels_per_light: 4 × 4 blocks at
+    N = 16, 2 × 2 at N = 64) against the cells on every pixel: the static shadow and irradiance
+    errors, and a seeded pan's flicker and light-set motion, no more than 2 % above (lower is
+    no regression: on courtyard at N = 64 the level's shadow error is 5 % below)."""
+    from vem_eval.metrics.irradiance import irradiance_error, irradiance_exact
+    from vem_eval.metrics.normals import fibonacci_sphere
+    from vem_eval.metrics.shadow import ShadowScene, shadow_error, shadow_exact
+    from vem_eval.stability_suite import describe, run_case
+    from vem_lights.core.pipeline.settings import DEFAULTS
+    from vem_lights.core.sampling.map_blocks import block_factor
+    from vem_lights.core.temporal.temporal_pipeline import TemporalPipeline
+    assert DEFAULTS.block_pixels_per_light > 0
+    rgb = np.ascontiguousarray(bundled_maps["courtyard"], np.float32)
+    scene = ShadowScene(grid=8)
+    sx = shadow_exact(rgb, scene)
+    nrm = fibonacci_sphere(128)
+    ix = irradiance_exact(rgb, nrm, subdivide=1)
+    for n in (16, 64):
+        assert block_factor(1024, 512, n, DEFAULTS.block_pixels_per_light) >= 2
+        level = TemporalPipeline(n, filter=None).step(rgb)
+        every = TemporalPipeline(n, filter=None, tracked_options={"pixels_per_light": 0}).step(rgb)
+        for metric, a, b in (("shadow", shadow_error(level, exact=sx, scene=scene), shadow_error(every, exact=sx, scene=scene)),
+                             ("irradiance", irradiance_error(level, exact=ix, normals=nrm),
+                              irradiance_error(every, exact=ix, normals=nrm))):
+            assert a <= 1.02 * b, f"courtyard N={n} {metric}: level {a:.5f} vs every pixel {b:.5f}"
+    kw = dict(frames=8, shadow_every=8, grid=8, oversample=1, factor=1)
+    lv = run_case("pan", "forest", 21, **kw)
+    ev = run_case("pan", "forest", 21, pipeline={"tracked_options": {"pixels_per_light": 0}}, **kw)
+    print(describe(lv), describe(ev), sep="\n")
+    assert lv["flicker_pct"] <= 1.02 * ev["flicker_pct"], (describe(lv), describe(ev))
+    assert lv["motion_ratio"] <= 1.02 * ev["motion_ratio"], (describe(lv), describe(ev))
+    assert lv["blinks"] <= ev["blinks"], (describe(lv), describe(ev))

@@ -53,8 +53,10 @@ class Settings:
     fir_preset: str = "AUTO"          # AUTO: the FIR for source_fps; NONE: off; or a presets/fir name
     cluster_budget: int = 0           # paper 4.3 clustering to at most Q lights; 0: off
     sun_extraction: bool = True       # compact bright sources get their own lights (tracked)
-    block_pixels_per_light: int = 0   # tracked cells on f × f blocks of the map keeping ≥ this many
-                                      # blocks per light (0: every pixel); sources stay per pixel
+    block_pixels_per_light: int = 1024  # tracked cells on f × f blocks of the map keeping ≥ this many
+                                        # blocks per light (0: every pixel; 1024×512 at N = 64: 2 × 2);
+                                        # sources stay per pixel. Stability suite at 1024×512 within
+                                        # 0.6 % of every pixel (docs/benchmarks/frame_cost.md)
     # --- lamps -------------------------------------------------------------------------------
     intensity_scale: float = 1.0
     rotation_offset: float = 0.0
