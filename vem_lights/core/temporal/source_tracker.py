@@ -332,7 +332,8 @@ class SourceTracker:
             lights.append((dirs, np.tile(a * col[sel].sum(0) / cnt, (cnt, 1)),
                            np.full(cnt, cone / cnt), np.full(cnt, r), ids,
                            np.full(cnt, int(self.keys[j]))))
-        self._weight_set = np.concatenate(held).astype(np.int64) if held else np.zeros(0, np.int64)
+        # Each pixel once (a pixel may lie in more than one window), sorted.
+        self._weight_set = np.unique(np.concatenate(held)).astype(np.int64) if held else np.zeros(0, np.int64)
         if not lights:
             return TrackedSources(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
                                   np.zeros(0, np.int64), np.zeros(0, np.int64), weight.reshape(h, w))
