@@ -250,6 +250,7 @@ class TrackedCellEstimator:
         self._next_key = 0
         self._slots = {}                         # moment split: source key -> id slot
         self._counts = None     # (centroids, light counts) of last frame's sources (moments split)
+        self._level_n = None    # the count whose block level the last frame ran on
 
     def _get_field(self, w, h):
         if self._field is None or self._field[0] != (w, h):
@@ -340,7 +341,10 @@ class TrackedCellEstimator:
         n = int(n)
         if n < 1:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
-        rgb, changed, scan, level = self._read(rgb, n)
+        # A count change relaxes the old set on the level it ran on (kept lights stay as with N
+        # unchanged); the new count's level applies from the next frame.
+        rgb, changed, scan, level = self._read(rgb, n if self._level_n is None else self._level_n)
+        self._level_n = n
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
         src = ts = None
