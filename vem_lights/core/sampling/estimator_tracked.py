@@ -51,13 +51,13 @@ Directions point towards the light; rgb is W/m² at normal incidence; solid angl
 """
 import numpy as np
 
-from ..envmap import LUMINANCE_REC709, pixel_solid_angles
+from ..envmap import LUMINANCE_REC709, pixel_solid_angles, theta_span
 from ..pixel_pdf import validated_map
 from ..lights import Lights
 from .cells_reference import cell_sums, soft_assign
 from .estimators import pixel_centre_directions
-from .sun_extraction import (DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES, find_compact_sources,
-                             light_spacing)
+from .sun_extraction import (DEFAULT_CANDIDATES, DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES,
+                             find_compact_sources, light_spacing)
 from ..temporal.source_tracker import DEFAULT_CONFIRM_FRAMES, DEFAULT_FADE_FRAMES, SourceTracker
 
 SOURCE_TRACKING = ("hysteresis", "per_frame")
@@ -67,6 +67,8 @@ DEFAULT_SOURCE_ID_BASE = 4095
 DEFAULT_COLD_ITERATIONS = 64
 DEFAULT_CHANGE_ITERATIONS = 16
 DEFAULT_RESIDUAL_GAIN = 0.5
+PREDICT_FROM_PX = 0.4
+PREDICT_FULL_PX = 0.8
 SUN_CONES = ("moments", "region")
 
 
@@ -161,7 +163,7 @@ class TrackedCellEstimator:
                  source_id_base=DEFAULT_SOURCE_ID_BASE, source_split="moments",
                  warm=True, soft=True, sanitize=False, cold_iterations=DEFAULT_COLD_ITERATIONS,
                  use_native=True, source_tracking="hysteresis", fade_frames=DEFAULT_FADE_FRAMES,
-                 confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=DEFAULT_RESIDUAL_GAIN, predict=0.0,
+                 confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=DEFAULT_RESIDUAL_GAIN, predict="speed",
                  turn_smoothing=0.0,
                  change_iterations=DEFAULT_CHANGE_ITERATIONS, sun_cone="moments", pixels_per_light=0):
         if sun_cone not in SUN_CONES:
@@ -196,7 +198,12 @@ class TrackedCellEstimator:
         self.confirm_frames = int(confirm_frames)
         self.residual_gain = float(residual_gain)
         self.change_iterations = int(change_iterations)
-        self.predict = float(predict)
+        # Last frame's turn applied again before the Lloyd step: a number is the fraction of it;
+        # 'speed' ramps from none at PREDICT_FROM_PX to all of it at PREDICT_FULL_PX pixels a
+        # frame (the measured turn), so only a fast pan, which one step a frame lags, is
+        # predicted (measured, N = 64: fast pans' flicker and shadow error fall by up to a third
+        # with the turn predicted, slow pans' light-set motion rises 10–17 % with it).
+        self.predict = predict if predict == "speed" else float(predict)
         self.turn_smoothing = float(turn_smoothing)
         self._tracker = SourceTracker(layout, self.max_sources, self.lights_per_source, self.source_id_base,
                                       confirm_frames, self.fade_frames) \
@@ -307,8 +314,10 @@ class TrackedCellEstimator:
         self._grp_keys, self._grp_dirs = keys, cen
         return keys[src.source]
 
-    def step(self, rgb, n):
-        """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells)."""
+    def step(self, rgb, n, gain=1.0):
+        """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells); gain:
+        the whole map's scale since the last frame (an exposure change), for the sources'
+        tracker."""
         n = int(n)
         if n < 1:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
@@ -321,10 +330,13 @@ class TrackedCellEstimator:
         src = ts = None
         mask = held = None
         if self.sources:
-            cand = find_compact_sources(rgb, n, self.layout, self.max_sources, self.lights_per_source,
+            # With the tracker the detector only proposes (its brightest few); the tracker
+            # holds up to max_sources.
+            limit = min(self.max_sources, DEFAULT_CANDIDATES) if self._tracker else self.max_sources
+            cand = find_compact_sources(rgb, n, self.layout, limit, self.lights_per_source,
                                         self.source_split, None if self._tracker else self._counts, scan=scan)
             if self._tracker:
-                ts = self._tracker.step(rgb, n, cand, total=None if scan is None else scan.total)
+                ts = self._tracker.step(rgb, n, cand, gain, total=None if scan is None else scan.total)
                 s = len(ts)
                 if s:      # the cells share what the sources do not hold of each pixel
                     held = ts.weight
@@ -397,7 +409,8 @@ class TrackedCellEstimator:
                 if main:
                     self._turn, self._turn_vec = None, None
                 return run(d, self.iterations)
-            x = d @ scaled_turn(self._turn, self.predict).T if main and self.predict and self._turn is not None else d
+            frac = self._predicted_fraction(h) if main else 0.0
+            x = d @ scaled_turn(self._turn, frac).T if frac > 0 else d
             r = run(x, self.iterations)
             nd, turn = damped(d, r[0], r[1] @ LUMINANCE_REC709, self.residual_gain)
             if main:   # the turn per frame, smoothed (a pan's speed is steady, one estimate is not)
@@ -481,6 +494,15 @@ class TrackedCellEstimator:
                            total_luminous_irradiance=float((rgb_out @ LUMINANCE_REC709).sum()),
                            estimator="tracked", source_group=group, spread=spread)
         return lights
+
+    def _predicted_fraction(self, h):
+        """Fraction of last frame's turn to apply again (``predict``); h: the map's rows."""
+        if self._turn is None:
+            return 0.0
+        if self.predict != "speed":
+            return float(self.predict)
+        px = float(np.linalg.norm(self._turn_vec)) / (theta_span(self.layout) / h)
+        return float(np.clip((px - PREDICT_FROM_PX) / (PREDICT_FULL_PX - PREDICT_FROM_PX), 0.0, 1.0))
 
     def _cross_fade(self, run, relax, fresh, dirs, rgb, solid, spread):
         """Blend the current cell set with the sets still fading out, per id: power, solid
