@@ -163,6 +163,11 @@ def _child_bake(frames):
         def read(self, i):
             return np.roll(self.m, i % 64, axis=1)
 
+        def frames(self, start=0):
+            from vem_lights.core.acquisition.frame import Frame
+            for k in range(int(start), frames):
+                yield Frame(k, k / self.fps, self.read(k), {})
+
         def describe(self):
             return {"kind": "memory", "count": frames}
     src = Source()
@@ -256,7 +261,10 @@ def write_md(res, path):
          "whole, bit-identical to the per-pixel search) and reads the sources' held share in C; the "
          "damping's second step reuses the frame's read. What is left: two searches of the cell borders "
          "per frame (the damping's step and the final assignment at the damped lights), the source "
-         "tracker's windows and the last frame's copy, and ≈ 1–2 ms of Python that touches no pixel. "
+         "tracker's windows and the last frame's copy, the exposure track's per-pixel numpy pass "
+         "(temporal/exposure.py: luminance, log2 and a histogram of every pixel; alone ≈ 5 ms at "
+         "1024×512 and ≈ 95 ms at 4096×2048, most of the large maps' frame), and ≈ 1–2 ms of Python "
+         "that touches no pixel. "
          "The machine is shared: a run under other jobs' load moves single rows by up to 2× (generic rows "
          "below the SIMD ones are that noise, not a faster build); compare ratios within a row.",
          "", "![time per frame against pixels](frame_cost.png)", "",
