@@ -88,6 +88,8 @@ class _Field:
     def __init__(self, layout, w, h):
         self.layout, self.w, self.h = layout, w, h
         self.cells = None      # cells.NativeCells of this shape, made on first use
+        self.scan = None       # map_blocks.NativeBlocks: the frame's one read (total, bright pixels)
+        self.levels = {}       # block factor -> (NativeBlocks, NativeCells of its block field)
         self.pix = pixel_centre_directions(layout, w, h)
         om = pixel_solid_angles(layout, w, h)
         self.omega = np.repeat(om, w)
@@ -163,10 +165,13 @@ class TrackedCellEstimator:
                  use_native=True, source_tracking="hysteresis", fade_frames=DEFAULT_FADE_FRAMES,
                  confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=DEFAULT_RESIDUAL_GAIN, predict="speed",
                  turn_smoothing=0.0,
-                 change_iterations=DEFAULT_CHANGE_ITERATIONS, sun_cone="moments"):
+                 change_iterations=DEFAULT_CHANGE_ITERATIONS, sun_cone="moments", pixels_per_light=0):
         if sun_cone not in SUN_CONES:
             raise ValueError(f"sun_cone must be one of {SUN_CONES}, got {sun_cone!r}")
         self.sun_cone = sun_cone
+        # Block level (map_blocks.py): the cells run on f × f blocks of the map, f the largest
+        # power of two leaving ≥ pixels_per_light level pixels per light (0: every pixel).
+        self.pixels_per_light = int(pixels_per_light)
         self.cold_iterations = int(cold_iterations)
         self.layout = layout
         self.iterations = int(iterations)
@@ -223,6 +228,7 @@ class TrackedCellEstimator:
         self._next_key = 0
         self._slots = {}                         # moment split: source key -> id slot
         self._counts = None     # (centroids, light counts) of last frame's sources (moments split)
+        self._level_n = None    # the count whose block level the last frame ran on
 
     def _get_field(self, w, h):
         if self._field is None or self._field[0] != (w, h):
@@ -312,26 +318,28 @@ class TrackedCellEstimator:
         """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells); gain:
         the whole map's scale since the last frame (an exposure change), for the sources'
         tracker."""
-        rgb, changed = validated_map(rgb, self.sanitize)
         n = int(n)
         if n < 1:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
+        # A count change relaxes the old set on the level it ran on (kept lights stay as with N
+        # unchanged); the new count's level applies from the next frame.
+        rgb, changed, scan, level = self._read(rgb, n if self._level_n is None else self._level_n)
+        self._level_n = n
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
         src = ts = None
-        mask = None
-        cell_map = rgb
+        mask = held = None
         if self.sources:
             # With the tracker the detector only proposes (its brightest few); the tracker
             # holds up to max_sources.
             limit = min(self.max_sources, DEFAULT_CANDIDATES) if self._tracker else self.max_sources
             cand = find_compact_sources(rgb, n, self.layout, limit, self.lights_per_source,
-                                        self.source_split, None if self._tracker else self._counts)
+                                        self.source_split, None if self._tracker else self._counts, scan=scan)
             if self._tracker:
-                ts = self._tracker.step(rgb, n, cand, gain)
+                ts = self._tracker.step(rgb, n, cand, gain, total=None if scan is None else scan.total)
                 s = len(ts)
                 if s:      # the cells share what the sources do not hold of each pixel
-                    cell_map = (rgb * (1.0 - ts.weight)[..., None]).astype(np.float32)
+                    held = ts.weight
             else:
                 src = cand
                 s = len(src)
@@ -339,11 +347,23 @@ class TrackedCellEstimator:
         else:
             s = 0
         cells = self._native_cells(f)
+        if level is not None:
+            level_sums = self._level_sums(level, rgb, ts)
         vals_cache = []
+        map_cache = []
+        loaded = []            # the C kernel has read this frame (later calls reuse its read)
+
+        def cell_map():
+            """(H, W, 3) float32: the map the cells share (the sources' held share taken out)."""
+            if held is None:
+                return rgb
+            if not map_cache:
+                map_cache.append((rgb * (1.0 - held)[..., None]).astype(np.float32))
+            return map_cache[0]
 
         def weighted():
             """rgb·Ω per pixel (W/m²) of the map the cells share (numpy path and the warp)."""
-            out = cell_map.reshape(-1, 3).astype(np.float64) * f.omega[:, None]
+            out = cell_map().reshape(-1, 3).astype(np.float64) * f.omega[:, None]
             if mask is not None:
                 out[mask.ravel()] = 0.0
             return out
@@ -358,7 +378,7 @@ class TrackedCellEstimator:
         def sky():
             """The map the cells share (sources removed), for the warp and the cold start."""
             if mask is None:
-                return cell_map
+                return cell_map()
             return (weighted() / f.omega[:, None]).reshape(h, w, 3).astype(np.float32)
 
         def run(dirs, iters):
@@ -371,7 +391,13 @@ class TrackedCellEstimator:
                 first, second, wt = self._assign(f, dirs)
                 sums = cell_sums(first, second, wt, v[:, 3:], len(dirs))
                 return dirs, sums[:, :3], sums[:, 3], self._spread(first, second, wt, v, len(dirs), dirs)
-            return cells.step_map(cell_map, mask, dirs, iters, self.soft)
+            if level is not None:
+                return level[1].step_frame(level_sums, dirs, iters, self.soft)
+            if mask is not None:
+                return cells.step_map(rgb, mask, dirs, iters, self.soft)
+            out = cells.step_shared(rgb, held, dirs, iters, self.soft, same_frame=bool(loaded))
+            loaded.append(True)
+            return out
 
         damp = (self.residual_gain < 1.0 or self.predict) and self.iterations > 0
 
@@ -517,6 +543,79 @@ class TrackedCellEstimator:
         norm = np.linalg.norm(vec, axis=1)
         out = np.where(norm[:, None] > 0, vec / np.where(norm > 0, norm, 1.0)[:, None], fallback)
         return out, col, sol, spr
+
+    def _read(self, rgb, n):
+        """(map, channels sanitized, the NativeBlocks that has read it or None, the block level
+        (NativeBlocks, NativeCells of its field) or None): the frame checked as
+        pixel_pdf.validated_map does. With the native module the C read (its total and bright
+        pixels serve the sources, its block sums the level) is the check: only a map it refuses
+        goes through the numpy check or sanitizing, which names the bad pixel or zeroes it."""
+        from ..envmap import check_map
+        rgb = check_map(rgb)
+        h, w = rgb.shape[:2]
+        scan = level = None
+        if self.use_native and (self.sources or self.pixels_per_light > 0):
+            from .. import native
+            if native.available():
+                level = self._level(w, h, n)
+                if level is not None:
+                    scan = level[0]
+                elif self.sources:
+                    f = self._get_field(w, h)
+                    if f.scan is None:
+                        from .map_blocks import SCAN_FACTOR, NativeBlocks
+                        f.scan = NativeBlocks(self.layout, w, h, SCAN_FACTOR)
+                    scan = f.scan
+                if scan is not None:
+                    try:
+                        scan.reduce(rgb)
+                        return rgb, 0, scan, level
+                    except native.error_type():
+                        pass
+        rgb, changed = validated_map(rgb, self.sanitize)
+        if scan is not None:
+            scan.reduce(rgb)
+        return rgb, changed, scan, level
+
+    def _level(self, w, h, n):
+        """The block level for a w × h map and n lights (made once per shape and factor), or
+        None for every pixel: pixels_per_light 0, a factor of 1, or the per-frame source mode
+        (its sources are a pixel mask, which the level does not take out)."""
+        if self.pixels_per_light <= 0 or (self.sources and self._tracker is None):
+            return None
+        from .map_blocks import NativeBlocks, block_factor, block_field
+        fac = block_factor(w, h, n, self.pixels_per_light)
+        if fac < 2:
+            return None
+        levels = self._get_field(w, h).levels
+        if fac not in levels:
+            from .cells import NativeCells
+            pix, size, omega = block_field(self.layout, w, h, fac)
+            blocks = NativeBlocks(self.layout, w, h, fac)
+            bw, bh = -(-w // fac), -(-h // fac)
+            levels.clear()             # one level at a time (N changes the factor rarely)
+            levels[fac] = (blocks, NativeCells(bw, bh, pix, size, omega))
+        return levels[fac]
+
+    def _level_sums(self, level, rgb, ts):
+        """(B, 6) the level's block sums (rgb·Ω, first moment L·Ω·d; W/m²) of the map the cells
+        share: the read's sums less the sources' held share of their pixels (in place: the next
+        read writes them anew)."""
+        blocks, _ = level
+        out = blocks.sums
+        if ts is not None and len(ts.held_pixels):
+            from .estimators import pixel_directions_at
+            h, w = rgb.shape[:2]
+            p = ts.held_pixels
+            rows, cols = p // w, p % w
+            v = rgb.reshape(-1, 3)[p].astype(np.float64) * (blocks.row_omega[rows] * ts.held_share)[:, None]
+            lum = v @ LUMINANCE_REC709
+            mom = lum[:, None] * pixel_directions_at(self.layout, w, h, p)
+            fac, bw = blocks.f, -(-w // blocks.f)
+            blk = (rows // fac) * bw + cols // fac
+            np.subtract.at(out, blk, np.concatenate([v, mom], axis=1))
+            out[blk, :3] = np.maximum(out[blk, :3], 0.0)   # rounding below an emptied block's zero
+        return out
 
     def _native_cells(self, f):
         """The field's C kernel (cells.NativeCells), or None for the numpy path."""

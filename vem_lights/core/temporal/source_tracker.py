@@ -80,11 +80,15 @@ def _window_pixels(c, r, layout, w, h):
 class TrackedSources:
     """Lights of the live sources of one frame: directions (S, 3), rgb (S, 3) W/m², solid_angle
     (S,) sr, radius (S,) rad, ids (S,), group (S,) the track key per light, and weight (H, W):
-    the share of each pixel that the sources hold (the cells get 1 − weight)."""
+    the share of each pixel that the sources hold (the cells get 1 − weight); held_pixels (K,)
+    flat indices of the pixels where weight may be nonzero and held_share (K,) its value there."""
 
-    def __init__(self, directions, rgb, solid_angle, radius, ids, group, weight):
+    def __init__(self, directions, rgb, solid_angle, radius, ids, group, weight, held_pixels=None,
+                 held_share=None):
         self.directions, self.rgb, self.solid_angle = directions, rgb, solid_angle
         self.radius, self.ids, self.group, self.weight = radius, ids, group, weight
+        self.held_pixels = np.zeros(0, np.int64) if held_pixels is None else held_pixels
+        self.held_share = np.zeros(0) if held_share is None else held_share
 
     def __len__(self):
         return int(len(self.ids))
@@ -115,6 +119,13 @@ class SourceTracker:
         self.prev_rgb = None              # the last frame (H, W, 3) float32
         self.next_key = 0
         self.frames = 0           # steps since reset: the first frame has no history to fade from
+
+    def __getstate__(self):
+        # The held-share buffer is scratch of the frame being made (rebuilt on the next step).
+        return {k: v for k, v in self.__dict__.items() if k not in ("_weight", "_weight_set")}
+
+    def __setstate__(self, st):
+        self.__dict__.update(st)
 
     def _keep(self, sel):
         for name in ("keys", "centroids", "alpha", "support", "live", "counts", "slots", "r_in", "energy_prev", "sudden"):
@@ -153,15 +164,17 @@ class SourceTracker:
         e = col @ LUMINANCE_REC709
         return idx, e, col, omega, owner, pix
 
-    def step(self, rgb, n, candidates, gain=1.0):
+    def step(self, rgb, n, candidates, gain=1.0, total=None):
         """TrackedSources of this frame. candidates: sun_extraction.CompactSources of the frame
         (the detector's output: its lights, grouped by ``source``); gain: the whole map's
         scale since the last frame (exposure.ExposureTrack), which a light coming on or going
-        out is judged against."""
+        out is judged against; total: the map's luminous irradiance Σ L·Ω (W/m²) when the
+        caller has read it (map_blocks.NativeBlocks.reduce)."""
         h, w = rgb.shape[:2]
         n = int(n)
-        om = pixel_solid_angles(self.layout, w, h)
-        total = float(((rgb.astype(np.float64) @ LUMINANCE_REC709) * om[:, None]).sum())
+        if total is None:
+            om = pixel_solid_angles(self.layout, w, h)
+            total = float(((rgb.astype(np.float64) @ LUMINANCE_REC709) * om[:, None]).sum())
         spacing = light_spacing(n, self.layout)
         lim = np.cos(0.5 * spacing)
         dtheta = theta_span(self.layout) / h
@@ -206,7 +219,10 @@ class SourceTracker:
             e_now = self._regions(rgb, np.array([c]), np.array([r]))[1].sum()
             e_was = self._regions(self.prev_rgb, np.array([c]), np.array([r]))[1].sum()
             sudden.append(bool(gain * e_was < 0.5 * e_now))
-        self.prev_rgb = np.array(rgb, np.float32)
+        if self.prev_rgb is None or self.prev_rgb.shape != rgb.shape:
+            self.prev_rgb = np.array(rgb, np.float32)
+        else:                   # the last frame's room, reused
+            np.copyto(self.prev_rgb, rgb)
         if new:
             m = len(new)
             self.keys = np.concatenate([self.keys, self.next_key + np.arange(m)])
@@ -299,18 +315,25 @@ class SourceTracker:
 
     def _lights(self, rgb):
         h, w = rgb.shape[:2]
-        weight = np.zeros(h * w)
+        # The held shares live in one buffer per shape, cleared where the last frame set them
+        # (a frame's TrackedSources.weight holds until the next step).
+        weight = getattr(self, "_weight", None)
+        if weight is None or weight.size != h * w:
+            weight = self._weight = np.zeros(h * w)
+        else:
+            weight[self._weight_set] = 0.0
         on = np.flatnonzero(self.live & (self.alpha > 0))
         # The lit tracks share the map among themselves (a pending one holds nothing yet).
         idx, e, col, omega, owner, pix = self._regions(rgb, self.centroids[on], self.r_in[on])
         om = pixel_solid_angles(self.layout, w, h)
-        lights = []
+        lights, held = [], []
         for k, j in enumerate(on):
             sel = owner == k
             if not sel.any() or e[sel].sum() <= 0:
                 continue
             a = float(self.alpha[j])
             weight[idx[sel]] += a * omega[sel] / om[idx[sel] // w]
+            held.append(idx[sel])      # a pixel in two windows is listed twice here (made unique below)
             cnt = int(self.counts[j])
             v = e[sel] @ pix[sel]
             c = v / np.linalg.norm(v)
@@ -330,9 +353,13 @@ class SourceTracker:
             lights.append((dirs, np.tile(a * col[sel].sum(0) / cnt, (cnt, 1)),
                            np.full(cnt, cone / cnt), np.full(cnt, r), ids,
                            np.full(cnt, int(self.keys[j]))))
+        # Each pixel once (a pixel may lie in more than one window), sorted.
+        self._weight_set = np.unique(np.concatenate(held)).astype(np.int64) if held else np.zeros(0, np.int64)
         if not lights:
             return TrackedSources(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
                                   np.zeros(0, np.int64), np.zeros(0, np.int64), weight.reshape(h, w))
         d, c, s, r, i, g = (np.concatenate(v) for v in zip(*lights))
-        return TrackedSources(d, c, s, r, i.astype(np.int64), g.astype(np.int64),
-                              np.minimum(weight, 1.0).reshape(h, w))     # shared pixels: rounding
+        hp = self._weight_set
+        weight[hp] = np.minimum(weight[hp], 1.0)      # shared pixels: rounding
+        return TrackedSources(d, c, s, r, i.astype(np.int64), g.astype(np.int64), weight.reshape(h, w),
+                              hp, weight[hp])

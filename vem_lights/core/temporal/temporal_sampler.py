@@ -119,7 +119,8 @@ class CountControl:
 class TrackedTuning:
     """Tuning of the tracked estimator (sampling/estimator_tracked.TrackedCellEstimator's
     options of the same names); None leaves the estimator's own default (``sources``:
-    DEFAULTS.sun_extraction, ``fade_frames``: the filter's length, ``source_id_base``: the top
+    DEFAULTS.sun_extraction, ``pixels_per_light``: DEFAULTS.block_pixels_per_light,
+    ``fade_frames``: the filter's length, ``source_id_base``: the top
     of the filter's id range)."""
     sources: object = None
     iterations: object = None
@@ -139,6 +140,7 @@ class TrackedTuning:
     turn_smoothing: object = None
     change_iterations: object = None
     sun_cone: object = None
+    pixels_per_light: object = None      # block level (DEFAULTS.block_pixels_per_light)
 
     def options(self):
         """The options set here, as TrackedCellEstimator keywords."""
@@ -206,7 +208,8 @@ class TemporalSampler:
         self.tracker = None
         if estimator == "tracked":
             from ..sampling.estimator_tracked import TrackedCellEstimator
-            opts = dict(source_id_base=int(capacity) - 1, sources=DEFAULTS.sun_extraction)
+            opts = dict(source_id_base=int(capacity) - 1, sources=DEFAULTS.sun_extraction,
+                        pixels_per_light=DEFAULTS.block_pixels_per_light)
             if filter:   # structural changes fade over the filter's length
                 design = load_preset(filter) if isinstance(filter, str) else filter
                 opts["fade_frames"] = max(len(np.atleast_1d(design.b)), 1)
