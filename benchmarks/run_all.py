@@ -53,6 +53,13 @@ README_END = "<!-- results:end -->"
 
 # ---------------------------------------------------------------- accuracy (bench_accuracy)
 
+
+def _cross_term(row):
+    """A Cycles error from the two-seed cross term; a term that came out ≤ 0 is below what the
+    renders resolve, not zero error."""
+    v = row["rel_rms_unbiased"]
+    return f"{100 * v:.2f} %" if v > 0 else "below resolution"
+
 def accuracy(maps, sanitized, ns, quick, scene, out, log=print):
     methods = {"ours": lambda m, n: sampler.sample_lights(m, n)}        # the shipped default
     methods.update(bench_accuracy.our_methods(quick))
@@ -263,7 +270,7 @@ def disk_lines(out):
         for name, per in c["hdris"].items():
             o, mc = per["methods"]["ours"], per["methods"]["median_cut"]
             n = "64" if "64" in o else sorted(o, key=int)[0]
-            cells.append(f"{name} {100 * o[n]['rel_rms_unbiased']:.2f} % vs {100 * mc[n]['rel_rms_unbiased']:.2f} % "
+            cells.append(f"{name} {_cross_term(o[n])} vs {_cross_term(mc[n])} "
                          f"(noise floor {100 * per['noise_floor_block']:.2f} %)")
         lines.append(f"In Cycles (the same scene rendered, world against rig, noise-free cross term), ours against median "
                      f"cut at N = {n}: " + "; ".join(cells) + ".")
