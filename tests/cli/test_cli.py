@@ -71,3 +71,18 @@ def test_command_runs_from_any_folder(tmp_path):
     exe = os.path.join(os.path.dirname(sys.executable), "vem-lights")
     r = subprocess.run([exe, "sample", "--help"], cwd=tmp_path, env=env, capture_output=True, text=True)
     assert r.returncode == 0 and "--lights" in r.stdout, r.stderr
+
+
+def test_bake_world_options_default_to_settings_and_turn_off():
+    """The bake verb's world options take their defaults from DEFAULTS and each turns off alone."""
+    from vem_lights.cli import build_parser
+    from vem_lights.cli.blender_verbs import _settings
+    from vem_lights.core.pipeline.settings import DEFAULTS
+
+    p = build_parser()
+    s = _settings(p.parse_args(["bake", "seq/frame.####.exr", "--out", "out.blend"]))
+    assert (s.world_map, s.world_map_remapped) == (DEFAULTS.world_map, DEFAULTS.world_map_remapped)
+    s = _settings(p.parse_args(["bake", "seq/frame.####.exr", "--out", "out.blend", "--no-world-map-remapped"]))
+    assert (s.world_map, s.world_map_remapped) == (DEFAULTS.world_map, False)
+    s = _settings(p.parse_args(["bake", "seq/frame.####.exr", "--out", "out.blend", "--no-world-map"]))
+    assert (s.world_map, s.world_map_remapped) == (False, DEFAULTS.world_map_remapped)

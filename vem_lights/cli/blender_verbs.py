@@ -20,7 +20,8 @@ def _settings(args):
         intensity_scale=args.intensity, rotation_offset=args.rotation, shadow_count=args.shadow_count,
         compensate_delay=not args.no_delay_compensation, time_offset=args.time_offset,
         bake_blend_path=os.path.abspath(args.out), bake_resume=not args.restart,
-        interpolation=args.interpolation, world_map=not args.no_world_map)
+        interpolation=args.interpolation, world_map=args.world_map,
+        world_map_remapped=args.world_map_remapped)
 
 
 def cmd_bake(args):
@@ -136,6 +137,9 @@ def cmd_render(args):
 
 
 def add_parsers(sub):
+    import argparse
+
+    from ..core.pipeline.settings import DEFAULTS
     from .options import add_light_options, limited
 
     b = sub.add_parser("bake", help="bake a recording (or rig JSON) into sun-lamp keyframes in a .blend")
@@ -149,8 +153,13 @@ def add_parsers(sub):
                    help="only the K strongest lamps cast shadows")
     b.add_argument("--time-offset", type=float, default=0.0, help="recording time (s) at the scene's first frame")
     b.add_argument("--no-delay-compensation", action="store_true")
-    b.add_argument("--no-world-map", action="store_true",
-                   help="leave the world alone (default: it plays the recording, frame-matched to the lamps)")
+    b.add_argument("--world-map", action=argparse.BooleanOptionalAction, default=DEFAULTS.world_map,
+                   help="the world plays the recording, frame-matched to the lamps (--no-world-map: leave "
+                        "the world alone; default %(default)s)")
+    b.add_argument("--world-map-remapped", action=argparse.BooleanOptionalAction,
+                   default=DEFAULTS.world_map_remapped,
+                   help="for camera-calibrated or polar recordings, write the remapped maps as an EXR "
+                        "sequence beside the .blend for the world to play (default %(default)s)")
     b.add_argument("--interpolation", choices=("LINEAR", "CONSTANT"), default="LINEAR")
     b.add_argument("--start", type=int, default=0, help="first recording frame")
     b.add_argument("--frames", type=int, help="number of frames (default: all)")
