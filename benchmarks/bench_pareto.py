@@ -200,11 +200,8 @@ def markdown(doc):
 
 
 def pipeline_defaults():
-    import inspect
-    sig = inspect.signature(temporal_sampler.TemporalSampler.__init__)
-    keep = [f"{k}={p.default!r}" for k, p in sig.parameters.items()
-            if k not in ("self", "n") and p.default is not inspect.Parameter.empty
-            and k not in ("capacity", "use_native", "sanitize", "layout")]
+    keep = [f"{k}={v!r}" for k, v in temporal_sampler.TemporalSampler.option_defaults().items()
+            if k not in ("n", "capacity", "use_native", "sanitize", "layout")]
     return ", ".join(keep)
 
 

@@ -30,7 +30,6 @@ so that sequence is scored against the steady light (the exact fields scaled by 
 of the frame); its raw-capture flicker figure is kept in the JSON as 'flicker_vs_capture_pct'.
 """
 import argparse
-import inspect
 import os
 import sys
 import time
@@ -63,8 +62,7 @@ PAPER_KWARGS = dict(filter="paper", warp="hds", estimator="paper", restart_deg=N
 
 
 def _params():
-    sig = inspect.signature(temporal_sampler.TemporalSampler.__init__)
-    return {k: p.default for k, p in sig.parameters.items() if k != "self"}
+    return temporal_sampler.TemporalSampler.option_defaults()
 
 
 def pipeline_variants():

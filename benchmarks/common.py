@@ -53,12 +53,8 @@ def pipeline_implementation(kwargs=None):
     native call per frame for the stateless estimators the native module has; otherwise the C
     FIR bank with the C sampler, the tracked estimator (its cells in C) or a numpy estimator, in
     Python glue."""
-    import inspect
-
-    from vem_lights.core.pipeline.settings import DEFAULTS
     from vem_lights.core.temporal import temporal_sampler
-    params = {k: p.default for k, p in inspect.signature(temporal_sampler.TemporalSampler.__init__).parameters.items()}
-    params["estimator"] = DEFAULTS.estimator     # grouped in Sampling now: the default is the settings'
+    params = temporal_sampler.TemporalSampler.option_defaults()
     params.update(kwargs or {})
     est = params.get("estimator")
     if est in NATIVE_ESTIMATORS and params.get("use_native") and params.get("native_frame", True):

@@ -275,6 +275,16 @@ class TemporalSampler:
                                        warp, estimator, sanitize, restart_deg, restart_power_ratio,
                                        cluster_q, c_f)
 
+    @staticmethod
+    def option_defaults():
+        """{flat option name: default} of from_options, n included: what a configuration dict
+        leaves out (the value objects' own defaults, so DEFAULTS)."""
+        groups = {g: t() for g, t in _GROUPS.items()}
+        out = {"n": Sampling().count}
+        out.update({k: getattr(groups[g], f) for k, (g, f) in _FLAT.items()})
+        out.update(tracked_options=None, preview_budget=None, use_native=True, native_frame=True)
+        return out
+
     @classmethod
     def from_options(cls, n=DEFAULTS.light_count, **options):
         """A TemporalSampler from flat options, as configuration dicts spell them: ``n`` (a
