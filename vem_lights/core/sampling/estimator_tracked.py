@@ -314,10 +314,12 @@ class TrackedCellEstimator:
         self._grp_keys, self._grp_dirs = keys, cen
         return keys[src.source]
 
-    def step(self, rgb, n, gain=1.0):
+    def step(self, rgb, n, gain=1.0, exposure=None):
         """Lights of one (H, W, 3) frame for a budget of n ≥ 1 lights (sources + cells); gain:
         the whole map's scale since the last frame (an exposure change), for the sources'
-        tracker."""
+        tracker. exposure (temporal/exposure.ExposureTrack): measures the gain on the map as
+        checked here (bad channels zeroed, or the frame refused first); its measurement is
+        meta['exposure_seen'], for the caller to push once the frame is taken."""
         n = int(n)
         if n < 1:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
@@ -325,6 +327,10 @@ class TrackedCellEstimator:
         # unchanged); the new count's level applies from the next frame.
         rgb, changed, scan, level = self._read(rgb, n if self._level_n is None else self._level_n)
         self._level_n = n
+        seen = None
+        if exposure is not None:
+            seen = exposure.measure(rgb)
+            gain = seen[1]
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)
         src = ts = None
@@ -494,6 +500,8 @@ class TrackedCellEstimator:
                            total_luminous_irradiance=float((rgb_out @ LUMINANCE_REC709).sum()),
                            estimator="tracked", source_group=group, spread=spread,
                            fading_sets=len(self._old_dirs) + self._sources_fading())
+        if seen is not None:
+            lights.meta["exposure_seen"] = seen
         return lights
 
     def _sources_fading(self):

@@ -380,15 +380,14 @@ class TemporalSampler:
         if self._native:   # sampling, restarts, filtering and clustering in one call
             done, raw, restarted = self._native.step(rgb, n)
         elif self.tracker:
-            seen = (None, 1.0)
+            # The exposure is measured on the map the cells see, after the estimator's own
+            # check, and taken into its history only once the estimator took the frame.
+            raw = self.tracker.step(rgb, n, exposure=self.exposure)
+            gain = 1.0
             if self.exposure:
-                # Measured on the map the cells see (bad channels zeroed, or the frame refused
-                # here), and taken into the exposure's history only once the estimator took it.
-                seen = self.exposure.measure(validated_map(rgb, self.tracker.sanitize)[0])
-            gain = seen[1]
-            raw = self.tracker.step(rgb, n, gain)
-            if self.exposure:
+                seen = raw.meta.pop("exposure_seen")
                 self.exposure.push(seen)
+                gain = seen[1]
             raw.meta["exposure_gain"] = gain
         else:
             raw = sample_lights(rgb, n, **self.sample_args)
