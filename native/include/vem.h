@@ -619,6 +619,23 @@ VEM_API vem_result vem_blocks_exclude(vem_blocks *blocks, const float *rgb, cons
                               size_t count, double *sums);
 /* ==== end map blocks ==== */
 
+/* ==== log-luminance histogram ==== */
+/*
+ * What the exposure track measures per frame (numpy reference: exposure.log_quantiles): rows
+ * 0 … rows−1 of a width-pixel float32 rgb map, each pixel's Rec.709 luminance L (float32) adding
+ * row_weight[row] (its solid angle, sr) to hist[bin], bin 0 for L < 2^-126 (zero, subnormal),
+ * else 1 + 64·(log2 L's exponent + 126) + floor(64·log2 of its mantissa): VEM_LOG_HIST_BINS
+ * absolute bins of 1/64 stop (caller-owned, added to, not cleared). *top is raised to the
+ * largest L (pass 0 to start). VEM_ERR_NONFINITE when some L is NaN, negative or Inf (then
+ * *top is unchanged and hist partly added to); VEM_ERR_ARGUMENT for NULLs or bad sizes.
+ */
+#define VEM_LOG_HIST_PER_STOP 64
+#define VEM_LOG_HIST_MIN_EXP (-126)
+#define VEM_LOG_HIST_BINS (1 + 254 * VEM_LOG_HIST_PER_STOP)
+VEM_API vem_result vem_log_histogram(const float *rgb, size_t width, size_t rows, const double *row_weight,
+                                     double *hist, float *top);
+/* ==== end log-luminance histogram ==== */
+
 #ifdef __cplusplus
 }
 #endif

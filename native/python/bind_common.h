@@ -37,5 +37,6 @@ extern PyMethodDef vem_bind_sampler_methods[];
 extern PyMethodDef vem_bind_tracked_methods[];
 extern PyMethodDef vem_bind_frame_methods[];
 extern PyMethodDef vem_bind_blocks_methods[];
+extern PyMethodDef vem_bind_loghist_methods[];
 
 #endif

@@ -35,6 +35,7 @@ static PyMethodDef *const method_tables[] = {
     vem_bind_frame_methods,
     vem_bind_tracked_methods,
     vem_bind_blocks_methods,
+    vem_bind_loghist_methods,
 };
 
 static int module_exec(PyObject *module)
@@ -53,6 +54,7 @@ static int module_exec(PyObject *module)
         if (PyModule_AddFunctions(module, method_tables[i]) != 0) return -1;
     if (PyModule_AddIntConstant(module, "LAYOUT_LATLONG", VEM_MAP_LATLONG) != 0) return -1;
     if (PyModule_AddIntConstant(module, "LAYOUT_POLAR_HEMI", VEM_MAP_POLAR_HEMI) != 0) return -1;
+    if (PyModule_AddIntConstant(module, "LOG_HIST_BINS", VEM_LOG_HIST_BINS) != 0) return -1;
     return 0;
 }
 

@@ -10,7 +10,8 @@ from conftest import ROOT
 
 SUITES = ["core/sampling/test_pixel_pdf.py", "core/temporal/test_temporal_filter.py",
           "core/temporal/test_cluster.py", "core/sampling/test_sampling.py",
-          "core/temporal/test_frame_native.py", "core/sampling/test_tracked_native.py"]
+          "core/temporal/test_frame_native.py", "core/sampling/test_tracked_native.py",
+          "core/temporal/test_exposure_histogram.py"]
 
 
 def test_native_suites_pass_with_the_ctypes_binding(tmp_path):

@@ -19,6 +19,7 @@ _API_MAJOR, _API_MINOR = 0, 2
 
 LAYOUT_LATLONG = 0
 LAYOUT_POLAR_HEMI = 1
+LOG_HIST_BINS = 1 + 254 * 64     # vem.h VEM_LOG_HIST_BINS
 
 _MAX_MAP_SIDE = 65536
 _FILTER_MAX_COEFFS = 64
@@ -161,6 +162,7 @@ _SIGNATURES = {
     "vem_blocks_reduce": (_I, [_P, _P, _P, _C.POINTER(_D), _ZP]),
     "vem_blocks_bright": (_I, [_P, _P, _D, _P, _P, _Z, _ZP, _ZP]),
     "vem_blocks_exclude": (_I, [_P, _P, _P, _Z, _P]),
+    "vem_log_histogram": (_I, [_P, _Z, _Z, _P, _P, _C.POINTER(_C.c_float)]),
 }
 for _name, (_res, _args) in _SIGNATURES.items():
     _fn = getattr(_lib, _name)
@@ -991,3 +993,22 @@ def blocks_exclude(ctx, rgb, pixels, sums):
             raise VemError("blocks_exclude: no reduced frame or a pixel index past the map")
     finally:
         b.release()
+
+
+# ---- log-luminance histogram (vem_loghist.c) ----
+
+def log_histogram(rgb, row_weight, hist):
+    """log_histogram(rgb, row_weight, hist) -> top: adds each pixel's row weight to its absolute
+    1/64-stop log2-luminance bin; the largest luminance."""
+    m, pm = _array(rgb, "rgb", "f", 3, 3)
+    wt, pw = _array(row_weight, "row_weight", "d", 1)
+    hs, ph = _array(hist, "hist", "d", 1, 0, True)
+    if wt.shape[0] != m.shape[0]:
+        raise VemError("row_weight must have one value per row (%d), got %d" % (m.shape[0], wt.shape[0]))
+    if hs.shape[0] != LOG_HIST_BINS:
+        raise VemError("hist must have %d bins, got %d" % (LOG_HIST_BINS, hs.shape[0]))
+    top = _C.c_float(0.0)
+    r = _lib.vem_log_histogram(pm, m.shape[1], m.shape[0], pw, ph, _C.byref(top))
+    if r:
+        _raise(r, "log_histogram: a luminance is NaN, negative or Inf" if r == _ERR_NONFINITE else None)
+    return float(top.value)
