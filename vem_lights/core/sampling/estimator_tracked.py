@@ -329,7 +329,7 @@ class TrackedCellEstimator:
         self._level_n = n
         seen = None
         if exposure is not None:
-            seen = exposure.measure(rgb)
+            seen = exposure.measure(rgb, scan)
             gain = seen[1]
         h, w = rgb.shape[:2]
         f = self._get_field(w, h)

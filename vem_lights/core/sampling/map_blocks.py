@@ -73,12 +73,26 @@ class NativeBlocks:
         self._pixels = np.empty(256, np.int32)
         self._comp = np.empty(256, np.int32)
         self._rgb = None
+        self._hist = None
 
     def reduce(self, rgb):
         """Total luminous irradiance (W/m²) of the (H, W, 3) float32 map; fills self.sums."""
         self._rgb = rgb
         self.total = self._mod.blocks_reduce(self._ctx, rgb, self.sums)
         return self.total
+
+    def log_quantiles(self):
+        """exposure.log_quantiles of the last reduced map, from its C histogram (None where the
+        map is too dark for it: the numpy path measures those)."""
+        from ..temporal.exposure import log_quantiles_of_histogram
+        if self._hist is None:
+            self._hist = np.empty(self._mod.LOG_HIST_BINS)
+        self._hist.fill(0.0)
+        try:
+            top = self._mod.log_histogram(self._rgb, self.row_omega, self._hist)
+        except self._mod.VemError:          # a luminance overflowing float32: numpy's to judge
+            return None
+        return log_quantiles_of_histogram(self._hist, top)
 
     def bright(self, threshold):
         """(flat indices, component) of the last reduced map, as bright_pixels."""

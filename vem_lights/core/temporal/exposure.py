@@ -36,7 +36,8 @@ frames, prev (the last frame's quantiles).
 """
 import numpy as np
 
-from ..envmap import LUMINANCE_REC709, pixel_solid_angles
+from ..envmap import pixel_solid_angles
+from .exposure_reference import MIN_EXP as HIST_MIN_EXP, log_histogram, luminance32
 
 QUANTILES = np.linspace(0.1, 0.9, 17)
 BINS_PER_STOP = 64
@@ -54,17 +55,40 @@ def log_quantiles(rgb, weight):
     """(len(QUANTILES),) log2 luminance at the solid-angle weighted quantiles of a (H, W, 3)
     map (radiance, any units); NaN where a quantile falls RANGE_STOPS or more below the
     brightest pixel (black, or too dark to tell). weight (H·W,) float64: each pixel's solid
-    angle (sr)."""
-    lum = rgb.reshape(-1, 3) @ LUMINANCE_REC709.astype(np.float32)
-    top = float(lum.max())
+    angle (sr). The histogram is exposure_reference's (the C read's, bin for bin)."""
+    hist, top = log_histogram(rgb, weight)
+    q = log_quantiles_of_histogram(hist, top)
+    return q if q is not None else _log_quantiles_dark(rgb, weight)
+
+
+def _log_quantiles_dark(rgb, weight):
+    """log_quantiles of a map whose window reaches below the absolute bins (top < 2^-86)."""
+    lum = luminance32(rgb)
+    lo = np.floor(np.log2(float(lum.max()))) - RANGE_STOPS
+    lg = np.log2(np.maximum(lum.astype(np.float64), 2.0 ** lo)) - lo
+    idx = np.minimum((lg * BINS_PER_STOP).astype(np.intp), (RANGE_STOPS + 1) * BINS_PER_STOP)
+    return _quantiles(np.bincount(idx, weight, (RANGE_STOPS + 1) * BINS_PER_STOP + 1), lo)
+
+
+def log_quantiles_of_histogram(hist, top):
+    """log_quantiles from an absolute histogram (exposure_reference.log_histogram, or the C
+    read's vem_log_histogram: each pixel's solid angle in 1/64-stop bins of its float32
+    luminance, bin 0 below 2^-126) and the map's largest luminance top; None where the window
+    reaches below 2^-126 (_log_quantiles_dark measures those maps)."""
     if not top > 0:
         return np.full(len(QUANTILES), np.nan)
     lo = np.floor(np.log2(top)) - RANGE_STOPS
-    lg = np.log2(np.maximum(lum, np.float32(2.0 ** lo)))
-    lg -= np.float32(lo)
-    lg *= np.float32(BINS_PER_STOP)
-    idx = lg.astype(np.intp)
-    hist = np.bincount(idx, weight, (RANGE_STOPS + 1) * BINS_PER_STOP + 1)
+    if lo < HIST_MIN_EXP:
+        return None
+    base = 1 + int(lo - HIST_MIN_EXP) * BINS_PER_STOP      # the bin of [2^lo, 2^(lo + 1/64))
+    win = hist[base: base + (RANGE_STOPS + 1) * BINS_PER_STOP + 1].copy()
+    win[0] += hist[:base].sum()                             # everything below 2^lo counts as 2^lo
+    return _quantiles(win, lo)
+
+
+def _quantiles(hist, lo):
+    """The quantiles of a histogram of BINS_PER_STOP bins a stop from log2 level lo (bin 0 also
+    holding everything below)."""
     cdf = np.concatenate([[0.0], np.cumsum(hist)])
     cdf /= cdf[-1]
     edges = lo + np.arange(len(cdf)) / BINS_PER_STOP
@@ -113,13 +137,17 @@ class ExposureTrack:
         self.push(m)
         return m[1]
 
-    def measure(self, rgb):
+    def measure(self, rgb, read=None):
         """(quantiles, gain) of a frame against the last one taken, changing nothing: a frame
-        the estimator then refuses is not part of the stream (push only what it took)."""
-        h, w = rgb.shape[:2]
-        if self._omega is None or self._omega[0] != (w, h):
-            self._omega = ((w, h), np.repeat(pixel_solid_angles(self.layout, w, h), w))
-        q = log_quantiles(np.asarray(rgb, np.float32), self._omega[1])
+        the estimator then refuses is not part of the stream (push only what it took). read:
+        the C read of this rgb (map_blocks.NativeBlocks, after reduce), whose histogram gives
+        the quantiles without a numpy pass."""
+        q = read.log_quantiles() if read is not None else None
+        if q is None:
+            h, w = rgb.shape[:2]
+            if self._omega is None or self._omega[0] != (w, h):
+                self._omega = ((w, h), np.repeat(pixel_solid_angles(self.layout, w, h), w))
+            q = log_quantiles(np.asarray(rgb, np.float32), self._omega[1])
         g = global_log_gain(self.prev, q)[0] if self.prev is not None else 0.0
         return q, float(2.0 ** g)
 
