@@ -346,11 +346,13 @@ def test_bake_world_plays_remapped_polar_maps(polar_recording, tmp_path):
     pano_setup(sc, {str(tmp_path)!r})
     folder = os.path.join({str(tmp_path)!r}, "vem_world_maps")
     sub = os.listdir(folder)
-    files = sorted(os.listdir(os.path.join(folder, sub[0])))
+    listed = sorted(os.listdir(os.path.join(folder, sub[0])))
+    files = [f for f in listed if f != "source.json"]
     i = oiio.ImageInput.open(os.path.join(folder, sub[0], files[0]))
     spec = i.spec(); i.close()
     done({{"ret": sorted(ret) + sorted(ret2), "first": first, "second": s.last_report,
           "image": [img.source, bpy.path.abspath(img.filepath)], "sub": sub, "files": files,
+          "manifest": "source.json" in listed,
           "spec": [spec.width, spec.height, str(spec.format)],
           "markers": {{f: marker_at(sc, f) for f in {sorted(checks)!r}}}}})
     """), timeout=600)
@@ -359,7 +361,7 @@ def test_bake_world_plays_remapped_polar_maps(polar_recording, tmp_path):
     assert res["spec"] == [W, W // 2, "half"]
     print(res["first"], "|", res["second"])
     assert "remapped maps in" in res["first"] and "0 written" in res["second"], res["second"]
-    assert all(f.startswith("map.") and f.endswith(".exr") for f in res["files"])
+    assert all(f.startswith("map.") and f.endswith(".exr") for f in res["files"]) and res["manifest"]
     for f, want in checks.items():
         y, x, v = res["markers"][str(f)]
         assert (y, x) == (3, 2 + 2 * want) and v > 30, f"scene frame {f}: marker at {(y, x)}, capture {want} expected"

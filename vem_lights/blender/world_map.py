@@ -196,17 +196,19 @@ def follow_recording(scene, s, arr, frame_start):
     note = ""
     if kind == "REMAP":
         from ..core.pipeline.build import make_source
-        from ..core.pipeline.world_cache import write_maps
+        from ..core.pipeline.world_cache import prune_stale, write_maps
 
         src = make_source(s)
         try:
-            path, written, mb = write_maps(src, pos, path, s.projection)
+            path, written, mb = write_maps(src, pos, path, s.projection, source_path=s.source_path)
         finally:
             close = getattr(src, "close", None)
             if close is not None:
                 close()
         kind = "SEQUENCE"
-        note = f", remapped maps in {os.path.dirname(path)}: {written} written, {mb:.2f} MB"
+        stale = prune_stale(os.path.dirname(path), s.source_path)
+        note = (f", remapped maps in {os.path.dirname(path)}: {written} written, {mb:.2f} MB"
+                + (f", {len(stale)} older set{'s' * (len(stale) > 1)} of this recording removed" if stale else ""))
     remove_animation(scene)
     img = bpy.data.images.load(path, check_existing=True)
     if kind != "FILE":

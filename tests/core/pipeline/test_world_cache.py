@@ -62,3 +62,19 @@ def test_cache_key_follows_what_makes_the_maps(tmp_path):
     assert world_cache.cache_key(SimpleNamespace(**{**vars(s), "calibration": "mirror_ball_1024"}), [str(f)]) != k
     f.write_bytes(b"changed")
     assert world_cache.cache_key(s, [str(f)]) != k
+
+
+def test_a_new_set_of_maps_replaces_older_sets_of_the_same_recording_only(tmp_path):
+    rng = np.random.default_rng(3)
+    maps = [rng.uniform(0.0, 5.0, (8, 16, 3)).astype(np.float32) for _ in range(3)]
+    shot, other = str(tmp_path / "shot.####.exr"), str(tmp_path / "other.####.exr")
+    base = tmp_path / "vem_world_maps"
+    world_cache.write_maps(Source(maps), [0, 1], str(base / "shot_old"), source_path=shot)
+    world_cache.write_maps(Source(maps), [0], str(base / "other_1"), source_path=other)
+    (base / "by_hand").mkdir()                              # no manifest: not ours to remove
+    (base / "by_hand" / "keep.txt").write_text("x")
+    world_cache.write_maps(Source(maps), [2], str(base / "shot_new"), source_path=shot)
+    assert world_cache.prune_stale(str(base / "shot_new"), shot) == ["shot_old"]
+    assert sorted(os.listdir(base)) == ["by_hand", "other_1", "shot_new"]
+    assert sorted(os.listdir(base / "shot_new")) == ["map.0003.exr", world_cache.MANIFEST]
+    assert world_cache.prune_stale(str(base / "shot_new"), shot) == []        # idempotent

@@ -7,16 +7,22 @@ Disk: half RGB is 6 bytes a texel before ZIP compression: the sampler's 512×256
 0.79 MB raw, 0.39–0.57 MB on disk (the eight studio HDRIs of the bpy wheel); at 1024×512, 3.1 MB
 raw, 1.4–2.2 MB on disk; a 360×90 polar hemisphere (shown as a 360×180 lat-long, its lower half
 black) under 0.39 MB. Only the positions the scene's frames show are written.
+
+Each folder records the recording it was made from (``source.json``); once a bake has its maps,
+older folders of the same recording (made before its files, calibration or projection changed)
+are removed, so the cache holds one set of maps per recording instead of one per rerun.
 """
 import hashlib
 import json
 import os
+import shutil
 
 import numpy as np
 
 from ..atomic import atomic_write
 
 NAME = "map.{:04d}.exr"
+MANIFEST = "source.json"
 
 
 def cache_key(s, files=()):
@@ -60,12 +66,14 @@ def write_exr(path, rgb):
             raise OSError(f"{path}: cannot write ({oiio.geterror()})")
 
 
-def write_maps(src, positions, folder, layout="latlong"):
+def write_maps(src, positions, folder, layout="latlong", source_path=None):
     """Write the source's map at each recording position in ``positions`` (delivered frames
-    only: the caller holds bad ones) as ``folder``/map.(k+1).exr, skipping files already there.
+    only: the caller holds bad ones) as ``folder``/map.(k+1).exr, skipping files already there;
+    ``source_path`` (the recording) goes into the folder's manifest for ``prune_stale``.
     Returns (path of the first file, files written, MB on disk of the needed files)."""
     need = sorted({int(p) for p in positions})
     os.makedirs(folder, exist_ok=True)
+    _write_manifest(folder, source_path)
     todo = {k for k in need if not os.path.exists(os.path.join(folder, NAME.format(k + 1)))}
     written = 0
     if todo:
@@ -79,3 +87,34 @@ def write_maps(src, positions, folder, layout="latlong"):
                 written += 1
     size = sum(os.path.getsize(os.path.join(folder, NAME.format(k + 1))) for k in need)
     return os.path.join(folder, NAME.format(need[0] + 1)), written, size / 1e6
+
+
+def _write_manifest(folder, source_path):
+    if source_path is None or os.path.exists(os.path.join(folder, MANIFEST)):
+        return
+    with atomic_write(os.path.join(folder, MANIFEST)) as tmp:
+        with open(tmp, "w") as f:
+            json.dump({"source": os.path.abspath(str(source_path))}, f)
+
+
+def _manifest_source(folder):
+    try:
+        with open(os.path.join(folder, MANIFEST)) as f:
+            return json.load(f).get("source")
+    except (OSError, ValueError, AttributeError):
+        return None          # no manifest (or not ours): never removed
+
+
+def prune_stale(folder, source_path):
+    """Remove the sibling folders of ``folder`` made from the same recording ``source_path``
+    (by their manifest); folders of other recordings and folders without a manifest stay.
+    Returns the names removed."""
+    base, keep = os.path.split(os.path.abspath(folder))
+    want = os.path.abspath(str(source_path))
+    removed = []
+    for name in sorted(os.listdir(base)) if os.path.isdir(base) else ():
+        other = os.path.join(base, name)
+        if name != keep and os.path.isdir(other) and _manifest_source(other) == want:
+            shutil.rmtree(other, ignore_errors=True)
+            removed.append(name)
+    return removed
