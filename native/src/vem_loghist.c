@@ -2,7 +2,7 @@
  * Solid-angle weighted histogram of log2 luminance (vem_log_histogram): what the exposure
  * track (vem_lights/core/temporal/exposure.py) measures each frame, in absolute bins of
  * 1/64 stop so one pass needs no prior maximum; the caller cuts the window below the top.
- * Oracle: exposure.log_quantiles (numpy), through map_blocks.NativeBlocks.log_quantiles.
+ * Oracle: vem_lights/core/temporal/exposure_reference.py (log_histogram).
  *
  * Bin of a luminance L (float32, Rec.709 from the float channels): 0 when L < 2^-126 (zero and
  * subnormals), else 1 + 64·(e + 126) + floor(64·log2(1 + m/2^23)) for L = 2^e (1 + m/2^23).
@@ -14,6 +14,7 @@
 
 #include <float.h>
 #include <string.h>
+
 
 /* THR[k] = ceil(2^23 (2^(k/64) − 1)): the first mantissa of bin k (THR[64] = 2^23). */
 static const uint32_t THR[65] = {
@@ -47,24 +48,36 @@ static inline uint32_t bin_of(float l)
     return 1u + 64u * e + k + (m >= THR[k + 1]);
 }
 
+/* Pixels x0 … x1 − 1 of one row (p: the row): adds om per pixel, raises *mx; nonzero when a
+ * luminance is bad. Scalar on purpose: the adds into the histogram bound it, and an AVX2 build
+ * (blended loads, the bins by two table gathers) measured slower on Zen 3. */
+static int row_generic(const float *p, size_t x0, size_t x1, double om, double *hist, float *mx)
+{
+    const float wr = (float)VEM_LUM_R, wg = (float)VEM_LUM_G, wb = (float)VEM_LUM_B;
+    float top = *mx;
+    int bad = 0;
+    for (size_t x = x0; x < x1; ++x) {
+        const float *q = p + 3 * x;
+        const float l = (q[0] * wr + q[1] * wg) + q[2] * wb;
+        bad |= !(l >= 0.0f && l <= FLT_MAX);
+        top = l > top ? l : top;
+        hist[bin_of(l)] += om;
+    }
+    *mx = top;
+    return bad;
+}
+
 vem_result vem_log_histogram(const float *rgb, size_t width, size_t rows, const double *row_weight,
                              double *hist, float *top)
 {
     if (!rgb || !row_weight || !hist || !top || width < 1 || width > VEM_MAX_MAP_SIDE ||
         rows > VEM_MAX_MAP_SIDE)
         return VEM_ERR_ARGUMENT;
-    const float wr = (float)VEM_LUM_R, wg = (float)VEM_LUM_G, wb = (float)VEM_LUM_B;
     float mx = *top > 0.0f ? *top : 0.0f;
     int bad = 0;
     for (size_t y = 0; y < rows; ++y) {
         const float *p = rgb + 3 * width * y;
-        const double om = row_weight[y];
-        for (size_t x = 0; x < width; ++x, p += 3) {
-            const float l = p[0] * wr + p[1] * wg + p[2] * wb;
-            bad |= !(l >= 0.0f && l <= FLT_MAX);
-            mx = l > mx ? l : mx;
-            hist[bin_of(l)] += om;
-        }
+        bad |= row_generic(p, 0, width, row_weight[y], hist, &mx);
     }
     if (bad) return VEM_ERR_NONFINITE;
     *top = mx;
