@@ -534,6 +534,9 @@ typedef struct vem_cells_frame {
                                  packed; 6 reads vem_blocks sums with moment = rgb_w + 3 */
     size_t iterations;        /* Lloyd steps, ≤ VEM_CELLS_MAX_ITERATIONS */
     int soft;                 /* soft cell boundaries (else hard Voronoi cells) */
+    int same_frame;           /* rgb_w and moment are exactly those of the previous successful
+                                 call on this context (the damping's second step): its read is
+                                 reused, not made again */
 } vem_cells_frame;
 
 VEM_API vem_result vem_cells_step_frame(vem_cells *cells, const vem_cells_frame *frame,

@@ -337,14 +337,14 @@ done:
 
 /* cells_step_frame(ctx, sums (P,6) rgb·Ω and first moment per pixel (as blocks_reduce writes),
  *                  dirs_in (m,3), iterations, soft, dirs_out (m,3), rgb_out (m,3), solid_out (m,),
- *                  spread_out (m,)) -> None */
+ *                  spread_out (m,)[, same_frame]) -> None */
 static PyObject *py_cells_step_frame(PyObject *module, PyObject *args)
 {
     PyObject *cap, *o[6];
     unsigned long iters;
-    int soft;
-    if (!PyArg_ParseTuple(args, "OOOkpOOOO", &cap, &o[0], &o[1], &iters, &soft, &o[2], &o[3],
-                          &o[4], &o[5]))
+    int soft, same = 0;
+    if (!PyArg_ParseTuple(args, "OOOkpOOOO|p", &cap, &o[0], &o[1], &iters, &soft, &o[2], &o[3],
+                          &o[4], &o[5], &same))
         return NULL;
     cells_box *b = cells_acquire(module, cap);
     if (!b) return NULL;
@@ -367,7 +367,7 @@ static PyObject *py_cells_step_frame(PyObject *module, PyObject *args)
     uint32_t capacity;
     if (check_step_lights(module, b, &v[1], iters, &m, &capacity) != 0) goto done;
     const double *sums = (const double *)v[0].buf;
-    const vem_cells_frame fr = {sizeof fr, sums, sums + 3, 6, iters, soft};
+    const vem_cells_frame fr = {sizeof fr, sums, sums + 3, 6, iters, soft, same};
     size_t bad_light = SIZE_MAX, bad_pixel = SIZE_MAX;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
@@ -402,7 +402,8 @@ PyMethodDef vem_bind_tracked_methods[] = {
      "(H, W) or None: pixels taken out) applied in C."},
     {"cells_step_frame", py_cells_step_frame, METH_VARARGS,
      "cells_step_frame(ctx, sums, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, "
-     "spread_out): cells_step on (P, 6) rgb·Ω and first moments per field pixel (a block level)."},
+     "spread_out[, same_frame]): cells_step on (P, 6) rgb·Ω and first moments per field pixel (a "
+     "block level); same_frame: the previous call's sums again, its read reused."},
     {"cells_step_shared", py_cells_step_shared, METH_VARARGS,
      "cells_step_shared(ctx, rgb, held, dirs_in, iterations, soft, same_frame, dirs_out, rgb_out, "
      "solid_out, spread_out): cells_step_map on the map the cells share with the sources (held: "

@@ -86,11 +86,13 @@ struct vem_cells {
     int cache_soft;
     /* The frame being stepped when it is a float map (vem_cells_step_map / _shared): its pixels'
      * values are read from it where a tile is split between cells instead of being stored per
-     * slot; valid during one call. map_sums: tsum holds the sums of the last map loaded. */
+     * slot; valid during one call. map_sums: tsum (and, for rgb_w, the per-slot values) hold the
+     * read of the last map loaded, map_src (its rgb or rgb_w). */
     const float *map_rgb;
     const uint8_t *map_mask;
     const double *map_held;
     int map_sums;
+    const void *map_src;
 };
 
 static int unit_ok(double x, double y, double z)
@@ -706,11 +708,13 @@ static vem_result step(vem_cells *c, const double *rgb_w, const float *rgb, cons
         iterations > VEM_CELLS_MAX_ITERATIONS)
         return VEM_ERR_ARGUMENT;
     /* The same float map again (the caller's word): its tile sums stand. */
-    if (!(same_frame && rgb && c->map_sums)) {
+    const void *src = rgb ? (const void *)rgb : (const void *)rgb_w;
+    if (!(same_frame && c->map_sums && c->map_src == src)) {
         c->map_sums = 0;
         if (load_frame(c, rgb_w, rgb, mask, held, moment, stride))
             return first_bad(c, rgb_w, rgb, mask, held, moment, stride, bad_pixel);
-        c->map_sums = rgb != NULL;
+        c->map_sums = 1;
+        c->map_src = src;
     }
     c->map_rgb = rgb; c->map_mask = mask; c->map_held = held;
     double *d = c->work;
@@ -814,7 +818,7 @@ vem_result vem_cells_step_frame(vem_cells *c, const vem_cells_frame *frame, cons
         return VEM_ERR_ARGUMENT;
     uint32_t bl = UINT32_MAX;
     uint64_t bp = UINT64_MAX;
-    const vem_result r = step(c, frame->rgb_w, NULL, NULL, NULL, 0, frame->moment, stride, dirs_in, count32(m),
+    const vem_result r = step(c, frame->rgb_w, NULL, NULL, NULL, frame->same_frame, frame->moment, stride, dirs_in, count32(m),
                               count32(frame->iterations), frame->soft, dirs_out, rgb_out, solid_out,
                               spread_out, &bl, &bp);
     if (bad_light) *bad_light = index_of32(bl);

@@ -92,7 +92,7 @@ class _CellsOptions(_C.Structure):
 
 class _CellsFrame(_C.Structure):
     _fields_ = [("struct_size", _Z), ("rgb_w", _P), ("moment", _P), ("stride", _Z),
-                ("iterations", _Z), ("soft", _I)]
+                ("iterations", _Z), ("soft", _I), ("same_frame", _I)]
 
 
 class _BlocksParams(_C.Structure):
@@ -893,9 +893,11 @@ def cells_step_shared(ctx, rgb, held, dirs_in, iterations, soft, same_frame, dir
         b.release()
 
 
-def cells_step_frame(ctx, sums, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, spread_out):
+def cells_step_frame(ctx, sums, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, spread_out,
+                     same_frame=False):
     """cells_step_frame(ctx, sums, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out,
-    spread_out): cells_step on (P, 6) rgb·Ω and first moments per field pixel (a block level)."""
+    spread_out[, same_frame]): cells_step on (P, 6) rgb·Ω and first moments per field pixel (a
+    block level); same_frame: sums are the previous call's, whose read is reused."""
     b = _acquire(ctx, _Cells, "cells", "cells_new")
     try:
         sm, psm = _array(sums, "sums", "d", 2, 6)
@@ -905,7 +907,8 @@ def cells_step_frame(ctx, sums, dirs_in, iterations, soft, dirs_out, rgb_out, so
             raise VemError("sums must have one row per pixel of the %d × %d field (%d), got %d"
                            % (b.w, b.h, n, sm.shape[0]))
         m, cap = _step_lights(b, lights, iterations)
-        fr = _CellsFrame(_C.sizeof(_CellsFrame), psm, psm + 3 * 8, 6, iterations, 1 if soft else 0)
+        fr = _CellsFrame(_C.sizeof(_CellsFrame), psm, psm + 3 * 8, 6, iterations, 1 if soft else 0,
+                         1 if same_frame else 0)
         bl, bp = _index(), _index()
         r = _lib.vem_cells_step_frame(b._ptr, _C.byref(fr), ptrs[0], m, *ptrs[1:], bl, bp)
         if r:

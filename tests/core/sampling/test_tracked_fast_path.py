@@ -147,3 +147,31 @@ def test_block_level_keeps_static_errors_and_pan_stability_of_every_pixel(bundle
     assert lv["flicker_pct"] <= 1.02 * ev["flicker_pct"], (describe(lv), describe(ev))
     assert lv["motion_ratio"] <= 1.02 * ev["motion_ratio"], (describe(lv), describe(ev))
     assert lv["blinks"] <= ev["blinks"], (describe(lv), describe(ev))
+
+
+@pytest.mark.parametrize("soft", [True, False])
+def test_block_level_same_frame_reuses_the_read_bit_for_bit(bundled_maps, soft):
+    """step_frame's same_frame (the damping's second step on the block level) gives what a fresh
+    read of the same sums gives."""
+    from vem_lights.core.sampling.cells import NativeCells
+    from vem_lights.core.sampling.map_blocks import NativeBlocks, block_field
+    rgb = np.ascontiguousarray(envmap.box_downsample(bundled_maps["forest"], 4), np.float32)
+    h, w = rgb.shape[:2]
+    blocks = NativeBlocks("latlong", w, h, 2)
+    blocks.reduce(rgb)
+    pix, size, omega = block_field("latlong", w, h, 2)
+    a, b = (NativeCells(-(-w // 2), -(-h // 2), pix, size, omega) for _ in range(2))
+    d = random_dirs(48, 5)
+    first_a = a.step_frame(blocks.sums, d, 1, soft)
+    first_b = b.step_frame(blocks.sums, d, 1, soft)
+    moved = first_a[0] @ et.rotation_from_vector(np.array([0.02, -0.01, 0.03])).T
+    again = a.step_frame(blocks.sums, moved, 0, soft, same_frame=True)
+    fresh = b.step_frame(blocks.sums, moved, 0, soft, same_frame=False)
+    for x, y in zip(first_a + again, first_b + fresh):
+        np.testing.assert_array_equal(x, y)
+    # Other sums than the last call's are read again even when same_frame is asked.
+    other = blocks.sums.copy()
+    other[:, :3] *= 2.0
+    other[:, 3:] *= 2.0
+    twice = a.step_frame(other, moved, 0, soft, same_frame=True)
+    np.testing.assert_allclose(twice[1], 2.0 * fresh[1], rtol=1e-12)

@@ -63,15 +63,17 @@ class NativeCells:
                                  int(iterations), bool(soft), out, rgb_o, solid, spread)
         return out, rgb_o, solid, spread
 
-    def step_frame(self, sums, dirs, iterations=1, soft=True):
+    def step_frame(self, sums, dirs, iterations=1, soft=True, same_frame=False):
         """``step`` on a block level: sums (P, 6) per field pixel, Σ rgb·Ω (W/m²) then the first
         moment Σ L·Ω·d (W/m²), as map_blocks.NativeBlocks.sums holds them; the moments, not
-        luminance × field direction, make the centroids and spread."""
+        luminance × field direction, make the centroids and spread. same_frame: sums is the
+        previous call's array, unchanged (a second step on the same frame), whose read is reused."""
         d = np.ascontiguousarray(dirs, np.float64)
         self.reserve(len(d))
         m = len(d)
         out, rgb_o, solid, spread = np.empty((m, 3)), np.empty((m, 3)), np.empty(m), np.empty(m)
-        self._mod.cells_step_frame(self._ctx, sums, d, int(iterations), bool(soft), out, rgb_o, solid, spread)
+        self._mod.cells_step_frame(self._ctx, sums, d, int(iterations), bool(soft), out, rgb_o, solid, spread,
+                                   bool(same_frame))
         return out, rgb_o, solid, spread
 
     def step_shared(self, rgb, held, dirs, iterations=1, soft=True, same_frame=False):

@@ -398,7 +398,9 @@ class TrackedCellEstimator:
                 sums = cell_sums(first, second, wt, v[:, 3:], len(dirs))
                 return dirs, sums[:, :3], sums[:, 3], self._spread(first, second, wt, v, len(dirs), dirs)
             if level is not None:
-                return level[1].step_frame(level_sums, dirs, iters, self.soft)
+                out = level[1].step_frame(level_sums, dirs, iters, self.soft, same_frame=bool(loaded))
+                loaded.append(True)
+                return out
             if mask is not None:
                 return cells.step_map(rgb, mask, dirs, iters, self.soft)
             out = cells.step_shared(rgb, held, dirs, iters, self.soft, same_frame=bool(loaded))
