@@ -402,8 +402,8 @@ PyMethodDef vem_bind_tracked_methods[] = {
      "(H, W) or None: pixels taken out) applied in C."},
     {"cells_step_frame", py_cells_step_frame, METH_VARARGS,
      "cells_step_frame(ctx, sums, dirs_in, iterations, soft, dirs_out, rgb_out, solid_out, "
-     "spread_out[, same_frame]): cells_step on (P, 6) rgb·Ω and first moments per field pixel (a "
-     "block level); same_frame: the previous call's sums again, its read reused."},
+     "spread_out, same_frame): cells_step on (P, 6) rgb·Ω and first moments per field pixel (a "
+     "block level); same_frame (optional, False): the previous call's sums again, its read reused."},
     {"cells_step_shared", py_cells_step_shared, METH_VARARGS,
      "cells_step_shared(ctx, rgb, held, dirs_in, iterations, soft, same_frame, dirs_out, rgb_out, "
      "solid_out, spread_out): cells_step_map on the map the cells share with the sources (held: "
