@@ -103,6 +103,52 @@ out:
     return result;
 }
 
+/* blocks_reduce_histogram(ctx, rgb, sums (B, 6), row_weight (H,), hist (LOG_HIST_BINS,)) -> (total, top) */
+static PyObject *py_blocks_reduce_histogram(PyObject *module, PyObject *args)
+{
+    PyObject *cap, *om, *os, *ow, *oh;
+    if (!PyArg_ParseTuple(args, "OOOOO", &cap, &om, &os, &ow, &oh)) return NULL;
+    blocks_box *x = blocks_acquire(module, cap);
+    if (!x) return NULL;
+    PyObject *result = NULL;
+    Py_buffer v[4];
+    int held = 0;
+    if (get_map(module, x, om, &v[0]) != 0) goto out;
+    held = 1;
+    if (get_sums(module, x, os, &v[1]) != 0) goto out;
+    held = 2;
+    if (vem_bind_get_array(module, ow, &v[2], "row_weight", 'd', 1, 0, 0) != 0) goto out;
+    held = 3;
+    if (vem_bind_get_array(module, oh, &v[3], "hist", 'd', 1, 0, 1) != 0) goto out;
+    held = 4;
+    if (v[2].shape[0] != (Py_ssize_t)x->h) {
+        vem_bind_error(module, "row_weight must have one value per row (%zu), got %zd", x->h, v[2].shape[0]);
+        goto out;
+    }
+    if (v[3].shape[0] != VEM_LOG_HIST_BINS) {
+        vem_bind_error(module, "hist must have %d bins, got %zd", VEM_LOG_HIST_BINS, v[3].shape[0]);
+        goto out;
+    }
+    double total = 0.0;
+    float top = 0.0f;
+    size_t bad = SIZE_MAX;
+    vem_result r;
+    Py_BEGIN_ALLOW_THREADS
+    r = vem_blocks_reduce_histogram(x->b, (const float *)v[0].buf, (double *)v[1].buf, &total,
+                                    (const double *)v[2].buf, (double *)v[3].buf, &top, &bad);
+    Py_END_ALLOW_THREADS
+    if (r != VEM_OK) {
+        if (bad != SIZE_MAX) vem_bind_raise_pixel(module, r, (uint32_t)x->w, bad);
+        else vem_bind_raise(module, r, r == VEM_ERR_NONFINITE ? "a luminance overflows float32" : NULL);
+        goto out;
+    }
+    result = Py_BuildValue("dd", total, (double)top);
+out:
+    for (int i = 0; i < held; ++i) PyBuffer_Release(&v[i]);
+    x->busy = 0;
+    return result;
+}
+
 /* blocks_bright(ctx, rgb, threshold, pixels int32 (cap,), component int32 (cap,))
  * -> (count, components) */
 static PyObject *py_blocks_bright(PyObject *module, PyObject *args)
@@ -180,6 +226,9 @@ PyMethodDef vem_bind_blocks_methods[] = {
      "blocks_new(layout, width, height, block) -> context of a map's block level."},
     {"blocks_reduce", py_blocks_reduce, METH_VARARGS,
      "blocks_reduce(ctx, rgb, sums) -> total: one read of the map into per-block rgb·Ω and first moments."},
+    {"blocks_reduce_histogram", py_blocks_reduce_histogram, METH_VARARGS,
+     "blocks_reduce_histogram(ctx, rgb, sums, row_weight, hist) -> (total, top): blocks_reduce and, in "
+     "the same read, log_histogram of the map with row_weight and its largest luminance."},
     {"blocks_bright", py_blocks_bright, METH_VARARGS,
      "blocks_bright(ctx, rgb, threshold, pixels, component) -> (count, components): bright pixels "
      "and their seam-joined 8-connected components."},

@@ -319,22 +319,42 @@ static vem_result first_bad(const vem_blocks *b, const float *rgb, size_t *bad_p
     return VEM_ERR_NONFINITE;
 }
 
-vem_result vem_blocks_reduce(vem_blocks *b, const float *rgb, double *sums, double *total,
-                             size_t *bad_pixel)
+/* The read of reduce and reduce_histogram: each block row's sums, then (hist given) its rows'
+ * log-luminance histogram while they are in cache. */
+static vem_result reduce_all(vem_blocks *b, const float *rgb, double *sums, double *total,
+                             const double *row_weight, double *hist, float *top, size_t *bad_pixel)
 {
     if (bad_pixel) *bad_pixel = VEM_NO_INDEX;
-    if (!b || !rgb || !sums) return VEM_ERR_ARGUMENT;
+    if (!b || !rgb || !sums || (hist && (!top || !row_weight))) return VEM_ERR_ARGUMENT;
     b->reduced = 0;
     double tot = 0.0;
+    float mx = 0.0f;
     int bad = 0;
     for (size_t by = 0; by < b->bh; ++by) {
         const size_t y0 = by * b->f, y1 = y0 + b->f < b->h ? y0 + b->f : b->h;
         bad |= reduce_block_row(b, rgb, y0, y1, sums + 6 * b->bw * by, b->bmax + b->bw * by, &tot);
+        if (hist && !bad)
+            bad |= vem_log_histogram(rgb + 3 * b->w * y0, b->w, y1 - y0, row_weight + y0, hist, &mx) != VEM_OK;
     }
     if (bad) return first_bad(b, rgb, bad_pixel);
     if (total) *total = tot;
+    if (hist) *top = mx;
     b->reduced = 1;
     return VEM_OK;
+}
+
+vem_result vem_blocks_reduce(vem_blocks *b, const float *rgb, double *sums, double *total,
+                             size_t *bad_pixel)
+{
+    return reduce_all(b, rgb, sums, total, NULL, NULL, NULL, bad_pixel);
+}
+
+vem_result vem_blocks_reduce_histogram(vem_blocks *b, const float *rgb, double *sums, double *total,
+                                       const double *row_weight, double *hist, float *top,
+                                       size_t *bad_pixel)
+{
+    if (!hist) return VEM_ERR_ARGUMENT;
+    return reduce_all(b, rgb, sums, total, row_weight, hist, top, bad_pixel);
 }
 
 /* Union-find over label[] (parent index + 1; 0 = not bright): root of pixel i. */

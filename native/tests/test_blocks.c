@@ -235,13 +235,13 @@ static void test_cells_step_frame(void)
     CHECK(vem_cells_alloc(&opt, &b, NULL) == VEM_OK);
     double d0[21], r0[21], s0[7], p0[7], d1[21], r1[21], s1[7], p1[7], d2[21], r2[21], s2[7], p2[7];
     CHECK(vem_cells_step(a, rgbw, dirs, m, 2, 1, d0, r0, s0, p0, NULL, NULL) == VEM_OK);
-    const vem_cells_frame fr = {sizeof fr, rgbw, NULL, 0, 2, 1};
+    const vem_cells_frame fr = {sizeof fr, rgbw, NULL, 0, 2, 1, 0};
     CHECK(vem_cells_step_frame(b, &fr, dirs, m, d1, r1, s1, p1, NULL, NULL) == VEM_OK);
     CHECK(memcmp(d0, d1, sizeof d0) == 0 && memcmp(r0, r1, sizeof r0) == 0 && memcmp(p0, p1, sizeof p0) == 0);
     /* Moments equal to luminance × direction, interleaved with rgb·Ω (stride 6). */
     vem_cells *c = NULL;
     CHECK(vem_cells_alloc(&opt, &c, NULL) == VEM_OK);
-    const vem_cells_frame f6 = {sizeof f6, six, six + 3, 6, 2, 1};
+    const vem_cells_frame f6 = {sizeof f6, six, six + 3, 6, 2, 1, 0};
     CHECK(vem_cells_step_frame(c, &f6, dirs, m, d2, r2, s2, p2, NULL, NULL) == VEM_OK);
     int ok = 1;
     for (int i = 0; i < 21; ++i) ok &= fabs(d2[i] - d0[i]) < 1e-12 && close_rel(r2[i], r0[i], 1e-12, 1e-300);

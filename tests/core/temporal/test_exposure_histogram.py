@@ -96,3 +96,39 @@ def test_bad_input_is_refused():
     rgb[2, 3, 1] = -1.0
     with pytest.raises(err, match="NaN, negative"):
         mod.log_histogram(rgb, np.ones(4), hist)
+
+
+@needs_native
+@pytest.mark.parametrize("seed", range(12))
+def test_histogram_in_the_read_is_the_histogram_of_its_own_pass(seed):
+    """blocks_reduce_histogram: the same block sums and total as blocks_reduce and the same
+    histogram and top as log_histogram, bit for bit."""
+    from vem_lights.core.sampling.map_blocks import NativeBlocks
+    layout, rgb = random_map(seed + 100)
+    h, w = rgb.shape[:2]
+    f = (1, 2, 3, 8)[seed % 4]
+    fused, plain = NativeBlocks(layout, w, h, f), NativeBlocks(layout, w, h, f)
+    assert fused.reduce(rgb, histogram=True) == plain.reduce(rgb)
+    np.testing.assert_array_equal(fused.sums, plain.sums)
+    q = fused.log_quantiles()
+    own = plain.log_quantiles()          # its own pass over the map
+    np.testing.assert_array_equal(fused._hist, plain._hist)
+    assert fused._top == plain._top
+    if q is not None:
+        np.testing.assert_array_equal(q, own)
+
+
+@needs_native
+def test_read_with_histogram_names_a_bad_pixel():
+    mod = native.load()
+    from vem_lights.core.sampling.map_blocks import NativeBlocks
+    b = NativeBlocks("latlong", 16, 8, 2)
+    rgb = np.ones((8, 16, 3), np.float32)
+    rgb[3, 7, 2] = np.inf
+    with pytest.raises(native.error_type(), match="row 3, column 7"):
+        mod.blocks_reduce_histogram(b._ctx, rgb, b.sums, b.row_omega, np.zeros(mod.LOG_HIST_BINS))
+    with pytest.raises(native.error_type(), match="hist must have"):
+        mod.blocks_reduce_histogram(b._ctx, np.ones((8, 16, 3), np.float32), b.sums, b.row_omega, np.zeros(5))
+    with pytest.raises(native.error_type(), match="row_weight must have"):
+        mod.blocks_reduce_histogram(b._ctx, np.ones((8, 16, 3), np.float32), b.sums, np.ones(7),
+                                    np.zeros(mod.LOG_HIST_BINS))

@@ -325,7 +325,8 @@ class TrackedCellEstimator:
             raise ValueError(f"light count must be a positive integer, got {n!r}")
         # A count change relaxes the old set on the level it ran on (kept lights stay as with N
         # unchanged); the new count's level applies from the next frame.
-        rgb, changed, scan, level = self._read(rgb, n if self._level_n is None else self._level_n)
+        rgb, changed, scan, level = self._read(rgb, n if self._level_n is None else self._level_n,
+                                               histogram=exposure is not None)
         self._level_n = n
         seen = None
         if exposure is not None:
@@ -554,12 +555,13 @@ class TrackedCellEstimator:
         out = np.where(norm[:, None] > 0, vec / np.where(norm > 0, norm, 1.0)[:, None], fallback)
         return out, col, sol, spr
 
-    def _read(self, rgb, n):
+    def _read(self, rgb, n, histogram=False):
         """(map, channels sanitized, the NativeBlocks that has read it or None, the block level
         (NativeBlocks, NativeCells of its field) or None): the frame checked as
         pixel_pdf.validated_map does. With the native module the C read (its total and bright
         pixels serve the sources, its block sums the level) is the check: only a map it refuses
-        goes through the numpy check or sanitizing, which names the bad pixel or zeroes it."""
+        goes through the numpy check or sanitizing, which names the bad pixel or zeroes it.
+        histogram: the read also makes the exposure's histogram (NativeBlocks.log_quantiles)."""
         from ..envmap import check_map
         rgb = check_map(rgb)
         h, w = rgb.shape[:2]
@@ -578,13 +580,13 @@ class TrackedCellEstimator:
                     scan = f.scan
                 if scan is not None:
                     try:
-                        scan.reduce(rgb)
+                        scan.reduce(rgb, histogram)
                         return rgb, 0, scan, level
                     except native.error_type():
                         pass
         rgb, changed = validated_map(rgb, self.sanitize)
         if scan is not None:
-            scan.reduce(rgb)
+            scan.reduce(rgb, histogram)
         return rgb, changed, scan, level
 
     def _level(self, w, h, n):

@@ -74,25 +74,40 @@ class NativeBlocks:
         self._comp = np.empty(256, np.int32)
         self._rgb = None
         self._hist = None
+        self._top = None       # the largest luminance when self._hist holds the last map's histogram
 
-    def reduce(self, rgb):
-        """Total luminous irradiance (W/m²) of the (H, W, 3) float32 map; fills self.sums."""
+    def reduce(self, rgb, histogram=False):
+        """Total luminous irradiance (W/m²) of the (H, W, 3) float32 map; fills self.sums, and
+        with histogram the exposure's log-luminance histogram in the same read (log_quantiles)."""
         self._rgb = rgb
+        self._top = None
+        if histogram:
+            if self._hist is None:
+                self._hist = np.empty(self._mod.LOG_HIST_BINS)
+            self._hist.fill(0.0)
+            try:
+                self.total, self._top = self._mod.blocks_reduce_histogram(self._ctx, rgb, self.sums, self.row_omega,
+                                                                           self._hist)
+                return self.total
+            except self._mod.VemError:       # a bad pixel (named by the plain read) or a luminance
+                self._top = None             # overflowing float32 (numpy's to judge)
         self.total = self._mod.blocks_reduce(self._ctx, rgb, self.sums)
         return self.total
 
     def log_quantiles(self):
-        """exposure.log_quantiles of the last reduced map, from its C histogram (None where the
-        map is too dark for it: the numpy path measures those)."""
+        """exposure.log_quantiles of the last reduced map, from the C histogram of its read (or
+        of a pass of its own when the read made none); None where the C cannot measure it (too
+        dark for the absolute bins, a luminance overflowing float32): the numpy path does."""
         from ..temporal.exposure import log_quantiles_of_histogram
-        if self._hist is None:
-            self._hist = np.empty(self._mod.LOG_HIST_BINS)
-        self._hist.fill(0.0)
-        try:
-            top = self._mod.log_histogram(self._rgb, self.row_omega, self._hist)
-        except self._mod.VemError:          # a luminance overflowing float32: numpy's to judge
-            return None
-        return log_quantiles_of_histogram(self._hist, top)
+        if self._top is None:
+            if self._hist is None:
+                self._hist = np.empty(self._mod.LOG_HIST_BINS)
+            self._hist.fill(0.0)
+            try:
+                self._top = self._mod.log_histogram(self._rgb, self.row_omega, self._hist)
+            except self._mod.VemError:
+                return None
+        return log_quantiles_of_histogram(self._hist, self._top)
 
     def bright(self, threshold):
         """(flat indices, component) of the last reduced map, as bright_pixels."""
