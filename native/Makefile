@@ -7,7 +7,7 @@
 #   make shared     build-c/libvem.so: the C API as a shared library (what the ctypes binding
 #                   loads; scripts/extension_wheels.py cross-builds the same for every platform)
 CC ?= cc
-CFLAGS_BASE = -std=c99 -Wall -Wextra -Werror -Iinclude -g
+CFLAGS_BASE = -std=c99 -Wall -Wextra -Werror -ffp-contract=off -Iinclude -g
 CFLAGS_COMMON = $(CFLAGS_BASE) -DVEM_STATIC
 SRC = $(wildcard src/*.c)
 HDR = $(wildcard include/*.h src/*.h tests/*.h)

@@ -20,7 +20,7 @@ setup(
             define_macros=[("Py_LIMITED_API", "0x030B0000"), ("VEM_STATIC", "1")],
             py_limited_api=True,
             extra_compile_args=["-std=c99", "-O3", "-Wall", "-Wextra", "-Werror",
-                                "-fno-strict-aliasing", "-fvisibility=hidden"],
+                                "-fno-strict-aliasing", "-ffp-contract=off", "-fvisibility=hidden"],
             libraries=["m"],
         )
     ],

@@ -48,7 +48,9 @@ THIRD_PARTY = ["OpenEXR", "opencv-contrib-python-headless"]
 THIRD_PARTY += ["dask", "distributed", "click", "cloudpickle", "fsspec", "importlib_metadata", "Jinja2",
                 "lazy-importer", "locket", "packaging", "partd", "sortedcontainers", "tblib", "toolz",
                 "zict", "zipp", "psutil", "msgpack", "PyYAML", "MarkupSafe", "tornado"]
-CFLAGS = ["-std=c99", "-O3", "-Wall", "-Wextra", "-Werror", "-fno-strict-aliasing",
+# -ffp-contract=off: clang would fuse a · b + c where the target has FMA (arm64, and nowhere
+# else: the AVX2 kernels enable no FMA, vem_cpu.h), so every platform rounds as the references do.
+CFLAGS = ["-std=c99", "-O3", "-Wall", "-Wextra", "-Werror", "-fno-strict-aliasing", "-ffp-contract=off",
           "-fvisibility=hidden", "-DVEM_BUILD_SHARED", "-Iinclude", "-shared"]
 
 

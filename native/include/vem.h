@@ -90,10 +90,12 @@ typedef enum vem_sanitize {
  * there; both give the same numbers to within rounding). */
 typedef enum vem_simd {
     VEM_SIMD_GENERIC = 0,    /* portable C at the build's baseline ISA */
-    VEM_SIMD_AVX2 = 1        /* x86-64 AVX2: the HDS warp sixteen lights a step */
+    VEM_SIMD_AVX2 = 1        /* x86-64 AVX2: the HDS warp sixteen lights a step, the CDF's block
+                                sums, the map blocks' reduce, the cells' nearest-two search */
 } vem_simd;
 
-/* The best vem_simd this build and CPU run. */
+/* The best vem_simd this build and CPU run; VEM_SIMD=generic in the environment makes it
+ * VEM_SIMD_GENERIC (the baseline of a whole pipeline, measured in the same build). */
 VEM_API vem_simd vem_simd_best(void);
 
 /* Largest accepted map side, so that W·H·3 never overflows and CDFs stay exact. */
@@ -472,6 +474,8 @@ typedef struct vem_cells_options {
 VEM_API vem_result vem_cells_alloc(const vem_cells_options *options, vem_cells **out,
                                    size_t *bad_index);
 VEM_API void vem_cells_free(vem_cells *cells);
+/* As vem_sampler_set_simd, for the cells' nearest-two search and shares. */
+VEM_API vem_simd vem_cells_set_simd(vem_cells *cells, vem_simd simd);
 /* max_lights given at alloc (0 for NULL). */
 VEM_API size_t vem_cells_capacity(const vem_cells *cells);
 /* Pixel count P of the field (0 for NULL). */
@@ -590,6 +594,8 @@ typedef struct vem_blocks_params {
  * a bad params struct. *out = NULL on failure. */
 VEM_API vem_result vem_blocks_alloc(const vem_blocks_params *params, vem_blocks **out);
 VEM_API void vem_blocks_free(vem_blocks *blocks);
+/* As vem_sampler_set_simd, for the reduce. */
+VEM_API vem_simd vem_blocks_set_simd(vem_blocks *blocks, vem_simd simd);
 /* Blocks bw · bh of the level (*bw, *bh may be NULL; 0 for NULL). */
 VEM_API size_t vem_blocks_count(const vem_blocks *blocks, size_t *bw, size_t *bh);
 /*

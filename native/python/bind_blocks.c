@@ -175,6 +175,20 @@ out:
     return result;
 }
 
+/* blocks_set_simd(ctx, simd) -> simd in effect */
+static PyObject *py_blocks_set_simd(PyObject *module, PyObject *args)
+{
+    PyObject *cap;
+    long simd;
+    if (!PyArg_ParseTuple(args, "Ol", &cap, &simd)) return NULL;
+    if (simd != VEM_SIMD_GENERIC && simd != VEM_SIMD_AVX2) return vem_bind_error(module, "unknown SIMD build %ld", simd);
+    blocks_box *x = blocks_acquire(module, cap);
+    if (!x) return NULL;
+    const vem_simd r = vem_blocks_set_simd(x->b, (vem_simd)simd);
+    x->busy = 0;
+    return PyLong_FromLong((long)r);
+}
+
 PyMethodDef vem_bind_blocks_methods[] = {
     {"blocks_new", py_blocks_new, METH_VARARGS,
      "blocks_new(layout, width, height, block) -> context of a map's block level."},
@@ -185,5 +199,7 @@ PyMethodDef vem_bind_blocks_methods[] = {
      "and their seam-joined 8-connected components."},
     {"blocks_exclude", py_blocks_exclude, METH_VARARGS,
      "blocks_exclude(ctx, rgb, pixels, sums): the blocks holding pixels summed again without them."},
+    {"blocks_set_simd", py_blocks_set_simd, METH_VARARGS,
+     "blocks_set_simd(ctx, simd) -> simd in effect: 0 generic, 1 AVX2 (where the CPU runs it)."},
     {NULL, NULL, 0, NULL},
 };

@@ -387,6 +387,20 @@ done:
     return result;
 }
 
+/* cells_set_simd(ctx, simd) -> simd in effect */
+static PyObject *py_cells_set_simd(PyObject *module, PyObject *args)
+{
+    PyObject *cap;
+    long simd;
+    if (!PyArg_ParseTuple(args, "Ol", &cap, &simd)) return NULL;
+    if (simd != VEM_SIMD_GENERIC && simd != VEM_SIMD_AVX2) return vem_bind_error(module, "unknown SIMD build %ld", simd);
+    cells_box *b = cells_acquire(module, cap);
+    if (!b) return NULL;
+    const vem_simd r = vem_cells_set_simd(b->c, (vem_simd)simd);
+    b->busy = 0;
+    return PyLong_FromLong((long)r);
+}
+
 PyMethodDef vem_bind_tracked_methods[] = {
     {"cells_new", py_cells_new, METH_VARARGS,
      "cells_new(width, height, pix, size, omega, max_lights) -> context of the tracked cells."},
@@ -408,5 +422,7 @@ PyMethodDef vem_bind_tracked_methods[] = {
      "solid_out, spread_out): cells_step_map on the map the cells share with the sources (held: "
      "float64 (H, W) share of each pixel the sources hold, or None); same_frame: the previous "
      "call's map again, its read reused."},
+    {"cells_set_simd", py_cells_set_simd, METH_VARARGS,
+     "cells_set_simd(ctx, simd) -> simd in effect: 0 generic, 1 AVX2 (where the CPU runs it)."},
     {NULL, NULL, 0, NULL},
 };

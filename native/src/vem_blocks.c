@@ -7,6 +7,7 @@
  */
 #include "vem.h"
 #include "vem_constants.h"
+#include "vem_cpu.h"
 
 #include <float.h>
 #include <math.h>
@@ -23,15 +24,9 @@ typedef int32_t blk_v4i __attribute__((vector_size(16)));
 /* m ? a : b per lane (a macro: a function taking vector arguments would change the ABI). */
 #define BLK_SEL(m, a, b) ((blk_v4f)(((m) & (blk_v4i)(a)) | (~(m) & (blk_v4i)(b))))
 
-/* The reduce has two builds picked per context at alloc (run-time CPU check): eight floats a
- * step in AVX2 registers (x86-64-v3), four in the baseline, whose sixteen SSE2 registers would
- * spill the eight-wide sums. VEM_NO_CLONES (or a compiler without GNU target attributes)
- * builds the baseline alone. */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__) && !defined(VEM_NO_CLONES)
-#define BLK_V3 1
-#else
-#define BLK_V3 0
-#endif
+/* The reduce has two builds picked per context at alloc (vem_simd_best, vem_cpu.h): eight
+ * floats a step in AVX2 registers, four in the baseline, whose sixteen SSE2 registers would
+ * spill the eight-wide sums. Lane by lane they do the same operations, so the same bits. */
 
 struct vem_blocks {
     size_t w, h, f, bw, bh;
@@ -46,7 +41,7 @@ struct vem_blocks {
     uint32_t *root_rank;                    /* scratch for component numbering */
     double *col_acc;                        /* one chunk's column sums and maxima */
     int reduced;                            /* a reduce succeeded on this context */
-    int wide;                               /* the AVX2 (x86-64-v3) reduce runs here */
+    vem_simd simd;                          /* build of the reduce (vem_blocks_set_simd) */
 };
 
 static double lum_of(const float *p)
@@ -103,12 +98,16 @@ vem_result vem_blocks_alloc(const vem_blocks_params *p, vem_blocks **out)
         const double phi = 2.0 * VEM_PI * (0.5 - ((double)i + 0.5) / (double)w);
         b->col_cos[i] = cos(phi); b->col_sin[i] = sin(phi);
     }
-#if BLK_V3
-    __builtin_cpu_init();
-    b->wide = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("bmi2");
-#endif
+    b->simd = vem_simd_best();
     *out = b;
     return VEM_OK;
+}
+
+vem_simd vem_blocks_set_simd(vem_blocks *b, vem_simd simd)
+{
+    if (!b) return VEM_SIMD_GENERIC;
+    b->simd = vem_simd_clamp(simd);
+    return b->simd;
 }
 
 size_t vem_blocks_count(const vem_blocks *b, size_t *bw, size_t *bh)
@@ -174,7 +173,7 @@ static int reduce_rows(const vem_blocks *b, const float *rgb, size_t y0, size_t 
  * luminance of its per-channel maxima — an upper bound of its pixels' — reaches the threshold.
  * The same sums as reduce_rows up to the order of the additions.
  */
-static inline __attribute__((always_inline)) int
+VEM_KERNEL_BODY int
 reduce_block_row_t(const vem_blocks *b, const float *rgb, size_t y0, size_t y1, double *sums,
                    double *bmax, double *total, const int wide)
 {
@@ -289,9 +288,9 @@ static int reduce_block_row_base(const vem_blocks *b, const float *rgb, size_t y
     return reduce_block_row_t(b, rgb, y0, y1, sums, bmax, total, 0);
 }
 
-#if BLK_V3
-__attribute__((target("arch=x86-64-v3")))
-static int reduce_block_row_v3(const vem_blocks *b, const float *rgb, size_t y0, size_t y1,
+#if VEM_HAVE_AVX2
+VEM_TARGET_AVX2
+static int reduce_block_row_avx2(const vem_blocks *b, const float *rgb, size_t y0, size_t y1,
                                double *sums, double *bmax, double *total)
 {
     return reduce_block_row_t(b, rgb, y0, y1, sums, bmax, total, 1);
@@ -301,8 +300,8 @@ static int reduce_block_row_v3(const vem_blocks *b, const float *rgb, size_t y0,
 static int reduce_block_row(const vem_blocks *b, const float *rgb, size_t y0, size_t y1,
                             double *sums, double *bmax, double *total)
 {
-#if BLK_V3
-    if (b->wide) return reduce_block_row_v3(b, rgb, y0, y1, sums, bmax, total);
+#if VEM_HAVE_AVX2
+    if (b->simd == VEM_SIMD_AVX2) return reduce_block_row_avx2(b, rgb, y0, y1, sums, bmax, total);
 #endif
     return reduce_block_row_base(b, rgb, y0, y1, sums, bmax, total);
 }

@@ -2,6 +2,9 @@
 #include "vem.h"
 #include "vem_cpu.h"
 
+#include <stdlib.h>
+#include <string.h>
+
 #if VEM_HAVE_AVX2
 #if defined(_MSC_VER) && !defined(__clang__)
 #include <intrin.h>
@@ -51,7 +54,17 @@ int vem_cpu_avx2(void)
 #endif
 }
 
+/* VEM_SIMD=generic in the environment starts every context on the generic kernels, so that the
+ * baseline path of a whole pipeline is measured (or a suspected SIMD fault ruled out) in the
+ * same build; any other value, or none, leaves the CPU's best. */
 vem_simd vem_simd_best(void)
 {
+    const char *force = getenv("VEM_SIMD");
+    if (force && strcmp(force, "generic") == 0) return VEM_SIMD_GENERIC;
     return vem_cpu_avx2() ? VEM_SIMD_AVX2 : VEM_SIMD_GENERIC;
+}
+
+vem_simd vem_simd_clamp(vem_simd asked)
+{
+    return asked == VEM_SIMD_AVX2 && vem_simd_best() == VEM_SIMD_AVX2 ? VEM_SIMD_AVX2 : VEM_SIMD_GENERIC;
 }

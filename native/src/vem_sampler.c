@@ -54,8 +54,7 @@ vem_result vem_sampler_alloc(const vem_sampler_options *options, vem_sampler **o
 vem_simd vem_sampler_set_simd(vem_sampler *s, vem_simd simd)
 {
     if (!s) return VEM_SIMD_GENERIC;
-    const vem_simd best = vem_simd_best();
-    s->simd = simd == VEM_SIMD_AVX2 && best == VEM_SIMD_AVX2 ? VEM_SIMD_AVX2 : VEM_SIMD_GENERIC;
+    s->simd = vem_simd_clamp(simd);
     return s->simd;
 }
 
@@ -119,9 +118,8 @@ static vem_result fix_row(float *row, uint32_t w, uint32_t j, vem_sanitize mode,
 /* Validate pixels, fill each row's pixel weights (luminance × k_j, k_j = Ω_j / Δa_j for HDS,
  * Ω_j for the standard inversion) and their block cumulative sums; returns the map's luminous
  * irradiance Σ luminance × Ω (W/m²) through *lum_total. */
-VEM_HOT_CLONES
-static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const int hds,
-                            size_t *changed, size_t *bad_index, double *lum_total)
+VEM_KERNEL_BODY vem_result fill_rows_body(vem_sampler *s, float *rgb, vem_sanitize mode, const int hds,
+                                          size_t *changed, size_t *bad_index, double *lum_total)
 {
     const uint32_t w = s->w, h = s->h, nb = s->nb;
     size_t n_changed = 0;
@@ -180,6 +178,32 @@ static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const
     if (changed) *changed = n_changed;
     *lum_total = total;
     return VEM_OK;
+}
+
+/* fill_rows built twice, picked by s->simd: the weights' pass vectorises eight pixels a step in
+ * AVX2 registers; lane by lane the same operations (no FMA enabled), so the same bits. */
+static vem_result fill_rows_generic(vem_sampler *s, float *rgb, vem_sanitize mode, const int hds,
+                                    size_t *changed, size_t *bad_index, double *lum_total)
+{
+    return fill_rows_body(s, rgb, mode, hds, changed, bad_index, lum_total);
+}
+
+#if VEM_HAVE_AVX2
+VEM_TARGET_AVX2
+static vem_result fill_rows_avx2(vem_sampler *s, float *rgb, vem_sanitize mode, const int hds,
+                                 size_t *changed, size_t *bad_index, double *lum_total)
+{
+    return fill_rows_body(s, rgb, mode, hds, changed, bad_index, lum_total);
+}
+#endif
+
+static vem_result fill_rows(vem_sampler *s, float *rgb, vem_sanitize mode, const int hds,
+                            size_t *changed, size_t *bad_index, double *lum_total)
+{
+#if VEM_HAVE_AVX2
+    if (s->simd == VEM_SIMD_AVX2) return fill_rows_avx2(s, rgb, mode, hds, changed, bad_index, lum_total);
+#endif
+    return fill_rows_generic(s, rgb, mode, hds, changed, bad_index, lum_total);
 }
 
 /* HDS marginal: knots at ring edges and centres, the density linear in between. */

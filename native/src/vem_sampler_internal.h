@@ -42,14 +42,6 @@ struct vem_sampler {
     double *lpdf;               /* max_n density (per sr) at each warped light */
 };
 
-/* Hot loops get an AVX2 clone picked at load time (GNU ifunc) where the toolchain has it; the
- * baseline stays x86-64-v2 (SSE4.2, what Blender itself requires). */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__) && !defined(VEM_NO_CLONES)
-#define VEM_HOT_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
-#else
-#define VEM_HOT_CLONES
-#endif
-
 /* Row cumulative sums are kept at block boundaries only: building them is then a vectorisable
  * pass plus a short chain per row, and a lookup adds at most VEM_BLOCK − 1 weights. */
 #define VEM_BLOCK 8u

@@ -10,6 +10,7 @@
  */
 #include "vem.h"
 #include "vem_constants.h"
+#include "vem_cpu.h"
 
 #include <float.h>
 #include <math.h>
@@ -27,12 +28,19 @@
 #define ANGLE_MARGIN 1e-3
 
 
-/* Hot loops get AVX-512 and AVX2 clones picked at load time (GNU ifunc); the baseline build
- * stays generic x86-64. The clones change no result: ISO C mode keeps FMA contraction off. */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__) && !defined(VEM_NO_CLONES)
-#define TRACK_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+/* The hot loops (centre_dots, nearest_two, shares) are written once and built twice, generic
+ * and AVX2, the build picked per context at alloc (vem_simd_best, vem_cpu.h). Lane by lane
+ * both do the same operations (no FMA is enabled, so none is contracted): the same bits. */
+#if VEM_HAVE_AVX2
+#define CELLS_DISPATCH(simd, name, ...) \
+    ((simd) == VEM_SIMD_AVX2 ? name##_avx2(__VA_ARGS__) : name##_generic(__VA_ARGS__))
+#define CELLS_BUILDS(name, params, ...) \
+    static void name##_generic params { name##_body(__VA_ARGS__); } \
+    VEM_TARGET_AVX2 static void name##_avx2 params { name##_body(__VA_ARGS__); }
 #else
-#define TRACK_CLONES
+#define CELLS_DISPATCH(simd, name, ...) ((void)(simd), name##_generic(__VA_ARGS__))
+#define CELLS_BUILDS(name, params, ...) \
+    static void name##_generic params { name##_body(__VA_ARGS__); }
 #endif
 
 /* GCC 12's SLP vectoriser at -O3 drops the float rounding of a pair (float)(double · double)
@@ -59,6 +67,7 @@ typedef struct tile {
 
 struct vem_cells {
     uint32_t w, h, cap;
+    vem_simd simd;                  /* build of the hot loops (vem_cells_set_simd) */
     uint64_t n;                     /* pixels */
     /* Slots in tile order: LANES per fine tile, fine tiles of a coarse tile contiguous. */
     double *px, *py, *pz, *size, *omega;
@@ -168,6 +177,13 @@ void vem_cells_free(vem_cells *c)
     free(c);
 }
 
+vem_simd vem_cells_set_simd(vem_cells *c, vem_simd simd)
+{
+    if (!c) return VEM_SIMD_GENERIC;
+    c->simd = vem_simd_clamp(simd);
+    return c->simd;
+}
+
 size_t vem_cells_capacity(const vem_cells *c) { return c ? c->cap : 0; }
 size_t vem_cells_pixels(const vem_cells *c) { return c ? (size_t)c->n : 0; }
 
@@ -199,6 +215,7 @@ static vem_result cells_alloc(uint32_t width, uint32_t height, const double *pix
         }
     }
     vem_cells *c = calloc(1, sizeof *c);
+    if (c) c->simd = vem_simd_best();
     if (!c) return VEM_ERR_NOMEM;
     c->w = width; c->h = height; c->n = n; c->cap = max_lights;
     c->n_coarse = ncr * ncc;
@@ -298,13 +315,14 @@ static inline void top2_add(double d, double *b1, double *b2)
 }
 
 /* dots[i] = centre · light i, for the n lights X, Y, Z (SoA). */
-TRACK_CLONES
-static void centre_dots(const double *c, const double *X, const double *Y, const double *Z,
-                        uint32_t n, double *dots)
+VEM_KERNEL_BODY void centre_dots_body(const double *c, const double *X, const double *Y,
+                                      const double *Z, uint32_t n, double *dots)
 {
     const double cx = c[0], cy = c[1], cz = c[2];
     for (uint32_t i = 0; i < n; ++i) dots[i] = cx * X[i] + cy * Y[i] + cz * Z[i];
 }
+CELLS_BUILDS(centre_dots, (const double *c, const double *X, const double *Y, const double *Z,
+                           uint32_t n, double *dots), c, X, Y, Z, n, dots)
 
 /*
  * Positions (ascending, into out) of the n lights X, Y, Z (SoA) that may be among the `rank`
@@ -312,10 +330,10 @@ static void centre_dots(const double *c, const double *X, const double *Y, const
  * centre to the rank-th nearest of them, every pixel has `rank` lights within a_k + r, and a
  * light farther than a_k + 2r from the centre is farther than that from every pixel.
  */
-static uint32_t candidates(double *dots, const tile *t, const double *X, const double *Y,
-                           const double *Z, uint32_t n, int rank, uint32_t *out)
+static uint32_t candidates(vem_simd simd, double *dots, const tile *t, const double *X,
+                           const double *Y, const double *Z, uint32_t n, int rank, uint32_t *out)
 {
-    centre_dots(t->c, X, Y, Z, n, dots);
+    CELLS_DISPATCH(simd, centre_dots, t->c, X, Y, Z, n, dots);
     /* The two largest values: min/max without branches, in four independent lanes so that the
      * chain latency overlaps, then merged. */
     double l1[4] = {-INFINITY, -INFINITY, -INFINITY, -INFINITY};
@@ -381,10 +399,9 @@ typedef int64_t vi8 __attribute__((vector_size(64)));
 /* m ? a : b per lane (a macro: a function taking vector arguments would change the ABI). */
 #define VSEL(m, a, b) ((vd8)(((m) & (vi8)(a)) | (~(m) & (vi8)(b))))
 
-TRACK_CLONES
-static void nearest_two(const double *x, const double *y, const double *z, const double *fx,
-                        const double *fy, const double *fz, uint32_t nf, double *d1o,
-                        double *d2o, double *p1o, double *p2o)
+VEM_KERNEL_BODY void nearest_two_body(const double *x, const double *y, const double *z,
+                                      const double *fx, const double *fy, const double *fz,
+                                      uint32_t nf, double *d1o, double *d2o, double *p1o, double *p2o)
 {
     vd8 X[2], Y[2], Z[2], d1[2], d2[2], p1[2], p2[2];
     for (int h = 0; h < 2; ++h) {
@@ -407,6 +424,10 @@ static void nearest_two(const double *x, const double *y, const double *z, const
     memcpy(d1o, d1, sizeof d1); memcpy(d2o, d2, sizeof d2);
     memcpy(p1o, p1, sizeof p1); memcpy(p2o, p2, sizeof p2);
 }
+CELLS_BUILDS(nearest_two, (const double *x, const double *y, const double *z, const double *fx,
+                           const double *fy, const double *fz, uint32_t nf, double *d1o,
+                           double *d2o, double *p1o, double *p2o),
+             x, y, z, fx, fy, fz, nf, d1o, d2o, p1o, p2o)
 
 /*
  * Shares of the first light at a fine tile's LANES slots (from slot s0): clip(½ + d/size, ½, 1),
@@ -415,9 +436,8 @@ static void nearest_two(const double *x, const double *y, const double *z, const
  * rounding) gives them 1, and a tile with none inside skips the square roots and divisions.
  * Lane by lane the same operations as a scalar evaluation, so the same bits.
  */
-TRACK_CLONES
-static void shares(const vem_cells *c, uint32_t s0, const uint32_t *a, const uint32_t *b,
-                   const double *d1, const double *d2, double *w)
+VEM_KERNEL_BODY void shares_body(const vem_cells *c, uint32_t s0, const uint32_t *a,
+                                 const uint32_t *b, const double *d1, const double *d2, double *w)
 {
     double sep2[LANES];
     for (uint32_t s = 0; s < LANES; ++s) {
@@ -443,6 +463,8 @@ static void shares(const vem_cells *c, uint32_t s0, const uint32_t *a, const uin
         w[s] = out ? 1.0 : v;
     }
 }
+CELLS_BUILDS(shares, (const vem_cells *c, uint32_t s0, const uint32_t *a, const uint32_t *b,
+                      const double *d1, const double *d2, double *w), c, s0, a, b, d1, d2, w)
 
 /* What one pass does with each pixel's assignment. */
 typedef enum pass_kind { PASS_RELAX, PASS_FINAL, PASS_ASSIGN } pass_kind;
@@ -562,7 +584,7 @@ static void run_pass(vem_cells *c, uint32_t m, int soft, pass_kind kind, const p
     for (uint32_t t = 0; t < c->n_coarse; ++t) {
         const tile *ct = &c->coarse[t];
         const uint32_t *cl = c->clist;
-        const uint32_t nc = candidates(c->dots, ct, c->lx, c->ly, c->lz, m, rank, c->clist);
+        const uint32_t nc = candidates(c->simd, c->dots, ct, c->lx, c->ly, c->lz, m, rank, c->clist);
         uint32_t own;
         /* A coarse tile inside one cell: its fine tiles' sums, in the order the search adds them. */
         if (kind != PASS_ASSIGN && tile_owner(ct, c->dots, c->lx, c->ly, c->lz, cl, nc, soft, &own)) {
@@ -579,7 +601,7 @@ static void run_pass(vem_cells *c, uint32_t m, int soft, pass_kind kind, const p
             const tile *ft = &c->fine[f];
             const uint32_t s0 = ft->begin, cnt = ft->end - ft->begin;
             uint32_t *fl = c->flist;
-            const uint32_t nf = candidates(c->dots, ft, c->cx, c->cy, c->cz, nc, rank, fl);
+            const uint32_t nf = candidates(c->simd, c->dots, ft, c->cx, c->cy, c->cz, nc, rank, fl);
             if (kind != PASS_ASSIGN && nf > 1 && tile_owner(ft, c->dots, c->cx, c->cy, c->cz, fl, nf, soft, &own)) {
                 own = cl[own];
                 if (keep) c->cache_tile[f] = own;
@@ -595,12 +617,12 @@ static void run_pass(vem_cells *c, uint32_t m, int soft, pass_kind kind, const p
             if (nf == 1) {                     /* one light: m = 1, or hard cells */
                 for (uint32_t s = 0; s < cnt; ++s) { a[s] = b[s] = fl[0]; w[s] = 1.0; }
             } else {
-                nearest_two(c->px + s0, c->py + s0, c->pz + s0, c->fx, c->fy, c->fz, nf, d1, d2, p1, p2);
+                CELLS_DISPATCH(c->simd, nearest_two, c->px + s0, c->py + s0, c->pz + s0, c->fx, c->fy, c->fz, nf, d1, d2, p1, p2);
                 for (uint32_t s = 0; s < LANES; ++s) {
                     a[s] = fl[(uint32_t)p1[s]];
                     b[s] = soft ? fl[(uint32_t)p2[s]] : a[s];
                 }
-                if (soft) shares(c, s0, a, b, d1, d2, w);
+                if (soft) CELLS_DISPATCH(c->simd, shares, c, s0, a, b, d1, d2, w);
                 else for (uint32_t s = 0; s < LANES; ++s) w[s] = 1.0;
                 for (uint32_t s = 0; s < cnt; ++s) whole &= (a[s] == a[0]) & (w[s] == 1.0);
             }

@@ -259,9 +259,60 @@ static void test_cells_step_frame(void)
     free(pix); free(size); free(omega); free(rgbw); free(six);
 }
 
+/* The AVX2 and generic reduce give the same bits: sums, total, bright pixels and exclusion, on
+ * seeded random maps of random size (widths across the eight- and four-float steps and the
+ * CHUNK edge) and block sides, a bad pixel named alike. Skipped (said so) without AVX2. */
+static void test_simd_builds(void)
+{
+    vem_blocks *probe = NULL;
+    const vem_blocks_params pp = {sizeof pp, VEM_MAP_LATLONG, 8, 4, 2};
+    CHECK(vem_blocks_alloc(&pp, &probe) == VEM_OK);
+    const int wide = vem_blocks_set_simd(probe, VEM_SIMD_AVX2) == VEM_SIMD_AVX2;
+    CHECK(vem_blocks_set_simd(probe, VEM_SIMD_GENERIC) == VEM_SIMD_GENERIC);
+    CHECK(vem_blocks_set_simd(probe, (vem_simd)7) == VEM_SIMD_GENERIC);
+    CHECK(vem_blocks_set_simd(NULL, VEM_SIMD_AVX2) == VEM_SIMD_GENERIC);
+    vem_blocks_free(probe);
+    if (!wide) { printf("test_blocks: no AVX2 reduce in this build or CPU, SIMD builds not compared\n"); return; }
+    for (int trial = 0; trial < 80; ++trial) {
+        const uint64_t seed = rng;
+        const size_t w = 1 + (size_t)(urand() * (trial % 4 == 0 ? 700 : 90)), h = 1 + (size_t)(urand() * 30);
+        const size_t f = 1 + (size_t)(urand() * (trial % 5 == 0 ? 300 : 9));
+        const vem_map_layout lay = trial % 3 == 2 ? VEM_MAP_POLAR_HEMI : VEM_MAP_LATLONG;
+        float *m = make_map(w, h);
+        const vem_blocks_params p = {sizeof p, lay, w, h, f};
+        vem_blocks *g = NULL, *v = NULL;
+        CHECK(vem_blocks_alloc(&p, &g) == VEM_OK && vem_blocks_alloc(&p, &v) == VEM_OK);
+        CHECK(vem_blocks_set_simd(g, VEM_SIMD_GENERIC) == VEM_SIMD_GENERIC);
+        CHECK(vem_blocks_set_simd(v, VEM_SIMD_AVX2) == VEM_SIMD_AVX2);
+        const size_t nb = vem_blocks_count(g, NULL, NULL);
+        double *sg = malloc(nb * 6 * sizeof(double)), *sv = malloc(nb * 6 * sizeof(double)), tg = 0, tv = 1;
+        CHECK(vem_blocks_reduce(g, m, sg, &tg, NULL) == VEM_OK && vem_blocks_reduce(v, m, sv, &tv, NULL) == VEM_OK);
+        int same = memcmp(sg, sv, nb * 6 * sizeof(double)) == 0 && memcmp(&tg, &tv, sizeof tg) == 0;
+        uint32_t *pg = malloc(w * h * sizeof(uint32_t)), *pv = malloc(w * h * sizeof(uint32_t));
+        uint32_t *cg = malloc(w * h * sizeof(uint32_t)), *cv = malloc(w * h * sizeof(uint32_t));
+        size_t ng = 0, nv = 1, kg = 0, kv = 1;
+        CHECK(vem_blocks_bright(g, m, 150.0, pg, cg, w * h, &ng, &kg) == VEM_OK);
+        CHECK(vem_blocks_bright(v, m, 150.0, pv, cv, w * h, &nv, &kv) == VEM_OK);
+        same &= ng == nv && kg == kv && memcmp(pg, pv, ng * sizeof(uint32_t)) == 0 && memcmp(cg, cv, ng * sizeof(uint32_t)) == 0;
+        CHECK(vem_blocks_exclude(g, m, pg, ng, sg) == VEM_OK && vem_blocks_exclude(v, m, pv, nv, sv) == VEM_OK);
+        same &= memcmp(sg, sv, nb * 6 * sizeof(double)) == 0;
+        /* A bad pixel: the same error at the same pixel. */
+        const size_t bad = (size_t)(urand() * (double)(w * h));
+        m[3 * bad + (size_t)(urand() * 3)] = trial % 2 ? -1.0f : NAN;
+        size_t bg = 0, bv = 1;
+        const vem_result rg = vem_blocks_reduce(g, m, sg, &tg, &bg), rv = vem_blocks_reduce(v, m, sv, &tv, &bv);
+        same &= rg == rv && rg != VEM_OK && bg == bv && bg == bad;
+        CHECK(same);
+        if (!same) fprintf(stderr, "  SIMD builds differ: seed %#llx, w %zu h %zu f %zu\n", (unsigned long long)seed, w, h, f);
+        free(pg); free(pv); free(cg); free(cv); free(sg); free(sv); free(m);
+        vem_blocks_free(g); vem_blocks_free(v);
+    }
+}
+
 int main(void)
 {
     test_random_maps();
+    test_simd_builds();
     test_bad_input();
     test_cells_step_frame();
     return check_summary("test_blocks");

@@ -457,6 +457,71 @@ static void test_step_shared(void)
     }
 }
 
+/* The AVX2 and generic cells give the same bits: assignment, step, step_map and step_shared
+ * over tracked frames, on seeded random fields (lat-long, polar, scattered), maps and light
+ * counts; skipped (said so) without AVX2. */
+static void test_simd_builds(void)
+{
+    field pf = make_field(8, 4, 0);
+    vem_cells *probe = NULL;
+    CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), 8, 4, pf.pix, pf.size, pf.omega, 2}, &probe, NULL) == VEM_OK);
+    const int wide = vem_cells_set_simd(probe, VEM_SIMD_AVX2) == VEM_SIMD_AVX2;
+    CHECK(vem_cells_set_simd(probe, (vem_simd)7) == VEM_SIMD_GENERIC);
+    CHECK(vem_cells_set_simd(NULL, VEM_SIMD_AVX2) == VEM_SIMD_GENERIC);
+    vem_cells_free(probe);
+    free_field(&pf);
+    if (!wide) { printf("test_tracked: no AVX2 cells in this build or CPU, SIMD builds not compared\n"); return; }
+    for (int trial = 0; trial < 24; ++trial) {
+        const uint64_t seed = rng;
+        const uint32_t w = 3 + (uint32_t)(urand() * 120), h = 2 + (uint32_t)(urand() * 50);
+        const uint32_t m = 1 + (uint32_t)(urand() * (trial % 3 ? 40 : 300));
+        field f = make_field(w, h, trial % 3);
+        const size_t n = (size_t)w * h;
+        double *rgbw = random_map(&f, 1 + trial % 2);
+        float *map = malloc(sizeof(float) * 3 * n);
+        double *held = malloc(sizeof(double) * n);
+        uint8_t *mask = malloc(n);
+        for (size_t i = 0; i < n; ++i) {
+            const double u = urand();
+            held[i] = u < 0.7 ? 0.0 : (u < 0.8 ? 1.0 : urand());
+            mask[i] = urand() < 0.05;
+            for (int e = 0; e < 3; ++e) map[3 * i + e] = (float)(pow(urand(), 8) * 50);
+        }
+        double *L = malloc(sizeof(double) * 3 * m), *og = malloc(sizeof(double) * 8 * m), *ov = malloc(sizeof(double) * 8 * m);
+        int32_t *ag = malloc(sizeof(int32_t) * 2 * n), *av = malloc(sizeof(int32_t) * 2 * n);
+        double *wg = malloc(sizeof(double) * n), *wv = malloc(sizeof(double) * n);
+        for (uint32_t j = 0; j < m; ++j) random_unit(L + 3 * j);
+        vem_cells *g = NULL, *v = NULL;
+        const vem_cells_options opt = {sizeof opt, w, h, f.pix, f.size, f.omega, m};
+        CHECK(vem_cells_alloc(&opt, &g, NULL) == VEM_OK && vem_cells_alloc(&opt, &v, NULL) == VEM_OK);
+        CHECK(vem_cells_set_simd(g, VEM_SIMD_GENERIC) == VEM_SIMD_GENERIC && vem_cells_set_simd(v, VEM_SIMD_AVX2) == VEM_SIMD_AVX2);
+        int same = 1;
+        for (int soft = 0; soft <= 1; ++soft) {
+            CHECK(vem_cells_assign(g, L, m, soft, ag, ag + n, wg, NULL) == VEM_OK);
+            CHECK(vem_cells_assign(v, L, m, soft, av, av + n, wv, NULL) == VEM_OK);
+            same &= memcmp(ag, av, sizeof(int32_t) * 2 * n) == 0 && memcmp(wg, wv, sizeof(double) * n) == 0;
+            CHECK(vem_cells_step(g, rgbw, L, m, 2, soft, og, og + 3 * m, og + 6 * m, og + 7 * m, NULL, NULL) == VEM_OK);
+            CHECK(vem_cells_step(v, rgbw, L, m, 2, soft, ov, ov + 3 * m, ov + 6 * m, ov + 7 * m, NULL, NULL) == VEM_OK);
+            same &= memcmp(og, ov, sizeof(double) * 8 * m) == 0;
+            CHECK(vem_cells_step_map(g, map, mask, L, m, 1, soft, og, og + 3 * m, og + 6 * m, og + 7 * m, NULL, NULL) == VEM_OK);
+            CHECK(vem_cells_step_map(v, map, mask, L, m, 1, soft, ov, ov + 3 * m, ov + 6 * m, ov + 7 * m, NULL, NULL) == VEM_OK);
+            same &= memcmp(og, ov, sizeof(double) * 8 * m) == 0;
+            /* Tracked frames: each starts from the last one's lights (the cached assignment). */
+            for (int frame = 0; frame < 3; ++frame) {
+                const vem_cells_map mp = {sizeof mp, map, soft ? mask : NULL, held, 1, soft, frame == 2};
+                CHECK(vem_cells_step_shared(g, &mp, og, m, og, og + 3 * m, og + 6 * m, og + 7 * m, NULL, NULL) == VEM_OK);
+                CHECK(vem_cells_step_shared(v, &mp, ov, m, ov, ov + 3 * m, ov + 6 * m, ov + 7 * m, NULL, NULL) == VEM_OK);
+                same &= memcmp(og, ov, sizeof(double) * 8 * m) == 0;
+            }
+        }
+        CHECK(same);
+        if (!same) fprintf(stderr, "  SIMD builds differ: seed %#llx, %ux%u kind %d, m %u\n", (unsigned long long)seed, w, h, trial % 3, m);
+        vem_cells_free(g); vem_cells_free(v);
+        free(L); free(og); free(ov); free(ag); free(av); free(wg); free(wv);
+        free(rgbw); free(map); free(held); free(mask); free_field(&f);
+    }
+}
+
 int main(void)
 {
     test_random();
@@ -466,5 +531,6 @@ int main(void)
     test_tracking_reuse();
     test_step_map();
     test_step_shared();
+    test_simd_builds();
     return check_summary("test_tracked");
 }

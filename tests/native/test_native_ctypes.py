@@ -10,7 +10,8 @@ from conftest import ROOT
 
 SUITES = ["core/sampling/test_pixel_pdf.py", "core/temporal/test_temporal_filter.py",
           "core/temporal/test_cluster.py", "core/sampling/test_sampling.py",
-          "core/temporal/test_frame_native.py", "core/sampling/test_tracked_native.py"]
+          "core/temporal/test_frame_native.py", "core/sampling/test_tracked_native.py",
+          "native/test_simd_builds.py"]
 
 
 def test_native_suites_pass_with_the_ctypes_binding(tmp_path):
@@ -24,6 +25,7 @@ def test_native_suites_pass_with_the_ctypes_binding(tmp_path):
                            env=env, capture_output=True, text=True)
     assert check.stdout.strip().startswith(str(tmp_path)), check.stdout + check.stderr
     r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                        "--basetemp=" + str(tmp_path / "pytest"),
                         *[os.path.join(ROOT, "tests", s) for s in SUITES]],
                        env=env, capture_output=True, text=True, timeout=1800, cwd=ROOT)
     assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]

@@ -149,6 +149,7 @@ _SIGNATURES = {
     "vem_cells_alloc": (_I, [_C.POINTER(_CellsOptions), _C.POINTER(_P), _ZP]),
     "vem_cells_free": (None, [_P]),
     "vem_cells_capacity": (_Z, [_P]),
+    "vem_cells_set_simd": (_I, [_P, _I]),
     "vem_cells_pixels": (_Z, [_P]),
     "vem_cells_assign": (_I, [_P, _P, _Z, _I, _P, _P, _P, _ZP]),
     "vem_cells_step": (_I, [_P, _P, _P, _Z, _Z, _I, _P, _P, _P, _P, _ZP, _ZP]),
@@ -158,6 +159,7 @@ _SIGNATURES = {
     "vem_blocks_alloc": (_I, [_C.POINTER(_BlocksParams), _C.POINTER(_P)]),
     "vem_blocks_free": (None, [_P]),
     "vem_blocks_count": (_Z, [_P, _ZP, _ZP]),
+    "vem_blocks_set_simd": (_I, [_P, _I]),
     "vem_blocks_reduce": (_I, [_P, _P, _P, _C.POINTER(_D), _ZP]),
     "vem_blocks_bright": (_I, [_P, _P, _D, _P, _P, _Z, _ZP, _ZP]),
     "vem_blocks_exclude": (_I, [_P, _P, _P, _Z, _P]),
@@ -446,6 +448,28 @@ def sampler_set_simd(ctx, simd):
     b = _acquire(ctx, _Sampler, "sampler", "sampler_new")
     try:
         return _lib.vem_sampler_set_simd(b._ptr, simd)
+    finally:
+        b.release()
+
+
+def cells_set_simd(ctx, simd):
+    """cells_set_simd(ctx, simd) -> simd in effect: 0 generic, 1 AVX2 (where the CPU runs it)."""
+    if simd not in (0, 1):
+        raise VemError("unknown SIMD build %r" % (simd,))
+    b = _acquire(ctx, _Cells, "cells", "cells_new")
+    try:
+        return _lib.vem_cells_set_simd(b._ptr, simd)
+    finally:
+        b.release()
+
+
+def blocks_set_simd(ctx, simd):
+    """blocks_set_simd(ctx, simd) -> simd in effect: 0 generic, 1 AVX2 (where the CPU runs it)."""
+    if simd not in (0, 1):
+        raise VemError("unknown SIMD build %r" % (simd,))
+    b = _acquire(ctx, _Blocks, "blocks", "blocks_new")
+    try:
+        return _lib.vem_blocks_set_simd(b._ptr, simd)
     finally:
         b.release()
 
