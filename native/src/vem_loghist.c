@@ -42,7 +42,7 @@ static inline uint32_t bin_of(float l)
 {
     uint32_t u;
     memcpy(&u, &l, sizeof u);
-    if (u < 0x00800000u) return 0;                 /* zero, subnormal */
+    if (u < 0x00800000u || u >= 0x7F800000u) return 0;   /* zero, subnormal; Inf, NaN, negative (flagged bad) */
     const uint32_t m = u & 0x7FFFFFu, e = (u >> 23) - 1u;   /* e + 126 of the exponent e */
     const uint32_t k = SLOT[m >> 15];
     return 1u + 64u * e + k + (m >= THR[k + 1]);
