@@ -610,16 +610,18 @@ VEM_API size_t vem_blocks_count(const vem_blocks *blocks, size_t *bw, size_t *bh
 VEM_API vem_result vem_blocks_reduce(vem_blocks *blocks, const float *rgb, double *sums, double *total,
                              size_t *bad_pixel);
 /*
- * vem_blocks_reduce and, in the same read (each block row's pixels while they are in cache),
- * vem_log_histogram of the whole map into hist (VEM_LOG_HIST_BINS doubles, caller-owned, added
- * to) with row_weight (H doubles: each row's weight, its pixel solid angle as the caller computes
- * it), *top = the largest luminance. Errors as
- * vem_blocks_reduce (a luminance overflowing float32 is VEM_ERR_NONFINITE at its pixel's read,
- * then hist is partly added to); VEM_ERR_ARGUMENT for a NULL row_weight, hist or top.
+ * The frame's one read: vem_blocks_reduce and, in the same pass (each block row's pixels while
+ * they are in cache), when hist is not NULL vem_log_histogram of the whole map into hist
+ * (VEM_LOG_HIST_BINS doubles, caller-owned, added to) with row_weight (H doubles: each row's
+ * weight, its pixel solid angle as the caller computes it), *top = the largest luminance; when
+ * copy is not NULL, an exact copy of rgb into copy (W·H·3 floats, not rgb itself). Errors as
+ * vem_blocks_reduce (a luminance overflowing float32 is VEM_ERR_NONFINITE with *bad_pixel
+ * VEM_NO_INDEX; hist and copy are then partly written); VEM_ERR_ARGUMENT for hist without
+ * row_weight or top, or copy = rgb.
  */
-VEM_API vem_result vem_blocks_reduce_histogram(vem_blocks *blocks, const float *rgb, double *sums,
-                                               double *total, const double *row_weight, double *hist,
-                                               float *top, size_t *bad_pixel);
+VEM_API vem_result vem_blocks_read(vem_blocks *blocks, const float *rgb, double *sums, double *total,
+                                   const double *row_weight, double *hist, float *top, float *copy,
+                                   size_t *bad_pixel);
 /*
  * Pixels of the last reduced map rgb (the same array) with luminance L ≥ threshold, row-major,
  * into pixels (flat index row·W + column), and their 8-connected component (joined across the

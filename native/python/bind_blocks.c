@@ -103,39 +103,53 @@ out:
     return result;
 }
 
-/* blocks_reduce_histogram(ctx, rgb, sums (B, 6), row_weight (H,), hist (LOG_HIST_BINS,)) -> (total, top) */
-static PyObject *py_blocks_reduce_histogram(PyObject *module, PyObject *args)
+/* blocks_read(ctx, rgb, sums (B, 6), row_weight (H,) | None, hist (LOG_HIST_BINS,) | None,
+ *             copy (H, W, 3) float32 | None) -> (total, top) */
+static PyObject *py_blocks_read(PyObject *module, PyObject *args)
 {
-    PyObject *cap, *om, *os, *ow, *oh;
-    if (!PyArg_ParseTuple(args, "OOOOO", &cap, &om, &os, &ow, &oh)) return NULL;
+    PyObject *cap, *om, *os, *ow, *oh, *oc;
+    if (!PyArg_ParseTuple(args, "OOOOOO", &cap, &om, &os, &ow, &oh, &oc)) return NULL;
     blocks_box *x = blocks_acquire(module, cap);
     if (!x) return NULL;
     PyObject *result = NULL;
-    Py_buffer v[4];
-    int held = 0;
+    Py_buffer v[5];
+    int got[5] = {0, 0, 0, 0, 0};
     if (get_map(module, x, om, &v[0]) != 0) goto out;
-    held = 1;
+    got[0] = 1;
     if (get_sums(module, x, os, &v[1]) != 0) goto out;
-    held = 2;
-    if (vem_bind_get_array(module, ow, &v[2], "row_weight", 'd', 1, 0, 0) != 0) goto out;
-    held = 3;
-    if (vem_bind_get_array(module, oh, &v[3], "hist", 'd', 1, 0, 1) != 0) goto out;
-    held = 4;
-    if (v[2].shape[0] != (Py_ssize_t)x->h) {
-        vem_bind_error(module, "row_weight must have one value per row (%zu), got %zd", x->h, v[2].shape[0]);
-        goto out;
+    got[1] = 1;
+    if (oh != Py_None) {
+        if (ow == Py_None) { vem_bind_error(module, "a histogram needs row_weight"); goto out; }
+        if (vem_bind_get_array(module, ow, &v[2], "row_weight", 'd', 1, 0, 0) != 0) goto out;
+        got[2] = 1;
+        if (vem_bind_get_array(module, oh, &v[3], "hist", 'd', 1, 0, 1) != 0) goto out;
+        got[3] = 1;
+        if (v[2].shape[0] != (Py_ssize_t)x->h) {
+            vem_bind_error(module, "row_weight must have one value per row (%zu), got %zd", x->h, v[2].shape[0]);
+            goto out;
+        }
+        if (v[3].shape[0] != VEM_LOG_HIST_BINS) {
+            vem_bind_error(module, "hist must have %d bins, got %zd", VEM_LOG_HIST_BINS, v[3].shape[0]);
+            goto out;
+        }
     }
-    if (v[3].shape[0] != VEM_LOG_HIST_BINS) {
-        vem_bind_error(module, "hist must have %d bins, got %zd", VEM_LOG_HIST_BINS, v[3].shape[0]);
-        goto out;
+    if (oc != Py_None) {
+        if (vem_bind_get_array(module, oc, &v[4], "copy", 'f', 3, 3, 1) != 0) goto out;
+        got[4] = 1;
+        if (v[4].shape[0] != (Py_ssize_t)x->h || v[4].shape[1] != (Py_ssize_t)x->w) {
+            vem_bind_error(module, "copy must be %zu × %zu × 3 (the context's map)", x->h, x->w);
+            goto out;
+        }
+        if (v[4].buf == v[0].buf) { vem_bind_error(module, "copy must not be rgb itself"); goto out; }
     }
     double total = 0.0;
     float top = 0.0f;
     size_t bad = SIZE_MAX;
     vem_result r;
     Py_BEGIN_ALLOW_THREADS
-    r = vem_blocks_reduce_histogram(x->b, (const float *)v[0].buf, (double *)v[1].buf, &total,
-                                    (const double *)v[2].buf, (double *)v[3].buf, &top, &bad);
+    r = vem_blocks_read(x->b, (const float *)v[0].buf, (double *)v[1].buf, &total,
+                        got[2] ? (const double *)v[2].buf : NULL, got[3] ? (double *)v[3].buf : NULL, &top,
+                        got[4] ? (float *)v[4].buf : NULL, &bad);
     Py_END_ALLOW_THREADS
     if (r != VEM_OK) {
         if (bad != SIZE_MAX) vem_bind_raise_pixel(module, r, (uint32_t)x->w, bad);
@@ -144,7 +158,8 @@ static PyObject *py_blocks_reduce_histogram(PyObject *module, PyObject *args)
     }
     result = Py_BuildValue("dd", total, (double)top);
 out:
-    for (int i = 0; i < held; ++i) PyBuffer_Release(&v[i]);
+    for (int i = 0; i < 5; ++i)
+        if (got[i]) PyBuffer_Release(&v[i]);
     x->busy = 0;
     return result;
 }
@@ -240,9 +255,10 @@ PyMethodDef vem_bind_blocks_methods[] = {
      "blocks_new(layout, width, height, block) -> context of a map's block level."},
     {"blocks_reduce", py_blocks_reduce, METH_VARARGS,
      "blocks_reduce(ctx, rgb, sums) -> total: one read of the map into per-block rgb·Ω and first moments."},
-    {"blocks_reduce_histogram", py_blocks_reduce_histogram, METH_VARARGS,
-     "blocks_reduce_histogram(ctx, rgb, sums, row_weight, hist) -> (total, top): blocks_reduce and, in "
-     "the same read, log_histogram of the map with row_weight and its largest luminance."},
+    {"blocks_read", py_blocks_read, METH_VARARGS,
+     "blocks_read(ctx, rgb, sums, row_weight|None, hist|None, copy|None) -> (total, top): blocks_reduce "
+     "and, in the same read, log_histogram of the map with row_weight (top: its largest luminance) "
+     "and a copy of it."},
     {"blocks_bright", py_blocks_bright, METH_VARARGS,
      "blocks_bright(ctx, rgb, threshold, pixels, component) -> (count, components): bright pixels "
      "and their seam-joined 8-connected components."},

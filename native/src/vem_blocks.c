@@ -318,13 +318,14 @@ static vem_result first_bad(const vem_blocks *b, const float *rgb, size_t *bad_p
     return VEM_ERR_NONFINITE;
 }
 
-/* The read of reduce and reduce_histogram: each block row's sums, then (hist given) its rows'
- * log-luminance histogram while they are in cache. */
+/* The read of reduce and vem_blocks_read: each block row's sums, then (hist given) its rows'
+ * log-luminance histogram and (copy given) their copy, while they are in cache. */
 static vem_result reduce_all(vem_blocks *b, const float *rgb, double *sums, double *total,
-                             const double *row_weight, double *hist, float *top, size_t *bad_pixel)
+                             const double *row_weight, double *hist, float *top, float *copy,
+                             size_t *bad_pixel)
 {
     if (bad_pixel) *bad_pixel = VEM_NO_INDEX;
-    if (!b || !rgb || !sums || (hist && (!top || !row_weight))) return VEM_ERR_ARGUMENT;
+    if (!b || !rgb || !sums || (hist && (!top || !row_weight)) || copy == rgb) return VEM_ERR_ARGUMENT;
     b->reduced = 0;
     double tot = 0.0;
     float mx = 0.0f;
@@ -334,6 +335,7 @@ static vem_result reduce_all(vem_blocks *b, const float *rgb, double *sums, doub
         bad |= reduce_block_row(b, rgb, y0, y1, sums + 6 * b->bw * by, b->bmax + b->bw * by, &tot);
         if (hist && !bad)
             bad |= vem_log_histogram(rgb + 3 * b->w * y0, b->w, y1 - y0, row_weight + y0, hist, &mx) != VEM_OK;
+        if (copy) memcpy(copy + 3 * b->w * y0, rgb + 3 * b->w * y0, 3 * b->w * (y1 - y0) * sizeof(float));
     }
     if (bad) return first_bad(b, rgb, bad_pixel);
     if (total) *total = tot;
@@ -345,15 +347,14 @@ static vem_result reduce_all(vem_blocks *b, const float *rgb, double *sums, doub
 vem_result vem_blocks_reduce(vem_blocks *b, const float *rgb, double *sums, double *total,
                              size_t *bad_pixel)
 {
-    return reduce_all(b, rgb, sums, total, NULL, NULL, NULL, bad_pixel);
+    return reduce_all(b, rgb, sums, total, NULL, NULL, NULL, NULL, bad_pixel);
 }
 
-vem_result vem_blocks_reduce_histogram(vem_blocks *b, const float *rgb, double *sums, double *total,
-                                       const double *row_weight, double *hist, float *top,
-                                       size_t *bad_pixel)
+vem_result vem_blocks_read(vem_blocks *b, const float *rgb, double *sums, double *total,
+                           const double *row_weight, double *hist, float *top, float *copy,
+                           size_t *bad_pixel)
 {
-    if (!hist) return VEM_ERR_ARGUMENT;
-    return reduce_all(b, rgb, sums, total, row_weight, hist, top, bad_pixel);
+    return reduce_all(b, rgb, sums, total, row_weight, hist, top, copy, bad_pixel);
 }
 
 /* Union-find over label[] (parent index + 1; 0 = not bright): root of pixel i. */

@@ -1,5 +1,5 @@
 /* Standalone C tests of the log-luminance histogram (vem_log_histogram, and its use in
- * vem_blocks_reduce_histogram): every bin against floor(64·log2 L) in double, bad luminances
+ * vem_blocks_read): every bin against floor(64·log2 L) in double, bad luminances
  * (NaN, Inf, negative) refused without a write outside the histogram (run under ASan), weights
  * and top, and the read's histogram against its own pass. */
 #include "vem.h"
@@ -96,16 +96,20 @@ static void test_read(void)
         float top1 = 0, top2 = 0;
         memset(a, 0, VEM_LOG_HIST_BINS * sizeof(double));
         memset(b, 0, VEM_LOG_HIST_BINS * sizeof(double));
-        CHECK(vem_blocks_reduce_histogram(ctx, m, s1, &t1, om, a, &top1, NULL) == VEM_OK);
+        float *cp = malloc(w * h * 3 * sizeof(float));
+        CHECK(vem_blocks_read(ctx, m, s1, &t1, om, a, &top1, cp, NULL) == VEM_OK);
+        CHECK(memcmp(cp, m, w * h * 3 * sizeof(float)) == 0);
+        CHECK(vem_blocks_read(ctx, m, s1, &t1, om, a, &top1, m, NULL) == VEM_ERR_ARGUMENT);
+        free(cp);
         CHECK(vem_blocks_reduce(ctx, m, s2, &t2, NULL) == VEM_OK);
         CHECK(vem_log_histogram(m, w, h, om, b, &top2) == VEM_OK);
         CHECK(t1 == t2 && top1 == top2);
         CHECK(memcmp(s1, s2, nb * 6 * sizeof(double)) == 0);
         CHECK(memcmp(a, b, VEM_LOG_HIST_BINS * sizeof(double)) == 0);
-        CHECK(vem_blocks_reduce_histogram(ctx, m, s1, &t1, NULL, a, &top1, NULL) == VEM_ERR_ARGUMENT);
+        CHECK(vem_blocks_read(ctx, m, s1, &t1, NULL, a, &top1, NULL, NULL) == VEM_ERR_ARGUMENT);
         m[3 * (w * 5 + 7) + 1] = NAN;
         size_t bad = VEM_NO_INDEX;
-        CHECK(vem_blocks_reduce_histogram(ctx, m, s1, &t1, om, a, &top1, &bad) == VEM_ERR_NONFINITE);
+        CHECK(vem_blocks_read(ctx, m, s1, &t1, om, a, &top1, NULL, &bad) == VEM_ERR_NONFINITE);
         CHECK(bad == w * 5 + 7);
         m[3 * (w * 5 + 7) + 1] = 1.0f;
         free(s1); free(s2);

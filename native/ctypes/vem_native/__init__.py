@@ -162,7 +162,7 @@ _SIGNATURES = {
     "vem_blocks_count": (_Z, [_P, _ZP, _ZP]),
     "vem_blocks_set_simd": (_I, [_P, _I]),
     "vem_blocks_reduce": (_I, [_P, _P, _P, _C.POINTER(_D), _ZP]),
-    "vem_blocks_reduce_histogram": (_I, [_P, _P, _P, _C.POINTER(_D), _P, _P, _C.POINTER(_C.c_float), _ZP]),
+    "vem_blocks_read": (_I, [_P, _P, _P, _C.POINTER(_D), _P, _P, _C.POINTER(_C.c_float), _P, _ZP]),
     "vem_blocks_bright": (_I, [_P, _P, _D, _P, _P, _Z, _ZP, _ZP]),
     "vem_blocks_exclude": (_I, [_P, _P, _P, _Z, _P]),
     "vem_log_histogram": (_I, [_P, _Z, _Z, _P, _P, _C.POINTER(_C.c_float)]),
@@ -989,21 +989,31 @@ def blocks_reduce(ctx, rgb, sums):
         b.release()
 
 
-def blocks_reduce_histogram(ctx, rgb, sums, row_weight, hist):
-    """blocks_reduce_histogram(ctx, rgb, sums, row_weight, hist) -> (total, top): blocks_reduce and, in
-    the same read, log_histogram of the map with row_weight and its largest luminance."""
+def blocks_read(ctx, rgb, sums, row_weight, hist, copy):
+    """blocks_read(ctx, rgb, sums, row_weight|None, hist|None, copy|None) -> (total, top): blocks_reduce
+    and, in the same read, log_histogram of the map with row_weight (top: its largest luminance)
+    and a copy of it."""
     b = _acquire(ctx, _Blocks, "blocks", "blocks_new")
     try:
         pm, ps = _blocks_map(b, rgb), _blocks_sums(b, sums)
-        wt, pw = _array(row_weight, "row_weight", "d", 1)
-        hs, ph = _array(hist, "hist", "d", 1, 0, True)
-        if wt.shape[0] != b.h:
-            raise VemError("row_weight must have one value per row (%d), got %d" % (b.h, wt.shape[0]))
-        if hs.shape[0] != LOG_HIST_BINS:
-            raise VemError("hist must have %d bins, got %d" % (LOG_HIST_BINS, hs.shape[0]))
+        pw = ph = pc = None
+        if hist is not None:
+            if row_weight is None:
+                raise VemError("a histogram needs row_weight")
+            wt, pw = _array(row_weight, "row_weight", "d", 1)
+            hs, ph = _array(hist, "hist", "d", 1, 0, True)
+            if wt.shape[0] != b.h:
+                raise VemError("row_weight must have one value per row (%d), got %d" % (b.h, wt.shape[0]))
+            if hs.shape[0] != LOG_HIST_BINS:
+                raise VemError("hist must have %d bins, got %d" % (LOG_HIST_BINS, hs.shape[0]))
+        if copy is not None:
+            cp, pc = _array(copy, "copy", "f", 3, 3, True)
+            if cp.shape[0] != b.h or cp.shape[1] != b.w:
+                raise VemError("copy must be %d × %d × 3 (the context's map)" % (b.h, b.w))
+            if pc == pm:
+                raise VemError("copy must not be rgb itself")
         total, top, bad = _D(0.0), _C.c_float(0.0), _index()
-        r = _lib.vem_blocks_reduce_histogram(b._ptr, pm, ps, _C.byref(total), pw, ph, _C.byref(top),
-                                             _C.byref(bad))
+        r = _lib.vem_blocks_read(b._ptr, pm, ps, _C.byref(total), pw, ph, _C.byref(top), pc, _C.byref(bad))
         if r:
             if bad.value != _NO_INDEX:
                 _raise_pixel(r, b.w, bad.value)

@@ -101,14 +101,16 @@ def test_bad_input_is_refused():
 @needs_native
 @pytest.mark.parametrize("seed", range(12))
 def test_histogram_in_the_read_is_the_histogram_of_its_own_pass(seed):
-    """blocks_reduce_histogram: the same block sums and total as blocks_reduce and the same
-    histogram and top as log_histogram, bit for bit."""
+    """blocks_read: the same block sums and total as blocks_reduce, the same histogram and top
+    as log_histogram, and an exact copy of the map, bit for bit."""
     from vem_lights.core.sampling.map_blocks import NativeBlocks
     layout, rgb = random_map(seed + 100)
     h, w = rgb.shape[:2]
     f = (1, 2, 3, 8)[seed % 4]
     fused, plain = NativeBlocks(layout, w, h, f), NativeBlocks(layout, w, h, f)
-    assert fused.reduce(rgb, histogram=True) == plain.reduce(rgb)
+    copy = np.full_like(rgb, np.nan)
+    assert fused.reduce(rgb, histogram=True, copy=copy) == plain.reduce(rgb)
+    np.testing.assert_array_equal(copy, rgb)
     np.testing.assert_array_equal(fused.sums, plain.sums)
     q = fused.log_quantiles()
     own = plain.log_quantiles()          # its own pass over the map
@@ -126,9 +128,16 @@ def test_read_with_histogram_names_a_bad_pixel():
     rgb = np.ones((8, 16, 3), np.float32)
     rgb[3, 7, 2] = np.inf
     with pytest.raises(native.error_type(), match="row 3, column 7"):
-        mod.blocks_reduce_histogram(b._ctx, rgb, b.sums, b.row_omega, np.zeros(mod.LOG_HIST_BINS))
+        mod.blocks_read(b._ctx, rgb, b.sums, b.row_omega, np.zeros(mod.LOG_HIST_BINS), None)
     with pytest.raises(native.error_type(), match="hist must have"):
-        mod.blocks_reduce_histogram(b._ctx, np.ones((8, 16, 3), np.float32), b.sums, b.row_omega, np.zeros(5))
+        mod.blocks_read(b._ctx, np.ones((8, 16, 3), np.float32), b.sums, b.row_omega, np.zeros(5), None)
     with pytest.raises(native.error_type(), match="row_weight must have"):
-        mod.blocks_reduce_histogram(b._ctx, np.ones((8, 16, 3), np.float32), b.sums, np.ones(7),
-                                    np.zeros(mod.LOG_HIST_BINS))
+        mod.blocks_read(b._ctx, np.ones((8, 16, 3), np.float32), b.sums, np.ones(7),
+                        np.zeros(mod.LOG_HIST_BINS), None)
+    ok = np.ones((8, 16, 3), np.float32)
+    with pytest.raises(native.error_type(), match="copy must not be rgb"):
+        mod.blocks_read(b._ctx, ok, b.sums, None, None, ok)
+    with pytest.raises(native.error_type(), match="copy must be 8 × 16"):
+        mod.blocks_read(b._ctx, ok, b.sums, None, None, np.ones((8, 15, 3), np.float32))
+    with pytest.raises(native.error_type(), match="needs row_weight"):
+        mod.blocks_read(b._ctx, ok, b.sums, None, np.zeros(mod.LOG_HIST_BINS), None)

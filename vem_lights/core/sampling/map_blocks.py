@@ -75,22 +75,28 @@ class NativeBlocks:
         self._rgb = None
         self._hist = None
         self._top = None       # the largest luminance when self._hist holds the last map's histogram
+        self.copied = None     # where the caller's last read copied the map (estimator_tracked)
 
-    def reduce(self, rgb, histogram=False):
-        """Total luminous irradiance (W/m²) of the (H, W, 3) float32 map; fills self.sums, and
-        with histogram the exposure's log-luminance histogram in the same read (log_quantiles)."""
+    def reduce(self, rgb, histogram=False, copy=None):
+        """Total luminous irradiance (W/m²) of the (H, W, 3) float32 map; fills self.sums, and in
+        the same read, with histogram, the exposure's log-luminance histogram (log_quantiles)
+        and, given copy ((H, W, 3) float32, not rgb), an exact copy of the map there."""
         self._rgb = rgb
         self._top = None
-        if histogram:
-            if self._hist is None:
+        if histogram or copy is not None:
+            if histogram and self._hist is None:
                 self._hist = np.empty(self._mod.LOG_HIST_BINS)
-            self._hist.fill(0.0)
+            if histogram:
+                self._hist.fill(0.0)
             try:
-                self.total, self._top = self._mod.blocks_reduce_histogram(self._ctx, rgb, self.sums, self.row_omega,
-                                                                           self._hist)
+                self.total, top = self._mod.blocks_read(self._ctx, rgb, self.sums, self.row_omega,
+                                                        self._hist if histogram else None, copy)
+                self._top = top if histogram else None
                 return self.total
             except self._mod.VemError:       # a bad pixel (named by the plain read) or a luminance
                 self._top = None             # overflowing float32 (numpy's to judge)
+                if copy is not None:
+                    np.copyto(copy, rgb)
         self.total = self._mod.blocks_reduce(self._ctx, rgb, self.sums)
         return self.total
 
