@@ -175,3 +175,23 @@ def test_block_level_same_frame_reuses_the_read_bit_for_bit(bundled_maps, soft):
     other[:, 3:] *= 2.0
     twice = a.step_frame(other, moved, 0, soft, same_frame=True)
     np.testing.assert_allclose(twice[1], 2.0 * fresh[1], rtol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["switch", "pan"])
+def test_read_copy_of_the_frame_keeps_the_tracker_bit_for_bit(kind, monkeypatch):
+    """The tracker's last frame copied by the C read (two rooms alternating) gives the outputs its
+    own copy gives, on a lamp switched on and off (sudden births read the last frame) and a pan."""
+    from vem_eval.sequences.random_motion import random_sequence
+    from vem_lights.core.temporal.temporal_sampler import TemporalSampler
+    seq = random_sequence(kind, "studio", 11, frames=14, n=64)
+    fast = TemporalSampler.from_options(64)
+    outs = [fast.step(f) for f in seq.frames]
+    assert fast.tracker._tracker.prev_rgb is not seq.frames[-1]
+    np.testing.assert_array_equal(fast.tracker._tracker.prev_rgb, seq.frames[-1])
+    monkeypatch.setattr(et.TrackedCellEstimator, "_spare_copy", lambda self, w, h: None)
+    own = TemporalSampler.from_options(64)
+    for f, a in zip(seq.frames, outs):
+        b = own.step(f)
+        np.testing.assert_array_equal(a.ids, b.ids)
+        np.testing.assert_array_equal(a.directions, b.directions)
+        np.testing.assert_array_equal(a.rgb, b.rgb)

@@ -90,6 +90,7 @@ class _Field:
         self.cells = None      # cells.NativeCells of this shape, made on first use
         self.scan = None       # map_blocks.NativeBlocks: the frame's one read (total, bright pixels)
         self.levels = {}       # block factor -> (NativeBlocks, NativeCells of its block field)
+        self.copies = []       # (H, W, 3) float32 rooms the read copies the frame into (the tracker's last frame)
         self.pix = pixel_centre_directions(layout, w, h)
         om = pixel_solid_angles(layout, w, h)
         self.omega = np.repeat(om, w)
@@ -326,7 +327,7 @@ class TrackedCellEstimator:
         # A count change relaxes the old set on the level it ran on (kept lights stay as with N
         # unchanged); the new count's level applies from the next frame.
         rgb, changed, scan, level = self._read(rgb, n if self._level_n is None else self._level_n,
-                                               histogram=exposure is not None)
+                                               histogram=exposure is not None, copy=self._tracker is not None)
         self._level_n = n
         seen = None
         if exposure is not None:
@@ -343,7 +344,8 @@ class TrackedCellEstimator:
             cand = find_compact_sources(rgb, n, self.layout, limit, self.lights_per_source,
                                         self.source_split, None if self._tracker else self._counts, scan=scan)
             if self._tracker:
-                ts = self._tracker.step(rgb, n, cand, gain, total=None if scan is None else scan.total)
+                ts = self._tracker.step(rgb, n, cand, gain, total=None if scan is None else scan.total,
+                                        copied=None if scan is None else scan.copied)
                 s = len(ts)
                 if s:      # the cells share what the sources do not hold of each pixel
                     held = ts.weight
@@ -555,13 +557,15 @@ class TrackedCellEstimator:
         out = np.where(norm[:, None] > 0, vec / np.where(norm > 0, norm, 1.0)[:, None], fallback)
         return out, col, sol, spr
 
-    def _read(self, rgb, n, histogram=False):
+    def _read(self, rgb, n, histogram=False, copy=False):
         """(map, channels sanitized, the NativeBlocks that has read it or None, the block level
         (NativeBlocks, NativeCells of its field) or None): the frame checked as
         pixel_pdf.validated_map does. With the native module the C read (its total and bright
         pixels serve the sources, its block sums the level) is the check: only a map it refuses
         goes through the numpy check or sanitizing, which names the bad pixel or zeroes it.
-        histogram: the read also makes the exposure's histogram (NativeBlocks.log_quantiles)."""
+        histogram: the read also makes the exposure's histogram (NativeBlocks.log_quantiles);
+        copy: it also copies the map into a room of the field the tracker does not hold (its
+        last frame), which the NativeBlocks returned names as ``copied``."""
         from ..envmap import check_map
         rgb = check_map(rgb)
         h, w = rgb.shape[:2]
@@ -579,15 +583,27 @@ class TrackedCellEstimator:
                         f.scan = NativeBlocks(self.layout, w, h, SCAN_FACTOR)
                     scan = f.scan
                 if scan is not None:
+                    scan.copied = self._spare_copy(w, h) if copy else None
                     try:
-                        scan.reduce(rgb, histogram)
+                        scan.reduce(rgb, histogram, scan.copied)
                         return rgb, 0, scan, level
                     except native.error_type():
                         pass
         rgb, changed = validated_map(rgb, self.sanitize)
         if scan is not None:
-            scan.reduce(rgb, histogram)
+            scan.reduce(rgb, histogram, scan.copied)
         return rgb, changed, scan, level
+
+    def _spare_copy(self, w, h):
+        """A room of the field for the read's copy of this frame that is not the tracker's last
+        frame (two, alternating: the tracker keeps the one filled here as its next)."""
+        rooms = self._get_field(w, h).copies
+        held = self._tracker.prev_rgb if self._tracker is not None else None
+        for r in rooms:
+            if r is not held:
+                return r
+        rooms.append(np.empty((h, w, 3), np.float32))
+        return rooms[-1]
 
     def _level(self, w, h, n):
         """The block level for a w × h map and n lights (made once per shape and factor), or

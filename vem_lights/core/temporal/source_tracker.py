@@ -164,12 +164,13 @@ class SourceTracker:
         e = col @ LUMINANCE_REC709
         return idx, e, col, omega, owner, pix
 
-    def step(self, rgb, n, candidates, gain=1.0, total=None):
+    def step(self, rgb, n, candidates, gain=1.0, total=None, copied=None):
         """TrackedSources of this frame. candidates: sun_extraction.CompactSources of the frame
         (the detector's output: its lights, grouped by ``source``); gain: the whole map's
         scale since the last frame (exposure.ExposureTrack), which a light coming on or going
         out is judged against; total: the map's luminous irradiance Σ L·Ω (W/m²) when the
-        caller has read it (map_blocks.NativeBlocks.reduce)."""
+        caller has read it (map_blocks.NativeBlocks.reduce); copied: an exact copy of rgb the
+        caller's read made (not rgb itself), kept as the last frame instead of copying here."""
         h, w = rgb.shape[:2]
         n = int(n)
         if total is None:
@@ -219,7 +220,9 @@ class SourceTracker:
             e_now = self._regions(rgb, np.array([c]), np.array([r]))[1].sum()
             e_was = self._regions(self.prev_rgb, np.array([c]), np.array([r]))[1].sum()
             sudden.append(bool(gain * e_was < 0.5 * e_now))
-        if self.prev_rgb is None or self.prev_rgb.shape != rgb.shape:
+        if copied is not None and copied is not rgb and copied.shape == rgb.shape:
+            self.prev_rgb = copied
+        elif self.prev_rgb is None or self.prev_rgb.shape != rgb.shape:
             self.prev_rgb = np.array(rgb, np.float32)
         else:                   # the last frame's room, reused
             np.copyto(self.prev_rgb, rgb)
