@@ -8,8 +8,9 @@ numpy's sum of the same float32 map, timed in the same run.
 Thread CPU time, best of repeats (the machine is shared). Prints and writes
 docs/benchmarks/frame_cost.json, frame_cost.md and frame_cost.png:
   - ms per frame and its ratio to read-once for 256×128 … 4096×2048 at N = 64, with the C
-    one-read (vem_blocks_reduce at the block side the pipeline reads with) alone; a chart of time per frame against pixels with the
-    read-once line;
+    one-read (vem_blocks_read at the block side the pipeline reads with: block sums, the exposure's
+    histogram and the tracker's copy of the frame) alone, in ns per pixel beside numpy's sum; a
+    chart of time per frame against pixels with the read-once line;
   - 360×90 polar hemisphere at N = 300 (default path and the paper-style frame);
   - N = 16 … 4096 at 1024×512; peak memory (RSS growth of a fresh process) against map size
     and N; memory of a 12,600-frame bake (BakeJob over a 64×32 map);
@@ -92,8 +93,9 @@ def frame_cost(w, h, n, reps, layout="latlong", frames=8, **kw):
     from vem_lights.core.sampling.map_blocks import SCAN_FACTOR
     ppl = kw.get("tracked_options", {}).get("pixels_per_light", DEFAULTS.block_pixels_per_light)
     fac = block_factor(w, h, n, ppl) if ppl > 0 else 1
-    nb = NativeBlocks(layout, w, h, fac if fac > 1 else SCAN_FACTOR)   # the read the pipeline makes
-    red = best(lambda: nb.reduce(m), 3 * reps)
+    nb = NativeBlocks(layout, w, h, fac if fac > 1 else SCAN_FACTOR)   # the read the pipeline makes:
+    room = np.empty_like(m)                                            # sums, histogram, the copy
+    red = best(lambda: nb.reduce(m, histogram=True, copy=room), 3 * reps)
     return per, read, red
 
 
@@ -104,9 +106,12 @@ def speed(quick):
     for w, h in sizes:
         per, read, red = frame_cost(w, h, 64, reps if w < 4096 else 2)
         out["sizes"][f"{w}x{h}"] = {"pixels": w * h, "ms_per_frame": per * 1e3, "read_once_ms": read * 1e3,
-                                    "ratio": per / read, "c_one_read_ms": red * 1e3, "c_one_read_ratio": red / read}
-        print(f"{w}x{h} N=64: {per * 1e3:.3f} ms/frame, read once {read * 1e3:.3f} ms, ratio {per / read:.1f}; "
-              f"C one-read {red * 1e3:.3f} ms ({red / read:.1f}x)", flush=True)
+                                    "ratio": per / read, "c_one_read_ms": red * 1e3, "c_one_read_ratio": red / read,
+                                    "read_once_ns_per_pixel": read * 1e9 / (w * h),
+                                    "c_one_read_ns_per_pixel": red * 1e9 / (w * h)}
+        print(f"{w}x{h} N=64: {per * 1e3:.3f} ms/frame, read once {read * 1e3:.3f} ms "
+              f"({read * 1e9 / (w * h):.2f} ns/px), ratio {per / read:.1f}; C one-read {red * 1e3:.3f} ms "
+              f"({red * 1e9 / (w * h):.2f} ns/px, {red / read:.1f}x)", flush=True)
     for n in (NS[:3] if quick else NS):
         per, read, _ = frame_cost(1024, 512, n, 2)
         out["n"][str(n)] = {"ms_per_frame": per * 1e3, "read_once_ms": read * 1e3, "ratio": per / read}
@@ -253,18 +258,23 @@ def write_md(res, path):
          "best of repeats; every ratio is to the read-once time of the same map measured in the same run "
          "(numpy's sum of the float32 map). Default path: `TemporalSampler.from_options(64)` on a pan of the sunset map.",
          "", "What the columns are: *ms / frame* the whole default step through the Python API; *C one-read* "
-         "vem_blocks_reduce alone at the block side the pipeline reads with (the cells' level, or 8 when the "
-         f"cells run on every pixel). Block level: Settings.block_pixels_per_light = {res.get('block_pixels_per_light', 'not recorded')} "
+         "vem_blocks_read alone at the block side the pipeline reads with (the cells' level, or 8 when the "
+         "cells run on every pixel): the block sums and check, the exposure's log-luminance histogram "
+         "(exposure_reference.py, the same bins bit for bit) and the copy of the frame the source tracker "
+         f"keeps, in one pass, with its ns per pixel beside numpy's sum. Block level: Settings.block_pixels_per_light = {res.get('block_pixels_per_light', 'not recorded')} "
          "(0: the cells run on every pixel; else on f × f blocks leaving at least that many per light, "
-         "sources per pixel). Per frame the C read checks the map and gives the total and the bright "
-         "pixels; the cells' search skips every tile whose cap lies inside one cell (its sums added "
-         "whole, bit-identical to the per-pixel search) and reads the sources' held share in C; the "
-         "damping's second step reuses the frame's read. What is left: two searches of the cell borders "
-         "per frame (the damping's step and the final assignment at the damped lights), the source "
-         "tracker's windows and the last frame's copy, the exposure track's per-pixel numpy pass "
-         "(temporal/exposure.py: luminance, log2 and a histogram of every pixel; alone ≈ 5 ms at "
-         "1024×512 and ≈ 95 ms at 4096×2048, most of the large maps' frame), and ≈ 1–2 ms of Python "
-         "that touches no pixel. "
+         "sources per pixel; docs/benchmarks/block_level.md measures coarser levels: 256 and 128 per "
+         "light leave some static errors more than 2 % above every pixel's). Per frame the C read "
+         "checks the map and gives the total, the bright pixels, the exposure's quantiles and the "
+         "tracker's last frame; the cells' search skips every tile whose cap lies inside one cell (its "
+         "sums added whole, bit-identical to the per-pixel search) and reads the sources' held share in "
+         "C; the damping's second step reuses the frame's read on either field. What is left: two "
+         "searches of the cell borders per frame (the damping's step and the final assignment at the "
+         "damped lights: with the first step's sums instead, the quick stability suite's flicker moved "
+         "by up to 37 %, so both stay), the histogram's per-pixel adds (≈ 3 ns a pixel, scalar: an AVX2 "
+         "try with table gathers measured slower), the read's own per-pixel work at small blocks, the "
+         "source tracker's windows, and ≈ 3–4 ms of Python a frame that touches no pixel (the 256×128 "
+         "row is almost all of it). "
          "The machine is shared: a run under other jobs' load moves single rows by up to 2× (generic rows "
          "below the SIMD ones are that noise, not a faster build); compare ratios within a row.",
          "", "![time per frame against pixels](frame_cost.png)", "",
@@ -275,6 +285,13 @@ def write_md(res, path):
         for name, v in res[key]["speed"]["sizes"].items():
             L.append(f"| {name} | {key} | {v['ms_per_frame']:.3f} | {v['read_once_ms']:.3f} | {v['ratio']:.1f} | "
                      f"{v['c_one_read_ms']:.3f} | {v['c_one_read_ratio']:.1f} |")
+    L += ["", "The C one-read per pixel against numpy's sum of the same map (one run):", "",
+          "| map | build | read once ns/px | C one-read ns/px |", "|---|---|---:|---:|"]
+    for key in ("simd", "generic"):
+        if key in res:
+            for name, v in res[key]["speed"]["sizes"].items():
+                if "c_one_read_ns_per_pixel" in v:
+                    L.append(f"| {name} | {key} | {v['read_once_ns_per_pixel']:.2f} | {v['c_one_read_ns_per_pixel']:.2f} |")
     L += ["", "N at 1024×512:", "", "| N | build | ms / frame | ratio to read once |", "|---:|---|---:|---:|"]
     for key in ("simd", "generic"):
         if key in res:
