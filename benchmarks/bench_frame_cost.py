@@ -14,7 +14,7 @@ docs/benchmarks/frame_cost.json, frame_cost.md and frame_cost.png:
   - 360×90 polar hemisphere at N = 300 (default path and the paper-style frame);
   - N = 16 … 4096 at 1024×512; peak memory (RSS growth of a fresh process) against map size
     and N; memory of a 12,600-frame bake (BakeJob over a 64×32 map);
-  - both builds of the C core: the SIMD clones picked at load time, and the baseline
+  - both builds of the C core: the AVX2 kernels picked at run time, and the baseline
     (generic x86-64, built with -DVEM_NO_CLONES into a temporary folder).
 
     .venv/bin/python benchmarks/bench_frame_cost.py [--quick] [--no-generic] [--no-memory]
@@ -52,8 +52,13 @@ def cpu():
     except OSError:
         pass
     isa = [k for k in ("sse4_2", "avx", "avx2", "fma", "avx512f") if k in flags]
+    try:
+        from vem_lights.core import native
+        best = native.load().simd_best() if native.available() else 0
+    except Exception:     # an old build without simd_best
+        best = 0
     return {"model": model, "isa": isa, "cores": os.cpu_count(),
-            "simd_path": "x86-64-v3 clones (AVX2/FMA)" if {"avx2", "fma", "bmi2"} <= flags else "generic"}
+            "simd_path": "AVX2 kernels picked at run time (cpuid + XGETBV; no FMA)" if best == 1 else "generic"}
 
 
 def best(fn, reps):
@@ -215,7 +220,7 @@ def _env(extra=None):
 
 
 def generic_build(tmp):
-    """The C core built without the SIMD clones (baseline x86-64) into tmp; its folder."""
+    """The C core built without the AVX2 kernels (baseline x86-64) into tmp; its folder."""
     lib = os.path.join(tmp, "lib")
     env = dict(os.environ, CFLAGS="-DVEM_NO_CLONES")
     subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--build-lib", lib, "--build-temp",
@@ -353,10 +358,10 @@ def main():
     from vem_lights.core.pipeline.settings import DEFAULTS
     res = {"cpu": cpu(), "block_pixels_per_light": DEFAULTS.block_pixels_per_light}
     print(f"CPU: {res['cpu']}", flush=True)
-    print("== SIMD build (clones picked at load time)", flush=True)
+    print("== SIMD build (AVX2 kernels picked at run time)", flush=True)
     res["simd"] = {"speed": speed(a.quick)}
     if not a.no_generic:
-        print("== baseline build (generic x86-64, -DVEM_NO_CLONES)", flush=True)
+        print("== baseline build (generic x86-64, -DVEM_NO_CLONES: no AVX2 kernels built)", flush=True)
         with tempfile.TemporaryDirectory() as tmp:
             lib = generic_build(tmp)
             args = [sys.executable, os.path.abspath(__file__), "--child-speed"] + (["--quick"] if a.quick else [])
