@@ -259,7 +259,7 @@ def write_md(res, path):
     c = res["cpu"]
     L = ["# Frame cost against reading the map once (benchmarks/bench_frame_cost.py)", "",
          f"CPU: {c['model']}, {c['cores']} cores (shared by several jobs); instruction set: "
-         f"{', '.join(c['isa'])}; SIMD path at load time: {c['simd_path']}. One core, thread CPU time, "
+         f"{', '.join(c['isa'])}; SIMD path: {c['simd_path']}. One core, thread CPU time, "
          "best of repeats; every ratio is to the read-once time of the same map measured in the same run "
          "(numpy's sum of the float32 map). Default path: `TemporalSampler.from_options(64)` on a pan of the sunset map.",
          "", "What the columns are: *ms / frame* the whole default step through the Python API; *C one-read* "
@@ -276,8 +276,10 @@ def write_md(res, path):
          "C; the damping's second step reuses the frame's read on either field. What is left: two "
          "searches of the cell borders per frame (the damping's step and the final assignment at the "
          "damped lights: with the first step's sums instead, the quick stability suite's flicker moved "
-         "by up to 37 %, so both stay), the histogram's per-pixel adds (≈ 3 ns a pixel, scalar: an AVX2 "
-         "try with table gathers measured slower), the read's own per-pixel work at small blocks, the "
+         "by up to 37 %, so both stay), the read itself from 2048×1024 up (most of those frames: the "
+         "histogram's per-pixel adds, ≈ 3 ns a pixel, scalar — an AVX2 try with table gathers measured "
+         "slower, and the adds must stay in pixel order to match numpy bit for bit — and the block sums' "
+         "per-pixel work at small blocks), the "
          "source tracker's windows, and ≈ 3–4 ms of Python a frame that touches no pixel (the 256×128 "
          "row is almost all of it). "
          "The machine is shared: a run under other jobs' load moves single rows by up to 2× (generic rows "
