@@ -56,12 +56,16 @@ class Resampler:
     error is a sixteenth as large, while the output's peak pixels still change by up to 2× as
     a source slides across them. Azimuth turns keep every row and are exact at reduce 1."""
 
-    def __init__(self, base, interpolation="bilinear", reduce=1):
+    def __init__(self, base, interpolation="bilinear", reduce=1, size=None):
         self.reduce = int(reduce)
         self.base = np.asarray(base, np.float32)
         self.h, self.w = self.base.shape[:2]
+        # The sample grid is reduce × the output (default: the base's own size / reduce): a
+        # base smaller than the grid is read between its pixels by the same interpolation, so
+        # an output as large as the base is still integrated over reduce² samples a pixel.
+        ow, oh = (self.w // self.reduce, self.h // self.reduce) if size is None else map(int, size)
         self.pad = _padded(self.base)
-        self.pix = pixel_directions("latlong", self.w, self.h).astype(np.float32)
+        self.pix = pixel_directions("latlong", ow * self.reduce, oh * self.reduce).astype(np.float32)
         self.flag = INTERPOLATIONS[interpolation]
 
     def frame(self, r):
@@ -106,15 +110,17 @@ def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n
     """One seeded sequence of ``kind`` (KINDS) on bundled map ``name``, 1024/factor wide;
     interpolation None picks bilinear or bicubic from the seed; the turn is interpolated at
     ``oversample`` × the output resolution (Resampler); ``axis`` / ``px_per_frame`` fix the
-    pan's axis and rate instead of drawing them. truth: 'kind', 'seed', 'interpolation',
+    pan's axis and rate instead of drawing them. Output 1024/factor × 512/factor at any
+    factor: where the base is no larger than the grid, the grid reads it between pixels. truth: 'kind', 'seed', 'interpolation',
     'gain' (T,) exposure gain, 'px_per_frame', and per kind what its floor needs."""
     if kind not in KINDS:
         raise ValueError(f"sequence kind must be one of {KINDS}, got {kind!r}")
     rng = np.random.default_rng(seed)
     interpolation = interpolation or ("bilinear", "bicubic")[int(rng.integers(2))]
-    over = max(min(int(oversample), factor), 1)
+    over = max(int(oversample), 1)
     base = _base(name, max(factor // over, 1))
-    h, w = base.shape[0] // over, base.shape[1] // over
+    full = _base(name, 1).shape
+    h, w = full[0] // factor, full[1] // factor
     truth = {"kind": kind, "seed": seed, "interpolation": interpolation, "map": name,
              "gain": np.ones(frames)}
     rate = float(rng.uniform(0.1, 3.0)) if kind == "pan" else float(rng.uniform(0.1, 0.6))
@@ -139,7 +145,7 @@ def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n
         scene = map_ops.clip_luminance(base, min(20.0 * float(np.median(lum)), float(np.percentile(lum, 99.5))))
         rots = np.repeat(np.eye(3)[None], frames, 0)
         truth["px_per_frame"] = 0.0
-    res = Resampler(scene, interpolation, over)
+    res = Resampler(scene, interpolation, over, (w, h))
     out = [res.frame(r) for r in rots]
     if kind == "sunset":
         az = np.radians(rng.uniform(0, 360))
@@ -168,9 +174,14 @@ def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n
         b = int(rng.integers(a + span, frames + 1))
         on[a:b] = True
         lamp = map_ops.add_disc(np.zeros_like(base), d, float(rng.uniform(1.0, 4.0)), [p] * 3)
-        lamp_r = [Resampler(lamp, interpolation, over).frame(r) for r in rots]
+        lamp_r = [Resampler(lamp, interpolation, over, (w, h)).frame(r) for r in rots]
         out = [o + lr if k else o for o, lr, k in zip(out, lamp_r, on)]
-        truth.update(on=on, lamp_direction=d, lamp_irradiance=p)
+        # The lamp's energy as the frames hold it, not the p asked of add_disc: the disc's
+        # pixel-centre raster differs from its cap by a few %, and the resampled cap shows
+        # that difference (studio at 1024×512: +3 %), a step the floor must not take.
+        om_out = pixel_solid_angles("latlong", w, h)[:, None]
+        held = float(np.mean([((lr.astype(np.float64) @ LUMINANCE_REC709) * om_out).sum() for lr in lamp_r]))
+        truth.update(on=on, lamp_direction=d, lamp_irradiance=held, lamp_requested_irradiance=p)
     elif kind == "exposure":
         g = np.ones(frames)
         for start in sorted(rng.choice(np.arange(4, frames - 4), 2, replace=False)):
