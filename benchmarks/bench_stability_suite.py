@@ -6,6 +6,11 @@ each against its floor computed in the same run. Writes docs/benchmarks/stabilit
 (chart: flicker against the floor, per HDRI and kind). Failing cases print their seed.
 
   python benchmarks/bench_stability_suite.py [--frames 24] [--n 64] [--seeds 1] [--maps 8] [--jobs 1]
+                                            [--large-factor 1] [--large-maps 2]
+
+Every case runs at 256×128; --large-maps maps per kind (a different pair for each kind, so
+every HDRI appears) run again at 1024/--large-factor wide (default 1024×512, the size of a
+live probe), where failures that only a larger map shows are found (0 skips the large cases).
 
 --jobs runs cases in that many processes (each case is single-threaded; results are the same).
 Where N changes, the motion bound counts the transport the change itself needs
@@ -71,15 +76,21 @@ def _case(job):
 
 def kind_summary(rows):
     """Lines of the per-kind table: cases meeting every bound and each bound, of the kind's."""
-    out = ["| kind | all bounds | flicker ≤ 1.5× floor | motion | no blink | shadow | median flicker ÷ floor |",
-           "|---|---|---|---|---|---|---|"]
-    for kind in dict.fromkeys(r["kind"] for r in rows):
-        sel = [r for r in rows if r["kind"] == kind]
+    out = ["| kind | size | all bounds | flicker ≤ 1.5× floor | motion | no blink | shadow | median flicker ÷ floor |",
+           "|---|---|---|---|---|---|---|---|"]
+    for kind, size in dict.fromkeys((r["kind"], r.get("size", "")) for r in rows):
+        sel = [r for r in rows if r["kind"] == kind and r.get("size", "") == size]
         met = {b: sum(r["pass"][b] for r in sel) for b in ("flicker", "motion", "blinks", "shadow")}
         med = float(np.median([r["flicker_pct"] / max(r["floor_flicker_pct"], 1e-12) for r in sel]))
-        out.append(f"| {kind} | {sum(all(r['pass'].values()) for r in sel)}/{len(sel)} | {met['flicker']} | "
+        out.append(f"| {kind} | {size} | {sum(all(r['pass'].values()) for r in sel)}/{len(sel)} | {met['flicker']} | "
                    f"{met['motion']} | {met['blinks']} | {met['shadow']} | {med:.2f} |")
     return out
+
+
+def large_maps(kind_index, count, maps):
+    """The maps a kind runs on at the large size: ``count`` consecutive ones starting at
+    count × kind_index, so the kinds between them cover every HDRI."""
+    return [maps[(count * kind_index + j) % len(maps)] for j in range(min(count, len(maps)))]
 
 
 def main():
@@ -93,11 +104,21 @@ def main():
     ap.add_argument("--oversample", type=int, default=4, help="turns interpolated at this × the output size")
     ap.add_argument("--shadow-every", type=int, default=4)
     ap.add_argument("--jobs", type=int, default=1, help="processes running cases at once")
+    ap.add_argument("--large-factor", type=int, default=1, help="the large size: 1024/this wide")
+    ap.add_argument("--large-maps", type=int, default=2, help="maps per kind run at the large size (0: none)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     kw = dict(n=args.n, frames=args.frames, shadow_every=args.shadow_every, grid=16, oversample=args.oversample)
-    jobs = [(kind, m, seed, kw) for kind in args.kinds.split(",") for m in BUNDLED_HDRIS[: args.maps]
+    kinds = args.kinds.split(",")
+    maps = BUNDLED_HDRIS[: args.maps]
+    jobs = [(kind, m, seed, kw) for kind in kinds for m in maps
             for seed in make_seeds(args.seeds, base_seed=zlib.crc32(f"{kind}:{m}".encode()))]
+    n_base = len(jobs)
+    big = dict(kw, factor=args.large_factor)
+    if args.large_maps > 0 and args.large_factor != 4:
+        # The same seeds as at 256×128: the same motion, only the size differs.
+        jobs += [(kind, m, seed, big) for i, kind in enumerate(kinds) for m in large_maps(i, args.large_maps, maps)
+                 for seed in make_seeds(args.seeds, base_seed=zlib.crc32(f"{kind}:{m}".encode()))]
     rows = []
     with concurrent.futures.ProcessPoolExecutor(max(args.jobs, 1)) as pool:
         for r in pool.map(_case, jobs):
@@ -109,16 +130,18 @@ def main():
     with open(os.path.join(args.out, "stability_suite.json"), "w") as f:
         json.dump(doc, f, indent=1, default=lambda o: o.tolist() if hasattr(o, "tolist") else float(o))
     lines = ["# Randomized stability suite", "",
-             f"Machine: {doc['machine']}. N = {args.n}, {args.frames} frames, 256×128 (turns interpolated at "
-             f"{args.oversample}× and box-reduced), shadow every {args.shadow_every} frames on a 16×16 grid, "
+             f"Machine: {doc['machine']}. N = {args.n}, {args.frames} frames, 256×128 and, for "
+             f"{args.large_maps} maps a kind, {1024 // args.large_factor}×{512 // args.large_factor} "
+             f"(same seeds; turns interpolated at ≥ {args.oversample}× the output and ≥ 2× the base map, "
+             f"box-reduced), shadow every {args.shadow_every} frames on a 16×16 grid, "
              "TemporalSampler defaults. "
              "Written by benchmarks/bench_stability_suite.py (vem_eval/stability_suite.py: floor and bounds); "
              "chart stability_suite.png. Rerun a case: run_case(kind, map, seed). Motion where N changes "
              "(n_change): our motion ÷ (the map's own + the transport the change needs, "
              "stability_suite.change_transport); beside it the plain ratio to the map's own and median cut's "
              "(re-split every frame) in the same run.", ""] + kind_summary(rows) + ["",
-             "| kind | map | seed | interp. | px/frame | flicker % | floor % | ratio | motion/map | largest step ° | "
-             "blinks | shadow % max | static % max | shadow/static | fails |", "|" + "---|" * 15]
+             "| kind | map | size | seed | interp. | px/frame | flicker % | floor % | ratio | motion/map | largest step ° | "
+             "blinks | shadow % max | static % max | shadow/static | fails |", "|" + "---|" * 16]
     for r in rows:
         bad = ",".join(k for k, v in r["pass"].items() if not v) or "–"
         mo = "–" if r["motion_ratio"] is None else f"{r['motion_ratio']:.3f}"
@@ -126,16 +149,17 @@ def main():
             mc = r.get("median_cut_motion_ratio")
             mo += (f" (plain {r['plain_motion_ratio']:.2f}, median cut "
                    f"{'–' if mc is None else format(mc, '.2f')}; change {r['change_transport_deg']:.1f}°)")
-        lines.append(f"| {r['kind']} | {r['map']} | {r['seed']} | {r['interpolation']} | {r['px_per_frame']:.2f} | "
+        lines.append(f"| {r['kind']} | {r['map']} | {r.get('size', '')} | {r['seed']} | {r['interpolation']} | {r['px_per_frame']:.2f} | "
                      f"{r['flicker_pct']:.4f} | {r['floor_flicker_pct']:.4f} | "
                      f"{r['flicker_pct'] / max(r['floor_flicker_pct'], 1e-12):.2f} | {mo} | {r['largest_step_deg']:.2f} | "
                      f"{r['blinks']} | {np.max(r['shadow_pct']):.3f} | {np.max(r['static_shadow_pct']):.3f} | "
                      f"{r['shadow_ratio_max']:.3f} | {bad} |")
-    npass = sum(all(r["pass"].values()) for r in rows)
-    lines += ["", f"{npass} of {len(rows)} cases meet every bound; {doc['seconds']:.0f} s in all.", ""]
+    tally = [f"{sum(all(r['pass'].values()) for r in sel)} of {len(sel)} cases at {size}"
+             for size in dict.fromkeys(r["size"] for r in rows) for sel in [[r for r in rows if r["size"] == size]]]
+    lines += ["", f"{'; '.join(tally)} meet every bound (chart: 256×128); {doc['seconds']:.0f} s in all.", ""]
     with open(os.path.join(args.out, "stability_suite.md"), "w") as f:
         f.write("\n".join(lines))
-    chart(rows, os.path.join(args.out, "stability_suite.png"))
+    chart(rows[:n_base], os.path.join(args.out, "stability_suite.png"))
     print("\n".join(lines[-2:]))
 
 

@@ -108,7 +108,9 @@ def run_case(kind, name, seed, n=64, frames=32, shadow_every=4, pipeline=None, g
     d = int(round(p.delay_frames))
     est_kw = {k: v for k, v in pipeline.items() if k in ("estimator", "tracked_options", "layout")}
     fl = floor_stream(seq, int(ns[0]), **est_kw)
-    res = {"kind": kind, "map": name, "seed": seed, "n": int(n), "interpolation": seq.truth["interpolation"],
+    h, w = seq.frames[0].shape[:2]
+    res = {"kind": kind, "map": name, "seed": seed, "n": int(n), "size": f"{w}×{h}",
+           "interpolation": seq.truth["interpolation"],
            "px_per_frame": float(seq.truth["px_per_frame"]), "delay": d,
            "flicker_pct": 100 * sm.irradiance_flicker(st, ex, nrm, d),
            "floor_flicker_pct": 100 * sm.irradiance_flicker(fl, ex, nrm, 0)}
@@ -149,7 +151,7 @@ def describe(r):
     """One line per case, with its seed (to rerun a failure: run_case(kind, map, seed))."""
     bad = [k for k, v in r["pass"].items() if not v]
     mo = "–" if r["motion_ratio"] is None else f"{r['motion_ratio']:.3f}"
-    return (f"{r['kind']:8s} {r['map']:9s} seed {r['seed']:>10d} {r['interpolation']:8s} "
+    return (f"{r['kind']:8s} {r['map']:9s} {r.get('size', '')} seed {r['seed']:>10d} {r['interpolation']:8s} "
             f"{r['px_per_frame']:.2f}px/f flicker {r['flicker_pct']:.4f}% (floor {r['floor_flicker_pct']:.4f}%) "
             f"motion {mo} step {r['largest_step_deg']:.2f}° blinks {r['blinks']} shadow/static "
             f"{r['shadow_ratio_max']:.3f} {'ok' if not bad else 'FAIL ' + ','.join(bad)}")

@@ -13,15 +13,17 @@ def energy(rgb):
     return float(((rgb.astype(np.float64) @ LUMINANCE_REC709) * pixel_solid_angles("latlong", w, h)[:, None]).sum())
 
 
+@pytest.mark.parametrize("factor", [4, 1])
 @pytest.mark.parametrize("name", ["night", "interior"])
-def test_a_full_size_tilted_turn_keeps_the_map_energy(name):
+def test_a_tilted_turn_keeps_the_map_energy_at_every_size(name, factor):
     """A tilted turn point-sampled off the rows changes a compact lamp's energy by the rows'
-    solid-angle ratio (night, interior: 2.4 % between frames at 1024×512); integrated over
-    4×4 samples a pixel, as at the smaller sizes, it stays within 0.3 %."""
-    seq = random_sequence("pan", name, 1, frames=3, factor=1, axis=(1.0, 0.3, 0.2), px_per_frame=0.7)
-    assert seq.frames[0].shape == (512, 1024, 3)
+    solid-angle ratio (night, interior: 2.4 % between frames at 1024×512), and a grid no finer
+    than the base sums the lamp's interpolant only roughly (1.4–2.7 % at 256×128 from a grid
+    of the base's size); integrated over samples finer than both it stays within 0.5 %."""
+    seq = random_sequence("pan", name, 1, frames=3, factor=factor, axis=(1.0, 0.3, 0.2), px_per_frame=0.7)
+    assert seq.frames[0].shape == (512 // factor, 1024 // factor, 3)
     e = np.array([energy(f) for f in seq.frames])
-    assert e.max() / e.min() - 1 < 3e-3, f"{name}: {e}"
+    assert e.max() / e.min() - 1 < 5e-3, f"{name} at 1/{factor}: {e}"
 
 
 @pytest.mark.parametrize("seed,factor", [(2, 4), (9, 4), (31, 4), (2, 2)])

@@ -54,7 +54,12 @@ class Resampler:
     rows changes a sub-pixel source's energy by the ratio of the rows' solid angles (a lamp
     near a pole doubles or halves), which no camera does; at 4× the output resolution that
     error is a sixteenth as large, while the output's peak pixels still change by up to 2× as
-    a source slides across them. Azimuth turns keep every row and are exact at reduce 1."""
+    a source slides across them. Azimuth turns keep every row and are exact at reduce 1.
+    The grid must also be finer than the base: the interpolant of a lamp a few base pixels
+    wide, read once per base pixel along rows the turn has bent, sums to its energy only
+    roughly (interior at 256×128 from the 1024×512 base, a 4× grid: 1–2 % a frame, an
+    irradiance flicker of 3.7 % in the map itself; 2 samples a base pixel: ≤ 0.3 %), so
+    random_sequence reads every base pixel at least twice each way."""
 
     def __init__(self, base, interpolation="bilinear", reduce=1, size=None):
         self.reduce = int(reduce)
@@ -109,7 +114,7 @@ def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n
                     axis=None, px_per_frame=None):
     """One seeded sequence of ``kind`` (KINDS) on bundled map ``name``, 1024/factor wide;
     interpolation None picks bilinear or bicubic from the seed; the turn is interpolated at
-    ``oversample`` × the output resolution (Resampler); ``axis`` / ``px_per_frame`` fix the
+    ``oversample`` × the output resolution and at least twice the base's (Resampler); ``axis`` / ``px_per_frame`` fix the
     pan's axis and rate instead of drawing them. Output 1024/factor × 512/factor at any
     factor: where the base is no larger than the grid, the grid reads it between pixels. truth: 'kind', 'seed', 'interpolation',
     'gain' (T,) exposure gain, 'px_per_frame', and per kind what its floor needs."""
@@ -121,6 +126,7 @@ def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n
     base = _base(name, max(factor // over, 1))
     full = _base(name, 1).shape
     h, w = full[0] // factor, full[1] // factor
+    over = max(over, -(-2 * base.shape[1] // w))      # ≥ 2 samples a base pixel (Resampler)
     truth = {"kind": kind, "seed": seed, "interpolation": interpolation, "map": name,
              "gain": np.ones(frames)}
     rate = float(rng.uniform(0.1, 3.0)) if kind == "pan" else float(rng.uniform(0.1, 0.6))
