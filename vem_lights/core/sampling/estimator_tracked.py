@@ -67,6 +67,9 @@ DEFAULT_SOURCE_ID_BASE = 4095
 DEFAULT_COLD_ITERATIONS = 64
 DEFAULT_CHANGE_ITERATIONS = 16
 DEFAULT_RESIDUAL_GAIN = 0.5
+SETTLE_PX = 0.005          # the cold start settles until a Lloyd step moves no light more (pixels)
+SETTLE_CHUNK = 4
+SETTLE_MAX_ITERATIONS = 256
 PREDICT_FROM_PX = 0.4
 PREDICT_FULL_PX = 0.8
 SUN_CONES = ("moments", "region")
@@ -248,6 +251,25 @@ class TrackedCellEstimator:
         from .sampler import sample_lights
         return sample_lights(rgb, m, self.layout, estimator="cell", iterations=self.cold_iterations,
                              sanitize=self.sanitize).directions
+
+    @staticmethod
+    def _settle(run, dirs, field):
+        """Lloyd steps after the cold start until no light moves more than SETTLE_PX of a
+        pixel in a step (at most SETTLE_MAX_ITERATIONS): the cold start's fixed count leaves
+        cells that still converge by 0.1–0.2° a frame (sunrise at 1024×512, N = 64), as much
+        as a slow pan turns the map, and the damped tracking spreads that drift over seconds."""
+        if len(dirs) <= 1 or field.omega.size == 0:
+            return dirs
+        tol = SETTLE_PX * np.sqrt(float(field.omega.sum()) / field.omega.size)
+        done = 0
+        while done < SETTLE_MAX_ITERATIONS:
+            nxt = run(dirs, SETTLE_CHUNK)[0]
+            done += SETTLE_CHUNK
+            move = float(np.max(np.arccos(np.clip(np.sum(nxt * dirs, axis=1), -1.0, 1.0))))
+            dirs = nxt
+            if move <= tol * SETTLE_CHUNK:
+                break
+        return dirs
 
     def _track_sources(self, src, n):
         """Ids for this frame's sources: nearest previous source within half a spacing keeps
@@ -431,7 +453,7 @@ class TrackedCellEstimator:
         fresh = 0              # old sets made this frame (already relaxed)
         if prev is None or len(prev) == 0:
             self._old_dirs, self._old_weights = [], np.zeros(0)
-            result = run(self._cold_start(sky(), m), self.iterations)
+            result = run(self._settle(run, self._cold_start(sky(), m), f), self.iterations)
         elif len(prev) != m:   # relax the old set alone; the changed set is measured below
             dirs = relax(prev, main=True)[0] if self.iterations else prev.copy()
             if self.fade_frames > 1 and self.warm:
