@@ -106,19 +106,24 @@ def main():
     ap.add_argument("--jobs", type=int, default=1, help="processes running cases at once")
     ap.add_argument("--large-factor", type=int, default=1, help="the large size: 1024/this wide")
     ap.add_argument("--large-maps", type=int, default=2, help="maps per kind run at the large size (0: none)")
+    ap.add_argument("--large-only", action="store_true", help="only the large cases (written as stability_suite_large.*)")
+    ap.add_argument("--first-seed", type=int, default=0,
+                    help="skip each case's first seeds (--seeds 2 --first-seed 1: only seeds never committed)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     kw = dict(n=args.n, frames=args.frames, shadow_every=args.shadow_every, grid=16, oversample=args.oversample)
     kinds = args.kinds.split(",")
     maps = BUNDLED_HDRIS[: args.maps]
     jobs = [(kind, m, seed, kw) for kind in kinds for m in maps
-            for seed in make_seeds(args.seeds, base_seed=zlib.crc32(f"{kind}:{m}".encode()))]
+            for seed in make_seeds(args.seeds, base_seed=zlib.crc32(f"{kind}:{m}".encode()))[args.first_seed:]]
+    if args.large_only:
+        jobs = []
     n_base = len(jobs)
     big = dict(kw, factor=args.large_factor)
     if args.large_maps > 0 and args.large_factor != 4:
         # The same seeds as at 256×128: the same motion, only the size differs.
         jobs += [(kind, m, seed, big) for i, kind in enumerate(kinds) for m in large_maps(i, args.large_maps, maps)
-                 for seed in make_seeds(args.seeds, base_seed=zlib.crc32(f"{kind}:{m}".encode()))]
+                 for seed in make_seeds(args.seeds, base_seed=zlib.crc32(f"{kind}:{m}".encode()))[args.first_seed:]]
     rows = []
     with concurrent.futures.ProcessPoolExecutor(max(args.jobs, 1)) as pool:
         for r in pool.map(_case, jobs):
@@ -127,12 +132,13 @@ def main():
     doc = {"machine": f"{machine()}, {cpu()}", "jobs": args.jobs, "frames": args.frames, "n": args.n,
            "seconds": time.perf_counter() - t0, "cases": rows}
     os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "stability_suite.json"), "w") as f:
+    stem = "stability_suite_large" if args.large_only else "stability_suite"
+    with open(os.path.join(args.out, f"{stem}.json"), "w") as f:
         json.dump(doc, f, indent=1, default=lambda o: o.tolist() if hasattr(o, "tolist") else float(o))
     lines = ["# Randomized stability suite", "",
-             f"Machine: {doc['machine']}. N = {args.n}, {args.frames} frames, 256×128 and, for "
-             f"{args.large_maps} maps a kind, {1024 // args.large_factor}×{512 // args.large_factor} "
-             f"(same seeds; turns interpolated at ≥ {args.oversample}× the output and ≥ 2× the base map, "
+             f"Machine: {doc['machine']}. N = {args.n}, {args.frames} frames, "
+             f"{' and '.join(dict.fromkeys(r['size'] for r in rows))} "
+             f"(the large size on {args.large_maps} maps a kind, same seeds; turns interpolated at ≥ {args.oversample}× the output and ≥ 2× the base map, "
              f"box-reduced), shadow every {args.shadow_every} frames on a 16×16 grid, "
              "TemporalSampler defaults. "
              "Written by benchmarks/bench_stability_suite.py (vem_eval/stability_suite.py: floor and bounds); "
@@ -157,9 +163,10 @@ def main():
     tally = [f"{sum(all(r['pass'].values()) for r in sel)} of {len(sel)} cases at {size}"
              for size in dict.fromkeys(r["size"] for r in rows) for sel in [[r for r in rows if r["size"] == size]]]
     lines += ["", f"{'; '.join(tally)} meet every bound (chart: 256×128); {doc['seconds']:.0f} s in all.", ""]
-    with open(os.path.join(args.out, "stability_suite.md"), "w") as f:
+    with open(os.path.join(args.out, f"{stem}.md"), "w") as f:
         f.write("\n".join(lines))
-    chart(rows[:n_base], os.path.join(args.out, "stability_suite.png"))
+    if n_base:
+        chart(rows[:n_base], os.path.join(args.out, f"{stem}.png"))
     print("\n".join(lines[-2:]))
 
 
