@@ -1,15 +1,19 @@
 """Builds vem_native as one cp311-abi3 wheel (CPython stable ABI, Python >= 3.11)."""
 import glob
 import os
+import re
 
 from setuptools import Extension, setup
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+# The package version is the library's (vem.h), the one vem_lights.core.native checks at load.
+with open(os.path.join(HERE, "include", "vem.h"), encoding="utf-8") as _f:
+    VERSION = re.search(r'#define VEM_VERSION_STRING "([^"]+)"', _f.read()).group(1)
 SOURCES = sorted(glob.glob(os.path.join("src", "*.c"))) + sorted(glob.glob(os.path.join("python", "*.c")))
 
 setup(
     name="vem_native",
-    version="0.2.0",
+    version=VERSION,
     description="Native core of vem-lights: environment-map sampling and temporal filtering.",
     ext_modules=[
         Extension(
