@@ -8,6 +8,11 @@ import sys
 
 from conftest import ROOT, run_py
 
+def native_version():
+    from vem_lights.core import native
+    return native.NATIVE_VERSION
+
+
 BLOCK = "import sys; sys.modules['vem_native'] = None\n"  # makes `import vem_native` fail
 
 # The core's suites that go through the public API (the native routines' own tests, which
@@ -96,4 +101,5 @@ def test_panel_names_the_native_backend():
             "print(native.backend(), native.status())\n")
     r = run_py(["-c", code], timeout=300)
     assert r.returncode == 0, r.stderr
-    assert "c-extension" in r.stdout and "native core 0.2.0 (CPython extension)" in r.stdout
+    want = "native core %d.%d." % native_version()
+    assert "c-extension" in r.stdout and want in r.stdout and "(CPython extension)" in r.stdout
