@@ -548,9 +548,11 @@ VEM_API vem_result vem_cells_step_frame(vem_cells *cells, const vem_cells_frame 
  * vem_cells_step_map for a map the cells share with compact sources: each pixel holds a share
  * held[i] (P doubles in [0, 1], or NULL for none) for the sources, and the cells see
  * float(rgb · (1 − held)) · Ω — the float32 map numpy's rgb * (1 − held) gives, bit for bit.
- * same_frame nonzero says rgb, mask and held are exactly those of the previous successful call
- * on this context, also through this function (the damping's second step on the same frame):
- * the per-tile sums of that read are reused, not read again. Errors as vem_cells_step_map; a
+ * same_frame nonzero says rgb, mask and held are exactly those of the previous call on this
+ * context, also through this function (the damping's second step on the same frame): the
+ * per-tile sums of that call's read are reused, not read again; where it made none (it was
+ * refused before reading, or a vem_cells_step / _map / _frame call came between) the map is
+ * read now; a refused same_frame call keeps the read. Errors as vem_cells_step_map; a
  * held share outside [0, 1] is VEM_ERR_ARGUMENT (NaN: VEM_ERR_NONFINITE) at its pixel.
  */
 typedef struct vem_cells_map {

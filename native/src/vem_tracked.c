@@ -95,7 +95,8 @@ struct vem_cells {
     int cache_soft;
     /* The frame being stepped when it is a float map (vem_cells_step_map / _shared): its pixels'
      * values are read from it where a tile is split between cells instead of being stored per
-     * slot; valid during one call. map_sums: tsum holds the sums of the last map loaded. */
+     * slot; valid during one call. map_sums: tsum holds the sums of the map the last call, a
+     * vem_cells_step_shared, read (0 after any other call or one not declared the same frame). */
     const float *map_rgb;
     const uint8_t *map_mask;
     const double *map_held;
@@ -807,6 +808,7 @@ vem_result vem_cells_step(vem_cells *c, const double *rgb_w, const double *dirs_
                               dirs_out, rgb_out, solid_out, spread_out, &bl, &bp);
     if (bad_light) *bad_light = index_of32(bl);
     if (bad_pixel) *bad_pixel = index_of64(bp);
+    if (c) c->map_sums = 0;   /* only a vem_cells_step_shared read is reused */
     return r;
 }
 
@@ -821,6 +823,7 @@ vem_result vem_cells_step_map(vem_cells *c, const float *rgb, const uint8_t *mas
                               dirs_out, rgb_out, solid_out, spread_out, &bl, &bp);
     if (bad_light) *bad_light = index_of32(bl);
     if (bad_pixel) *bad_pixel = index_of64(bp);
+    if (c) c->map_sums = 0;   /* only a vem_cells_step_shared read is reused */
     return r;
 }
 
@@ -830,6 +833,7 @@ vem_result vem_cells_step_frame(vem_cells *c, const vem_cells_frame *frame, cons
 {
     if (bad_light) *bad_light = VEM_NO_INDEX;
     if (bad_pixel) *bad_pixel = VEM_NO_INDEX;
+    if (c) c->map_sums = 0;
     if (!frame || frame->struct_size != sizeof(vem_cells_frame) || !frame->rgb_w) return VEM_ERR_ARGUMENT;
     const size_t stride = frame->stride ? frame->stride : 3;
     if (m > VEM_CELLS_MAX_LIGHTS || frame->iterations > VEM_CELLS_MAX_ITERATIONS || stride < 3)
@@ -841,6 +845,7 @@ vem_result vem_cells_step_frame(vem_cells *c, const vem_cells_frame *frame, cons
                               spread_out, &bl, &bp);
     if (bad_light) *bad_light = index_of32(bl);
     if (bad_pixel) *bad_pixel = index_of64(bp);
+    if (c) c->map_sums = 0;   /* only a vem_cells_step_shared read is reused */
     return r;
 }
 
@@ -850,6 +855,10 @@ vem_result vem_cells_step_shared(vem_cells *c, const vem_cells_map *map, const d
 {
     if (bad_light) *bad_light = VEM_NO_INDEX;
     if (bad_pixel) *bad_pixel = VEM_NO_INDEX;
+    /* A call not declared the same frame ends the reuse, refused or not: a later same_frame then
+     * names this call's map, which may not have been read. */
+    const int same = map && map->struct_size == sizeof(vem_cells_map) && map->same_frame;
+    if (c && !same) c->map_sums = 0;
     if (!map || map->struct_size != sizeof(vem_cells_map) || !map->rgb) return VEM_ERR_ARGUMENT;
     if (m > VEM_CELLS_MAX_LIGHTS || map->iterations > VEM_CELLS_MAX_ITERATIONS) return VEM_ERR_ARGUMENT;
     uint32_t bl = UINT32_MAX;

@@ -457,6 +457,40 @@ static void test_step_shared(void)
     }
 }
 
+/* same_frame reuses only the read of the call just before, through vem_cells_step_shared: after
+ * a refused call on another map (no read made), or a vem_cells_step_map between, the map it
+ * names is read, so the step equals vem_cells_step_map on it. */
+static void test_same_frame_after_refusal(void)
+{
+    field f = make_field(40, 20, 0);
+    const size_t n = (size_t)f.w * f.h;
+    float *x = malloc(sizeof(float) * 3 * n), *y = malloc(sizeof(float) * 3 * n);
+    for (size_t i = 0; i < 3 * n; ++i) { x[i] = (float)(pow(urand(), 8) * 50); y[i] = (float)(pow(urand(), 8) * 50); }
+    const uint32_t m = 6;
+    double L[3 * 6], o1[8 * 6], o2[8 * 6];
+    for (uint32_t j = 0; j < m; ++j) random_unit(L + 3 * j);
+    for (int between = 0; between < 2; ++between) {
+        vem_cells *a = NULL, *b = NULL;
+        CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), f.w, f.h, f.pix, f.size, f.omega, m}, &a, NULL) == VEM_OK);
+        CHECK(vem_cells_alloc(&(vem_cells_options){sizeof(vem_cells_options), f.w, f.h, f.pix, f.size, f.omega, m}, &b, NULL) == VEM_OK);
+        const vem_cells_map mx = {sizeof mx, x, NULL, NULL, 1, 1, 0};
+        CHECK(vem_cells_step_shared(a, &mx, L, m, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_OK);
+        if (between) {   /* a step on y between: its read is not one same_frame may reuse */
+            CHECK(vem_cells_step_map(a, y, NULL, L, m, 1, 1, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_OK);
+        } else {         /* refused (no lights) before reading y */
+            const vem_cells_map my = {sizeof my, y, NULL, NULL, 1, 1, 0};
+            CHECK(vem_cells_step_shared(a, &my, L, 0, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_ERR_ARGUMENT);
+        }
+        const float *again = between ? x : y;
+        const vem_cells_map ms = {sizeof ms, again, NULL, NULL, 1, 1, 1};
+        CHECK(vem_cells_step_shared(a, &ms, L, m, o1, o1 + 3 * m, o1 + 6 * m, o1 + 7 * m, NULL, NULL) == VEM_OK);
+        CHECK(vem_cells_step_map(b, again, NULL, L, m, 1, 1, o2, o2 + 3 * m, o2 + 6 * m, o2 + 7 * m, NULL, NULL) == VEM_OK);
+        CHECK(memcmp(o1, o2, sizeof(double) * 8 * m) == 0);
+        vem_cells_free(a); vem_cells_free(b);
+    }
+    free(x); free(y); free_field(&f);
+}
+
 /* The AVX2 and generic cells give the same bits: assignment, step, step_map and step_shared
  * over tracked frames, on seeded random fields (lat-long, polar, scattered), maps and light
  * counts; skipped (said so) without AVX2. */
@@ -531,6 +565,7 @@ int main(void)
     test_tracking_reuse();
     test_step_map();
     test_step_shared();
+    test_same_frame_after_refusal();
     test_simd_builds();
     return check_summary("test_tracked");
 }
