@@ -177,7 +177,8 @@ def main():
     if args.quick:
         maps = {MAPS[0]: maps[MAPS[0]]}
     reps = 5 if args.quick else 25
-    res = {"cpu": c, "warp": warp_speed(mod, maps, reps), "frame": frame_speed(mod, maps, reps * 4)}
+    # The warp's calls are short and L2-bound: more repeats find the runs a shared core leaves alone.
+    res = {"cpu": c, "warp": warp_speed(mod, maps, reps * 3), "frame": frame_speed(mod, maps, reps * 4)}
     if not args.quick:
         write(res)
 
