@@ -96,13 +96,19 @@ struct vem_cells {
     /* The frame being stepped when it is a float map (vem_cells_step_map / _shared): its pixels'
      * values are read from it where a tile is split between cells instead of being stored per
      * slot; valid during one call. map_sums: tsum (and, for rgb_w, the per-slot values) hold the
-     * read of the last map loaded, map_src (its rgb or rgb_w). */
+     * read the last call made — MAP_FLOAT by vem_cells_step_shared, MAP_FRAME by
+     * vem_cells_step_frame — of map_src (its rgb or rgb_w) with map_moment and map_stride; 0
+     * after any other call or one not declared the same frame. */
     const float *map_rgb;
     const uint8_t *map_mask;
     const double *map_held;
     int map_sums;
     const void *map_src;
+    const double *map_moment;
+    size_t map_stride;
 };
+
+enum { MAP_NONE = 0, MAP_FLOAT = 1, MAP_FRAME = 2 };
 
 static int unit_ok(double x, double y, double z)
 {
@@ -731,12 +737,14 @@ static vem_result step(vem_cells *c, const double *rgb_w, const float *rgb, cons
         return VEM_ERR_ARGUMENT;
     /* The same float map again (the caller's word): its tile sums stand. */
     const void *src = rgb ? (const void *)rgb : (const void *)rgb_w;
-    if (!(same_frame && c->map_sums && c->map_src == src)) {
-        c->map_sums = 0;
+    const int kind = rgb ? MAP_FLOAT : MAP_FRAME;
+    if (!(same_frame && c->map_sums == kind && c->map_src == src && c->map_moment == moment &&
+          c->map_stride == stride)) {
+        c->map_sums = MAP_NONE;
         if (load_frame(c, rgb_w, rgb, mask, held, moment, stride))
             return first_bad(c, rgb_w, rgb, mask, held, moment, stride, bad_pixel);
-        c->map_sums = 1;
-        c->map_src = src;
+        c->map_sums = kind;
+        c->map_src = src; c->map_moment = moment; c->map_stride = stride;
     }
     c->map_rgb = rgb; c->map_mask = mask; c->map_held = held;
     double *d = c->work;
@@ -811,6 +819,7 @@ vem_result vem_cells_step(vem_cells *c, const double *rgb_w, const double *dirs_
                               dirs_out, rgb_out, solid_out, spread_out, &bl, &bp);
     if (bad_light) *bad_light = index_of32(bl);
     if (bad_pixel) *bad_pixel = index_of64(bp);
+    if (c) c->map_sums = 0;   /* only a vem_cells_step_shared or _step_frame read is reused */
     return r;
 }
 
@@ -825,6 +834,7 @@ vem_result vem_cells_step_map(vem_cells *c, const float *rgb, const uint8_t *mas
                               dirs_out, rgb_out, solid_out, spread_out, &bl, &bp);
     if (bad_light) *bad_light = index_of32(bl);
     if (bad_pixel) *bad_pixel = index_of64(bp);
+    if (c) c->map_sums = 0;   /* only a vem_cells_step_shared or _step_frame read is reused */
     return r;
 }
 
@@ -834,6 +844,9 @@ vem_result vem_cells_step_frame(vem_cells *c, const vem_cells_frame *frame, cons
 {
     if (bad_light) *bad_light = VEM_NO_INDEX;
     if (bad_pixel) *bad_pixel = VEM_NO_INDEX;
+    /* As vem_cells_step_shared: a call not declared the same frame ends the reuse. */
+    const int same = frame && frame->struct_size == sizeof(vem_cells_frame) && frame->same_frame;
+    if (c && !same) c->map_sums = 0;
     if (!frame || frame->struct_size != sizeof(vem_cells_frame) || !frame->rgb_w) return VEM_ERR_ARGUMENT;
     const size_t stride = frame->stride ? frame->stride : 3;
     if (m > VEM_CELLS_MAX_LIGHTS || frame->iterations > VEM_CELLS_MAX_ITERATIONS || stride < 3)
@@ -854,6 +867,10 @@ vem_result vem_cells_step_shared(vem_cells *c, const vem_cells_map *map, const d
 {
     if (bad_light) *bad_light = VEM_NO_INDEX;
     if (bad_pixel) *bad_pixel = VEM_NO_INDEX;
+    /* A call not declared the same frame ends the reuse, refused or not: a later same_frame then
+     * names this call's map, which may not have been read. */
+    const int same = map && map->struct_size == sizeof(vem_cells_map) && map->same_frame;
+    if (c && !same) c->map_sums = 0;
     if (!map || map->struct_size != sizeof(vem_cells_map) || !map->rgb) return VEM_ERR_ARGUMENT;
     if (m > VEM_CELLS_MAX_LIGHTS || map->iterations > VEM_CELLS_MAX_ITERATIONS) return VEM_ERR_ARGUMENT;
     uint32_t bl = UINT32_MAX;
