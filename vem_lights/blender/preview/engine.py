@@ -15,7 +15,7 @@ import numpy as np
 from ...core.envmap import LUMINANCE_REC709
 from ...core.preview import tonemap as tm
 from ...core.preview.frame_budget import cut_lamps, stats_for, stats_key
-from ...core.preview.light_sets import build_tables, lamp_sets
+from ...core.preview.light_sets import build_tables, lamp_sets, lights_drawn
 from . import extract
 from .gpu_renderer import PreviewRenderer, read
 from .properties import to_settings
@@ -29,7 +29,8 @@ def draw_hdr(renderer, pscene, lamps, settings, stats=None, background=None):
 
     lamps: light_sets.Lamps; background: what shows behind the geometry (engine background_of).
     With stats (frame_budget.PreviewFrameStats) the frame is timed and recorded there, and with
-    the frame budget on it draws only the first stats.limit lights, each as its cell's Sun (cut_lamps).
+    the frame budget on it draws only the first stats.limit lights, each as its cell's Sun (cut_lamps),
+    and splits wide lamps into no more than that many lights in all.
     Counted in the time: the cut, light sets and region tables (numpy), their upload, the shadow
     atlas, the illumination pass and the wait for the GPU to finish it (renderer.finish). Not
     counted: scene extraction and mesh upload (only when the scene changes), tone mapping, the
@@ -41,7 +42,9 @@ def draw_hdr(renderer, pscene, lamps, settings, stats=None, background=None):
         limit = stats.limit
     t0 = time.perf_counter()
     drawn, scale = cut_lamps(lamps, limit)
-    sets = lamp_sets(drawn, settings.high_count, settings.shadow_count, settings.shadow_fallback)
+    # The limit counts lights drawn, the parts of split wide lamps included (lights_drawn).
+    sets = lamp_sets(drawn, settings.high_count, settings.shadow_count, settings.shadow_fallback,
+                     settings.split_angle, limit)
     tables = build_tables(sets, settings)
     tex = renderer.illumination_pass(pscene, sets, tables, settings, pscene.width, pscene.height,
                                      background)
@@ -49,7 +52,9 @@ def draw_hdr(renderer, pscene, lamps, settings, stats=None, background=None):
         renderer.finish(tex)
         seconds = time.perf_counter() - t0
         lum = LUMINANCE_REC709
-        stats.record(seconds, len(drawn), len(lamps), len(sets.shadow_dirs),
+        total = len(sets.l_dirs) if limit is None else \
+            lights_drawn(lamps.angle, lamps.rgb, settings.high_count, settings.split_angle)
+        stats.record(seconds, len(sets.l_dirs), max(total, len(lamps)), len(sets.shadow_dirs),
                      float((np.asarray(drawn.rgb) @ lum).sum()) if len(drawn) else 0.0,
                      float((np.asarray(lamps.rgb) @ lum).sum()) if len(lamps) else 0.0, scale)
     return tex, sets

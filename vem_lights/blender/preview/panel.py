@@ -33,6 +33,7 @@ class VEM_PT_preview(bpy.types.Panel):
         col.prop(s, "shadow_count")
         col.prop(s, "shadow_fallback")
         col.prop(s, "soft_shadows")
+        col.prop(s, "split_angle")
         col.prop(s, "shadow_resolution")
         col.prop(s, "pcf_radius")
         col.prop(s, "bias_const")

@@ -33,6 +33,11 @@ class VEM_PG_preview(bpy.types.PropertyGroup):
     shadow_fallback: BoolProperty(name="Shadow Unmapped Lights", default=_D.shadow_fallback,
                                   description="Lights beyond K use the shadow map of the nearest mapped "
                                               "light (off: they light through occluders)")
+    split_angle: FloatProperty(name="Split Wide Lamps", default=_D.split_angle, subtype="ANGLE",
+                               min=0.0, max=math.radians(90.0),
+                               description="While there are fewer lamps than |H|, the widest are cut into "
+                                           "parts of about this angular radius, each with its own shadow "
+                                           "map (0: off)")
     bias_slope: FloatProperty(name="Slope Bias", default=_D.bias_slope, min=0.0, soft_max=8.0,
                               description="Depth bias per unit tan(incidence), texels")
     use_culling: BoolProperty(name="Angular Regions", default=_D.use_culling,

@@ -18,6 +18,8 @@ import functools
 
 import numpy as np
 
+from . import disc_parts as dp
+
 LUT_RES = 32
 ALBEDO_F0 = (0.04, 0.12, 0.36)
 MIN_ALPHA = 1e-2          # GGX α floor: a sharper lobe is a mirror the lights' discs alias in
@@ -122,31 +124,40 @@ def albedo_lookup(table, mu, alpha, f0):
 
 
 # A Sun's disc on the specular lobe: Cycles integrates the BSDF over the disc (uniform radiance
-# E/(π sin²a)); the preview splits a disc wider than the lobe into SUB_DISCS equal-area parts
-# (the centre and a ring of six) and widens D over each part's radius ρ: α'² = α² + WIDEN·tan²ρ
-# (a disc of angular radius ρ in l is one of ρ/2 in h, whose slope variance per axis is ρ²/16
-# against GGX's α²/4 near its peak: WIDEN = ¼).
-SUB_DISCS = 7
+# E/(π sin²a)). The preview cuts a disc wider than the lobe into the equal-area parts of
+# disc_parts (each the Sun of its part's moments) and widens D over each part's radius ρ:
+# α'² = α² + WIDEN·tan²ρ (a disc of angular radius ρ in l is one of ρ/2 in h, whose slope
+# variance per axis is ρ²/16 against GGX's α²/4 near its peak: WIDEN = ¼). The widening is a
+# second-order match, so a part resolves the lobe only while it is small against it:
+# WIDEN·tan²ρ ≤ RESOLVE·α² (the widened lobe at most 1.03× as wide). Rings are added until the
+# centre part resolves the lobe, at most MAX_RINGS (37 parts).
 WIDEN = 0.25
+RESOLVE = 0.0625
+MAX_RINGS = 3
+
+
+def disc_rings(sin2, alpha):
+    """Rings of the split of a disc (sin² of its angular radius) on a lobe of GGX α: 0 (the disc
+    as one part) when the disc resolves the lobe (WIDEN·tan²(radius) ≤ RESOLVE·α²), else the
+    fewest whose centre part does, at most MAX_RINGS."""
+    half = np.arcsin(np.sqrt(np.clip(sin2, 0.0, 1.0)))
+    a2 = alpha * alpha
+    for rings in range(MAX_RINGS + 1):
+        r = half if rings == 0 else dp.centre_radius(half, rings)
+        if WIDEN * np.tan(min(r, 1.5)) ** 2 <= RESOLVE * a2:
+            return rings
+    return MAX_RINGS
 
 
 def sub_discs(d, sin2, alpha):
-    """(directions (S, 3), tan²ρ) of the parts a Sun of direction d, sin²(angular radius) sin2
-    is split into on a lobe of GGX α: one part (the disc) unless WIDEN·tan²(radius) > α²."""
+    """(directions (S, 3), tan²ρ (S,), weights (S,)) of the parts a Sun of direction d,
+    sin²(angular radius) sin2 is split into on a lobe of GGX α (disc_rings); weights are the
+    parts' Strength fractions."""
     d = np.asarray(d, np.float64)
-    t2 = sin2 / max(1.0 - sin2, 1e-6)
-    if WIDEN * t2 <= alpha * alpha:
-        return d[None], t2
-    half = np.arctan(np.sqrt(t2))
-    rs = half / np.sqrt(SUB_DISCS)
-    rho = 0.5 * (rs + half)
-    up = np.array([0.0, 0.0, 1.0]) if abs(d[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    t = np.cross(d, up)
-    t /= np.linalg.norm(t)
-    b = np.cross(d, t)
-    ph = 2.0 * np.pi * np.arange(SUB_DISCS - 1) / (SUB_DISCS - 1)
-    ring = np.cos(rho) * d + np.sin(rho) * (np.cos(ph)[:, None] * t + np.sin(ph)[:, None] * b)
-    return np.concatenate([d[None], ring]), np.tan(rs) ** 2
+    rings = disc_rings(sin2, alpha)
+    half = float(np.arcsin(np.sqrt(np.clip(sin2, 0.0, 1.0))))
+    dirs, rad, w, _ = dp.parts(d, half, rings)
+    return dirs, np.tan(np.minimum(rad, 1.5)) ** 2 if rings else np.array([sin2 / max(1.0 - sin2, 1e-6)]), w
 
 
 def fresnel(ks, gloss, u):
@@ -163,25 +174,24 @@ def fresnel(ks, gloss, u):
 def spec_disc(n, v, d, sin2, ks, gloss):
     """(P, 3) specular reflection f·cos θ_l of a Sun of unit irradiance (direction d, sin² of its
     angular radius sin2) for points with normals n, view vectors v (P, 3) and materials ks,
-    gloss (P, 3): the mean over the disc's parts of F D' G₂ / (4 cos_v), D' widened over the
-    part, G₂ with the material's α; 0 where the part is below the horizon or v is."""
+    gloss (P, 3): Σ over the disc's parts (sub_discs) of weight × F D' G₂ / (4 cos_v), D'
+    widened over the part, G₂ with the material's α; 0 where the part is below the horizon or v is."""
     out = np.zeros((len(n), 3))
     cv = (n * v).sum(1)
     alpha = gloss[:, 0]
     for a in np.unique(alpha):
         sel = np.flatnonzero(alpha == a)
-        dirs, t2 = sub_discs(d, sin2, a)
+        dirs, t2, wt = sub_discs(d, sin2, a)
         a2 = a * a
-        a2w = min(a2 + WIDEN * t2, 1.0)
-        for l in dirs:
+        for l, tj, wj in zip(dirs, t2, wt):
+            a2w = min(a2 + WIDEN * tj, 1.0)
             cl = n[sel] @ l
             h = v[sel] + l
             h /= np.maximum(np.linalg.norm(h, axis=1, keepdims=True), 1e-30)
             g = 1.0 / (1.0 + smith_lambda(cl, a2) + smith_lambda(cv[sel], a2))
             val = ggx_d((n[sel] * h).sum(1), a2w) * g / (4.0 * np.maximum(cv[sel], 1e-6))
-            val = np.where((cl > 0) & (cv[sel] > 0), val, 0.0)
+            val = np.where((cl > 0) & (cv[sel] > 0), wj * val, 0.0)
             out[sel] += fresnel(ks[sel], gloss[sel], (v[sel] * h).sum(1)) * val[:, None]
-        out[sel] /= len(dirs)
     return out
 
 

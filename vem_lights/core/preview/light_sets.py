@@ -19,6 +19,7 @@ import numpy as np
 from ..envmap import LUMINANCE_REC709
 from ..sampling.estimator_tracked import DEFAULT_SOURCE_ID_BASE
 from ..sampling.sun_extraction import DEFAULT_LIGHTS_PER_SOURCE, DEFAULT_MAX_SOURCES
+from . import disc_parts as dp
 from . import regions as rg
 
 LUM = LUMINANCE_REC709
@@ -107,10 +108,10 @@ def cell_sun(directions, rgb, half, centres):
     return out_d, np.maximum(out_c, 0.0), np.minimum(np.sqrt(spread ** 2 + own2), np.pi / 2)
 
 
-def lamp_sets(lamps, high_count, shadow_count, fallback=True):
+def lamp_sets(lamps, high_count, shadow_count, fallback=True, split_half=None, slots=None):
     """build_light_sets of a Lamps."""
     return build_light_sets(lamps.ids, lamps.directions, lamps.rgb, high_count, shadow_count,
-                            lamps.angle, lamps.casts, fallback)
+                            lamps.angle, lamps.casts, fallback, split_half, slots)
 
 
 @dataclass
@@ -144,11 +145,17 @@ class LightSets:
 
 
 def build_light_sets(ids, directions, rgb, high_count, shadow_count, angle=None, casts=None,
-                     fallback=True):
+                     fallback=True, split_half=None, slots=None):
     """LightSets from (N,) ids, (N, 3) directions towards the lights, (N, 3) rgb W/m²;
     angle (N,) a Sun's angular diameter, radians (None: 0); casts (N,) bool, the lamp casts
     shadows (None: all). fallback: lights without a map of their own use the nearest map
-    (False: only the K map owners are shadowed, the others light through occluders)."""
+    (False: only the K map owners are shadowed, the others light through occluders).
+    Wide lamps: while there are fewer lamps than min(|H|, slots) (slots None: |H|), the widest
+    are cut into parts of their disc (disc_parts.split_plan: a lamp gets parts while they
+    are wider than split_half rad, None: PreviewSettings' split_angle, 0: no split, and the
+    new parts fit in that room), each part a light of H and L with
+    its own shadow map while K lasts (centre parts first): one shadow map cannot give a wide
+    disc's partial shadowing, each narrower part's PCSS can. See lights_drawn."""
     ids = np.asarray(ids, dtype=np.int64)
     order = light_order(ids)
     d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)[order]
@@ -158,6 +165,12 @@ def build_light_sets(ids, directions, rgb, high_count, shadow_count, angle=None,
     ang = np.zeros(n) if angle is None else np.asarray(angle, dtype=np.float64)[order]
     cast = np.ones(n, bool) if casts is None else np.asarray(casts, dtype=bool)[order]
     seq = ~outside_sequence(ids[order])
+    room = split_room(n, high_count, slots)
+    if room > n:
+        plan = dp.split_plan(np.clip(ang, 0.0, np.pi) / 2, room, _split_half(split_half), c @ LUM)
+        if any(len(p) > 1 for p in plan):
+            d, c, half_p, src = dp.split_lamps(d, c, np.clip(ang, 0.0, np.pi) / 2, plan)
+            ang, cast, seq, n = 2.0 * half_p, cast[src], seq[src], len(d)
     nh = min(max(int(high_count), 0), n) if n else 0
     hd, hc = d[:nh], c[:nh].copy()
     lum = c @ LUM
@@ -190,6 +203,32 @@ def build_light_sets(ids, directions, rgb, high_count, shadow_count, angle=None,
         hs[owners] = np.arange(k)
         ls[owners] = np.arange(k)
     return LightSets(hd, hc, hs, d, c, ls, scale, owners, h_half, half)
+
+
+def _split_half(split_half):
+    if split_half is None:
+        from .settings import PreviewSettings
+        return PreviewSettings.split_angle
+    return float(split_half)
+
+
+def split_room(n, high_count, slots=None):
+    """Lights the wide-lamp split may make of n lamps: min(|H|, slots) when that is more than n
+    (every lamp then is in H), else n (no split)."""
+    room = max(int(high_count), 0) if slots is None else min(max(int(high_count), 0), max(int(slots), 0))
+    return room if room > n else n
+
+
+def lights_drawn(angle, rgb, high_count, split_half=None, slots=None):
+    """|L| of build_light_sets for lamps of full angles angle (N,), rgb (N, 3): the lights a
+    frame draws after the wide-lamp split (what the frame budget counts)."""
+    n = len(angle)
+    room = split_room(n, high_count, slots)
+    if room <= n:
+        return n
+    plan = dp.split_plan(np.clip(np.asarray(angle, np.float64), 0.0, np.pi) / 2, room,
+                         _split_half(split_half), np.asarray(rgb, np.float64).reshape(n, 3) @ LUM)
+    return int(sum(sum(p) for p in plan))
 
 
 @dataclass

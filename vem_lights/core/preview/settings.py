@@ -18,6 +18,7 @@ class PreviewSettings:
     bias_normal: float = 1.0        # receiver moved along its normal × sin(incidence), texels
     soft_shadows: bool = True       # penumbra sized from each Sun's angle (PCSS); off: PCF only
     shadow_fallback: bool = True    # lights without a map of their own use the nearest map
+    split_angle: float = 0.1745     # lamps split while their parts are wider than this radius (10°), 0 = off
     use_culling: bool = True        # angular regions (4.1); False = one region holding every light
     regions_high: int = 200         # |S_H| region centres
     regions_low: int = 256          # |S_L| region centres (glossy, looked up by R)

@@ -145,10 +145,28 @@ float vem_lambda(float c, float a2)
   return 0.5 * (sqrt(1.0 + a2 * (1.0 - c * c) / (c * c)) - 1.0);
 }
 
+/* F D' G / (4 cos_v) of one part (direction l, D widened to α'² = a2w), 0 below the horizon. */
+vec3 vem_spec_part(vec3 n, vec3 v, vec3 l, float a2, float a2w, float cv, float lv)
+{
+  float cl = dot(n, l);
+  if (cl <= 0.0) {
+    return vec3(0.0);
+  }
+  vec3 h = normalize(v + l);
+  float ch = dot(n, h);
+  float q = 1.0 + (a2w - 1.0) * ch * ch;
+  float dd = a2w / (VEM_PI * q * q);
+  float g = 1.0 / (1.0 + vem_lambda(cl, a2) + lv);
+  return vem_fresnel(dot(v, h)) * (dd * g / (4.0 * cv));
+}
+
 /* Specular reflection f·cos θ_l of a Sun of unit irradiance, direction d, sin² of its angular
- * radius s2 (GGX, height-correlated Smith, the layers' Fresnel at v·h): a disc wider than the
- * lobe (¼ tan² radius > α²) is split into 7 equal-area parts, the centre and a ring of six,
- * and D is widened over each part's radius ρ: α'² = α² + ¼ tan²ρ. Mirrors brdf.spec_disc. */
+ * radius s2 (GGX, height-correlated Smith, the layers' Fresnel at v·h), D widened over a
+ * part's radius ρ: α'² = α² + ¼ tan²ρ. A disc that does not resolve the lobe (¼ tan² radius >
+ * α²/16, brdf.RESOLVE) is cut into the equal-area parts of disc_parts.py: the centre and rings
+ * i = 1 … R of 6i sectors, R the fewest (≤ VEM_MAX_RINGS) whose centre part resolves it; each part is the Sun of
+ * its moments (direction β from d, radius r, Strength fraction w). Mirrors brdf.spec_disc. */
+#define VEM_MAX_RINGS 3
 vec3 vem_spec_disc(vec3 n, vec3 v, vec3 d, float s2)
 {
   float cv = dot(n, v);
@@ -156,42 +174,55 @@ vec3 vem_spec_disc(vec3 n, vec3 v, vec3 d, float s2)
     return vec3(0.0);
   }
   float a2 = v_gloss.x * v_gloss.x;
-  float t2 = s2 / max(1.0 - s2, 1e-6);
-  int parts = 1;
-  float rho = 0.0;
-  vec3 t = vec3(0.0);
-  vec3 b = vec3(0.0);
-  if (0.25 * t2 > a2) {
-    float half_a = atan(sqrt(t2));
-    float rs = half_a / sqrt(7.0);
-    rho = 0.5 * (rs + half_a);
-    t2 = tan(rs) * tan(rs);
-    parts = 7;
-    vec3 up = abs(d.z) < 0.9 ? vec3(0.0, 0.0, 1.0) : vec3(1.0, 0.0, 0.0);
-    t = normalize(cross(d, up));
-    b = cross(d, t);
-  }
-  float a2w = min(a2 + 0.25 * t2, 1.0);
   float lv = vem_lambda(cv, a2);
-  vec3 sum = vec3(0.0);
-  for (int j = 0; j < parts; j++) {
-    vec3 l = d;
-    if (j > 0) {
-      float ph = 2.0 * VEM_PI * float(j - 1) / 6.0;
-      l = cos(rho) * d + sin(rho) * (cos(ph) * t + sin(ph) * b);
-    }
-    float cl = dot(n, l);
-    if (cl <= 0.0) {
-      continue;
-    }
-    vec3 h = normalize(v + l);
-    float ch = dot(n, h);
-    float q = 1.0 + (a2w - 1.0) * ch * ch;
-    float dd = a2w / (VEM_PI * q * q);
-    float g = 1.0 / (1.0 + vem_lambda(cl, a2) + lv);
-    sum += vem_fresnel(dot(v, h)) * (dd * g / (4.0 * cv));
+  float half_a = asin(sqrt(clamp(s2, 0.0, 1.0)));
+  float t2 = s2 / max(1.0 - s2, 1e-6);
+  if (0.25 * t2 <= 0.0625 * a2) {
+    return vem_spec_part(n, v, d, a2, min(a2 + 0.25 * t2, 1.0), cv, lv);
   }
-  return sum / float(parts);
+  float oc = 1.0 - cos(half_a);
+  int rings = VEM_MAX_RINGS;
+  for (int k = 1; k < VEM_MAX_RINGS; k++) {
+    float rc = acos(1.0 - oc / float(1 + 3 * k * (k + 1)));
+    float tr = tan(min(rc, 1.5));
+    if (0.25 * tr * tr <= 0.0625 * a2) {
+      rings = k;
+      break;
+    }
+  }
+  float total = float(1 + 3 * rings * (rings + 1));
+  vec3 up = abs(d.z) < 0.9 ? vec3(0.0, 0.0, 1.0) : vec3(1.0, 0.0, 0.0);
+  vec3 t = normalize(cross(d, up));
+  vec3 b = cross(d, t);
+  float sin2a = max(s2, 1e-12);
+  /* the centre part: a disc of radius θ1, Strength fraction sin²θ1 / sin²a */
+  float th0 = acos(1.0 - oc / total);
+  float tc = tan(min(th0, 1.5));
+  float st0 = sin(th0);
+  vec3 sum = vem_spec_part(n, v, d, a2, min(a2 + 0.25 * tc * tc, 1.0), cv, lv) * (st0 * st0 / sin2a);
+  for (int i = 1; i <= rings; i++) {
+    float th1 = acos(clamp(1.0 - oc * float(1 + 3 * i * (i + 1)) / total, -1.0, 1.0));
+    int c = 6 * i;
+    float delta = 2.0 * VEM_PI / float(c);
+    float omega = (cos(th0) - cos(th1)) * delta;
+    float m_perp = 0.5 * ((th1 - th0) - cos(th0 + th1) * sin(th1 - th0)) * 2.0 * sin(0.5 * delta);
+    float s0 = sin(th0);
+    float s1 = sin(th1);
+    float m_z = (s1 * s1 - s0 * s0) * 0.5 * delta;
+    float m = sqrt(m_perp * m_perp + m_z * m_z);
+    float beta = atan(m_perp, m_z);
+    float r = acos(clamp(2.0 * m / max(omega, 1e-30) - 1.0, -1.0, 1.0));
+    float tr = tan(min(r, 1.5));
+    float a2w = min(a2 + 0.25 * tr * tr, 1.0);
+    float w = m / (VEM_PI * sin2a);
+    for (int j = 0; j < c; j++) {
+      float ph = 2.0 * VEM_PI * float(j) / float(c) + VEM_PI * float(i - 1) / float(c);
+      vec3 l = cos(beta) * d + sin(beta) * (cos(ph) * t + sin(ph) * b);
+      sum += vem_spec_part(n, v, l, a2, a2w, cv, lv) * w;
+    }
+    th0 = th1;
+  }
+  return sum;
 }
 
 /* (E, a) at μ_v for the fragment's material: GGX's single-scattering albedo at F = 1 and the
