@@ -2,8 +2,8 @@
 no bpy. Needs only numpy + moderngl (+ this repo).
 
 1. check: a tiny sphere-on-plane frame (64², 72 shadow maps of 64², 144 lights) against the numpy
-   reference renderer (core/preview) with the bound of tests/blender/test_preview_gpu.py;
-   culling vs brute force; the tone-map pass vs numpy.
+   reference renderer (core/preview) with the bound of tests/blender/test_preview_gpu.py, and
+   the same for 16 wide lamps split into parts; culling vs brute force; the tone-map pass vs numpy.
 2. bench (unless --check-only): frame time (shadow atlas + illumination + read-back, median of
    --repeat after one warm-up) against light count |H| and shadow count K, each with culling on
    and off, plus the glossy path and the tone-map pass; ratios from this one run.
@@ -101,6 +101,18 @@ def frame(r, scene, sets, tables, cfg, tonemap=None):
     return img, tone
 
 
+SPLIT_LAMPS = 16
+
+
+def wide_lamp_sets(ids, dirs, rgb, cfg):
+    """Light sets of SPLIT_LAMPS wide lamps: the Voronoi-cell Suns of the first 16 of the lights
+    (frame_budget.prefix_cells: angles 20°–90°), fewer than |H|, so the wide-lamp split cuts them
+    into parts (core/preview/disc_parts.py) and the specular lobe meets wide discs."""
+    from vem_lights.core.preview.frame_budget import prefix_cells
+    keep, d, c, ang, _ = prefix_cells(ids, dirs, rgb, SPLIT_LAMPS)
+    return build_light_sets(np.asarray(ids)[keep], d, c, cfg.high_count, cfg.shadow_count, ang)
+
+
 def check(r, out):
     scene = sc.test_scene(64, 64, roughness=0.3)
     ids, dirs, rgb, src = load_lights(144)
@@ -113,25 +125,34 @@ def check(r, out):
     brute, _ = frame(r, scene, sets, build_tables(sets, brute_cfg), brute_cfg)
     lavg, key = tm.TemporalTonemap(cfg.tau, 0.0).update(culled, 1 / 24)
     _, tone = frame(r, scene, sets, build_tables(sets, cfg), cfg, (lavg, key, cfg.white))
+    split_sets = wide_lamp_sets(ids, dirs, rgb, cfg)
+    split, _ = frame(r, scene, split_sets, build_tables(split_sets, cfg), cfg)
     gpu_s = time.perf_counter() - t
     t = time.perf_counter()
+    split_ref = rr.render_reference(scene, split_sets, cfg)
     ref = rr.render_reference(scene, sets, cfg)
     noshadow = rr.render_reference(scene, build_light_sets(ids, dirs, rgb, cfg.high_count, 0), cfg)
     ref_s = time.perf_counter() - t
     m = brute[..., 3] > 0
     res = {"scene": "test_scene 64x64, roughness 0.3", "lights": src, "settings": dataclasses.asdict(cfg),
            "reference_vs_gpu": bound_figures(culled[..., :3], ref),
+           "split_lamps_vs_gpu": dict(bound_figures(split[..., :3], split_ref), lamps=SPLIT_LAMPS,
+                                      lights=len(split_sets.l_dirs)),
            "shadowed_pixel_share": float((noshadow[..., :3].max(-1) > 1.05 * ref[..., :3].max(-1)).mean()),
            "culled_vs_brute_max_over_max": float(np.abs(culled - brute)[m].max() / brute[..., :3][m].max()),
            "tonemap_max_abs_err": float(np.abs(tone[..., :3] - tm.apply(culled, lavg, key, cfg.white)[..., :3]).max()),
            "gpu_seconds": gpu_s, "reference_seconds": ref_s}
-    res["passes"] = bool(res["reference_vs_gpu"]["passes"] and res["shadowed_pixel_share"] > 0.02
+    res["passes"] = bool(res["reference_vs_gpu"]["passes"] and res["split_lamps_vs_gpu"]["passes"]
+                         and res["split_lamps_vs_gpu"]["lights"] > SPLIT_LAMPS
+                         and res["shadowed_pixel_share"] > 0.02
                          and res["culled_vs_brute_max_over_max"] <= 1e-4
                          and res["tonemap_max_abs_err"] <= 2e-5 + 1e-4 * float(tone[..., :3].max()))
-    np.savez(os.path.join(out, "check.npz"), culled=culled, brute=brute, tone=tone, ref=ref, noshadow=noshadow)
+    np.savez(os.path.join(out, "check.npz"), culled=culled, brute=brute, tone=tone, ref=ref, noshadow=noshadow,
+             split=split, split_ref=split_ref)
     with open(os.path.join(out, "check.json"), "w") as f:
         json.dump(res, f, indent=1)
-    print("check:", json.dumps(res["reference_vs_gpu"]), f"shadowed {res['shadowed_pixel_share']:.3f}",
+    print("check:", json.dumps(res["reference_vs_gpu"]), "split lamps:", json.dumps(res["split_lamps_vs_gpu"]),
+          f"shadowed {res['shadowed_pixel_share']:.3f}",
           f"culled/brute {res['culled_vs_brute_max_over_max']:.2e}", f"tonemap {res['tonemap_max_abs_err']:.2e}",
           "PASS" if res["passes"] else "FAIL", flush=True)
     return res

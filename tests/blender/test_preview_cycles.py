@@ -29,9 +29,9 @@ LUM = np.array([0.2126, 0.7152, 0.0722])
 DIFFUSE_BOUND, GLOSSY_BOUND, CONTRAST_BOUND = 0.05, 0.10, 0.10
 # Cases that miss a bound today, and why (docs/preview.md, "Against Cycles").
 KNOWN_OPEN = {
-    ("courtyard_16", "diffuse"): "16 lamps of 20°–90° discs: 5.08 %, their shadows (below)",
-    ("courtyard_16", "contrast"): "PCSS of a 90° disc from one map: the blocker search and penumbra (≤ 16 "
-                                  "texels, 5×5 taps) lose its far-reaching partial occlusion: 25 % under",
+    ("courtyard_16", "contrast"): "16 lamps of 10°–45° radius, split into 70 parts of their discs (|H| = 72): "
+                                  "15 % under; what is left: lamps of 10°–12° near the horizon stay whole "
+                                  "(no room) and their maps fade at grazing N·L, PCSS ~5 % light at low sun",
 }
 
 

@@ -51,6 +51,19 @@ def test_harness_image_matches_reference(check):
     assert np.abs(check["culled"] - check["brute"])[m].max() <= 1e-4 * check["brute"][..., :3][m].max()
 
 
+def test_harness_split_wide_lamps_match_reference(check):
+    """16 wide lamps (cells of the 144) split into parts, each with its own shadow map: the
+    GPU frame against the numpy reference of the same sets, with the same bound."""
+    ids, dirs, rgb, _ = harness.load_lights(144)
+    cfg = PreviewSettings(shadow_count=72, shadow_resolution=64)
+    sets = harness.wide_lamp_sets(ids, dirs, rgb, cfg)
+    assert harness.SPLIT_LAMPS < len(sets.l_dirs) <= cfg.high_count
+    s = sc.test_scene(64, 64, roughness=0.3)
+    ref = rr.render_reference(s, sets, cfg)
+    np.testing.assert_allclose(ref, check["split_ref"], rtol=1e-12, atol=1e-12)
+    _check_bound(check["split"][..., :3], ref)
+
+
 def test_harness_tonemap_pass_matches_numpy(check):
     hdr = check["culled"]
     lavg, key = tm.TemporalTonemap(PreviewSettings().tau, 0.0).update(hdr, 1 / 24)

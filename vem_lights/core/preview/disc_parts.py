@@ -33,7 +33,16 @@ def part_count(rings):
 def centre_radius(half, rings):
     """Angular radius of the centre part of the full layout of `rings` rings."""
     half = np.asarray(half, np.float64)
-    return np.arccos(1.0 - (1.0 - np.cos(half)) / part_count(rings))
+    return _angle_of(_one_minus_cos(half) / part_count(rings))
+
+
+def _one_minus_cos(a):
+    return 2.0 * np.sin(np.asarray(a, np.float64) / 2) ** 2
+
+
+def _angle_of(u):
+    """θ with 1 − cos θ = u ∈ [0, 2], without acos's loss near 1 (vem_angle_of)."""
+    return 2.0 * np.arcsin(np.sqrt(np.clip(np.asarray(u, np.float64) / 2, 0.0, 1.0)))
 
 
 def _counts(layout):
@@ -58,16 +67,16 @@ def ring_terms(half, layout):
     half = float(half)
     count = np.array(_counts(layout))
     cum = np.r_[0, np.cumsum(count)]
-    theta = np.arccos(np.clip(1.0 - (1.0 - np.cos(half)) * cum / cum[-1], -1.0, 1.0))
+    theta = _angle_of(_one_minus_cos(half) * cum / cum[-1])
     t0, t1 = theta[:-1], theta[1:]
     delta = 2.0 * np.pi / count
-    omega = (np.cos(t0) - np.cos(t1)) * delta
+    omega = _one_minus_cos(half) * count / cum[-1] * delta               # equal-area parts
     s = 0.5 * ((t1 - t0) - np.cos(t0 + t1) * np.sin(t1 - t0))      # ∫ sin²θ dθ, no cancellation
     m_perp = s * 2.0 * np.sin(delta / 2)
     m_z = (np.sin(t1) ** 2 - np.sin(t0) ** 2) * delta / 2
     m = np.hypot(m_perp, m_z)
     beta = np.arctan2(m_perp, m_z)
-    r = np.arccos(np.clip(2.0 * m / np.maximum(omega, 1e-300) - 1.0, -1.0, 1.0))
+    r = _angle_of(2.0 - 2.0 * m / np.maximum(omega, 1e-300))           # (1 + cos r)/2 = |m|/Ω
     r[0] = t1[0]                              # the centre is a disc: its own radius, exactly
     w = m / (np.pi * np.sin(half) ** 2)
     return count, beta, r, w
