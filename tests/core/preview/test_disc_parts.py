@@ -163,3 +163,22 @@ def test_split_light_sets_keep_every_lamps_irradiance(seed):
     many = build_light_sets(np.arange(80), d[np.arange(80) % n], rgb[np.arange(80) % n], 72, 72,
                             ang[np.arange(80) % n])
     assert len(many.l_dirs) == 80 and len(many.h_dirs) == 72
+
+
+def test_a_budget_limit_caps_the_split_parts():
+    """The frame budget's limit counts lights drawn after the split: with slots = limit the sets
+    hold at most max(N, min(|H|, limit)) lights, lights_drawn says how many, and a limit at or
+    under N leaves the lamps whole."""
+    rng = np.random.default_rng(12)
+    n = 12
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    rgb = rng.uniform(0.1, 2.0, (n, 3))
+    ang = np.full(n, np.radians(70.0))
+    counts = []
+    for limit in (5, 12, 20, 40, 72, 500):
+        s = build_light_sets(np.arange(n), d, rgb, 72, 72, ang, slots=limit)
+        assert len(s.l_dirs) == lights_drawn(ang, rgb, 72, slots=limit) <= max(n, min(72, limit))
+        counts.append(len(s.l_dirs))
+    assert counts[0] == counts[1] == n and counts[2] > n and counts == sorted(counts)
+    assert counts[-1] == counts[-2] > 60
