@@ -290,8 +290,10 @@ def test_engine_draws_the_rescaled_prefix(job):
     cfg = PreviewSettings(shadow_count=16, shadow_resolution=64)
     keep, k_dirs, k_rgb, k_angle, _ = prefix_cells(job["ids"], job["dirs"], job["rgb"], int(job["drawn"][-1]),
                                                    job["angle"])
+    # The engine splits wide lamps within the limit too (light_sets.lights_drawn counts the parts).
     ref = rr.render_reference(s, build_light_sets(job["ids"][keep], k_dirs, k_rgb, cfg.high_count,
-                                                  cfg.shadow_count, k_angle, job["casts"][keep]), cfg)
+                                                  cfg.shadow_count, k_angle, job["casts"][keep],
+                                                  slots=int(job["drawn"][-1])), cfg)
     _check_bound(job["img_budget"], ref)
 
 

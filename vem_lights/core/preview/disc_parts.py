@@ -41,7 +41,7 @@ def _one_minus_cos(a):
 
 
 def _angle_of(u):
-    """θ with 1 − cos θ = u ∈ [0, 2], without acos's loss near 1 (vem_angle_of)."""
+    """θ with 1 − cos θ = u ∈ [0, 2], without acos's loss near 1."""
     return 2.0 * np.arcsin(np.sqrt(np.clip(np.asarray(u, np.float64) / 2, 0.0, 1.0)))
 
 

@@ -167,12 +167,6 @@ vec3 vem_spec_part(vec3 n, vec3 v, vec3 l, float a2, float a2w, float cv, float 
  * i = 1 … R of 6i sectors, R the fewest (≤ VEM_MAX_RINGS) whose centre part resolves it; each part is the Sun of
  * its moments (direction β from d, radius r, Strength fraction w). Mirrors brdf.spec_disc. */
 #define VEM_MAX_RINGS 3
-/* θ with 1 − cos θ = u (disc_parts._angle_of): no acos near 1. */
-float vem_angle_of(float u)
-{
-  return 2.0 * asin(sqrt(clamp(0.5 * u, 0.0, 1.0)));
-}
-
 vec3 vem_spec_disc(vec3 n, vec3 v, vec3 d, float s2)
 {
   float cv = dot(n, v);
@@ -186,11 +180,10 @@ vec3 vem_spec_disc(vec3 n, vec3 v, vec3 d, float s2)
   if (0.25 * t2 <= 0.0625 * a2) {
     return vem_spec_part(n, v, d, a2, min(a2 + 0.25 * t2, 1.0), cv, lv);
   }
-  float sh = sin(0.5 * half_a);
-  float oc = 2.0 * sh * sh;
+  float oc = 1.0 - cos(half_a);
   int rings = VEM_MAX_RINGS;
   for (int k = 1; k < VEM_MAX_RINGS; k++) {
-    float rc = vem_angle_of(oc / float(1 + 3 * k * (k + 1)));
+    float rc = acos(1.0 - oc / float(1 + 3 * k * (k + 1)));
     float tr = tan(min(rc, 1.5));
     if (0.25 * tr * tr <= 0.0625 * a2) {
       rings = k;
@@ -203,22 +196,22 @@ vec3 vem_spec_disc(vec3 n, vec3 v, vec3 d, float s2)
   vec3 b = cross(d, t);
   float sin2a = max(s2, 1e-12);
   /* the centre part: a disc of radius θ1, Strength fraction sin²θ1 / sin²a */
-  float th0 = vem_angle_of(oc / total);
+  float th0 = acos(1.0 - oc / total);
   float tc = tan(min(th0, 1.5));
   float st0 = sin(th0);
   vec3 sum = vem_spec_part(n, v, d, a2, min(a2 + 0.25 * tc * tc, 1.0), cv, lv) * (st0 * st0 / sin2a);
   for (int i = 1; i <= rings; i++) {
-    float th1 = vem_angle_of(oc * float(1 + 3 * i * (i + 1)) / total);
+    float th1 = acos(clamp(1.0 - oc * float(1 + 3 * i * (i + 1)) / total, -1.0, 1.0));
     int c = 6 * i;
     float delta = 2.0 * VEM_PI / float(c);
-    float omega = oc / total * float(c) * delta;       /* the ring's 1 − cos difference, exactly */
+    float omega = (cos(th0) - cos(th1)) * delta;
     float m_perp = 0.5 * ((th1 - th0) - cos(th0 + th1) * sin(th1 - th0)) * 2.0 * sin(0.5 * delta);
     float s0 = sin(th0);
     float s1 = sin(th1);
     float m_z = (s1 * s1 - s0 * s0) * 0.5 * delta;
     float m = sqrt(m_perp * m_perp + m_z * m_z);
     float beta = atan(m_perp, m_z);
-    float r = vem_angle_of(2.0 - 2.0 * m / max(omega, 1e-30));
+    float r = acos(clamp(2.0 * m / max(omega, 1e-30) - 1.0, -1.0, 1.0));
     float tr = tan(min(r, 1.5));
     float a2w = min(a2 + 0.25 * tr * tr, 1.0);
     float w = m / (VEM_PI * sin2a);
