@@ -165,7 +165,8 @@ class TrackedCellEstimator:
                  use_native=True, source_tracking="hysteresis", fade_frames=DEFAULT_FADE_FRAMES,
                  confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=DEFAULT_RESIDUAL_GAIN, predict="speed",
                  turn_smoothing=0.0,
-                 change_iterations=DEFAULT_CHANGE_ITERATIONS, sun_cone="moments", pixels_per_light=0):
+                 change_iterations=DEFAULT_CHANGE_ITERATIONS, sun_cone="moments", pixels_per_light=0,
+                 source_budget="pattern"):
         if sun_cone not in SUN_CONES:
             raise ValueError(f"sun_cone must be one of {SUN_CONES}, got {sun_cone!r}")
         self.sun_cone = sun_cone
@@ -205,8 +206,11 @@ class TrackedCellEstimator:
         # with the turn predicted, slow pans' light-set motion rises 10–17 % with it).
         self.predict = predict if predict == "speed" else float(predict)
         self.turn_smoothing = float(turn_smoothing)
+        # Lights per source (temporal/source_tracker.py): 'pattern' 1 or 4, 'energy' its share
+        # of N by energy (up to lights_per_source, which must then be raised from its 4).
+        self.source_budget = source_budget
         self._tracker = SourceTracker(layout, self.max_sources, self.lights_per_source, self.source_id_base,
-                                      confirm_frames, self.fade_frames) \
+                                      confirm_frames, self.fade_frames, source_budget) \
             if self.sources and source_tracking == "hysteresis" else None
         self._field = None
         self.reset()

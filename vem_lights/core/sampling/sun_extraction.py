@@ -50,7 +50,8 @@ from .estimators import FULL_SOLID_ANGLE, pixel_directions_at
 
 DEFAULT_MAX_SOURCES = 8        # sources tracked at once (reserved id slots)
 DEFAULT_CANDIDATES = 4         # sources the detector proposes per frame (the tracker keeps more)
-DEFAULT_LIGHTS_PER_SOURCE = 4
+DEFAULT_LIGHTS_PER_SOURCE = 4   # most lights one source holds (its slot of reserved ids)
+PATTERN_LIGHTS = 4             # lights of the moment pattern: a source's split in one frame
 
 
 @dataclass
@@ -169,7 +170,7 @@ def find_compact_sources(rgb, n, layout="latlong", max_sources=DEFAULT_MAX_SOURC
     budget = int(n) - 1
     for si, c in enumerate(order):
         sel = np.flatnonzero(inv == c)
-        cap = min(int(lights_per_source), budget)
+        cap = min(int(lights_per_source), PATTERN_LIGHTS, budget)
         if split == "pixels":
             k = max(1, min(cap, len(sel)))
             part = _split(pix[sel], e[sel], k)

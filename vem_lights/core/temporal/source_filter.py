@@ -17,9 +17,10 @@ off its pixels (sunset: shadow error 1.2 % → 28 %).
 Per source (key = meta['source_group'], tracked by the estimator):
 - rgb, summed over the source's lights (W/m² at normal incidence), runs through the same design
   b, a as the cells, direct form I, so with a linear-phase FIR it lags by the same ``delay``
-  frames. The lights of frame c = t − delay keep their directions, solid angles and luminance
-  shares of the source exactly; their rgb = share × the filtered source rgb (the source's
-  filtered colour).
+  frames. The lights of frame c = t − delay keep their directions, solid angles and shares of
+  the source exactly, per channel; their rgb = share × the filtered source rgb (a source's parts
+  keep their own colours: sharing by luminance gave every part the source's mean colour, which
+  doubled the shadow error of studio's soft boxes split 16 ways, 0.13 → 0.26 %).
 - Edges, ``edges='hold'`` (default): a source's life is filtered as a segment held constant
   beyond its ends (what the filter bank's restart does for a light that changed region), so
   its birth and death appear exactly ``delay`` frames late, unsmoothed — a sun that sets
@@ -77,6 +78,18 @@ def _centroid(dirs, lum):
     v = w @ dirs
     n = np.linalg.norm(v)
     return v / n if n > 0 else dirs[0]
+
+
+def _shares(rgb, lum):
+    """(n, 3) each light's share of its source per channel (a source's parts may differ in
+    colour: a soft box split into parts keeps each part's own colour); a channel the source
+    holds none of, or a black source, shares by luminance."""
+    w = lum / lum.sum() if lum.sum() > 0 else np.full(len(lum), 1.0 / len(lum))
+    tot = rgb.sum(0)
+    ok = tot > 0
+    out = np.repeat(w[:, None], 3, axis=1)
+    out[:, ok] = rgb[:, ok] / tot[ok]
+    return out
 
 
 class SourceFilter:
@@ -169,8 +182,7 @@ class SourceFilter:
                                 for i, d in zip(ids.tolist(), dirs)])
                 dirs = cen[None, :] + off
                 dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
-            share = lum / lum.sum() if lum.sum() > 0 else np.full(len(lum), 1.0 / len(lum))
-            parts.append((ids, dirs, share[:, None] * np.clip(y, 0.0, None), solid))
+            parts.append((ids, dirs, _shares(rgb, lum) * np.clip(y, 0.0, None), solid))
         self.t += 1
         if parts:
             ids, dirs, rgb, solid = (np.concatenate(v) for v in zip(*parts))

@@ -34,27 +34,42 @@ pixel threshold, s = √(4π/N) the light spacing):
   partition of the map's energy stays exact in every frame. A source whose region goes dark
   (a sun setting behind a hard horizon) carries that darkness at once: α scales energy, it
   does not hold it.
-- Light count: fixed when the track is found (1 for a point at the map's resolution, else
-  lights_per_source; all sources together hold at most N/4 lights, N/3 for a source brighter than a live one born beyond that), so a source never
-  re-splits while it lives; the moment pattern (sun_extraction.moment_lights) of
-  its weighted region places them. A track keeps a slot of reserved ids for its life; a
-  light's id is (slot, role).
+- Light count: fixed when the track is found, so a source never re-splits while it lives: 1
+  for a point at the map's resolution, else PATTERN_LIGHTS (``budget='pattern'``, default); all
+  sources together hold at most N/4 lights (a third more for a source brighter than a live one
+  born beyond that). ``budget='energy'`` (an option, not the default): its share of N by energy,
+  round(N · E/P) (the count median cut's equal-energy lights would give it), at least the
+  pattern's and at most lights_per_source, all sources together at most N/2 (a third more as
+  above). Why: a source holding most of the map's energy casts the shadow of its own shape,
+  and a fixed 4 lights cannot draw it (measured, N = 256: studio's soft boxes 0.52 % shadow
+  error with 4 lights each against 0.15 % for median cut's; 0.10 % with 32 parts each). Why not
+  the default: on a moving sun the parts exchange power as its rim crosses the pixels (the
+  stability suite's setting sun on courtyard: 8 blinking ids, shadow error 1.6 × the static
+  one; docs/evaluation.md). Up to PATTERN_LIGHTS the moment pattern (sun_extraction.moment_lights) of its weighted region places them; beyond,
+  source_split.split_source cuts the region into that many parts of unequal power, each part
+  started from its place in the last frame. A track keeps a slot of reserved ids for its
+  life; a light's id is (slot, role).
 
 State (plain arrays and ints, for a checkpoint): keys, centroids, alpha, support (frames in a
 row supported; negative: unsupported), live, counts, slots, r_in, energy_prev, sudden;
-next_key, frames; prev_rgb (the last frame).
+next_key, frames; prev_rgb (the last frame); parts (key → (k, 2) tangent coordinates of a
+split source's parts, the next frame's start).
 """
 import numpy as np
 
 from ..envmap import LUMINANCE_REC709, pixel_solid_angles, theta_span
 from ..sampling.estimators import FULL_SOLID_ANGLE, pixel_directions_at
-from ..sampling.sun_extraction import light_spacing, moment_lights
+from ..sampling.source_split import split_source
+from ..sampling.sun_extraction import PATTERN_LIGHTS, light_spacing, moment_lights
 
 DEFAULT_CONFIRM_FRAMES = 3
 DEFAULT_FADE_FRAMES = 9        # the paper FIR's length
 WINDOW_RAMP_PIXELS = 1.5
 WINDOW_MARGIN_PIXELS = 1.5
 POINT_RADIUS_PIXELS = 0.5     # RMS radius under which a source is one light
+BUDGETS = ("pattern", "energy")
+# Share of N that all sources together may hold, per budget.
+SOURCE_SHARE = {"pattern": 0.25, "energy": 0.5}
 
 
 def _window_pixels(c, r, layout, w, h):
@@ -96,7 +111,10 @@ class TrackedSources:
 
 class SourceTracker:
     def __init__(self, layout="latlong", max_sources=8, lights_per_source=4, id_base=4095,
-                 confirm=DEFAULT_CONFIRM_FRAMES, fade_frames=DEFAULT_FADE_FRAMES):
+                 confirm=DEFAULT_CONFIRM_FRAMES, fade_frames=DEFAULT_FADE_FRAMES, budget="pattern"):
+        if budget not in BUDGETS:
+            raise ValueError(f"source budget must be one of {BUDGETS}, got {budget!r}")
+        self.budget = budget
         self.layout = layout
         self.max_sources = int(max_sources)
         self.lights_per_source = int(lights_per_source)
@@ -117,6 +135,7 @@ class SourceTracker:
         self.energy_prev = np.zeros(0)    # window energy of the last frame (W/m²)
         self.sudden = np.zeros(0, bool)   # born of a light that came on: whole at once, no fade
         self.prev_rgb = None              # the last frame (H, W, 3) float32
+        self.parts = {}                   # key -> a split source's parts (source_split's start)
         self.next_key = 0
         self.frames = 0           # steps since reset: the first frame has no history to fade from
 
@@ -126,6 +145,8 @@ class SourceTracker:
 
     def __setstate__(self, st):
         self.__dict__.update(st)
+        self.__dict__.setdefault("parts", {})          # a checkpoint from before the split
+        self.__dict__.setdefault("budget", "pattern")
 
     def _keep(self, sel):
         for name in ("keys", "centroids", "alpha", "support", "live", "counts", "slots", "r_in", "energy_prev", "sudden"):
@@ -208,7 +229,7 @@ class SourceTracker:
                     continue
             new.append(c)
             new_r.append(2.0 * r + WINDOW_MARGIN_PIXELS * dtheta)
-            new_k.append(1 if r < POINT_RADIUS_PIXELS * dtheta else self.lights_per_source)
+            new_k.append(1 if r < POINT_RADIUS_PIXELS * dtheta else min(PATTERN_LIGHTS, self.lights_per_source))
         # A candidate whose window held less than half its energy in the last frame is a light
         # that came on (the map changed, not the detector's mind): it is born now, whole.
         sudden = []
@@ -267,23 +288,23 @@ class SourceTracker:
         first = self.frames == 0
         self.frames += 1
         born = ~self.live & ((self.support >= self.confirm) | first)
-        # Budget of new sources: a quarter of N (at least one light, and one left for the
-        # cells), brightest first. Live sources keep their lights while N − 1 holds them (a
-        # lowered N takes lights from the dimmest only beyond that). A source's count is set when it is found: 1
-        # for a point at the map's resolution (RMS radius under half a pixel), else
-        # lights_per_source, and held for its life.
-        cap = min(max(n // 4, 1), n - 1)
+        # Budget of new sources: SOURCE_SHARE of N (a quarter; a half by energy; at least one
+        # light, and one left for the cells), brightest first. Live sources keep their lights while N − 1 holds them (a
+        # lowered N takes lights from the dimmest only beyond that). A source's count is set
+        # when it is found (1 for a point at the map's resolution, RMS radius under half a
+        # pixel, else PATTERN_LIGHTS; by energy at least its share of N) and held for its life.
+        cap = min(max(int(SOURCE_SHARE[self.budget] * n), 1), n - 1)
         for j in np.flatnonzero(self.live)[np.argsort(energy[self.live], kind="stable")]:
             over = int(self.counts[self.live].sum()) - (n - 1)     # only what N no longer holds
             if over <= 0:
                 break
             self.counts[j] = max(int(self.counts[j]) - over, 0)
         self.live &= self.counts > 0
-        # Beyond the quarter, a source brighter than a live one still gets its lights, up to a
-        # third of N: a lamp switched on in a studio whose four softboxes hold the quarter
-        # would otherwise stay in the cells, which cannot follow it (measured: flicker 47 ×
-        # the floor's, a blinking cell).
-        hard = min(n // 3, n - 1)
+        # Beyond the budget, a source brighter than a live one still gets its lights, up to a
+        # third more: a lamp switched on in a studio whose softboxes hold the budget would
+        # otherwise stay in the cells, which cannot follow it (measured: flicker 47 × the
+        # floor's, a blinking cell).
+        hard = min(n // 3 if self.budget == "pattern" else cap * 4 // 3, n - 1)
         for j in np.flatnonzero(born)[np.argsort(-energy[born], kind="stable")]:
             if int(self.live.sum()) >= self.max_sources:
                 break
@@ -294,7 +315,10 @@ class SourceTracker:
             if room < 1:
                 continue
             self.live[j] = True
-            self.counts[j] = min(max(int(self.counts[j]), 1), room)
+            want = int(self.counts[j])
+            if self.budget == "energy" and total > 0:
+                want = max(want, min(int(round(n * energy[j] / total)), self.lights_per_source))
+            self.counts[j] = min(max(want, 1), room)
             used = set(self.slots[self.slots >= 0].tolist())
             self.slots[j] = next(s for s in range(len(used) + 1) if s not in used)
         step = 1.0 / self.fade_frames
@@ -311,6 +335,8 @@ class SourceTracker:
         dark = self.live & ~matched[keep] & (energy < 0.5 * gain * prev)
         self.energy_prev = energy
         self._keep(~(dead | dark))
+        live = set(self.keys.tolist())
+        self.parts = {k: v for k, v in self.parts.items() if k in live}
         return self._lights(rgb)
 
     def _lights(self, rgb):
@@ -337,10 +363,19 @@ class SourceTracker:
             cnt = int(self.counts[j])
             v = e[sel] @ pix[sel]
             c = v / np.linalg.norm(v)
+            ids = self.id_base - int(self.slots[j]) * self.lights_per_source - np.arange(cnt)
+            spread = max(1.0 - float(np.linalg.norm(v)) / float(e[sel].sum()), 0.0)
+            if cnt > PATTERN_LIGHTS:    # parts of their own power, colour and cone
+                key = int(self.keys[j])
+                dirs, part_rgb, cones, self.parts[key] = split_source(
+                    pix[sel], e[sel], col[sel], om[idx[sel] // w], c, cnt, theta_span(self.layout) / h,
+                    self.parts.get(key))
+                lights.append((dirs, a * part_rgb, cones, np.full(cnt, np.sqrt(2.0 * spread)), ids,
+                               np.full(cnt, key)))
+                continue
             dirs = moment_lights(pix[sel], e[sel], c, 4 if cnt >= 4 else (2 if cnt >= 2 else 1))
             if len(dirs) < cnt:         # a count of 3 (budget) repeats the centroid
                 dirs = np.concatenate([dirs, np.repeat(c[None], cnt - len(dirs), 0)])
-            spread = max(1.0 - float(np.linalg.norm(v)) / float(e[sel].sum()), 0.0)
             r = np.sqrt(2.0 * spread)
             # The lamps' cone is the source's own, from its energy moments (a uniform cone whose
             # mean direction is as long as the source's: Ω = 4π(1 − |v|/E)), each pixel counted
@@ -349,7 +384,6 @@ class SourceTracker:
             # its shadow.
             within = float(e[sel] @ om[idx[sel] // w]) / (12.0 * float(e[sel].sum()))
             cone = min(4.0 * np.pi * (spread + within), float(omega[sel].sum()))
-            ids = self.id_base - int(self.slots[j]) * self.lights_per_source - np.arange(cnt)
             lights.append((dirs, np.tile(a * col[sel].sum(0) / cnt, (cnt, 1)),
                            np.full(cnt, cone / cnt), np.full(cnt, r), ids,
                            np.full(cnt, int(self.keys[j]))))

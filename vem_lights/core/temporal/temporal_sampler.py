@@ -138,6 +138,7 @@ class TrackedTuning:
     residual_gain: object = None
     predict: object = None
     turn_smoothing: object = None
+    source_budget: object = None
     change_iterations: object = None
     sun_cone: object = None
     pixels_per_light: object = None      # block level (DEFAULTS.block_pixels_per_light)
