@@ -54,6 +54,7 @@ import numpy as np
 
 from ..envmap import LUMINANCE_REC709
 from ..lights import Lights
+from ..sampling.sun_extraction import PATTERN_LIGHTS
 from .edge_hold import held
 
 _EPS32 = float(np.finfo(np.float32).eps)
@@ -178,11 +179,21 @@ class SourceFilter:
                 cen = _centroid(dirs, lum)
                 # An id without a history (a faded source's last geometry, older than the
                 # delay) keeps the offset of its record.
-                off = np.array([self.b @ self._offsets[i][0] if i in self._offsets else d - cen
-                                for i, d in zip(ids.tolist(), dirs)])
+                hist = [self.b @ self._offsets[i][0] if i in self._offsets else None for i in ids.tolist()]
+                off = np.array([h[:3] if h is not None else d - cen for h, d in zip(hist, dirs)])
                 dirs = cen[None, :] + off
                 dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
-            parts.append((ids, dirs, _shares(rgb, lum) * np.clip(y, 0.0, None), solid))
+            share = _shares(rgb, lum)
+            if self.offsets and len(ids) > PATTERN_LIGHTS:
+                # A source cut into parts (source_split): the parts' shares through the FIR
+                # too, then renormalised (the source's total stays the filtered one). A part
+                # on the rim of a moving sun trades power with its neighbour as the rim crosses
+                # the pixels, at up to half the frame rate: the FIR's stop band.
+                filt = np.array([h[3:] if h is not None else sh for h, sh in zip(hist, share)])
+                filt = np.clip(filt, 0.0, None)
+                tot = filt.sum(0)
+                share = np.where(tot > 0, filt / np.where(tot > 0, tot, 1.0), share)
+            parts.append((ids, dirs, share * np.clip(y, 0.0, None), solid))
         self.t += 1
         if parts:
             ids, dirs, rgb, solid = (np.concatenate(v) for v in zip(*parts))
@@ -193,16 +204,18 @@ class SourceFilter:
         return out
 
     def _push_offsets(self, lights, groups):
-        """This frame's offset of every source light from its source's centroid into its id's
-        history (primed on a new id); absent ids hold their last offset for ``delay`` frames."""
+        """This frame's offset of every source light from its source's centroid, and its share
+        of the source per channel, into its id's history ((len(b), 6), primed on a new id);
+        absent ids hold their last values for ``delay`` frames."""
         seen = set()
         lum = lights.rgb @ LUMINANCE_REC709
         for g in np.unique(groups):
             sel = np.flatnonzero(groups == g)
             cen = _centroid(lights.directions[sel], lum[sel])
-            for j in sel:
+            share = _shares(lights.rgb[sel], lum[sel])
+            for q, j in enumerate(sel):
                 i = int(lights.ids[j])
-                o = lights.directions[j] - cen
+                o = np.concatenate([lights.directions[j] - cen, share[q]])
                 h = self._offsets.get(i)
                 if h is None or h[1] > 0:
                     self._offsets[i] = [np.tile(o, (len(self.b), 1)), 0]
