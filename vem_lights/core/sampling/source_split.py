@@ -13,8 +13,10 @@ Sub-squares: a pixel is a uniform square in the map (closest lookup, as Cycles r
 Environment Texture), so a source of few pixels is cut into s × s sub-squares (s the smallest
 that gives the pixels carrying it at least 4 sub-squares per light, at most 8), each carrying
 1/s² of its pixel (measured on city's two-pixel sun at N = 256, 16 parts: 0.097 % shadow error
-whole pixels, 0.069–0.072 % with s = 3–6). Lloyd steps start from ``start`` (the last frame's parts, in tangent coordinates about
-the centroid: the parts glide with the source instead of being re-placed) or, for a new source,
+whole pixels, 0.069–0.072 % with s = 3–6). Part boundaries are soft (a sub-square near the
+bisector of two parts is shared between them), so powers and centroids move continuously.
+Lloyd steps start from ``start`` (the last frame's parts, in tangent coordinates about the
+centroid: the parts glide with the source instead of being re-placed) or, for a new source,
 from a sunflower spiral shaped by the source's covariance (deterministic). Directions point
 towards the light; energies luminance W/m²; solid angles sr.
 """

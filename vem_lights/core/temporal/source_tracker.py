@@ -43,9 +43,11 @@ pixel threshold, s = √(4π/N) the light spacing):
   above). Why: a source holding most of the map's energy casts the shadow of its own shape,
   and a fixed 4 lights cannot draw it (measured, N = 256: studio's soft boxes 0.52 % shadow
   error with 4 lights each against 0.15 % for median cut's; 0.10 % with 32 parts each). Why not
-  the default: on a moving sun the parts exchange power as its rim crosses the pixels (the
-  stability suite's setting sun on courtyard: 8 blinking ids, shadow error 1.6 × the static
-  one; docs/evaluation.md). Up to PATTERN_LIGHTS the moment pattern (sun_extraction.moment_lights) of its weighted region places them; beyond,
+  the default: on a moving sun the rim's parts trade power as the rim crosses the pixels, and
+  a source that goes hands its many lights back to the cells through a cross-fade (the
+  stability suite's setting sun on courtyard: 5 blinking ids, shadow error 1.6 × the static
+  one; docs/evaluation.md). Up to PATTERN_LIGHTS the moment pattern
+  (sun_extraction.moment_lights) of its weighted region places them; beyond,
   source_split.split_source cuts the region into that many parts of unequal power, each part
   started from its place in the last frame. A track keeps a slot of reserved ids for its
   life; a light's id is (slot, role).
@@ -229,7 +231,8 @@ class SourceTracker:
                     continue
             new.append(c)
             new_r.append(2.0 * r + WINDOW_MARGIN_PIXELS * dtheta)
-            new_k.append(1 if r < POINT_RADIUS_PIXELS * dtheta else min(PATTERN_LIGHTS, self.lights_per_source))
+            pattern = min(PATTERN_LIGHTS, self.lights_per_source)
+            new_k.append(1 if r < POINT_RADIUS_PIXELS * dtheta else pattern)
         # A candidate whose window held less than half its energy in the last frame is a light
         # that came on (the map changed, not the detector's mind): it is born now, whole.
         sudden = []
@@ -289,8 +292,9 @@ class SourceTracker:
         self.frames += 1
         born = ~self.live & ((self.support >= self.confirm) | first)
         # Budget of new sources: SOURCE_SHARE of N (a quarter; a half by energy; at least one
-        # light, and one left for the cells), brightest first. Live sources keep their lights while N − 1 holds them (a
-        # lowered N takes lights from the dimmest only beyond that). A source's count is set
+        # light, and one left for the cells), brightest first. Live sources keep their lights
+        # while N − 1 holds them (a lowered N takes lights from the dimmest only beyond that).
+        # A source's count is set
         # when it is found (1 for a point at the map's resolution, RMS radius under half a
         # pixel, else PATTERN_LIGHTS; by energy at least its share of N) and held for its life.
         cap = min(max(int(SOURCE_SHARE[self.budget] * n), 1), n - 1)
