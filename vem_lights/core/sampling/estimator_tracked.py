@@ -51,6 +51,7 @@ Directions point towards the light; rgb is W/m² at normal incidence; solid angl
 """
 import numpy as np
 
+from ..native import available as native_available
 from ..envmap import LUMINANCE_REC709, pixel_solid_angles, theta_span
 from ..pixel_pdf import validated_map
 from ..lights import Lights
@@ -251,6 +252,20 @@ class TrackedCellEstimator:
         from .sampler import sample_lights
         return sample_lights(rgb, m, self.layout, estimator="cell", iterations=self.cold_iterations,
                              sanitize=self.sanitize).directions
+
+    def _settle_runner(self, f, cells, run, rgb, mask, held):
+        """run() for the settle: the numpy path too settles in C where the module is built,
+        as its cold start is C already (the settle is part of it; a numpy Lloyd step of
+        N = 1024 cells on a 256×128 map costs 0.15 s, the settle up to 256 of them)."""
+        if cells is not None or not native_available():
+            return run
+        nc = getattr(f, "settle_cells", None)
+        if nc is None:
+            from .cells import NativeCells
+            nc = f.settle_cells = NativeCells(f.w, f.h, f.pix, f.size, f.omega)
+        if mask is not None:
+            return lambda d, k: nc.step_map(rgb, mask, d, k, self.soft)
+        return lambda d, k: nc.step_shared(rgb, held, d, k, self.soft)
 
     @staticmethod
     def _settle(run, dirs, field):
@@ -453,7 +468,8 @@ class TrackedCellEstimator:
         fresh = 0              # old sets made this frame (already relaxed)
         if prev is None or len(prev) == 0:
             self._old_dirs, self._old_weights = [], np.zeros(0)
-            result = run(self._settle(run, self._cold_start(sky(), m), f), self.iterations)
+            result = run(self._settle(self._settle_runner(f, cells, run, rgb, mask, held),
+                                      self._cold_start(sky(), m), f), self.iterations)
         elif len(prev) != m:   # relax the old set alone; the changed set is measured below
             dirs = relax(prev, main=True)[0] if self.iterations else prev.copy()
             if self.fade_frames > 1 and self.warm:
