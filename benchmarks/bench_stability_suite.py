@@ -138,7 +138,7 @@ def main():
     lines = ["# Randomized stability suite", "",
              f"Machine: {doc['machine']}. N = {args.n}, {args.frames} frames, "
              f"{' and '.join(dict.fromkeys(r['size'] for r in rows))} "
-             f"(the large size on {args.large_maps} maps a kind, same seeds; turns interpolated at ≥ {args.oversample}× the output and ≥ 2× the base map, "
+             f"({f'the large size on {args.large_maps} maps a kind, same seeds; ' if args.large_maps and len(dict.fromkeys(r['size'] for r in rows)) > 1 else ''}turns interpolated at ≥ {args.oversample}× the output and ≥ 2× the base map, "
              f"box-reduced), shadow every {args.shadow_every} frames on a 16×16 grid, "
              "TemporalSampler defaults. "
              "Written by benchmarks/bench_stability_suite.py (vem_eval/stability_suite.py: floor and bounds); "

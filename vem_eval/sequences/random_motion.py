@@ -114,7 +114,8 @@ def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n
                     axis=None, px_per_frame=None):
     """One seeded sequence of ``kind`` (KINDS) on bundled map ``name``, 1024/factor wide;
     interpolation None picks bilinear or bicubic from the seed; the turn is interpolated at
-    ``oversample`` × the output resolution and at least twice the base's (Resampler); ``axis`` / ``px_per_frame`` fix the
+    ``oversample`` × the output resolution and, above 1, at least twice the base's (Resampler;
+    1 point-samples the output's own pixels, exact for an azimuth turn); ``axis`` / ``px_per_frame`` fix the
     pan's axis and rate instead of drawing them. Output 1024/factor × 512/factor at any
     factor: where the base is no larger than the grid, the grid reads it between pixels. truth: 'kind', 'seed', 'interpolation',
     'gain' (T,) exposure gain, 'px_per_frame', and per kind what its floor needs."""
@@ -126,7 +127,8 @@ def random_sequence(kind, name, seed, frames=32, factor=4, interpolation=None, n
     base = _base(name, max(factor // over, 1))
     full = _base(name, 1).shape
     h, w = full[0] // factor, full[1] // factor
-    over = max(over, -(-2 * base.shape[1] // w))      # ≥ 2 samples a base pixel (Resampler)
+    if over > 1:   # ≥ 2 samples a base pixel (Resampler); 1 reads the base at the output's own pixels
+        over = max(over, -(-2 * base.shape[1] // w))
     truth = {"kind": kind, "seed": seed, "interpolation": interpolation, "map": name,
              "gain": np.ones(frames)}
     rate = float(rng.uniform(0.1, 3.0)) if kind == "pan" else float(rng.uniform(0.1, 0.6))
