@@ -51,6 +51,7 @@ Directions point towards the light; rgb is W/m² at normal incidence; solid angl
 """
 import numpy as np
 
+from ..native import available as native_available
 from ..envmap import LUMINANCE_REC709, pixel_solid_angles, theta_span
 from ..pixel_pdf import validated_map
 from ..lights import Lights
@@ -169,7 +170,8 @@ class TrackedCellEstimator:
                  use_native=True, source_tracking="hysteresis", fade_frames=DEFAULT_FADE_FRAMES,
                  confirm_frames=DEFAULT_CONFIRM_FRAMES, residual_gain=DEFAULT_RESIDUAL_GAIN, predict="speed",
                  turn_smoothing=0.0,
-                 change_iterations=DEFAULT_CHANGE_ITERATIONS, sun_cone="moments", pixels_per_light=0):
+                 change_iterations=DEFAULT_CHANGE_ITERATIONS, sun_cone="moments", pixels_per_light=0,
+                 source_budget="pattern"):
         if sun_cone not in SUN_CONES:
             raise ValueError(f"sun_cone must be one of {SUN_CONES}, got {sun_cone!r}")
         self.sun_cone = sun_cone
@@ -209,8 +211,11 @@ class TrackedCellEstimator:
         # with the turn predicted, slow pans' light-set motion rises 10–17 % with it).
         self.predict = predict if predict == "speed" else float(predict)
         self.turn_smoothing = float(turn_smoothing)
+        # Lights per source (temporal/source_tracker.py): 'pattern' 1 or 4, 'energy' its share
+        # of N by energy (up to lights_per_source, which must then be raised from its 4).
+        self.source_budget = source_budget
         self._tracker = SourceTracker(layout, self.max_sources, self.lights_per_source, self.source_id_base,
-                                      confirm_frames, self.fade_frames) \
+                                      confirm_frames, self.fade_frames, source_budget) \
             if self.sources and source_tracking == "hysteresis" else None
         self._field = None
         self.reset()
@@ -252,6 +257,20 @@ class TrackedCellEstimator:
         from .sampler import sample_lights
         return sample_lights(rgb, m, self.layout, estimator="cell", iterations=self.cold_iterations,
                              sanitize=self.sanitize).directions
+
+    def _settle_runner(self, f, cells, run, rgb, mask, held):
+        """run() for the settle: the numpy path too settles in C where the module is built,
+        as its cold start is C already (the settle is part of it; a numpy Lloyd step of
+        N = 1024 cells on a 256×128 map costs 0.15 s, the settle up to 256 of them)."""
+        if cells is not None or not native_available():
+            return run
+        nc = getattr(f, "settle_cells", None)
+        if nc is None:
+            from .cells import NativeCells
+            nc = f.settle_cells = NativeCells(f.w, f.h, f.pix, f.size, f.omega)
+        if mask is not None:
+            return lambda d, k: nc.step_map(rgb, mask, d, k, self.soft)
+        return lambda d, k: nc.step_shared(rgb, held, d, k, self.soft)
 
     @staticmethod
     def _settle(run, dirs, field):
@@ -458,7 +477,8 @@ class TrackedCellEstimator:
         fresh = 0              # old sets made this frame (already relaxed)
         if prev is None or len(prev) == 0:
             self._old_dirs, self._old_weights = [], np.zeros(0)
-            result = run(self._settle(run, self._cold_start(sky(), m), f), self.iterations)
+            result = run(self._settle(self._settle_runner(f, cells, run, rgb, mask, held),
+                                      self._cold_start(sky(), m), f), self.iterations)
         elif len(prev) != m:   # relax the old set alone; the changed set is measured below
             dirs = relax(prev, main=True)[0] if self.iterations else prev.copy()
             if self.fade_frames > 1 and self.warm:
