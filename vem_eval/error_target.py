@@ -38,26 +38,39 @@ def true_error(lights, exact):
 
 def oracle_n(rgb, target, exact, lo=4, hi=256, **kw):
     """(n, {n: error}) the smallest n in [lo, hi] whose settled rig meets ``target`` by the
-    exact metric: bisection for the first n meeting it (the error falls with n; the table of
-    every n tried is returned so a caller can check that), hi when none does."""
+    exact metric, found by a full scan upward from lo (hi when none does). A bisection is not
+    safe: the settled error is not monotonic in n, since the sources' lights are a function of n
+    (a quarter of n, one light below n = 8, two below 12, three below 16: a disc sun drawn by one
+    uniform cone meets it far better than by two or three), so the error can be under the target
+    at n = 4 and over it at n = 12. The table of every n tried is returned."""
     seen = {}
+    for n in range(int(lo), int(hi) + 1):
+        seen[n] = true_error(settled(rgb, n, **kw), exact)
+        if seen[n] <= target:
+            return n, seen
+    return int(hi), seen
 
-    def err(n):
-        if n not in seen:
-            seen[n] = true_error(settled(rgb, n, **kw), exact)
-        return seen[n]
-    if err(hi) > target:
-        return hi, seen
-    if err(lo) <= target:
-        return lo, seen
-    a, b = lo, hi                 # err(a) > target ≥ err(b)
+
+def bisection_n(table, target, lo, hi, err):
+    """The n a bisection for the first n meeting ``target`` would report (it assumes the error
+    falls with n), reading ``table`` and calling err(n) for counts it lacks: for comparing
+    with oracle_n's scan."""
+    def e(n):
+        if n not in table:
+            table[n] = err(n)
+        return table[n]
+    if e(hi) > target:
+        return hi
+    if e(lo) <= target:
+        return lo
+    a, b = lo, hi
     while b - a > 1:
         m = (a + b) // 2
-        if err(m) <= target:
+        if e(m) <= target:
             b = m
         else:
             a = m
-    return b, seen
+    return b
 
 
 def auto_run(frames, target, n_range=(4, 256), **kw):
@@ -72,15 +85,21 @@ def exact_field(rgb):
 
 def check_still(rgb, target, frames=80, n_range=(4, 256)):
     """Auto count on a still map (``frames``: 3.2 s at 25 fps; the count changes at most once per
-    cross-fade): the chosen n, the estimate, the true error at it, the oracle n. The chosen n is
-    the count of the last output; ``held`` says it no longer moves."""
+    cross-fade): the chosen n, the estimate and the true error of the raw lights it measured
+    (the estimate's own accuracy), the true error of what it draws, the oracle n (full scan)
+    and the n a bisection would report. The chosen n is the count of the last output; ``held``
+    says it no longer moves."""
     outs, tp = auto_run([rgb] * frames, target, n_range)
     last = outs[-1]
     exact = exact_field(rgb)
     n_or, table = oracle_n(rgb, target, exact, *n_range)
+    n_bis = bisection_n(table, target, n_range[0], n_range[1],
+                        lambda n: true_error(settled(rgb, n), exact))
     return {"chosen": int(last.meta["n"]), "held": bool(last.meta["n_next"] == last.meta["n"]),
             "estimate": float(last.meta["raw"].meta["render_error"]), "true": true_error(last, exact),
-            "oracle": int(n_or), "oracle_table": {int(k): float(v) for k, v in sorted(table.items())},
+            "true_raw": true_error(last.meta["raw"], exact),
+            "oracle": int(n_or), "bisection": int(n_bis),
+            "oracle_table": {int(k): float(v) for k, v in sorted(table.items())},
             "sources": int(last.meta["raw"].meta.get("sources", 0)),
             "trace": [int(o.meta["n"]) for o in outs]}
 
@@ -115,8 +134,9 @@ def held_out_map(seed, base_maps):
 
 def check_sequence(frames, target, every=8, n_range=(4, 256)):
     """Auto count over a sequence: at every ``every``-th output (delay compensated: output t
-    shows frame t − d) the chosen n, the true error of the output against that frame, and the
-    oracle n of that frame alone."""
+    shows frame t − d) the n that drew frame t − d, the true error of the output against that
+    frame, the estimate the count saw there against the truth of the same raw lights, and the
+    oracle n of that frame alone (full scan)."""
     outs, tp = auto_run(frames, target, n_range)
     d = int(round(tp.delay_frames))
     rows = []
@@ -124,8 +144,11 @@ def check_sequence(frames, target, every=8, n_range=(4, 256)):
         rgb = frames[t - d]
         exact = exact_field(rgb)
         n_or, _ = oracle_n(rgb, target, exact, *n_range)
-        rows.append({"frame": t - d, "chosen": int(outs[t].meta["n"]), "true": true_error(outs[t], exact),
-                     "estimate": float(outs[t].meta["raw"].meta["render_error"]), "oracle": int(n_or)})
+        # the estimate the count saw at frame t − d, against the truth of the same raw lights
+        raw = outs[t - d].meta["raw"]
+        rows.append({"frame": t - d, "chosen": int(outs[t - d].meta["n"]), "true": true_error(outs[t], exact),
+                     "estimate": float(raw.meta["render_error"]), "true_raw": true_error(raw, exact),
+                     "oracle": int(n_or)})
     return rows, [int(o.meta["n"]) for o in outs]
 
 

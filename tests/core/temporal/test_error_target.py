@@ -11,6 +11,8 @@ from vem_eval.sequences.map_ops import add_disc
 from vem_lights.core.envmap import box_downsample, pixel_solid_angles
 from vem_lights.core import paths
 from vem_lights.core.acquisition.open_source import read_image
+from vem_lights.core.lights import Lights
+from vem_lights.core.temporal.light_count import AutoLightCount
 from vem_lights.core.temporal.render_error import RenderErrorEstimate
 from vem_lights.core.temporal.temporal_sampler import TemporalSampler
 
@@ -114,3 +116,52 @@ def test_panel_shows_the_chosen_count_and_its_estimated_error():
         print(n, drawn, label)
         assert chosen == n
         assert label == f"Chosen N {n}, estimated error {100 * err:.2f} %"
+
+
+def _lights(e, fading_cells=0):
+    return Lights(np.arange(2), np.eye(3)[:2], np.ones((2, 3)), np.ones(2),
+                  meta={"render_error": e, "fading_cells": fading_cells})
+
+
+def test_count_holds_through_its_own_fade_unless_the_error_rises_past_it():
+    """A change of N cross-fades the cells: the mixed set's error is at most the larger of the
+    two counts', so within max(goal, the error when the change was decided) the count holds;
+    a rise beyond that (the scene got worse: a sun reaching the horizon) is answered at once."""
+    c = AutoLightCount(target=0.01, n_min=4, n_max=256, margin=1.0)
+    n = c.next_n(8, _lights(0.02))                  # twice the target at 8: grow (at most doubles)
+    assert n == 16
+    assert c.next_n(n, _lights(0.018, 1)) == n       # fading, error within the decided 2 %: hold
+    assert c.next_n(n, _lights(0.009, 1)) == n       # fading, under the target: hold, judge later
+    grown = c.next_n(n, _lights(0.035, 1))           # fading, and over the decided 2 %: answer
+    assert grown > n
+    # a source fading in or out (no cell set fading) does not hold the count
+    c = AutoLightCount(target=0.01, n_min=4, n_max=256, margin=1.0)
+    lights = _lights(0.03)
+    lights.meta["fading_sets"] = 1
+    assert c.next_n(8, lights) > 8
+
+
+def test_count_never_shrinks_below_the_sources_lights():
+    """A lowered N takes lights from a source for good (its count is fixed while it lives), so
+    the count keeps N − 1 at or above the sources' lights however low the error is."""
+    c = AutoLightCount(target=0.01, n_min=4, n_max=256, margin=1.0)
+    lights = Lights(np.arange(8), np.tile(np.eye(3)[2], (8, 1)), np.ones((8, 3)), np.ones(8),
+                    meta={"render_error": 1e-4, "source_group": np.array([-1, -1, -1, -1, 0, 0, 0, 0])})
+    assert c.next_n(64, lights) == 5                  # the prediction is far below 5: floor 4 + 1
+    plain = AutoLightCount(target=0.01, n_min=4, n_max=256, margin=1.0)
+    lights.meta["source_group"] = np.full(8, -1)
+    assert plain.next_n(64, lights) == 4              # no source: down to n_min
+
+
+def test_oracle_is_the_first_count_meeting_the_target_by_a_full_scan(monkeypatch):
+    """The settled error is not monotonic in N (sources' lights are a share of N): the oracle
+    scans up from n_min and takes the first count meeting the target, where a bisection that
+    assumes a falling error reports a later one."""
+    from vem_eval import error_target as et
+
+    table = {n: (0.008 if n == 5 else 0.02 if n < 12 else 0.009 if n >= 20 else 0.012) for n in range(4, 65)}
+    monkeypatch.setattr(et, "settled", lambda rgb, n, **kw: n)
+    monkeypatch.setattr(et, "true_error", lambda n, exact: table[n])
+    n, seen = et.oracle_n(None, 0.01, None, 4, 64)
+    assert n == 5 and sorted(seen) == [4, 5]
+    assert et.bisection_n({}, 0.01, 4, 64, lambda m: table[m]) == 20

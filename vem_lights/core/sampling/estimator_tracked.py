@@ -499,7 +499,8 @@ class TrackedCellEstimator:
         lights.meta.update(sanitized=changed, sources=s, source_radius_rad=radius,
                            total_luminous_irradiance=float((rgb_out @ LUMINANCE_REC709).sum()),
                            estimator="tracked", source_group=group, spread=spread,
-                           fading_sets=len(self._old_dirs) + self._sources_fading())
+                           fading_sets=len(self._old_dirs) + self._sources_fading(),
+                           fading_cells=len(self._old_dirs))
         if seen is not None:
             lights.meta["exposure_seen"] = seen
         return lights

@@ -67,7 +67,7 @@ class AutoLightCount:
     rules of the module docstring. ``error`` and ``wanted`` hold the last frame's figures (the
     panel shows them)."""
 
-    def __init__(self, target=DEFAULT_TARGET, n_min=4, n_max=256, max_step=4, max_rate=1.0, memory=50,
+    def __init__(self, target=DEFAULT_TARGET, n_min=4, n_max=256, max_step=4, max_rate=3.0, memory=50,
                  margin=ESTIMATE_MARGIN):
         if not target > 0:
             raise ValueError(f"auto light count needs a positive error target, got {target!r}")
@@ -80,6 +80,7 @@ class AutoLightCount:
         self._over = {}            # n → (error, frame) of counts measured over the target
         self._frame = 0
         self._order = []           # counts in the order last drawn
+        self._decided = None       # the error measured when the last change was decided
 
     def slope(self):
         """Exponent p of e ∝ N^−p between the newest count and the latest one drawn at least 10 %
@@ -104,12 +105,22 @@ class AutoLightCount:
         n, e = int(n), float(e)
         self.error = e
         self._frame += 1
-        if lights.meta.get("fading_sets", 0):
-            return n                     # the last change is still fading in: hold, judge it after
-        if n in self._order:
-            self._order.remove(n)
-        self._order.append(n)
-        self._seen[n] = e
+        # The last change of N is still fading in (only the cells' old sets count: a source fading
+        # in or out is the scene changing, the partition of the map stays exact through it, and
+        # the error then is the current set's own). The set drawn mixes the old and the new
+        # count's cells, so its error is at most the larger of theirs (a convex combination of
+        # two fields): while it stays within max(target, the error when the change was decided)
+        # nothing says the new count fails, so hold and judge it once faded; above that the scene
+        # got worse and the count answers now (a sun reaching the horizon), as if the mix were
+        # the new count, and without taking it as the new count's measurement.
+        mixed = bool(lights.meta.get("fading_cells", lights.meta.get("fading_sets", 0)))
+        if mixed and (self._decided is None or e <= max(self.goal, self._decided)):
+            return n
+        if not mixed:
+            if n in self._order:
+                self._order.remove(n)
+            self._order.append(n)
+            self._seen[n] = e
         if e <= 0:
             want = self.n_min
         else:
@@ -122,13 +133,23 @@ class AutoLightCount:
         over = [m for m, (em, f) in self._over.items() if self._frame - f <= self.memory and m < n]
         if want < n and over:
             want = max(want, max(over) + 1)
+        # Never shrink below what the sources' lights need (N − 1 must hold them): a lowered N
+        # takes lights from a source for good (its count is fixed while it lives and does not
+        # grow back), so a sun cut from 4 lights to 3 keeps the worse split at every later N and
+        # the count runs away (measured: 158 lights over the target on a map 4 lights meet).
+        src = int(np.count_nonzero(np.asarray(lights.meta.get("source_group", ()), dtype=np.int64) >= 0))
+        if want < n:
+            want = max(want, min(src + 1, n))
         if e > self.goal:
             self._over[n] = (e, self._frame)
         else:
             self._over.pop(n, None)
         self.wanted = min(max(want, self.n_min), self.n_max)
-        return _towards(n, want, max(self.max_step, math.ceil(self.max_rate * n)), self.n_min, self.n_max,
-                        TARGET_BAND)
+        nxt = _towards(n, want, max(self.max_step, math.ceil(self.max_rate * n)), self.n_min, self.n_max,
+                       TARGET_BAND)
+        if nxt != n:
+            self._decided = e
+        return nxt
 
 
 def budget_step(n, fit, room, max_step, n_min, shrink_to=None, max_shrink=None):

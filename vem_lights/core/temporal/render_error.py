@@ -56,7 +56,7 @@ class RenderErrorEstimate:
     """``estimate(rgb, lights)`` → the relative RMS rendered error (dimensionless) of the lights
     on the frame's own (H, W, 3) map (see the module docstring)."""
 
-    def __init__(self, layout="latlong", grid=16, factor=4, bright=256, subdivide=3, samples=16):
+    def __init__(self, layout="latlong", grid=32, factor=4, bright=256, subdivide=3, samples=32):
         if layout != "latlong":
             # The polar hemisphere maps' pixel directions differ; the estimate needs its grid.
             raise ValueError(f"the rendered error estimate supports the latlong layout, got {layout!r}")

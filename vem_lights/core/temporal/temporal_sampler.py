@@ -202,7 +202,11 @@ class TemporalSampler:
             ("source_filter", source_filter), ("native_frame", native_frame),
             ("source_offsets", source_offsets), ("cell_filter", cell_filter), ("exposure", exposure))}
         self.auto = bool(count.auto)
-        # 'auto' starts from the usual count (64, within the range) and moves to the target.
+        # 'auto' starts from the usual count (64, within the range) and moves to the target. From
+        # the bottom of the range instead, the sources found there keep the one light a low N
+        # gives them for their life (a compact sun then holds the error at 2 % at any N, measured
+        # on city); from above, a disc sun keeps the 3–4 lights a high N split it into (worse
+        # than one wide cone): either way the rig at a count depends on the path to it.
         self.n = int(min(max(AUTO_START, n_range[0]), n_range[1]) if self.auto else n)
         self.layout = layout
         self.tracker = None
