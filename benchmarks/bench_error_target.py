@@ -239,7 +239,7 @@ def main():
     ap.add_argument("--held-out", type=int, default=8, help="held-out maps for the estimate's calibration")
     ap.add_argument("--held-out-auto", type=int, default=16,
                     help=f"held-out maps the count is judged on (seeds {HELD_OUT_SEEDS}+)")
-    ap.add_argument("--jobs", type=int, default=2, help="worker processes (each map is one task)")
+    ap.add_argument("--jobs", type=int, default=4, help="worker processes (each map is one task)")
     ap.add_argument("--merge", nargs="+", metavar="JSON",
                     help="write OUT's tables and chart from these runs' error_target.json (parts run apart)")
     ap.add_argument("--out", default=DOCS)

@@ -14,15 +14,20 @@ render shows no difference. Per frame the controller knows the error e at the N 
 error falls as a power of N, e(N′) ≈ e(N)·(N/N′)^p, with p measured between the last two
 counts it drew (1 until it has two, clipped to [0.5, 2]), so the N that meets the target is
 ≈ N·(e/target)^(1/p). Stability rules: one change at a time — while the last change of N is
-still cross-fading (meta['fading_sets'] of the tracked lights: cell sets and source shares
-still fading; the lights measured are then partly the old set's, so their error is not the new
-count's, and steering on it overshoots both ways) the count holds; then N moves towards the prediction by at most max(max_step, ``max_rate``·N)
-lights (default max_rate 1: growth at most doubles N per change, a shrink goes to the
-prediction); it grows whenever the error is over the target, shrinks only
-when the predicted count is below N/TARGET_BAND (10 %: a settled N at most 1.1× the smallest the
-estimate lets meet the target, and no oscillation: the estimate of a still map is the same every
-frame, and p is only re-measured between counts ≥ 10 % apart); it never shrinks onto a count
-it measured over the target within the last ``memory`` frames (2 s at 25 fps).
+still cross-fading (meta['fading_cells'] of the tracked lights: cell sets still fading; the
+lights measured are then partly the old set's, so their error is not the new count's, and
+steering on it overshoots both ways) the count holds, unless the error rises past both the
+target and the error the change was decided on (the mix of two sets errs no more than the worse
+of them, so such a rise is the scene getting worse: it is answered at once). A source fading in
+or out does not hold the count (the partition of the map stays exact through it). N moves
+towards the prediction by at most max(max_step, ``max_rate``·N) lights (default max_rate 3:
+growth at most ×4 per change, a shrink goes to the prediction); it grows whenever the error is
+over the target, shrinks only when the predicted count is below N/TARGET_BAND (10 %: a settled
+N at most 1.1× the smallest the estimate lets meet the target, and no oscillation: the estimate
+of a still map is the same every frame, and p is only re-measured between counts ≥ 10 % apart);
+it never shrinks onto a count it measured over the target within the last ``memory`` frames
+(2 s at 25 fps), nor below the sources' lights + 1 (a lowered N takes a source's lights for
+good: its count is fixed while it lives).
 A sunny sky gets a sharp sun (its own light) plus few cells; an overcast one few cells with
 wide, soft Suns; a busy one more.
 ``TimeBudget`` holds the sampling time (cost ∝ N); ``FrameBudget`` holds a measured frame time
