@@ -75,7 +75,7 @@ def summary(rows, t):
 
 def run(names, target, frames, sequences=True, held_out=8, held_out_auto=16, jobs=2, log=print):
     res = {"meta": {"target": target, "machine": machine(), "date": time.strftime("%Y-%m-%d %H:%M"),
-                    "held_out_seeds": list(range(HELD_OUT_SEEDS, HELD_OUT_SEEDS + held_out_auto)),
+                    "held_out_seeds": list(range(HELD_OUT_SEEDS, HELD_OUT_SEEDS + held_out_auto)) if held_out else [],
                     "calibration_seeds": list(range(CALIBRATION_SEEDS, CALIBRATION_SEEDS + (held_out or 0)))},
            "still": {}, "sequences": {}}
     log(f"held-out seeds (judge): {res['meta']['held_out_seeds']}; calibration seeds: "
@@ -83,7 +83,7 @@ def run(names, target, frames, sequences=True, held_out=8, held_out_auto=16, job
     tasks = [("still", name, target, frames) for name in names]
     if held_out:
         tasks.append(("calibration", range(CALIBRATION_SEEDS, CALIBRATION_SEEDS + held_out), target, frames))
-    tasks += [("held", sd, target, frames) for sd in range(HELD_OUT_SEEDS, HELD_OUT_SEEDS + held_out_auto)]
+        tasks += [("held", sd, target, frames) for sd in range(HELD_OUT_SEEDS, HELD_OUT_SEEDS + held_out_auto)]
     if sequences:
         tasks += [("seq", label, target, frames) for label in ("setting-sun-courtyard", "pan-sunset")]
     if jobs > 1 and len(tasks) > 1:

@@ -1,4 +1,4 @@
-"""The rendered error of one frame's lights against its own map, cheap enough for every frame:
+"""The rendered error of one frame's lights against its own map, every frame:
 what the error-targeted light count (light_count.AutoLightCount) steers by.
 
 The scene is the one the accuracy metric renders (a Lambertian plane z = 0 under a sphere of
@@ -11,17 +11,20 @@ measure (on a sunset sky most of it is colour: one light per cell carries one co
 orange sun's glow and blue sky alike, so luminance alone reads 3–4× lower there).
 
 Cost control (all fixed, nothing depends on the map's content):
-  points    a ``grid`` × ``grid`` tiling of the plane (16 × 16 = 256 points: an RMS over a
-            smooth field, the 64 × 64 of the benchmark metric changes it by a few %);
+  points    a ``grid`` × ``grid`` tiling of the plane (32 × 32 = 1024 points: the error of a rig
+            whose sun meets the target sits in that sun's penumbra, a few plane cells wide, so
+            16 × 16 points read it 0.7–1.45× the 64 × 64 of the exact metric on held-out maps);
   map       box-filtered by ``factor`` (energy kept), except its ``bright`` most energetic
             pixels at full resolution, taken out before the filter and each split into
             ``subdivide``² cells: a sun or a lamp keeps its size and square pixels (a blurred sun
             would cast a softer shadow than the map's own, a pixel-centre one a harder one, and
             either would read as error);
-  lights    ``samples`` directions per Sun cone (16: with 8 the cone's penumbra comes in 8
-            steps, which reads as error — 0.71 % against the metric's 0.39 % on courtyard at
-            N = 128; 16 give 0.56 %, never below the metric on the bundled maps).
-numpy, about 1 M sphere tests at N = 256 (a few ms); see docs/temporal.md for the figures.
+  lights    ``samples`` directions per Sun cone (32: with 16 the cone's penumbra comes in 16
+            steps, which reads as error).
+Measured on held-out maps (vem_eval.error_target.held_out_map seeds 1000–1015, settled rigs at
+N = 4 … 128, the 73 whose exact error is 0.5–2 %): estimate / exact median 1.01, 10–90 % 0.95–1.19
+(16 × 16 points and 16 directions: 1.07, 0.85–1.36). numpy, 22–59 ms a frame at N = 16–256 on a
+256 × 128 map (16 × 16 and 16: 5–7 ms; AMD EPYC, thread CPU, best of 7).
 """
 import numpy as np
 
