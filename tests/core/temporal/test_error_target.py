@@ -134,12 +134,6 @@ def test_count_holds_through_its_own_fade_unless_the_error_rises_past_it():
     assert c.next_n(n, _lights(0.009, 1)) == n       # fading, under the target: hold, judge later
     grown = c.next_n(n, _lights(0.035, 1))           # fading, and over the decided 2 %: answer
     assert grown > n
-    # after a shrink the mix rises towards the smaller count's error by design: judged once faded
-    c = AutoLightCount(target=0.01, n_min=4, n_max=256, margin=1.0)
-    n = c.next_n(64, _lights(0.004))
-    assert n < 64
-    assert c.next_n(n, _lights(0.011, 1)) == n
-    assert c.next_n(n, _lights(0.012, 1)) == n
     # a source fading in or out (no cell set fading) does not hold the count
     c = AutoLightCount(target=0.01, n_min=4, n_max=256, margin=1.0)
     lights = _lights(0.03)

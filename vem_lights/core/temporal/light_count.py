@@ -16,9 +16,9 @@ counts it drew (1 until it has two, clipped to [0.5, 2]), so the N that meets th
 ≈ N·(e/target)^(1/p). Stability rules: one change at a time — while the last change of N is
 still cross-fading (meta['fading_cells'] of the tracked lights: cell sets still fading; the
 lights measured are then partly the old set's, so their error is not the new count's, and
-steering on it overshoots both ways) the count holds, unless the change grew N and the error
-rises past both the target and the error the change was decided on (the mix of two sets errs no
-more than the worse of them, so such a rise is the scene getting worse: it is answered at once). A source fading in
+steering on it overshoots both ways) the count holds, unless the error rises past both the
+target and the error the change was decided on (the mix of two sets errs no more than the worse
+of them, so such a rise is the scene getting worse: it is answered at once). A source fading in
 or out does not hold the count (the partition of the map stays exact through it). N moves
 towards the prediction by at most max(max_step, ``max_rate``·N) lights (default max_rate 3:
 growth at most ×4 per change, a shrink goes to the prediction); it grows whenever the error is
@@ -86,7 +86,6 @@ class AutoLightCount:
         self._frame = 0
         self._order = []           # counts in the order last drawn
         self._decided = None       # the error measured when the last change was decided
-        self._grew = False         # and whether that change grew N
 
     def slope(self):
         """Exponent p of e ∝ N^−p between the newest count and the latest one drawn at least 10 %
@@ -119,11 +118,8 @@ class AutoLightCount:
         # nothing says the new count fails, so hold and judge it once faded; above that the scene
         # got worse and the count answers now (a sun reaching the horizon), as if the mix were
         # the new count, and without taking it as the new count's measurement.
-        # Only after a growth: a shrink's mix rises towards the smaller count's error, which may
-        # sit near the target by design, so a shrink is judged once faded (answering its mix
-        # grew the count a light a frame, each a new fade, and pinned it high: interior 43 for 18).
         mixed = bool(lights.meta.get("fading_cells", lights.meta.get("fading_sets", 0)))
-        if mixed and (self._decided is None or not self._grew or e <= max(self.goal, self._decided)):
+        if mixed and (self._decided is None or e <= max(self.goal, self._decided)):
             return n
         if not mixed:
             if n in self._order:
@@ -149,16 +145,15 @@ class AutoLightCount:
         src = int(np.count_nonzero(np.asarray(lights.meta.get("source_group", ()), dtype=np.int64) >= 0))
         if want < n:
             want = max(want, min(src + 1, n))
-        if not mixed:              # a mix's error is not the count's own
-            if e > self.goal:
-                self._over[n] = (e, self._frame)
-            else:
-                self._over.pop(n, None)
+        if e > self.goal:
+            self._over[n] = (e, self._frame)
+        else:
+            self._over.pop(n, None)
         self.wanted = min(max(want, self.n_min), self.n_max)
         nxt = _towards(n, want, max(self.max_step, math.ceil(self.max_rate * n)), self.n_min, self.n_max,
                        TARGET_BAND)
         if nxt != n:
-            self._decided, self._grew = e, nxt > n
+            self._decided = e
         return nxt
 
 
