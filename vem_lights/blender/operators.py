@@ -18,14 +18,13 @@ class VEM_OT_sample_image(bpy.types.Operator):
         return context.scene is not None
 
     def execute(self, context):
-        from ..core.acquisition.open_source import read_image
-        from ..core.pipeline.build import sample_image
+        from ..core.pipeline.build import read_still, sample_image
 
         s = from_scene(context.scene)
         if not native.available():   # runs on the numpy references, slower: say so
             self.report({"WARNING"}, native.status()[1])
         try:
-            rgb = read_image(s.source_path)
+            rgb, _ = read_still(s)         # the camera preset's remap too, as a bake gets it
             lights = sample_image(rgb, s)
         except (ValueError, OSError) as exc:
             self.report({"ERROR"}, str(exc))

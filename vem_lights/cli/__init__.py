@@ -1,6 +1,7 @@
 """Command line: ``python -m vem_lights sample|demo|rig|bake|render|farm …``.
 
-Exit codes: 0 ok, 1 error, 2 usage, 3 bake done with bad frames (--strict), 130 interrupted.
+Exit codes: 0 ok, 1 error, 2 usage, 3 bake done with bad frames (--strict), 130 interrupted
+(Ctrl-C), 143 stopped by SIGTERM (a bake keeps its checkpoint either way).
 Under ``blender -b -P vem_lights/__main__.py -- bake …`` the arguments after ``--`` are used.
 """
 import argparse
@@ -10,15 +11,17 @@ import time
 
 
 def _cmd_sample(args):
-    from ..core.acquisition.open_source import read_image_report
-    from ..core.pipeline.build import sample_image
+    from ..core.pipeline.bake_job import check_output_file
+    from ..core.pipeline.build import read_still, sample_image
     from ..core.rig import format as rig_format
     from .options import light_settings
 
     s = light_settings(args, source_kind="IMAGE", source_path=os.path.abspath(args.input))
+    check_output_file(args.json, "rig file")
     # The one pixel policy of every source: a few bad pixels (the tiny negatives of lossy EXR
-    # compression) are repaired and counted; more are refused unless --sanitize.
-    rgb, counts = read_image_report(args.input, sanitize=args.sanitize)
+    # compression) are repaired and counted; more are refused unless --sanitize. A camera
+    # preset remaps the image as it would a bake's frames.
+    rgb, counts = read_still(s, sanitize=args.sanitize)
     if counts:
         print(f"{args.input}: repaired {', '.join(f'{v} {k}' for k, v in counts.items())} pixels "
               "(set to 0; +Inf to the largest finite value)", file=sys.stderr)
@@ -26,7 +29,7 @@ def _cmd_sample(args):
     rig_format.write_rig(args.json, [(0, 0.0, lights)],
                          source={"input": s.source_path, "layout": s.projection, "warp": s.warp,
                                  "estimator": s.estimator, "sources": s.sun_extraction,
-                                 "lights": s.light_count, "configuration": args.config,
+                                 "calibration": s.calibration, "lights": s.light_count, "configuration": args.config,
                                  "total_luminous_irradiance": lights.meta.get("total_luminous_irradiance")})
     print(args.json)
     return 0
@@ -113,4 +116,14 @@ def main(argv=None):
         return args.func(args)
     except (ValueError, OSError, ImportError) as exc:
         print(f"vem_lights {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"\nvem_lights {args.command}: interrupted; nothing half-written was left (outputs are "
+              "written whole or not at all)", file=sys.stderr)
+        return 130
+    except Exception as exc:       # a defect of ours, or a library failing in a way it does not document
+        if os.environ.get("VEM_LIGHTS_DEBUG"):
+            raise
+        print(f"vem_lights {args.command}: internal error: {type(exc).__name__}: {exc} (please report "
+              "it with the command; VEM_LIGHTS_DEBUG=1 shows where it happened)", file=sys.stderr)
         return 1

@@ -25,18 +25,23 @@ def _settings(args):
 
 
 def cmd_bake(args):
-    import bpy
-
-    from ..blender import bake, demo_set
-    from ..core.pipeline.build import make_pipeline
+    from .interrupts import GracefulStop
 
     if not args.out.lower().endswith(".blend"):
         raise ValueError(f"--out {args.out}: the output must be a .blend file")
+    with GracefulStop() as stop:     # from here on Ctrl-C/SIGTERM stop at a safe point
+        return _bake(args, stop)
+
+
+def _bake(args, stop):
+    import bpy
+
+    from ..blender import bake, blend_file, demo_set
+    from ..core.pipeline.build import make_pipeline
+
     s = _settings(args)
     if args.template:
-        if not os.path.isfile(args.template):
-            raise ValueError(f"--template {args.template}: no such file")
-        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.template))
+        blend_file.open_blend(args.template, "--template")
     else:
         bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
@@ -47,27 +52,21 @@ def cmd_bake(args):
     pipe = make_pipeline(s)
     job = bake.make_job(pipe, s, checkpoint=None if s.source_kind == "RIG" else bake.checkpoint_path(s),
                         start=args.start, count=args.frames)
+    stop.job = job
+    if stop.requested:
+        print(f"{stop.name}: stopped before the first frame; nothing was written", file=sys.stderr)
+        return stop.exit_code
     if job.resumed_from:
         print(f"resuming from checkpoint: {job.resumed_from} of {job.total} frames already done", file=sys.stderr)
     bar = Progress("sampling" if s.source_kind != "RIG" else "reading", start=job.resumed_from)
-    # Ctrl-C stops after the frame being sampled, so the checkpoint holds a consistent filter
-    # state (a second Ctrl-C interrupts at once; the last periodic checkpoint then stands).
-    import signal
-
-    def _cancel(*_a):
-        job.cancel()
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-    old = signal.signal(signal.SIGINT, _cancel)
     try:
         job.run(progress=bar)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:        # a second Ctrl-C: the last checkpoint stands
         job.cancel()
-    finally:
-        signal.signal(signal.SIGINT, old)
     if job.cancelled:
-        print(f"\ninterrupted at frame {job.done} of {job.total}; checkpoint kept, run the same command to resume",
-              file=sys.stderr)
-        return 130
+        print(f"\n{stop.name}: interrupted at frame {job.done} of {job.total}; checkpoint kept, "
+              "run the same command to resume", file=sys.stderr)
+        return stop.exit_code
     rep = bake.finish(scene, job, s, frame_start=scene.frame_start, progress=Progress("keyframing lamps"))
     for i in rep["bad_frames"][:10]:
         print(f"warning: {rep['errors'][i]} (held the previous frame)", file=sys.stderr)
@@ -86,39 +85,28 @@ def cmd_bake(args):
     return 3 if (args.strict and rep["bad_frames"]) else 0
 
 
-def parse_frames(spec, scene):
-    """'1-10', '1,5,9', '1-100:10' (step) or '' (the scene's range) → list of ints."""
-    if not spec:
-        return list(range(scene.frame_start, scene.frame_end + 1))
-    out = []
-    for part in spec.split(","):
-        step = 1
-        if ":" in part:
-            part, st = part.split(":")
-            step = int(st)
-        if "-" in part[1:]:
-            a, b = part.split("-", 1) if not part.startswith("-") else ("-" + part[1:].split("-")[0], part[1:].split("-", 1)[1])
-            out += list(range(int(a), int(b) + 1, step))
-        else:
-            out.append(int(part))
-    return out
+def parse_frames(spec):
+    """'1-10', '1,5,9', '1-100:10' (step) → sorted frames; '' → None (the scene's range). The
+    farm's parser (farm/frames.py), so ``render`` and ``farm render`` take the same ranges and
+    refuse the same mistakes (a reversed range, a step of 0) naming them."""
+    from ..farm.frames import parse_spec
+
+    return parse_spec(spec)
 
 
 def cmd_render(args):
     import bpy
 
-    from ..blender import render_frames
+    from ..blender import blend_file, render_frames
     from ..core.pipeline.bake_job import check_writable
 
+    frames = parse_frames(args.frames)          # a bad range is named before the file is opened
     if not os.path.isfile(args.blend):
         raise ValueError(f"{args.blend}: no such file")
+    scene = blend_file.open_blend(args.blend)
     check_writable(os.path.abspath(args.out), "rendered frames")
-    bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
-    scene = bpy.context.scene
-    try:
-        frames = parse_frames(args.frames, scene)
-    except ValueError:
-        raise ValueError(f"--frames {args.frames!r}: expected e.g. 1-10, 1,5,9 or 1-100:10") from None
+    if frames is None:
+        frames = list(range(scene.frame_start, scene.frame_end + 1))
     if args.engine == "vem_preview" and not hasattr(bpy.types, "VEM_RE_preview"):
         from .. import register
 
@@ -140,18 +128,21 @@ def add_parsers(sub):
     import argparse
 
     from ..core.pipeline.settings import DEFAULTS
-    from .options import add_light_options, limited
+    from .options import add_light_options, finite, limited
 
     b = sub.add_parser("bake", help="bake a recording (or rig JSON) into sun-lamp keyframes in a .blend")
     b.add_argument("input", help="sequence (folder, glob, frame.####.exr), single HDR image, or rig .json")
     b.add_argument("--out", required=True, help="output .blend (saved atomically)")
     add_light_options(b)
-    b.add_argument("--scene-fps", type=float, help="scene frame rate (default: the template's, 24 for a new scene)")
-    b.add_argument("--intensity", type=float, default=1.0, help="strength multiplier")
-    b.add_argument("--rotation", type=float, default=0.0, help="azimuth offset about Z, radians")
-    b.add_argument("--shadow-count", type=limited("shadow_count"), default=-1,
+    b.add_argument("--scene-fps", type=limited("scene_fps", float),
+                   help="scene frame rate (default: the template's, 24 for a new scene)")
+    b.add_argument("--intensity", type=limited("intensity_scale", float), default=DEFAULTS.intensity_scale,
+                   help="strength multiplier")
+    b.add_argument("--rotation", type=finite(), default=DEFAULTS.rotation_offset, help="azimuth offset about Z, radians")
+    b.add_argument("--shadow-count", type=limited("shadow_count"), default=DEFAULTS.shadow_count,
                    help="only the K strongest lamps cast shadows")
-    b.add_argument("--time-offset", type=float, default=0.0, help="recording time (s) at the scene's first frame")
+    b.add_argument("--time-offset", type=finite(), default=DEFAULTS.time_offset,
+                   help="recording time (s) at the scene's first frame")
     b.add_argument("--no-delay-compensation", action="store_true")
     b.add_argument("--world-map", action=argparse.BooleanOptionalAction, default=DEFAULTS.world_map,
                    help="the world plays the recording, frame-matched to the lamps (--no-world-map: leave "
@@ -160,9 +151,9 @@ def add_parsers(sub):
                    default=DEFAULTS.world_map_remapped,
                    help="for camera-calibrated or polar recordings, write the remapped maps as an EXR "
                         "sequence beside the .blend for the world to play (default %(default)s)")
-    b.add_argument("--interpolation", choices=("LINEAR", "CONSTANT"), default="LINEAR")
-    b.add_argument("--start", type=int, default=0, help="first recording frame")
-    b.add_argument("--frames", type=int, help="number of frames (default: all)")
+    b.add_argument("--interpolation", choices=("LINEAR", "CONSTANT"), default=DEFAULTS.interpolation)
+    b.add_argument("--start", type=finite(int, 0), default=0, help="first recording frame (0: its first)")
+    b.add_argument("--frames", type=finite(int, 1), help="number of frames (default: all)")
     b.add_argument("--template", help="a .blend to bake into (default: a new scene)")
     b.add_argument("--set", choices=("spheres", "none"), default="spheres",
                    help="without --template: add the test set (spheres on a plane, camera) or nothing")

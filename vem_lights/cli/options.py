@@ -1,6 +1,7 @@
 """The light options every CLI verb shares, with their defaults read from core/pipeline/settings
 (the one set the panel and the Python API use): ``add_light_options`` then ``light_settings``."""
 import argparse
+import math
 
 from ..core.pipeline.settings import CONFIGURATIONS, DEFAULTS, LIMITS, configured
 
@@ -13,15 +14,31 @@ def limited(name, kind=int):
     def parse(text):
         try:
             return check_limit(name, kind(text))
-        except ValueError as exc:
+        except ValueError as exc:   # also a text that is no number
             raise argparse.ArgumentTypeError(str(exc).replace(f"{name} ", "", 1)) from None
+    parse.__name__ = kind.__name__
+    return parse
+
+
+def finite(kind=float, lo=-math.inf):
+    """An argparse type for a number that must be finite (and at least ``lo``): NaN or inf
+    would be baked into every key."""
+    def parse(text):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not math.isfinite(v) or v < lo:
+            raise argparse.ArgumentTypeError(f"{text}: must be a finite number" +
+                                             (f" ≥ {lo:g}" if lo > -math.inf else ""))
+        return v
     parse.__name__ = kind.__name__
     return parse
 
 
 def add_light_options(p, fps=True):
     """--config, --lights, --layout, --warp, --estimator, --fir, --sources/--no-sources,
-    --cluster (and --fps for sequences). Left out, an option is the named configuration's."""
+    --cluster, --calibration (and --fps for sequences). Left out, an option is the named configuration's."""
     d = DEFAULTS
     p.add_argument("--config", default="default", choices=sorted(CONFIGURATIONS),
                    help="named configuration the other options start from (default: default; "
@@ -40,6 +57,10 @@ def add_light_options(p, fps=True):
     p.add_argument("--sources", action=argparse.BooleanOptionalAction,
                    help=f"compact bright sources get their own lights (default {'on' if d.sun_extraction else 'off'})")
     p.add_argument("--cluster", type=limited("cluster_budget"), help="cluster budget Q (paper 4.3; 0: off, the default)")
+    p.add_argument("--calibration", metavar="PRESET",
+                   help="camera preset (presets/cameras name or a preset file) whose lens model remaps "
+                        f"the images into the map (fisheye, mirror ball); default {d.calibration}: "
+                        "the images are the map already")
     if fps:
         p.add_argument("--fps", type=limited("source_fps", float),
                        help=f"frame rate of an image sequence (default {d.source_fps:g}; a video file's own rate wins)")
@@ -50,7 +71,8 @@ def light_settings(args, **fixed):
     the command line on top, then ``fixed`` (what the verb itself decides)."""
     given = {"light_count": args.lights, "projection": args.layout, "warp": args.warp,
              "estimator": args.estimator, "fir_preset": args.fir, "sun_extraction": args.sources,
-             "cluster_budget": args.cluster, "source_fps": getattr(args, "fps", None)}
+             "cluster_budget": args.cluster, "source_fps": getattr(args, "fps", None),
+             "calibration": args.calibration}
     s = configured(args.config, **{**{k: v for k, v in given.items() if v is not None}, **fixed})
     if s.light_count < 1:
         raise ValueError(f"--lights {s.light_count}: needs at least one light")

@@ -81,21 +81,25 @@ def _pipeline(args):
 
 
 def cmd_rig(args):
+    from ..core.pipeline.bake_job import check_output_file
     from ..core.rig import format as rig_format
 
     s, pipe = _pipeline(args)
+    check_output_file(args.json, "rig file")   # before the first frame: no work lost to it
     d = int(round(pipe.delay_frames))
     t0 = time.perf_counter()
-    out, times, errors = [], [], 0
+    out, times, errors = [], [], []
     for _, ts, lights in pipe.frames():
         if "error" in lights.meta:
-            errors += 1
+            errors.append(lights.meta["error"])
             print(f"vem_lights rig: {lights.meta['error']}", file=sys.stderr)
         out.append(lights)
         times.append(ts)
     count = len(out)
     if count == 0:
         raise ValueError(f"{' '.join(args.sequence)}: no frames")
+    if len(errors) == count:     # the bake's rule: a rig of held black frames is no result
+        raise ValueError(f"every one of the {count} frames failed, so no rig was written (first: {errors[0]})")
     # The last good map flushes the filter, so every capture frame is described.
     last = getattr(pipe, "_last_rgb", None)
     if d and last is not None:
@@ -108,9 +112,9 @@ def cmd_rig(args):
                          source={"input": [os.path.abspath(p) for p in args.sequence], "lights": s.light_count,
                                  "layout": s.projection, "fir": s.filter_name(), "estimator": s.estimator,
                                  "sources": s.sun_extraction, "compensated_delay_frames": d,
-                                 "bad_frames": errors, "pipeline": pipe.signature()})
+                                 "bad_frames": len(errors), "pipeline": pipe.signature()})
     print(f"{args.json}: {len(frames)} frames, {s.light_count} lights, delay {d} frames compensated, "
-          f"{seconds / max(count, 1) * 1e3:.1f} ms/frame" + (f", {errors} bad frames" if errors else ""))
+          f"{seconds / max(count, 1) * 1e3:.1f} ms/frame" + (f", {len(errors)} bad frames" if errors else ""))
     return 0
 
 

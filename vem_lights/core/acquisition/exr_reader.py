@@ -32,8 +32,25 @@ def _pick_channels(part, layer, path):
             raise SourceError(f"{path}: luminance/chroma (Y, RY, BY) EXR is not supported; "
                               "convert it to RGB")
         return ch["Y"].pixels, "Y"
-    raise SourceError(f"{path}: channels {sorted(ch)} in part {part.name()!r}; expected R,G,B "
-                      "(optionally A) or Y")
+    # Only layered colour (a multi-layer render: 'ViewLayer.Combined.R', …): the one colour
+    # layer, or among several the render itself (Blender's 'Combined').
+    layers = sorted(k for k, c in ch.items() if c.pixels.ndim == 3)
+    combined = [k for k in layers if k.rsplit(".", 1)[-1] == "Combined"]
+    pick = layers if len(layers) == 1 else combined if len(combined) == 1 else []
+    if pick:
+        px = ch[pick[0]].pixels
+        return px, f"{pick[0]}.RGB" + ("A" if px.shape[2] == 4 else "")
+    if layers:
+        raise SourceError(f"{path}: {len(layers)} colour layers ({', '.join(layers)}) and no plain "
+                          "R,G,B; name the one that holds the environment (layer=…)")
+    raise SourceError(f"{path}: channels {', '.join(_channel_names(part))} in part {part.name()!r}; "
+                      "expected R,G,B (optionally A) or Y")
+
+
+def _channel_names(part):
+    """The file's own channel names ('diffuse.R', …): the binding groups R,G,B[,A] under one key."""
+    names = [c.name for c in part.header.get("channels", []) if hasattr(c, "name")]
+    return sorted(names) or sorted(part.channels)
 
 
 def _has_colour(part):

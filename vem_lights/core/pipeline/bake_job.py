@@ -20,6 +20,7 @@ checkpoint folder before the first frame is sampled.
 import json
 import os
 import time
+import zipfile
 
 
 from ..errors import SourceError
@@ -47,6 +48,12 @@ def check_writable(folder, what):
     """An OSError naming ``folder`` and ``what`` needs it, unless a file can be created there."""
     folder = os.path.abspath(folder or ".")
     probe = os.path.join(folder, f".vem-write-test-{os.getpid()}")
+    above = folder
+    while not os.path.exists(above) and os.path.dirname(above) != above:
+        above = os.path.dirname(above)
+    if not os.path.isdir(above):
+        raise OSError(f"{folder}: not writable ({above} is a file, not a folder); the {what} goes "
+                      "there — choose another folder")
     try:
         os.makedirs(folder, exist_ok=True)
         with open(probe, "w"):
@@ -55,6 +62,15 @@ def check_writable(folder, what):
     except OSError as exc:
         raise OSError(f"{folder}: not writable ({exc.strerror or exc}); the {what} goes there — "
                       "choose another folder") from None
+
+
+def check_output_file(path, what):
+    """An OSError naming ``path`` unless a file can be written there: not a folder, and its
+    folder writable (check_writable). Run before any frame is read, so no work is lost to it."""
+    path = os.path.abspath(path or ".")
+    if os.path.isdir(path):
+        raise OSError(f"{path}: is a folder; the {what} needs a file name")
+    check_writable(os.path.dirname(path), what)
 
 
 class BakeJob:
@@ -66,6 +82,10 @@ class BakeJob:
         self.checkpoint_every_s = float(checkpoint_every_s)
         self.start = int(start)
         total = len(pipeline)
+        if not 0 <= self.start < max(total, 1):
+            raise ValueError(f"start {start}: the recording has {total} frames (0 … {total - 1})")
+        if count is not None and int(count) < 1:
+            raise ValueError(f"frame count {count}: must be at least 1")
         self.end = total if count is None else min(total, self.start + int(count))
         self.frames = []
         self.errors = {}
@@ -94,9 +114,9 @@ class BakeJob:
             return 0
         try:
             arr, extra = rig_arrays.load_npz(self.checkpoint, extra=True)
-        except (OSError, ValueError, KeyError) as exc:
-            raise ValueError(f"{self.checkpoint}: unreadable bake checkpoint ({exc}); delete it to "
-                             "start over") from None
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            raise ValueError(f"{self.checkpoint}: unreadable bake checkpoint ({exc}); delete it "
+                             "(or bake with --restart / Resume off) to start over") from None
         if arr.source.get("signature") != self._sig or arr.source.get("start") != self.start:
             raise ValueError(f"{self.checkpoint}: checkpoint of a different bake "
                              f"(other source, light count or range); delete it to start over")

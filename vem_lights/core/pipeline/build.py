@@ -33,18 +33,43 @@ def make_source(s, allow_network=False):
     if not s.source_path:
         raise ValueError("no source path set: give a sequence, image, video or rig file")
     kw = {"fps": s.source_fps, "allow_network": allow_network}
-    if s.calibration not in ("", "NONE"):
-        from ..acquisition.remap_table import RemapTable
-        from ..calibration.camera_preset import load_preset
-
-        preset = load_preset(s.calibration)
-        w, h = MAP_SIZES[s.projection]
-        table = RemapTable(preset.model, s.projection, w, h, orientation=preset.orientation,
-                           mask=preset.mask())
+    calibrated = calibration(s)
+    if calibrated is not None:
+        table, preset = calibrated
         kw["transform"] = table.apply
         if preset.response is not None:
             kw["response"] = preset.response
     return open_source(s.source_path, **kw)
+
+
+def calibration(s):
+    """(RemapTable, CameraPreset) of the settings' camera preset into the sampler's map, or None
+    when the map needs none (calibration NONE)."""
+    if s.calibration in ("", "NONE"):
+        return None
+    from ..acquisition.remap_table import RemapTable
+    from ..calibration.camera_preset import load_preset
+
+    preset = load_preset(s.calibration)
+    w, h = MAP_SIZES[s.projection]
+    return RemapTable(preset.model, s.projection, w, h, orientation=preset.orientation,
+                      mask=preset.mask()), preset
+
+
+def read_still(s, sanitize=False):
+    """(map, repaired pixel counts) of the settings' one image (source_path), as the sampler
+    takes it: the one pixel policy (open_source.read_image_report) and, with a camera preset,
+    its remap, as a bake of the same camera's frames gets it. A still is always one image, even
+    when its name ends in a number (``IMG_0042.exr``)."""
+    from ..acquisition.open_source import read_image_report
+
+    if not s.source_path:
+        raise ValueError("no source path set: give an image")
+    rgb, counts = read_image_report(s.source_path, sanitize=sanitize)
+    calibrated = calibration(s)
+    if calibrated is not None:
+        rgb = calibrated[0].apply(rgb, s.source_path)
+    return rgb, counts
 
 
 def make_temporal(s, preview_budget=None, sanitize=True):

@@ -10,6 +10,7 @@ The default is the configuration measured most stable *and* accurate on the stab
 lights), the HDS warp, and the FIR designed for the source's frame rate. Other configurations
 stay selectable by name (``CONFIGURATIONS``, ``configured``), the paper's among them.
 """
+import math
 from dataclasses import dataclass, fields, replace
 
 # Frame rates the shipped FIR presets are designed for (presets/fir/fir_<r>fps.json).
@@ -18,19 +19,25 @@ FIR_RATES = (24, 25, 30, 50, 60)
 # Bounds every entry point enforces (the panel's min/max, the CLI's argument checks): beyond
 # them a bake runs for hours or a rig no longer fits the filter's id range.
 LIMITS = {
-    "light_count": (1, 4096),
+    # The filter tracks 4096 light ids; the tracked estimator keeps 32 of them for source lights.
+    "light_count": (1, 4064),
     "cluster_budget": (0, 4096),
     "shadow_count": (-1, 4096),
     "eevee_shadow_count": (0, 4096),
     "source_fps": (0.1, 1000.0),
+    "scene_fps": (1.0, 1000.0),          # Blender keeps a scene's rate as an integer ≥ 1 over a base
+    "intensity_scale": (0.0, math.inf),  # the panel's minimum; a negative Strength is no light
 }
 
 
 def check_limit(name, value, flag=None):
     """``value`` if it lies within LIMITS[name]; else ValueError naming the option and the range."""
     lo, hi = LIMITS[name]
-    if not lo <= value <= hi:
-        raise ValueError(f"{flag or name} {value}: must be {lo} … {hi}")
+    if not lo <= value <= hi:     # NaN fails this too
+        raise ValueError(f"{flag or name} {value}: must be " + (f"{lo} … {hi}" if hi < math.inf else
+                                                                 f"a finite number ≥ {lo}"))
+    if not math.isfinite(value):
+        raise ValueError(f"{flag or name} {value}: must be a finite number")
     return value
 
 

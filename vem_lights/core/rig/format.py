@@ -68,10 +68,13 @@ def read_rig(path):
     if os.path.getsize(path) > 400 * MAX_ENTRIES:
         raise RigError(f"{path}: {os.path.getsize(path)} bytes, larger than any rig within the limits")
     try:
-        with open(path, encoding="utf-8") as f:
+        # utf-8-sig: also a file saved with a byte-order mark (Windows editors write one)
+        with open(path, encoding="utf-8-sig") as f:
             doc = json.load(f)
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise RigError(f"{path}: not a JSON rig file ({exc})") from None
+    except RecursionError:
+        raise RigError(f"{path}: not a rig file (JSON nested too deeply to read)") from None
     validate_rig(doc, path)
     frames = [frame_from_dict(e) for e in doc.pop("frames")]
     return doc, frames
