@@ -63,12 +63,32 @@ class FileSequence:
         self.prefetch, self.units, self.transform = int(prefetch), units, transform
         if self.size is None and transform is not None:
             self.size = getattr(getattr(transform, "__self__", None), "source_size", None)
+        if self.size is None:
+            self.size = self._common_size()
         self.skips = SkipLog()
         for a, b in self.gaps:
             self.skips.add("gap", f"{self.spec}: frames {a}–{b} missing" if b > a
                            else f"{self.spec}: frame {a} missing", n=b - a + 1)
         self.fps, self.fps_source = self._frame_rate(fps)
         self.delivered = 0
+
+    def _common_size(self, probe=3):
+        """The size most of the first ``probe`` readable headers have (None: no majority), so
+        one odd file at the start (a slate, a thumbnail) is the frame skipped, not all the rest."""
+        from collections import Counter
+
+        sizes = []
+        for _, path in self.files:
+            if len(sizes) == probe:
+                break
+            try:
+                sizes.append(_header_size(path, self.kind))
+            except Exception:   # unreadable here: the decode names it
+                continue
+        if not sizes:
+            return None
+        (size, n), = Counter(sizes).most_common(1)
+        return size if n * 2 > len(sizes) else None
 
     def _folder_has_exr(self):
         return any(n.lower().endswith(".exr") for n in os.listdir(self.spec))
@@ -220,6 +240,25 @@ class FileSequence:
     def describe(self):
         return (f"{self.kind} sequence {self.spec}: {len(self.files)} files, frames "
                 f"{self.first}–{self.numbers[-1]}, {self.fps:g} fps ({self.fps_source})")
+
+
+def _header_size(path, kind):
+    """(width, height) of an image from its header alone (EXR: the display window)."""
+    if kind == "exr":
+        import OpenEXR
+
+        (x0, y0), (x1, y1) = OpenEXR.File(path, header_only=True).parts[0].header["displayWindow"]
+        return int(x1) - int(x0) + 1, int(y1) - int(y0) + 1
+    import OpenImageIO as oiio
+
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise SourceError(f"{path}: unreadable")
+    try:
+        spec = inp.spec()
+        return int(spec.full_width or spec.width), int(spec.full_height or spec.height)
+    finally:
+        inp.close()
 
 
 def _counts_text(counts):
