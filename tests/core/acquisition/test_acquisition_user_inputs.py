@@ -142,5 +142,5 @@ def test_multilayer_renders_pick_the_layer_that_is_the_image(tmp_path, frame):
     with pytest.raises(SourceError, match=r"two.exr: 2 colour layers \(left, right\)"):
         read_exr(str(tmp_path / "two.exr"))
     write(tmp_path / "names.exr", {"red": frame[..., 0], "green": frame[..., 1], "blue": frame[..., 2]})
-    with pytest.raises(SourceError, match=r"names.exr: channels blue, green, red .*expected R,G,B"):
+    with pytest.raises(SourceError, match=r"names.exr: channels \['blue', 'green', 'red'\] .*expected R,G,B"):
         read_exr(str(tmp_path / "names.exr"))

@@ -43,7 +43,7 @@ def _pick_channels(part, layer, path):
     if layers:
         raise SourceError(f"{path}: {len(layers)} colour layers ({', '.join(layers)}) and no plain "
                           "R,G,B; name the one that holds the environment (layer=…)")
-    raise SourceError(f"{path}: channels {', '.join(_channel_names(part))} in part {part.name()!r}; "
+    raise SourceError(f"{path}: channels {_channel_names(part)} in part {part.name()!r}; "
                       "expected R,G,B (optionally A) or Y")
 
 
