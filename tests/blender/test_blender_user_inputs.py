@@ -1,7 +1,8 @@
 """The panel's operators on inputs users bring: a mirror-ball photo with a Calibration preset
 (Sample Lights must remap it as a bake does, not sample the ball as a lat-long map), a 1-pixel
-high map, a multi-layer render, a corrupt EXR, malformed rig files for Import VEM Rig, and a
-sequence whose first file is a slate of another size for Bake Rig. Valid inputs work; each bad
+high map, a multi-layer render, a corrupt EXR, malformed rig files for Import VEM Rig, Start
+Live on a recording that is not there, and a sequence whose first file is a slate of another
+size for Bake Rig. Valid inputs work; each bad
 one is one Blender error naming the file and what is wrong."""
 import json
 
@@ -81,6 +82,9 @@ def test_operators_on_user_inputs(tmp_path, bundled_maps):
         out[name] = run(bpy.ops.vem.sample_image)
     for name in ("nan", "deep", "bom"):
         out[name] = run(bpy.ops.vem.import_rig, filepath={str(tmp_path)!r} + f"/{{name}}.json")
+    p.source_kind, p.source_path = "LIVE", {str(tmp_path / "missing.mp4")!r}
+    out["live"] = run(bpy.ops.vem.live_start)
+    out["live_status"] = p.live_status
     p.source_kind, p.source_path, p.light_count = "SEQUENCE", {str(seq / "shot.####.exr")!r}, 8
     p.bake_blend_path = {str(tmp_path / "baked.blend")!r}
     out["bake"] = run(bpy.ops.vem.bake)
@@ -93,5 +97,7 @@ def test_operators_on_user_inputs(tmp_path, bundled_maps):
     assert res["nan"][0] == ["CANCELLED"] and "frames[0].lights[0].direction[0]: nan" in res["nan"][1], res["nan"]
     assert res["deep"][0] == ["CANCELLED"] and "nested too deeply" in res["deep"][1], res["deep"]
     assert res["bom"][0] == ["FINISHED"], res["bom"]
+    assert res["live"][0] == ["CANCELLED"] and "missing.mp4: no such video file" in res["live"][1], res["live"]
+    assert not res["live_status"].startswith("reconnecting"), res["live_status"]
     assert res["bake"][0] == ["FINISHED"], res["bake"]
     assert "baked 8 frames" in res["bake_report"] and (tmp_path / "baked.blend").exists(), res["bake_report"]

@@ -131,3 +131,38 @@ def test_a_camera_still_is_sampled_through_its_preset_by_every_entry_point(mirro
     r = run_py(["-m", "vem_lights", "sample", mirror_ball, "--calibration", "no_such_camera",
                 "--json", str(tmp_path / "x.json")])
     assert r.returncode == 1 and "camera preset 'no_such_camera' not found" in r.stderr, r.stderr
+
+
+def test_a_live_recording_that_cannot_be_opened_is_refused_at_start(tmp_path):
+    """Live mode on a recording (a video file, a sequence) that is missing, no video, or a rig
+    file: Start refuses it naming the path and why (before: it started and showed
+    'reconnecting: … no such video file' for ever, retrying as if a camera were unplugged). A
+    recording that opens still starts."""
+    import time
+
+    import OpenEXR
+
+    from vem_lights.core.errors import SourceError
+    from vem_lights.core.pipeline import live_worker
+
+    (tmp_path / "garbage.mkv").write_bytes(b"\0" * 4096)
+    (tmp_path / "rig.json").write_text("{}")
+    cases = {str(tmp_path / "missing.mp4"): "missing.mp4: no such video file",
+             str(tmp_path / "none.####.exr"): "none.####.exr: no files match",
+             str(tmp_path / "garbage.mkv"): "garbage.mkv: could not be opened",
+             str(tmp_path / "rig.json"): "rig.json: not a known image, sequence or video"}
+    for path, named in cases.items():
+        s = configured(source_kind="LIVE", source_path=path, light_count=4)
+        with pytest.raises(SourceError, match=named.replace("(", r"\(").replace(")", r"\)")):
+            live_worker.open_live(s, lambda rgb: 0.0)
+    for n in range(1, 4):
+        OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
+                     {"RGB": np.full((8, 16, 3), float(n), np.float32)}).write(str(tmp_path / f"ok.{n:04d}.exr"))
+    cap = live_worker.open_live(configured(source_kind="LIVE", source_path=str(tmp_path / "ok.####.exr")),
+                                lambda rgb: float(rgb.mean()))
+    cap.start()
+    t_end = time.monotonic() + 30
+    while cap.stats()["captured"] < 2 and time.monotonic() < t_end:
+        time.sleep(0.02)
+    assert cap.stats()["captured"] >= 2 and not cap.status().startswith("reconnecting"), cap.status()
+    cap.stop()

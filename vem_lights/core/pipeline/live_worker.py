@@ -18,8 +18,8 @@ from .map_ring import MapMatchedStep
 
 
 def live_source(s, allow_network=False):
-    """(opener, is_recording) for the Settings' live Path; raises before anything is opened when
-    the Path is missing or a stream is not allowed."""
+    """(opener, is_recording) for the Settings' live Path; raises before anything starts when
+    the Path is missing, a stream is not allowed, or a recording cannot be opened."""
     from .build import make_source
 
     spec = s.source_path
@@ -31,7 +31,15 @@ def live_source(s, allow_network=False):
 
     def opener():
         return make_source(s, allow_network=allow_network)
-    return opener, not is_live_device(spec)
+    recording = not is_live_device(spec)
+    if recording:
+        # A file is there or not: a missing or unreadable recording is the user's to fix, named
+        # now, not retried for ever as if it were a camera unplugged for a moment.
+        src = opener()
+        close = getattr(src, "close", None)
+        if close is not None:
+            close()
+    return opener, recording
 
 
 def make_step(s, preview_budget=None):
