@@ -144,3 +144,24 @@ def test_multilayer_renders_pick_the_layer_that_is_the_image(tmp_path, frame):
     write(tmp_path / "names.exr", {"red": frame[..., 0], "green": frame[..., 1], "blue": frame[..., 2]})
     with pytest.raises(SourceError, match=r"names.exr: channels \['blue', 'green', 'red'\] .*expected R,G,B"):
         read_exr(str(tmp_path / "names.exr"))
+
+
+def test_tiled_exrs_read_and_a_damaged_window_is_named(tmp_path, frame):
+    """A tiled EXR reads like a scanline one; a header whose display window claims 200001×100001
+    pixels around a 128×64 image is refused naming the file and both windows (before: numpy
+    tried to allocate 224 GiB and the CLI failed with a MemoryError)."""
+    import struct
+
+    import OpenEXR
+
+    OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.tiledimage,
+                  "tiles": OpenEXR.TileDescription()}, {"RGB": frame}).write(str(tmp_path / "tiled.exr"))
+    assert np.array_equal(read_exr(str(tmp_path / "tiled.exr"))[0], frame)
+    write(tmp_path / "ok.exr", {"RGB": frame})
+    data = bytearray((tmp_path / "ok.exr").read_bytes())
+    key = b"displayWindow\0box2i\0"
+    at = data.find(key) + len(key) + 4                    # after the attribute's size
+    data[at:at + 16] = struct.pack("<4i", 0, 0, 200000, 100000)
+    (tmp_path / "damaged.exr").write_bytes(bytes(data))
+    with pytest.raises(SourceError, match=r"damaged.exr: display window 200001×100001 around a 128×64"):
+        read_exr(str(tmp_path / "damaged.exr"))

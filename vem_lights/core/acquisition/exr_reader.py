@@ -12,6 +12,9 @@ import numpy as np
 from ..errors import SourceError
 
 _GROUPS = ("RGB", "RGBA")
+# A display window larger than its data is filled with zeros; beyond 16384×8192 (1.6 GB of
+# float RGB) that is a damaged header, not a map.
+MAX_DISPLAY_PIXELS = 16384 * 8192
 
 
 def _pick_channels(part, layer, path):
@@ -122,7 +125,11 @@ def _into_display_window(rgb, header, path):
     (sx0, sy0), (sx1, sy1) = (tuple(int(v) for v in disp[0]), tuple(int(v) for v in disp[1]))
     if (dx0, dy0, dx1, dy1) == (sx0, sy0, sx1, sy1):
         return rgb
-    out = np.zeros((sy1 - sy0 + 1, sx1 - sx0 + 1, 3), np.float32)
+    w, h = sx1 - sx0 + 1, sy1 - sy0 + 1
+    if w < 1 or h < 1 or w * h > MAX_DISPLAY_PIXELS:
+        raise SourceError(f"{path}: display window {w}×{h} around a {rgb.shape[1]}×{rgb.shape[0]} "
+                          "data window is not an image size (a damaged header?)")
+    out = np.zeros((h, w, 3), np.float32)
     # Intersection of the two windows, in each one's own pixel coordinates.
     x0, y0, x1, y1 = max(dx0, sx0), max(dy0, sy0), min(dx1, sx1), min(dy1, sy1)
     if x1 < x0 or y1 < y0:
