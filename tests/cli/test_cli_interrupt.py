@@ -58,6 +58,61 @@ def recording(tmp_path_factory, bundled_maps):
     return str(d / "shot.####.exr")
 
 
+@pytest.fixture(scope="module")
+def messy(tmp_path_factory, bundled_maps):
+    """A recording as found on a shoot's disk: a slate of another size first, numbers missing,
+    a truncated file, a frame with a few NaN pixels, 30 fps; and the same shot as a video."""
+    import cv2
+    import OpenEXR
+
+    from vem_lights.core.envmap import box_downsample
+
+    d = tmp_path_factory.mktemp("messy")
+    base = box_downsample(bundled_maps["courtyard"], 16)
+    write = lambda p, m: OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
+                                      {"RGB": np.ascontiguousarray(m, np.float32)}).write(str(p))
+    write(d / "take.0001.exr", base[::2, ::2])
+    video = cv2.VideoWriter(str(d / "take.mkv"), cv2.VideoWriter_fourcc(*"FFV1"), 30.0, base.shape[1::-1])
+    for n in range(2, FRAMES + 1):
+        m = np.roll(base, 2 * n, axis=1) * (1.0 + 0.2 * np.cos(n / 5.0))
+        video.write((np.clip(m / 4.0, 0, 1) * 255).astype(np.uint8))
+        if n % 17 == 0:
+            continue                                     # a gap
+        if n == 41:
+            m = m.copy()
+            m[3, 5] = np.nan
+        write(d / f"take.{n:04d}.exr", m)
+    video.release()
+    data = (d / "take.0060.exr").read_bytes()
+    (d / "take.0060.exr").write_bytes(data[: len(data) // 2])
+    return {"sequence": str(d / "take.####.exr"), "video": str(d / "take.mkv")}
+
+
+@pytest.mark.parametrize("kind", ["sequence", "video"])
+def test_a_messy_recording_stopped_and_resumed_is_the_uninterrupted_bake(messy, tmp_path, kind):
+    src = messy[kind]
+    extra = ["--fps", "30"] if kind == "sequence" else []
+    whole = tmp_path / "whole.blend"
+    r = run_py(bake_args(src, whole) + extra)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "stopped.blend"
+    p = start(bake_args(src, out) + extra)
+    seen = ""
+    while "sampling [" not in seen:
+        c = p.stderr.read(1)
+        assert c, seen[-2000:]
+        seen += c
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=300)
+    assert p.returncode == 130 and "checkpoint kept" in seen + err, (seen + err)[-2000:]
+    r = run_py(bake_args(src, out) + extra)
+    assert r.returncode == 0 and "resuming from checkpoint" in r.stderr, r.stderr
+    if kind == "sequence":
+        assert "frame 17 missing" in r.stderr and "take.0060.exr" in r.stderr and "take.0001.exr" in r.stderr
+    got, want = keys(out), keys(whole)
+    assert got.keys() == want.keys() and all(got[k] == want[k] for k in want), kind
+
+
 def bake_args(seq, out):
     return ["-m", "vem_lights", "bake", seq, "--lights", "8", "--set", "none", "--out", str(out)]
 
