@@ -189,3 +189,23 @@ def test_render_names_a_bad_range_and_a_file_that_is_no_blend(tmp_path):
     r = run_py(["-m", "vem_lights", "render", str(trunc), "--out", str(tmp_path / "f"), "--frames", "3-1"])
     assert r.returncode == 1 and "--frames '3-1'" in r.stderr and "Traceback" not in r.stderr, r.stderr
     assert not (tmp_path / "f").exists() and not (tmp_path / "o.blend").exists()
+
+
+def test_a_time_offset_that_shows_none_of_the_recording_is_named_before_sampling(tmp_path, base):
+    """--time-offset past the recording's end, or so negative that the recording would start
+    after Blender's last frame (1048574): one error naming the offset and the recording's
+    length, before the first frame is sampled (before: a bake of keys no scene frame shows,
+    'scene frames 1–1' or 1–1048574, with one light held for ever). An offset within it bakes."""
+    seq = tmp_path / "seq"
+    seq.mkdir()
+    for n in range(1, 7):
+        write_exr(seq / f"shot.{n:04d}.exr", {"RGB": np.roll(base, n, axis=1)})
+    spec = str(seq / "shot.####.exr")
+    for opts, named in ((["--time-offset", "1e6"], "the recording (6 frames, 0.2 s) ends before scene frame 1"),
+                        (["--time-offset", "0.25"], "the recording (6 frames, 0.2 s) ends before scene frame 1"),
+                        (["--scene-fps", "1000", "--time-offset=-2000"], "after Blender's last frame 1048574")):
+        r = run_py(["-m", "vem_lights", "bake", spec, "--lights", "4", "--out", str(tmp_path / "o.blend")] + opts)
+        assert r.returncode == 1 and named in r.stderr, (opts, r.stderr)
+        assert "sampling [" not in r.stderr and "Traceback" not in r.stderr and not (tmp_path / "o.blend").exists()
+    r = run_py(["-m", "vem_lights", "bake", spec, "--lights", "4", "--time-offset", "0.1", "--out", str(tmp_path / "o.blend")])
+    assert r.returncode == 0 and (tmp_path / "o.blend").exists(), r.stderr

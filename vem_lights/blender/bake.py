@@ -25,10 +25,16 @@ def checkpoint_path(s, blend_path=None):
     return bake_checkpoint_path(blend_path or s.bake_blend_path, s.source_path, user_cache())
 
 
-def make_job(pipeline, s, checkpoint=None, start=0, count=None):
+def make_job(pipeline, s, checkpoint=None, start=0, count=None, scene=None):
     """The bake job, resumed (or its old checkpoint discarded); an unwritable checkpoint or
-    output folder raises OSError here, before the first frame is sampled."""
+    output folder raises OSError here, before the first frame is sampled, and so does (with
+    ``scene``) a Time Offset that would put the recording outside the frames the scene shows."""
     job = BakeJob(pipeline, checkpoint=checkpoint, start=start, count=count)
+    if scene is not None:
+        from ..core.rig.timing import check_shown
+        from .settings import scene_fps
+
+        check_shown(job.total, scene_fps(scene), pipeline.fps, scene.frame_start, s.time_offset)
     job.preflight()
     if s.bake_blend_path:
         check_writable(os.path.dirname(os.path.abspath(s.bake_blend_path)), "baked .blend")

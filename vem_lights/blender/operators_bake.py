@@ -31,7 +31,7 @@ class VEM_OT_bake(bpy.types.Operator):
             raise ValueError("set a source path (sequence or rig file) to bake")
         pipe = make_pipeline(s)
         ckpt = bake.checkpoint_path(s) if s.source_kind != "RIG" else None
-        job = bake.make_job(pipe, s, checkpoint=ckpt)
+        job = bake.make_job(pipe, s, checkpoint=ckpt, scene=context.scene)
         return s, job
 
     def execute(self, context):

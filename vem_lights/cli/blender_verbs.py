@@ -51,7 +51,7 @@ def _bake(args, stop):
         scene.render.fps, scene.render.fps_base = int(round(args.scene_fps)), round(args.scene_fps) / args.scene_fps
     pipe = make_pipeline(s)
     job = bake.make_job(pipe, s, checkpoint=None if s.source_kind == "RIG" else bake.checkpoint_path(s),
-                        start=args.start, count=args.frames)
+                        start=args.start, count=args.frames, scene=scene)
     stop.job = job
     if stop.requested:
         print(f"{stop.name}: stopped before the first frame; nothing was written", file=sys.stderr)

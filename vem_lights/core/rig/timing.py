@@ -8,6 +8,8 @@ t·vem_fps + delay.
 """
 import math
 
+MAX_SCENE_FRAME = 1048574     # Blender's last frame (MAXFRAME)
+
 
 def vem_position(scene_frame, scene_fps, vem_fps, frame_start=1, time_offset=0.0, delay_frames=0.0):
     """Fractional VEM output index for a (possibly sub-) scene frame."""
@@ -21,6 +23,22 @@ def scene_frame_of(vem_index, scene_fps, vem_fps, frame_start=1, time_offset=0.0
     """Inverse of vem_position: the scene frame (float) at which VEM output step vem_index is shown."""
     t = (float(vem_index) - float(delay_frames)) / vem_fps - time_offset
     return frame_start + t * scene_fps
+
+
+def check_shown(count, scene_fps, vem_fps, frame_start=1, time_offset=0.0):
+    """ValueError unless a recording of ``count`` VEM frames, its time 0 at scene frame
+    ``frame_start`` + time_offset·scene_fps, overlaps the frames a scene can show
+    (frame_start … MAX_SCENE_FRAME): a Time Offset past its end (or a start beyond Blender's last
+    frame) would bake keys no frame shows, and the scene would hold one light for ever."""
+    first = scene_frame_of(0, scene_fps, vem_fps, frame_start, time_offset)
+    last = scene_frame_of(max(count - 1, 0), scene_fps, vem_fps, frame_start, time_offset)
+    length = f"{count} frames, {max(count - 1, 0) / vem_fps:.4g} s"
+    if last < frame_start:
+        raise ValueError(f"time offset {time_offset:g} s: the recording ({length}) ends before scene "
+                         f"frame {frame_start}, so the scene would show none of it")
+    if first > MAX_SCENE_FRAME:
+        raise ValueError(f"time offset {time_offset:g} s: the recording would start at scene frame "
+                         f"{first:.0f}, after Blender's last frame {MAX_SCENE_FRAME}")
 
 
 def pick(position, count, mode="nearest"):
