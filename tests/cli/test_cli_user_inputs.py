@@ -209,3 +209,36 @@ def test_a_time_offset_that_shows_none_of_the_recording_is_named_before_sampling
         assert "sampling [" not in r.stderr and "Traceback" not in r.stderr and not (tmp_path / "o.blend").exists()
     r = run_py(["-m", "vem_lights", "bake", spec, "--lights", "4", "--time-offset", "0.1", "--out", str(tmp_path / "o.blend")])
     assert r.returncode == 0 and (tmp_path / "o.blend").exists(), r.stderr
+
+
+def test_rig_of_an_image_list_goes_through_the_camera_preset(tmp_path, base, bundled_maps):
+    """`rig a.exr b.exr --calibration PRESET` remaps each image as a sequence's frames are (it
+    ignored the preset before); an image of another camera is named."""
+    from vem_eval import synthetic
+    from vem_lights.core.calibration.camera_preset import load_preset
+    from vem_lights.core.envmap import box_downsample
+
+    preset = load_preset("mirror_ball_1024")
+    rays, ok = synthetic.rays_mirror_ball(1024, 1024, 511.5, 511.5, 500.0, 1)
+    room = box_downsample(bundled_maps["interior"], 2)
+    balls = []
+    for k in range(2):
+        p = tmp_path / f"ball_{'ab'[k]}.exr"
+        write_exr(p, {"RGB": synthetic.render_probe(np.roll(room, 8 * k, axis=1), rays, ok, ss=1,
+                                                   orientation=preset.orientation)})
+        balls.append(str(p))
+    seq = tmp_path / "seq"
+    seq.mkdir()
+    for k, b in enumerate(balls):
+        os.link(b, seq / f"ball.{k + 1:04d}.exr")
+    r1 = run_py(["-m", "vem_lights", "rig", *balls, "--calibration", "mirror_ball_1024", "--lights", "8",
+                 "--json", str(tmp_path / "list.json")])
+    r2 = run_py(["-m", "vem_lights", "rig", str(seq), "--calibration", "mirror_ball_1024", "--lights", "8",
+                 "--json", str(tmp_path / "seq.json")])
+    assert r1.returncode == 0 and r2.returncode == 0, r1.stderr + r2.stderr
+    a, b = (json.load(open(tmp_path / f))["frames"] for f in ("list.json", "seq.json"))
+    assert [[l["rgb"] for l in f["lights"]] for f in a] == [[l["rgb"] for l in f["lights"]] for f in b]
+    write_exr(tmp_path / "latlong.exr", {"RGB": base})
+    r = run_py(["-m", "vem_lights", "rig", balls[0], str(tmp_path / "latlong.exr"), "--calibration",
+                "mirror_ball_1024", "--lights", "8", "--json", str(tmp_path / "mixed.json")])
+    assert r.returncode == 0 and "latlong.exr: shape (64, 128, 3) does not match" in r.stderr, r.stderr

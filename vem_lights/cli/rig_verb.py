@@ -26,10 +26,11 @@ class ImageList:
     interface of core/acquisition's sources, through its pixel policy (read_image_report); an
     unreadable file is a skipped frame naming the file."""
 
-    def __init__(self, paths, fps):
+    def __init__(self, paths, fps, transform=None):
         self.paths = [os.path.abspath(p) for p in paths]
         self.fps = float(fps)
         self.frame_count = len(self.paths)
+        self.transform = transform      # a camera preset's remap, as every other source runs it
 
     def __len__(self):
         return len(self.paths)
@@ -44,6 +45,8 @@ class ImageList:
         for i in range(int(start), len(self.paths)):
             try:
                 rgb, counts = read_image_report(self.paths[i])
+                if self.transform is not None:
+                    rgb = self.transform(rgb, self.paths[i])
                 yield Frame(i, i / self.fps, rgb, {"path": self.paths[i], "repaired_pixels": counts})
             except (ValueError, OSError) as exc:
                 yield Frame(i, i / self.fps, None, {"path": self.paths[i]}, ("unreadable", f"frame {i}: {exc}"))
@@ -71,7 +74,9 @@ def _pipeline(args):
     files = _image_list(args)
     if files is not None:
         s = light_settings(args)
-        return s, light_stream.SourceLightStream(ImageList(files, s.source_fps), build.make_temporal(s))
+        calibrated = build.calibration(s)
+        images = ImageList(files, s.source_fps, calibrated[0].apply if calibrated else None)
+        return s, light_stream.SourceLightStream(images, build.make_temporal(s))
     path = args.sequence[0]
     kind = "VIDEO" if path.lower().endswith(VIDEO_EXTENSIONS) else "SEQUENCE"
     s = light_settings(args, source_kind=kind, source_path=path)
