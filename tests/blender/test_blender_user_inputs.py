@@ -1,7 +1,8 @@
 """The panel's operators on inputs users bring: a mirror-ball photo with a Calibration preset
 (Sample Lights must remap it as a bake does, not sample the ball as a lat-long map), a 1-pixel
-high map, a multi-layer render, a corrupt EXR, malformed rig files for Import VEM Rig, Start
-Live on a recording that is not there, and a sequence whose first file is a slate of another
+high map, a multi-layer render, a corrupt EXR, a folder, malformed rig files for Import VEM Rig,
+Export VEM Rig onto a folder or under a file, Link Rig to Playback of a missing rig, Start Live
+on a recording that is not there, and a sequence whose first file is a slate of another
 size for Bake Rig. Valid inputs work; each bad
 one is one Blender error naming the file and what is wrong."""
 import json
@@ -82,6 +83,12 @@ def test_operators_on_user_inputs(tmp_path, bundled_maps):
         out[name] = run(bpy.ops.vem.sample_image)
     for name in ("nan", "deep", "bom"):
         out[name] = run(bpy.ops.vem.import_rig, filepath={str(tmp_path)!r} + f"/{{name}}.json")
+    p.source_path = {str(seq)!r}
+    out["sample_folder"] = run(bpy.ops.vem.sample_image)
+    out["export_folder"] = run(bpy.ops.vem.export_rig, filepath={str(tmp_path)!r})
+    out["export_under_file"] = run(bpy.ops.vem.export_rig, filepath={str(tmp_path / "thin.exr" / "rig.json")!r})
+    p.source_kind, p.source_path = "RIG", {str(tmp_path / "gone.json")!r}
+    out["link_missing"] = run(bpy.ops.vem.link_playback, enable=True)
     p.source_kind, p.source_path = "LIVE", {str(tmp_path / "missing.mp4")!r}
     out["live"] = run(bpy.ops.vem.live_start)
     out["live_status"] = p.live_status
@@ -97,6 +104,12 @@ def test_operators_on_user_inputs(tmp_path, bundled_maps):
     assert res["nan"][0] == ["CANCELLED"] and "frames[0].lights[0].direction[0]: nan" in res["nan"][1], res["nan"]
     assert res["deep"][0] == ["CANCELLED"] and "nested too deeply" in res["deep"][1], res["deep"]
     assert res["bom"][0] == ["FINISHED"], res["bom"]
+    assert res["deep"][1].count("deep.json") == 1, res["deep"]           # the file named once
+    assert "seq: a folder, not one image" in res["sample_folder"][1], res["sample_folder"]
+    assert f"{tmp_path}: is a folder; the rig file needs a file name" in res["export_folder"][1], res["export_folder"]
+    assert "thin.exr is a file, not a folder" in res["export_under_file"][1], res["export_under_file"]
+    assert ".tmp" not in res["export_folder"][1] + res["export_under_file"][1]
+    assert "gone.json: no such rig file" in res["link_missing"][1], res["link_missing"]
     assert res["live"][0] == ["CANCELLED"] and "missing.mp4: no such video file" in res["live"][1], res["live"]
     assert not res["live_status"].startswith("reconnecting"), res["live_status"]
     assert res["bake"][0] == ["FINISHED"], res["bake"]

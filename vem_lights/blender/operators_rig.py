@@ -19,6 +19,9 @@ class VEM_OT_export_rig(bpy.types.Operator, ExportHelper):
     def execute(self, context):
         path = self.filepath
         try:
+            from ..core.pipeline.bake_job import check_output_file
+
+            check_output_file(path, "rig file")     # a folder, or under a file: named, no temp path
             if path.lower().endswith((".usd", ".usda", ".usdc")):
                 n = rig_io.export_usd(context.scene, path)
             else:
@@ -41,7 +44,8 @@ class VEM_OT_import_rig(bpy.types.Operator, ImportHelper):
         try:
             n = rig_io.import_file(context.scene, self.filepath, from_scene(context.scene))
         except (ValueError, OSError, ImportError, KeyError) as exc:
-            self.report({"ERROR"}, f"{self.filepath}: {exc}")
+            msg = str(exc)
+            self.report({"ERROR"}, msg if self.filepath in msg else f"{self.filepath}: {msg}")
             return {"CANCELLED"}
         self.report({"INFO"}, f"imported {n} frames from {self.filepath}")
         return {"FINISHED"}

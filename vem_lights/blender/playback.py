@@ -26,6 +26,8 @@ _cache = {}
 
 def load_rig(path):
     """RigArrays of a rig file, cached by path and modification time."""
+    if not os.path.isfile(path):
+        raise ValueError(f"{path}: no such rig file")
     st = os.stat(path)
     key = (os.path.abspath(path), st.st_mtime_ns, st.st_size)
     if _cache.get("key") != key:

@@ -1,5 +1,6 @@
 """Sources, temporal samplers and light streams made from a Settings (settings.py): the one place where an
 entry point's options become core objects."""
+import os
 
 # The sampler's map size for a calibrated camera's remapped frames, per layout.
 MAP_SIZES = {"latlong": (512, 256), "polar_hemi": (360, 90)}
@@ -65,6 +66,9 @@ def read_still(s, sanitize=False):
 
     if not s.source_path:
         raise ValueError("no source path set: give an image")
+    if os.path.isdir(s.source_path):
+        raise ValueError(f"{s.source_path}: a folder, not one image (a sequence is baked: Source "
+                         "Sequence, or the CLI's bake/rig)")
     rgb, counts = read_image_report(s.source_path, sanitize=sanitize)
     calibrated = calibration(s)
     if calibrated is not None:
