@@ -242,3 +242,19 @@ def test_rig_of_an_image_list_goes_through_the_camera_preset(tmp_path, base, bun
     r = run_py(["-m", "vem_lights", "rig", balls[0], str(tmp_path / "latlong.exr"), "--calibration",
                 "mirror_ball_1024", "--lights", "8", "--json", str(tmp_path / "mixed.json")])
     assert r.returncode == 0 and "latlong.exr: shape (64, 128, 3) does not match" in r.stderr, r.stderr
+
+
+def test_bake_option_defaults_are_the_settings_defaults():
+    """One product: what `bake` runs with nothing given is core/pipeline/settings.DEFAULTS, the
+    panel's and the Python API's, field by field (the interpolation was a literal before)."""
+    from vem_lights.cli import build_parser
+    from vem_lights.cli.blender_verbs import _settings
+    from vem_lights.core.pipeline.settings import DEFAULTS
+
+    args = build_parser().parse_args(["bake", "shot.####.exr", "--out", "x.blend"])
+    s = _settings(args)
+    for name in ("light_count", "projection", "warp", "estimator", "fir_preset", "sun_extraction",
+                 "cluster_budget", "source_fps", "calibration", "intensity_scale", "rotation_offset",
+                 "shadow_count", "time_offset", "compensate_delay", "bake_resume", "interpolation",
+                 "world_map", "world_map_remapped", "light_count_mode", "error_target_pct"):
+        assert getattr(s, name) == getattr(DEFAULTS, name), name
