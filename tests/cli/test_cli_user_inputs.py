@@ -152,7 +152,7 @@ def test_rig_of_a_recording_whose_every_frame_fails_is_an_error(tmp_path):
 BAD_BAKE_OPTIONS = [
     ("--scene-fps", "0"), ("--scene-fps", "-5"), ("--scene-fps", "nan"), ("--intensity", "nan"),
     ("--intensity", "-1"), ("--rotation", "inf"), ("--time-offset", "nan"), ("--start", "-5"),
-    ("--frames", "0"), ("--frames", "-3"), ("--lights", "4065"), ("--fps", "inf"),
+    ("--frames", "0"), ("--frames", "-3"), ("--lights", "4064"), ("--fps", "inf"),
 ]
 
 

@@ -228,7 +228,7 @@ def test_cli_gap_video_glob_limits_and_readonly_footage(tmp_path, small):
     # Out-of-range light counts are usage errors and leave no file.
     for n in ("0", "-1", "100000"):
         r = run_py(["-m", "vem_lights", "bake", spec, "--lights", n, "--out", str(tmp_path / "lim" / "x.blend")])
-        assert r.returncode == 2 and f"--lights: {n}: must be 1 … 4064" in r.stderr, r.stderr
+        assert r.returncode == 2 and f"--lights: {n}: must be 1 … 4063" in r.stderr, r.stderr
     assert not (tmp_path / "lim").exists()
     # An output folder that cannot be written: one error naming it, before sampling.
     (tmp_path / "blocker").write_text("x")

@@ -24,8 +24,8 @@ def test_the_largest_light_count_offered_is_sampled_in_every_configuration(confi
     """LIMITS['light_count'] (the panel's maximum, the CLI's) is a count every configuration
     samples, ids unique and within the filter's capacity; one more is refused by the CLI as a
     usage error. Before, the offered 4096 failed every frame ('4096 lights exceed the pipeline
-    capacity 4096': the tracked estimator keeps 32 ids for source lights, and the check was off
-    by one), and `rig` then wrote a file of black frames."""
+    capacity 4096': the tracked estimator keeps 32 ids for source lights, so 4063 was its
+    largest), and `rig` then wrote a file of black frames."""
     from vem_lights.core.pipeline.build import make_temporal
 
     n = LIMITS["light_count"][1]

@@ -19,8 +19,9 @@ FIR_RATES = (24, 25, 30, 50, 60)
 # Bounds every entry point enforces (the panel's min/max, the CLI's argument checks): beyond
 # them a bake runs for hours or a rig no longer fits the filter's id range.
 LIMITS = {
-    # The filter tracks 4096 light ids; the tracked estimator keeps 32 of them for source lights.
-    "light_count": (1, 4064),
+    # What every configuration samples: the pipeline's 4096 light ids, less the 32 the tracked
+    # estimator keeps for source lights, less one (TemporalSampler.step).
+    "light_count": (1, 4063),
     "cluster_budget": (0, 4096),
     "shadow_count": (-1, 4096),
     "eevee_shadow_count": (0, 4096),

@@ -375,9 +375,9 @@ class TemporalSampler:
         """Lights for one frame (filtered, clustered when asked). n overrides the light count."""
         n = self.n if n is None else int(n)
         reserved = self.tracker.max_sources * self.tracker.lights_per_source if self.tracker else 0
-        if n > self.capacity - reserved:
-            raise ValueError(f"{n} lights: at most {self.capacity - reserved} (the filter tracks "
-                             f"{self.capacity} light ids, {reserved} of them kept for source lights)")
+        if n >= self.capacity - reserved:
+            raise ValueError(f"{n} lights: at most {self.capacity - reserved - 1} (the pipeline capacity "
+                             f"is {self.capacity} light ids, {reserved} of them kept for source lights)")
         t0 = time.perf_counter()
         if self._native:   # sampling, restarts, filtering and clustering in one call
             done, raw, restarted = self._native.step(rgb, n)
