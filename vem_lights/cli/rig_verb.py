@@ -26,10 +26,11 @@ class ImageList:
     interface of core/acquisition's sources, through its pixel policy (read_image_report); an
     unreadable file is a skipped frame naming the file."""
 
-    def __init__(self, paths, fps):
+    def __init__(self, paths, fps, transform=None):
         self.paths = [os.path.abspath(p) for p in paths]
         self.fps = float(fps)
         self.frame_count = len(self.paths)
+        self.transform = transform      # a camera preset's remap, as every other source runs it
 
     def __len__(self):
         return len(self.paths)
@@ -44,6 +45,8 @@ class ImageList:
         for i in range(int(start), len(self.paths)):
             try:
                 rgb, counts = read_image_report(self.paths[i])
+                if self.transform is not None:
+                    rgb = self.transform(rgb, self.paths[i])
                 yield Frame(i, i / self.fps, rgb, {"path": self.paths[i], "repaired_pixels": counts})
             except (ValueError, OSError) as exc:
                 yield Frame(i, i / self.fps, None, {"path": self.paths[i]}, ("unreadable", f"frame {i}: {exc}"))
@@ -71,7 +74,9 @@ def _pipeline(args):
     files = _image_list(args)
     if files is not None:
         s = light_settings(args)
-        return s, light_stream.SourceLightStream(ImageList(files, s.source_fps), build.make_temporal(s))
+        calibrated = build.calibration(s)
+        images = ImageList(files, s.source_fps, calibrated[0].apply if calibrated else None)
+        return s, light_stream.SourceLightStream(images, build.make_temporal(s))
     path = args.sequence[0]
     kind = "VIDEO" if path.lower().endswith(VIDEO_EXTENSIONS) else "SEQUENCE"
     s = light_settings(args, source_kind=kind, source_path=path)
@@ -81,21 +86,25 @@ def _pipeline(args):
 
 
 def cmd_rig(args):
+    from ..core.pipeline.bake_job import check_output_file
     from ..core.rig import format as rig_format
 
     s, pipe = _pipeline(args)
+    check_output_file(args.json, "rig file")   # before the first frame: no work lost to it
     d = int(round(pipe.delay_frames))
     t0 = time.perf_counter()
-    out, times, errors = [], [], 0
+    out, times, errors = [], [], []
     for _, ts, lights in pipe.frames():
         if "error" in lights.meta:
-            errors += 1
+            errors.append(lights.meta["error"])
             print(f"vem_lights rig: {lights.meta['error']}", file=sys.stderr)
         out.append(lights)
         times.append(ts)
     count = len(out)
     if count == 0:
         raise ValueError(f"{' '.join(args.sequence)}: no frames")
+    if len(errors) == count:     # the bake's rule: a rig of held black frames is no result
+        raise ValueError(f"every one of the {count} frames failed, so no rig was written (first: {errors[0]})")
     # The last good map flushes the filter, so every capture frame is described.
     last = getattr(pipe, "_last_rgb", None)
     if d and last is not None:
@@ -108,9 +117,9 @@ def cmd_rig(args):
                          source={"input": [os.path.abspath(p) for p in args.sequence], "lights": s.light_count,
                                  "layout": s.projection, "fir": s.filter_name(), "estimator": s.estimator,
                                  "sources": s.sun_extraction, "compensated_delay_frames": d,
-                                 "bad_frames": errors, "pipeline": pipe.signature()})
+                                 "bad_frames": len(errors), "pipeline": pipe.signature()})
     print(f"{args.json}: {len(frames)} frames, {s.light_count} lights, delay {d} frames compensated, "
-          f"{seconds / max(count, 1) * 1e3:.1f} ms/frame" + (f", {errors} bad frames" if errors else ""))
+          f"{seconds / max(count, 1) * 1e3:.1f} ms/frame" + (f", {len(errors)} bad frames" if errors else ""))
     return 0
 
 

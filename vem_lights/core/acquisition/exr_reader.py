@@ -12,6 +12,9 @@ import numpy as np
 from ..errors import SourceError
 
 _GROUPS = ("RGB", "RGBA")
+# A display window larger than its data is filled with zeros; beyond 16384×8192 (1.6 GB of
+# float RGB) that is a damaged header, not a map.
+MAX_DISPLAY_PIXELS = 16384 * 8192
 
 
 def _pick_channels(part, layer, path):
@@ -32,8 +35,25 @@ def _pick_channels(part, layer, path):
             raise SourceError(f"{path}: luminance/chroma (Y, RY, BY) EXR is not supported; "
                               "convert it to RGB")
         return ch["Y"].pixels, "Y"
-    raise SourceError(f"{path}: channels {sorted(ch)} in part {part.name()!r}; expected R,G,B "
-                      "(optionally A) or Y")
+    # Only layered colour (a multi-layer render: 'ViewLayer.Combined.R', …): the one colour
+    # layer, or among several the render itself (Blender's 'Combined').
+    layers = sorted(k for k, c in ch.items() if c.pixels.ndim == 3)
+    combined = [k for k in layers if k.rsplit(".", 1)[-1] == "Combined"]
+    pick = layers if len(layers) == 1 else combined if len(combined) == 1 else []
+    if pick:
+        px = ch[pick[0]].pixels
+        return px, f"{pick[0]}.RGB" + ("A" if px.shape[2] == 4 else "")
+    if layers:
+        raise SourceError(f"{path}: {len(layers)} colour layers ({', '.join(layers)}) and no plain "
+                          "R,G,B; name the one that holds the environment (layer=…)")
+    raise SourceError(f"{path}: channels {_channel_names(part)} in part {part.name()!r}; "
+                      "expected R,G,B (optionally A) or Y")
+
+
+def _channel_names(part):
+    """The file's own channel names ('diffuse.R', …): the binding groups R,G,B[,A] under one key."""
+    names = [c.name for c in part.header.get("channels", []) if hasattr(c, "name")]
+    return sorted(names) or sorted(part.channels)
 
 
 def _has_colour(part):
@@ -105,7 +125,11 @@ def _into_display_window(rgb, header, path):
     (sx0, sy0), (sx1, sy1) = (tuple(int(v) for v in disp[0]), tuple(int(v) for v in disp[1]))
     if (dx0, dy0, dx1, dy1) == (sx0, sy0, sx1, sy1):
         return rgb
-    out = np.zeros((sy1 - sy0 + 1, sx1 - sx0 + 1, 3), np.float32)
+    w, h = sx1 - sx0 + 1, sy1 - sy0 + 1
+    if w < 1 or h < 1 or w * h > MAX_DISPLAY_PIXELS:
+        raise SourceError(f"{path}: display window {w}×{h} around a {rgb.shape[1]}×{rgb.shape[0]} "
+                          "data window is not an image size (a damaged header?)")
+    out = np.zeros((h, w, 3), np.float32)
     # Intersection of the two windows, in each one's own pixel coordinates.
     x0, y0, x1, y1 = max(dx0, sx0), max(dy0, sy0), min(dx1, sx1), min(dy1, sy1)
     if x1 < x0 or y1 < y0:
