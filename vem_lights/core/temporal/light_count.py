@@ -14,15 +14,20 @@ render shows no difference. Per frame the controller knows the error e at the N 
 error falls as a power of N, e(N′) ≈ e(N)·(N/N′)^p, with p measured between the last two
 counts it drew (1 until it has two, clipped to [0.5, 2]), so the N that meets the target is
 ≈ N·(e/target)^(1/p). Stability rules: one change at a time — while the last change of N is
-still cross-fading (meta['fading_sets'] of the tracked lights: cell sets and source shares
-still fading; the lights measured are then partly the old set's, so their error is not the new
-count's, and steering on it overshoots both ways) the count holds; then N moves towards the prediction by at most max(max_step, ``max_rate``·N)
-lights (default max_rate 1: growth at most doubles N per change, a shrink goes to the
-prediction); it grows whenever the error is over the target, shrinks only
-when the predicted count is below N/TARGET_BAND (10 %: a settled N at most 1.1× the smallest the
-estimate lets meet the target, and no oscillation: the estimate of a still map is the same every
-frame, and p is only re-measured between counts ≥ 10 % apart); it never shrinks onto a count
-it measured over the target within the last ``memory`` frames (2 s at 25 fps).
+still cross-fading (meta['fading_cells'] of the tracked lights: cell sets still fading; the
+lights measured are then partly the old set's, so their error is not the new count's, and
+steering on it overshoots both ways) the count holds, unless the error rises past both the
+target and the error the change was decided on (the mix of two sets errs no more than the worse
+of them, so such a rise is the scene getting worse: it is answered at once). A source fading in
+or out does not hold the count (the partition of the map stays exact through it). N moves
+towards the prediction by at most max(max_step, ``max_rate``·N) lights (default max_rate 3:
+growth at most ×4 per change, a shrink goes to the prediction); it grows whenever the error is
+over the target, shrinks only when the predicted count is below N/TARGET_BAND (10 %: a settled
+N at most 1.1× the smallest the estimate lets meet the target, and no oscillation: the estimate
+of a still map is the same every frame, and p is only re-measured between counts ≥ 10 % apart);
+it never shrinks onto a count it measured over the target within the last ``memory`` frames
+(2 s at 25 fps), nor below the sources' lights + 1 (a lowered N takes a source's lights for
+good: its count is fixed while it lives).
 A sunny sky gets a sharp sun (its own light) plus few cells; an overcast one few cells with
 wide, soft Suns; a busy one more.
 ``TimeBudget`` holds the sampling time (cost ∝ N); ``FrameBudget`` holds a measured frame time
@@ -36,9 +41,9 @@ import numpy as np
 from ..envmap import LUMINANCE_REC709
 
 DEFAULT_TARGET = 0.01
-# The estimate read up to 5 % under the exact metric (truth / estimate 0.47–1.05, median 0.86,
-# on held-out maps: bundled maps turned about random axes, re-exposed, with random suns;
-# benchmarks/bench_error_target.py measures it), so the count steers to target / 1.05.
+# The count steers to target / 1.05: the estimate reads a little under the exact metric on some
+# maps (16 settled rigs on held-out seeds 1000–1007, benchmarks/bench_error_target.py: truth /
+# estimate median 0.95, 90th percentile 1.07, max 1.11 with the 32 × 32-point estimate).
 ESTIMATE_MARGIN = 1.05
 HYSTERESIS = 1.25
 TARGET_BAND = 1.1
@@ -67,7 +72,7 @@ class AutoLightCount:
     rules of the module docstring. ``error`` and ``wanted`` hold the last frame's figures (the
     panel shows them)."""
 
-    def __init__(self, target=DEFAULT_TARGET, n_min=4, n_max=256, max_step=4, max_rate=1.0, memory=50,
+    def __init__(self, target=DEFAULT_TARGET, n_min=4, n_max=256, max_step=4, max_rate=3.0, memory=50,
                  margin=ESTIMATE_MARGIN):
         if not target > 0:
             raise ValueError(f"auto light count needs a positive error target, got {target!r}")
@@ -80,6 +85,7 @@ class AutoLightCount:
         self._over = {}            # n → (error, frame) of counts measured over the target
         self._frame = 0
         self._order = []           # counts in the order last drawn
+        self._decided = None       # the error measured when the last change was decided
 
     def slope(self):
         """Exponent p of e ∝ N^−p between the newest count and the latest one drawn at least 10 %
@@ -104,12 +110,22 @@ class AutoLightCount:
         n, e = int(n), float(e)
         self.error = e
         self._frame += 1
-        if lights.meta.get("fading_sets", 0):
-            return n                     # the last change is still fading in: hold, judge it after
-        if n in self._order:
-            self._order.remove(n)
-        self._order.append(n)
-        self._seen[n] = e
+        # The last change of N is still fading in (only the cells' old sets count: a source fading
+        # in or out is the scene changing, the partition of the map stays exact through it, and
+        # the error then is the current set's own). The set drawn mixes the old and the new
+        # count's cells, so its error is at most the larger of theirs (a convex combination of
+        # two fields): while it stays within max(target, the error when the change was decided)
+        # nothing says the new count fails, so hold and judge it once faded; above that the scene
+        # got worse and the count answers now (a sun reaching the horizon), as if the mix were
+        # the new count, and without taking it as the new count's measurement.
+        mixed = bool(lights.meta.get("fading_cells", lights.meta.get("fading_sets", 0)))
+        if mixed and (self._decided is None or e <= max(self.goal, self._decided)):
+            return n
+        if not mixed:
+            if n in self._order:
+                self._order.remove(n)
+            self._order.append(n)
+            self._seen[n] = e
         if e <= 0:
             want = self.n_min
         else:
@@ -122,13 +138,23 @@ class AutoLightCount:
         over = [m for m, (em, f) in self._over.items() if self._frame - f <= self.memory and m < n]
         if want < n and over:
             want = max(want, max(over) + 1)
+        # Never shrink below what the sources' lights need (N − 1 must hold them): a lowered N
+        # takes lights from a source for good (its count is fixed while it lives and does not
+        # grow back), so a sun cut from 4 lights to 3 keeps the worse split at every later N and
+        # the count runs away (measured: 158 lights over the target on a map 4 lights meet).
+        src = int(np.count_nonzero(np.asarray(lights.meta.get("source_group", ()), dtype=np.int64) >= 0))
+        if want < n:
+            want = max(want, min(src + 1, n))
         if e > self.goal:
             self._over[n] = (e, self._frame)
         else:
             self._over.pop(n, None)
         self.wanted = min(max(want, self.n_min), self.n_max)
-        return _towards(n, want, max(self.max_step, math.ceil(self.max_rate * n)), self.n_min, self.n_max,
-                        TARGET_BAND)
+        nxt = _towards(n, want, max(self.max_step, math.ceil(self.max_rate * n)), self.n_min, self.n_max,
+                       TARGET_BAND)
+        if nxt != n:
+            self._decided = e
+        return nxt
 
 
 def budget_step(n, fit, room, max_step, n_min, shrink_to=None, max_shrink=None):

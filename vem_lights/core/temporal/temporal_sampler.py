@@ -203,7 +203,11 @@ class TemporalSampler:
             ("source_filter", source_filter), ("native_frame", native_frame),
             ("source_offsets", source_offsets), ("cell_filter", cell_filter), ("exposure", exposure))}
         self.auto = bool(count.auto)
-        # 'auto' starts from the usual count (64, within the range) and moves to the target.
+        # 'auto' starts from the usual count (64, within the range) and moves to the target. From
+        # the bottom of the range instead, the sources found there keep the one light a low N
+        # gives them for their life (a compact sun then holds the error at 2 % at any N, measured
+        # on city); from above, a disc sun keeps the 3–4 lights a high N split it into (worse
+        # than one wide cone): either way the rig at a count depends on the path to it.
         self.n = int(min(max(AUTO_START, n_range[0]), n_range[1]) if self.auto else n)
         self.layout = layout
         self.tracker = None
@@ -375,8 +379,10 @@ class TemporalSampler:
     def step(self, rgb, n=None):
         """Lights for one frame (filtered, clustered when asked). n overrides the light count."""
         n = self.n if n is None else int(n)
-        if n >= self.capacity - (self.tracker.max_sources * self.tracker.lights_per_source if self.tracker else 0):
-            raise ValueError(f"{n} lights exceed the pipeline capacity {self.capacity}")
+        reserved = self.tracker.max_sources * self.tracker.lights_per_source if self.tracker else 0
+        if n >= self.capacity - reserved:
+            raise ValueError(f"{n} lights: at most {self.capacity - reserved - 1} (the pipeline capacity "
+                             f"is {self.capacity} light ids, {reserved} of them kept for source lights)")
         t0 = time.perf_counter()
         if self._native:   # sampling, restarts, filtering and clustering in one call
             done, raw, restarted = self._native.step(rgb, n)
