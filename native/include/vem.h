@@ -45,8 +45,8 @@ extern "C" {
 
 /* Library version: MAJOR changes break source or binary compatibility, MINOR adds. */
 #define VEM_VERSION_MAJOR 0
-#define VEM_VERSION_MINOR 3
-#define VEM_VERSION_STRING "0.3.0"
+#define VEM_VERSION_MINOR 4
+#define VEM_VERSION_STRING "0.4.0"
 
 #if defined(VEM_STATIC)
 #  define VEM_API

@@ -35,7 +35,7 @@ def test_the_built_module_is_the_headers_version():
     assert native.load().version() == header_version()[2]
 
 
-@pytest.mark.parametrize("found,ok", [("0.3.0", True), ("0.3.7", True), ("0.4.0", True), ("0.2.0", False),
+@pytest.mark.parametrize("found,ok", [("0.4.0", True), ("0.4.7", True), ("0.5.0", True), ("0.3.0", False), ("0.2.0", False),
                                       ("0.1.9", False), ("1.3.0", False), ("", False), ("abc", False),
                                       ("unknown (no version())", False)])
 def test_version_rule(found, ok):

@@ -14,7 +14,7 @@ _FIX = ("the native module 'vem_native' is not installed; build it with "
 
 # The native API this package calls (native/include/vem.h VEM_VERSION_MAJOR.MINOR): the module
 # must have this major and at least this minor; an older build lacks entry points that are called.
-NATIVE_VERSION = (0, 3)
+NATIVE_VERSION = (0, 4)
 
 # Per-frame time of the numpy references over the native core (sample_lights, the default
 # 'cell' estimator, 64 lights, the 1024 × 512 sunset HDRI), benchmarks/bench_binding.py.

@@ -15,7 +15,7 @@ import threading as _threading
 import numpy as _np
 
 # The C API this file is written for (vem.h VEM_VERSION_MAJOR/MINOR); the library must match.
-_API_MAJOR, _API_MINOR = 0, 3
+_API_MAJOR, _API_MINOR = 0, 4
 
 LAYOUT_LATLONG = 0
 LAYOUT_POLAR_HEMI = 1
