@@ -2,6 +2,7 @@
 fresh user extension repository, uses it, then disables and removes it: nothing may be left."""
 import json
 import os
+import re
 import subprocess
 import tempfile
 
@@ -39,7 +40,9 @@ def test_install_enable_disable_remove(extension_zip):
     # The wheels the manifest names were installed, and the native one is the one that loads.
     for name in ("vem_native", "cv2", "OpenEXR.cpython-311-x86_64-linux-gnu.so", "dask", "distributed"):
         assert name in res["wheels_installed"], res["wheels_installed"]
-    assert res["native_from_wheel"] == "0.2.0"
+    with open(os.path.join(ROOT, "native", "include", "vem.h")) as f:     # the version this tree builds
+        header = re.search(r'#define VEM_VERSION_STRING "([^"]+)"', f.read()).group(1)
+    assert res["native_from_wheel"] == header
     assert res["sample_op"] == ["FINISHED"] and res["lamps"] == 16 and res["lamps_after_shrink"] == 8
     assert res["orphan_lights"] == 0
     assert res["disabled"] and res["classes_left"] == [] and not res["scene_property_left"]
